@@ -1,0 +1,42 @@
+"""The package's exceptions and warnings.
+
+Every error a user can cause derives from :class:`SpherebotError`; the CLI prints
+its message as one line and exits with status 2. Messages name the problem, the
+offending value and the fix.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+
+class SpherebotError(Exception):
+    """Base class of all errors raised by spherebot-mj on bad input or bad runs."""
+
+
+class ScenarioError(SpherebotError, ValueError):
+    """A scenario (file, dict or object) is malformed or non-physical."""
+
+
+class SimulationError(SpherebotError, RuntimeError):
+    """A simulation could not run to the end.
+
+    Attributes:
+      partial: what was computed before the failure (a ``Trajectory``), or None.
+    """
+
+    def __init__(self, message: str, *, partial: Any = None):
+        super().__init__(message)
+        self.partial = partial
+
+
+class DivergenceError(SimulationError):
+    """The simulation blew up: non-finite state, a MuJoCo warning, or a reset."""
+
+
+class CallbackError(SimulationError):
+    """The process-global ``mjcb_control`` hook is busy or the controller raised."""
+
+
+class SpherebotWarning(UserWarning):
+    """A scenario is legal but unusual (e.g. it violates the paper's Assumption 1)."""

@@ -1,0 +1,233 @@
+"""The MuJoCo closed loop: the controller inside ``mjcb_control``, recorded on a grid.
+
+``mjcb_control`` is process-global, and a Python one makes every model compile in
+the process fail, so :func:`control_hook` installs it for one simulation at a time
+(a lock), always removes it (also when the controller raises), and models are
+compiled before it is entered.
+
+Divergence guard: MuJoCo resets the data on a bad state (NaN or huge qpos, qvel,
+qacc), which silently restarts time and clears the warning counters. After every
+step the loop checks that time advanced by one timestep and that no warning
+counter rose, and raises :class:`DivergenceError` with the time and state.
+
+Recording (``scenario.simulation.sample_rate``): the state, and contact
+diagnostics computed at that same state by ``mj_forward`` (which leaves the
+trajectory bit-identical: the step recomputes everything from the state).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import threading
+import time
+from collections.abc import Callable, Iterator
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from . import so3
+from .controller import Gains, torque_components
+from .errors import CallbackError, DivergenceError
+from .model import BODY, compile_model, initial_state
+from .scenario import Scenario
+from .trajectory import Trajectory
+
+ControlLaw = Callable[..., Any]
+_HOOK_LOCK = threading.Lock()
+
+
+@contextlib.contextmanager
+def control_hook(
+    callback: Callable[[mujoco.MjModel, mujoco.MjData], None],
+) -> Iterator[list[str]]:
+    """Install ``callback`` as ``mjcb_control`` for the ``with`` block, then remove it.
+
+    Also routes MuJoCo's warning messages (which it otherwise prints to stderr)
+    into the list this yields, and restores the previous handler afterwards.
+    Raises CallbackError if another simulation in this process holds the hook.
+    """
+    if not _HOOK_LOCK.acquire(blocking=False):
+        raise CallbackError(
+            "mjcb_control is held by another simulation in this process (it is process-global): "
+            "run simulations one at a time per process, or use separate processes"
+        )
+    try:
+        if mujoco.get_mjcb_control() is not None:
+            raise CallbackError(
+                "an mjcb_control callback is already installed by other code: remove it first"
+            )
+        messages: list[str] = []
+        previous = mujoco.get_mju_user_warning()
+        mujoco.set_mju_user_warning(lambda msg: messages.append(" ".join(str(msg).split())))
+        mujoco.set_mjcb_control(callback)
+        try:
+            yield messages
+        finally:
+            mujoco.set_mjcb_control(None)
+            mujoco.set_mju_user_warning(previous)
+    finally:
+        _HOOK_LOCK.release()
+
+
+def make_callback(gains: Gains, law: ControlLaw = torque_components) -> Callable[..., None]:
+    """An ``mjcb_control`` callback evaluating ``law`` on MuJoCo's state.
+
+    Reads qpos (x, y, z, quaternion w, x, y, z) and qvel (v world, w body) and
+    writes ctrl; actuator limits (ctrlrange) are applied by MuJoCo.
+    """
+
+    def callback(_m: mujoco.MjModel, d: mujoco.MjData) -> None:
+        x, y, _z, qw, qx, qy, qz = d.qpos.tolist()
+        _, _, _, w1, w2, w3 = d.qvel.tolist()
+        s = 2.0 / (qw * qw + qx * qx + qy * qy + qz * qz)
+        R = (
+            1.0 - s * (qy * qy + qz * qz), s * (qx * qy - qw * qz), s * (qx * qz + qw * qy),
+            s * (qx * qy + qw * qz), 1.0 - s * (qx * qx + qz * qz), s * (qy * qz - qw * qx),
+            s * (qx * qz - qw * qy), s * (qy * qz + qw * qx), 1.0 - s * (qx * qx + qy * qy),
+        )
+        d.ctrl[:] = law(x, y, R, (w1, w2, w3), gains)
+
+    return callback
+
+
+_DIAGNOSTICS = (
+    "normal_force", "tangential_force", "friction_utilization", "slip_speed", "penetration",
+    "contact_count",
+)
+
+
+def contact_diagnostics(model: mujoco.MjModel, data: mujoco.MjData, mu: float) -> tuple:
+    """Contact forces and slip of the ball at the data's current (forwarded) state.
+
+    Returns (normal force N, |tangential force| N, |F_t| / (mu F_n), slip speed m/s,
+    deepest penetration m, contact count). The slip is that of the shell's material
+    point at the contact position MuJoCo reports (midway into the overlap), not at
+    the nominal -r e3: the ball rests slightly inside the floor.
+    """
+    body = model.body(BODY).id
+    center = data.xpos[body]
+    v = data.qvel[0:3]
+    spatial_w = data.xmat[body].reshape(3, 3) @ data.qvel[3:6]
+    fn = 0.0
+    ft = np.zeros(3)
+    slip = depth = 0.0
+    force = np.zeros(6)
+    count = 0
+    for i in range(data.ncon):
+        c = data.contact[i]
+        if body not in (model.geom_bodyid[c.geom1], model.geom_bodyid[c.geom2]):
+            continue
+        count += 1
+        mujoco.mj_contactForce(model, data, i, force)
+        frame = c.frame.reshape(3, 3)
+        fn += force[0]
+        ft += force[1] * frame[1] + force[2] * frame[2]
+        vp = v + np.cross(spatial_w, c.pos - center)
+        vt = vp - np.dot(vp, frame[0]) * frame[0]
+        slip = max(slip, float(np.linalg.norm(vt)))
+        depth = max(depth, -float(c.dist))
+    ftn = float(np.linalg.norm(ft))
+    util = ftn / (mu * fn) if fn > 0 else float("nan")
+    return fn, ftn, util, slip, depth, count
+
+
+def simulate(
+    scenario: Scenario,
+    *,
+    law: ControlLaw = torque_components,
+    progress: Callable[[float], None] | None = None,
+) -> Trajectory:
+    """Run the MuJoCo closed loop of ``scenario``, recorded on its output grid.
+
+    Args:
+      law: the control law, ``law(x, y, R9, w3, gains) -> tau3`` (default: the paper's).
+      progress: called with the simulated time (s) about once per simulated second.
+    Returns:
+      A Trajectory (model "mujoco") with extras qpos (N, 7), qvel (N, 6),
+      linear_velocity (N, 3) and the contact diagnostics of :func:`contact_diagnostics`.
+    Raises:
+      DivergenceError: with the time, the reason and the state; ``.partial`` holds
+        the samples recorded before it.
+      CallbackError: the controller raised (chained), or the hook is busy.
+    """
+    start = time.perf_counter()
+    model = compile_model(scenario)  # before the hook: compiling fails while it is set
+    data = mujoco.MjData(model)
+    qpos0, qvel0 = initial_state(scenario, model)
+    data.qpos[:], data.qvel[:] = qpos0, qvel0
+    sim = scenario.simulation
+    n, k, dt = scenario.n_samples, sim.steps_per_sample, model.opt.timestep
+    rec = {
+        "qpos": np.empty((n, model.nq)), "qvel": np.empty((n, model.nv)),
+        "torque": np.empty((n, 3)),
+        **{name: np.empty(n) for name in _DIAGNOSTICS},
+    }
+    mu = scenario.contact.friction
+    callback = make_callback(Gains.from_scenario(scenario), law)
+    filled = 0
+    next_report = 1.0
+    with control_hook(callback) as messages:
+        try:
+            for i in range(n):
+                mujoco.mj_forward(model, data)
+                rec["qpos"][i], rec["qvel"][i] = data.qpos, data.qvel
+                rec["torque"][i] = data.actuator_force
+                diag = contact_diagnostics(model, data, mu)
+                for name, value in zip(_DIAGNOSTICS, diag):
+                    rec[name][i] = value
+                filled = i + 1
+                if i == n - 1:
+                    break
+                for _ in range(k):
+                    t_next = data.time + dt
+                    mujoco.mj_step(model, data)
+                    if data.time != t_next or data.warning.number.any():
+                        _diverged(scenario, data, t_next - dt, rec, filled, messages)
+                if progress is not None and data.time >= next_report:
+                    progress(float(data.time))
+                    next_report = float(np.floor(data.time)) + 1.0
+        except (DivergenceError, CallbackError):
+            raise
+        except Exception as exc:
+            partial = _trajectory(scenario, rec, filled, {})
+            raise CallbackError(
+                f"{scenario.name}/mujoco: the controller raised at t = {data.time:.4f} s: "
+                f"{type(exc).__name__}: {exc}",
+                partial=partial,
+            ) from exc
+    info = {"wall_time_s": time.perf_counter() - start, "rest_height": float(qpos0[2])}
+    return _trajectory(scenario, rec, filled, info)
+
+
+def _diverged(
+    scenario: Scenario, data: mujoco.MjData, t: float, rec: dict, filled: int, messages: list[str]
+) -> None:
+    counts = data.warning.number
+    names = [mujoco.mjtWarning(i).name for i in range(len(counts)) if counts[i]]
+    if messages:
+        reason = "MuJoCo: " + messages[-1].rstrip(".")
+    elif names:
+        reason = "MuJoCo warning " + ", ".join(names)
+    else:
+        reason = f"MuJoCo reset the simulation (time jumped to {data.time:g} s)"
+    state = "qpos = [" + ", ".join(f"{v:.4g}" for v in rec["qpos"][filled - 1]) + "]"
+    partial = _trajectory(scenario, rec, filled, {"diverged_at": t})
+    raise DivergenceError(
+        f"{scenario.name}/mujoco diverged at t = {t:.4f} s ({reason}); last recorded {state}; "
+        f"try a smaller simulation.timestep (now {scenario.simulation.timestep:g} s), lower gains "
+        "or a softer contact",
+        partial=partial,
+    )
+
+
+def _trajectory(scenario: Scenario, rec: dict, n: int, info: dict) -> Trajectory:
+    qpos, qvel = rec["qpos"][:n], rec["qvel"][:n]
+    extras = {name: rec[name][:n] for name in _DIAGNOSTICS}
+    extras.update(qpos=qpos, qvel=qvel, linear_velocity=qvel[:, 0:3])
+    return Trajectory(
+        t=scenario.sample_times[:n], position=qpos[:, 0:3].copy(),
+        rotation=so3.quat_to_matrix(qpos[:, 3:7]) if n else np.empty((0, 3, 3)),
+        angular_velocity=qvel[:, 3:6].copy(), torque=rec["torque"][:n].copy(),
+        model="mujoco", scenario=scenario, extras=extras, info=info,
+    )

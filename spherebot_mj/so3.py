@@ -1,0 +1,124 @@
+"""Rotations: SO(3) helpers and quaternion conversions.
+
+Conventions:
+  * ``R`` maps body coordinates to world coordinates (columns are the body axes
+    in the world frame; rows r1, r2, r3 as in the paper).
+  * Quaternions are MuJoCo's order (w, x, y, z) unless a name says ``xyzw``
+    (scipy's ``Rotation`` order).
+All functions accept a leading batch dimension: ``(..., 3)``, ``(..., 3, 3)``,
+``(..., 4)``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+Array = NDArray[np.float64]
+
+
+def hat(v: ArrayLike) -> Array:
+    """Skew matrix of ``v`` (..., 3) -> (..., 3, 3), with ``hat(a) @ b == a x b``."""
+    v = np.asarray(v, dtype=float)
+    z = np.zeros(v.shape[:-1])
+    x, y, w = v[..., 0], v[..., 1], v[..., 2]
+    return np.stack(
+        [np.stack([z, -w, y], -1), np.stack([w, z, -x], -1), np.stack([-y, x, z], -1)], -2
+    )
+
+
+def vee(m: ArrayLike) -> Array:
+    """Inverse of :func:`hat`: (..., 3, 3) skew matrix -> (..., 3) (skew part only)."""
+    m = np.asarray(m, dtype=float)
+    return 0.5 * np.stack(
+        [m[..., 2, 1] - m[..., 1, 2], m[..., 0, 2] - m[..., 2, 0], m[..., 1, 0] - m[..., 0, 1]], -1
+    )
+
+
+def expm(phi: ArrayLike) -> Array:
+    """Exponential map so(3) -> SO(3) of the rotation vector ``phi`` (..., 3), rad."""
+    phi = np.asarray(phi, dtype=float)
+    theta = np.linalg.norm(phi, axis=-1)[..., None, None]
+    k = hat(phi)
+    small = theta < 1e-8
+    safe = np.where(small, 1.0, theta)
+    a = np.where(small, 1.0 - theta**2 / 6.0, np.sin(safe) / safe)
+    b = np.where(small, 0.5 - theta**2 / 24.0, (1.0 - np.cos(safe)) / safe**2)
+    return np.eye(3) + a * k + b * (k @ k)
+
+
+def logm(R: ArrayLike) -> Array:
+    """Rotation vector (..., 3) of ``R`` (..., 3, 3): the inverse of :func:`expm`."""
+    return quat_to_rotvec(quat_from_matrix(R))
+
+
+def quat_to_rotvec(q: ArrayLike) -> Array:
+    """Rotation vector (..., 3) of the unit quaternion ``q`` (w, x, y, z), angle in [0, pi]."""
+    q = np.asarray(q, dtype=float)
+    q = q * np.where(q[..., :1] < 0, -1.0, 1.0)
+    s = np.linalg.norm(q[..., 1:], axis=-1)
+    angle = 2.0 * np.arctan2(s, q[..., 0])
+    scale = np.where(s < 1e-12, 2.0, angle / np.where(s < 1e-12, 1.0, s))
+    return q[..., 1:] * scale[..., None]
+
+
+def quat_to_matrix(q: ArrayLike) -> Array:
+    """Rotation matrix (..., 3, 3) of the quaternion ``q`` (w, x, y, z); q and -q agree.
+
+    ``q`` is normalized first, so any non-zero quaternion is accepted.
+    """
+    q = np.asarray(q, dtype=float)
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    return np.stack(
+        [
+            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
+            np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
+            np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
+        ],
+        -2,
+    )
+
+
+def quat_from_matrix(R: ArrayLike) -> Array:
+    """Unit quaternion (w, x, y, z) with w >= 0 of the rotation ``R`` (..., 3, 3).
+
+    Uses scipy's ``Rotation`` (which is x, y, z, w) and reorders.
+    """
+    from scipy.spatial.transform import Rotation
+
+    R = np.asarray(R, dtype=float)
+    xyzw = Rotation.from_matrix(R.reshape(-1, 3, 3)).as_quat()
+    wxyz = xyzw[:, [3, 0, 1, 2]]
+    wxyz *= np.where(wxyz[:, :1] < 0, -1.0, 1.0)
+    return wxyz.reshape(R.shape[:-2] + (4,))
+
+
+def quat_multiply(p: ArrayLike, q: ArrayLike) -> Array:
+    """Hamilton product ``p * q`` of quaternions (w, x, y, z); composes like ``Rp @ Rq``."""
+    p, q = np.asarray(p, dtype=float), np.asarray(q, dtype=float)
+    pw, pv = p[..., :1], p[..., 1:]
+    qw, qv = q[..., :1], q[..., 1:]
+    w = pw * qw - np.sum(pv * qv, axis=-1, keepdims=True)
+    v = pw * qv + qw * pv + np.cross(pv, qv)
+    return np.concatenate([w, v], axis=-1)
+
+
+def orthonormalize(R: ArrayLike) -> Array:
+    """Nearest rotation matrix to ``R`` (..., 3, 3) in the Frobenius norm (polar factor)."""
+    u, _, vt = np.linalg.svd(np.asarray(R, dtype=float))
+    d = np.sign(np.linalg.det(u @ vt))
+    u[..., :, -1] *= d[..., None]
+    return u @ vt
+
+
+def orthogonality_error(R: ArrayLike) -> Array:
+    """``||R^T R - I||_F`` for each matrix in ``R`` (..., 3, 3)."""
+    R = np.asarray(R, dtype=float)
+    return np.linalg.norm(np.swapaxes(R, -1, -2) @ R - np.eye(3), axis=(-2, -1))
+
+
+def angle_between(a: ArrayLike, b: ArrayLike) -> Array:
+    """Angle in radians between vectors ``a`` and ``b`` (..., 3), robust near 0 and pi."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    return np.arctan2(np.linalg.norm(np.cross(a, b), axis=-1), np.sum(a * b, axis=-1))

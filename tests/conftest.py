@@ -1,0 +1,31 @@
+"""Shared fixtures. Short scenarios keep the suite fast; full paper runs are cached per session."""
+
+from __future__ import annotations
+
+import warnings
+
+import pytest
+
+from spherebot_mj import ideal, physics, scenario
+from spherebot_mj.errors import SpherebotWarning
+
+
+@pytest.fixture(scope="session")
+def paper_runs():
+    """paper-a and paper-b on all three models (about 4 s in all), computed once."""
+    runs = {}
+    for name in ("paper-a", "paper-b"):
+        s = scenario.load(name)
+        runs[name] = {
+            "mujoco": physics.simulate(s),
+            "rolling": ideal.simulate(s, "rolling"),
+            "paper": ideal.simulate(s, "paper"),
+        }
+    return runs
+
+
+def quiet(name: str, **changes):
+    """A built-in scenario with changes, without the small-mass/assumption warnings."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SpherebotWarning)
+        return scenario.load(name).replace(**changes)

@@ -1,0 +1,121 @@
+"""The command line, as a user runs it: outputs, exit status, one-line errors."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+SHORT = """
+name = "short"
+[initial]
+position = [1.0, -0.5]
+angular_velocity = [0.2, 0.0, 0.1]
+[simulation]
+duration = 2.0
+"""
+
+
+def run(*args, cwd=None):
+    return subprocess.run(
+        [sys.executable, "-m", "spherebot_mj.cli", *args],
+        capture_output=True, text=True, cwd=cwd, timeout=300,
+    )
+
+
+@pytest.fixture
+def short(tmp_path):
+    p = tmp_path / "short.toml"
+    p.write_text(SHORT)
+    return p
+
+
+@pytest.mark.parametrize("model", ["paper", "rolling", "mujoco"])
+def test_simulate_writes_metrics_and_trajectory(tmp_path, short, model):
+    out = tmp_path / model
+    res = run("simulate", str(short), "--model", model, "--out", str(out))
+    assert res.returncode == 0, res.stderr
+    assert "final position error" in res.stdout
+    m = json.loads((out / "metrics.json").read_text())
+    f = m["final"]
+    for key in ("position_error", "los_tilt_deg", "spin_error"):
+        assert isinstance(f[key], float)
+    assert len(f["angular_velocity"]) == 3
+    with np.load(out / "trajectory.npz", allow_pickle=False) as z:
+        t = z["t"]
+        assert np.all(np.diff(t) <= 0.01 + 1e-12) and t[-1] == 2.0  # 100 Hz or faster
+        n = len(t)
+        assert z["position"].shape in ((n, 2), (n, 3))
+        assert z["rotation"].shape == (n, 3, 3)
+        assert z["angular_velocity"].shape == (n, 3) and z["torque"].shape == (n, 3)
+        np.testing.assert_allclose(z["position"][0, :2], [1.0, -0.5], atol=1e-12)
+        assert np.array_equal(z["angular_velocity"][-1], f["angular_velocity"])
+    assert (out / "scenario.toml").exists()
+
+
+def test_model_command_writes_compilable_xml(tmp_path):
+    import mujoco
+
+    out = tmp_path / "m.xml"
+    res = run("model", "paper-b", "--out", str(out))
+    assert res.returncode == 0, res.stderr
+    m = mujoco.MjModel.from_xml_path(str(out))
+    assert m.body("spherebot").mass[0] == 4.0
+
+
+def test_scenario_command_prints_a_loadable_template(tmp_path):
+    res = run("scenario", "paper-a")
+    assert res.returncode == 0 and "[robot]" in res.stdout
+    p = tmp_path / "t.toml"
+    p.write_text(res.stdout)
+    assert run("simulate", str(p), "--model", "paper", "--out", str(tmp_path / "o")).returncode == 0
+
+
+@pytest.mark.parametrize(
+    "text, words",
+    [
+        ("[robot]\nradious = 0.4\n", "did you mean 'radius'"),
+        ("[robot]\nradius = -1.0\n", "robot.radius = -1.0: must be > 0"),
+        ("[robot]\ninertia = [0.1, 0.1, 1.0]\n", "triangle inequality"),
+        ("[initial]\nrotation = [[1, 0, 0], [0, 1, 0], [0, 0, 2]]\n", "not a rotation matrix"),
+        ("[simulation]\ntimestep = \"fast\"\n", "simulation.timestep = 'fast'"),
+        ("not toml at all [", "not valid TOML"),
+    ],
+)
+def test_bad_input_exits_2_with_one_line(tmp_path, text, words):
+    p = tmp_path / "bad.toml"
+    p.write_text(text)
+    res = run("simulate", str(p), "--out", str(tmp_path / "o"))
+    assert res.returncode == 2
+    assert res.stderr.count("\n") == 1 and words in res.stderr
+    assert "Traceback" not in res.stderr
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("args", [["simulate", "paper-z"], ["simulate", "paper-a", "--model", "x"],
+                                  ["simulat", "paper-a"], ["simulate"]])
+def test_bad_command_lines_exit_2(args):
+    res = run(*args)
+    assert res.returncode == 2 and res.stderr.count("\n") == 1 and "Traceback" not in res.stderr
+
+
+def test_warnings_are_one_line_and_do_not_stop_the_run(tmp_path):
+    p = tmp_path / "w.toml"
+    p.write_text("[robot]\nmass = 0.5\n[simulation]\nduration = 0.5\n")
+    res = run("simulate", str(p), "--model", "paper", "--out", str(tmp_path / "o"))
+    assert res.returncode == 0
+    assert res.stderr.startswith("warning:") and "below 3.75 kg" in res.stderr
+    assert "Traceback" not in res.stderr
+
+
+def test_divergence_exits_1_and_keeps_the_partial_run(tmp_path):
+    p = tmp_path / "d.toml"
+    p.write_text("[simulation]\ntimestep = 1.0\nsample_rate = 1.0\n")
+    out = tmp_path / "o"
+    res = run("simulate", str(p), "--out", str(out))
+    assert res.returncode == 1
+    assert res.stderr.count("\n") == 1 and "diverged at t =" in res.stderr
+    assert "Traceback" not in res.stderr and "WARNING" not in res.stderr
+    with np.load(out / "trajectory.partial.npz", allow_pickle=False) as z:
+        assert len(z["t"]) > 1

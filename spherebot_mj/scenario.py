@@ -212,7 +212,12 @@ class Checks:
         0.001, positive=True, help="m/s, contact slip speed counted as no-slip"
     )
     settle_time: float = field(
-        1.0, nonnegative=True, help="s, initial contact settling ignored by slip checks"
+        0.1, nonnegative=True,
+        help="s, ignored at the start by slip checks (contact take-up: ~5 solref time constants)",
+    )
+    line_of_sight: str = field(
+        "up", kind="str", choices=("up", "down"),
+        help="where the paper says Z_b ends: along Z_i (up) or against it (down)",
     )
     required: tuple[str, ...] = ("position", "spin", "no_warnings")
 
@@ -387,22 +392,24 @@ def to_toml(scenario: Scenario) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _paper(name: str, rotation: list[list[float]]) -> dict[str, Any]:
+def _paper(name: str, rotation: list[list[float]], los: str) -> dict[str, Any]:
     return {
         "name": name,
         "robot": {"radius": 0.4, "mass": 4.0, "inertia": [0.3, 0.4, 0.5]},
         "controller": {"kp": 5.0, "kv": 1.0},
         "initial": {"position": [4.0, 3.0], "rotation": rotation, "angular_velocity": [0, 0, 0]},
         "simulation": {"duration": 40.0},
+        "checks": {"line_of_sight": los},
     }
 
 
 _S = math.sqrt(0.5)  # cos 45 deg, correctly rounded (1 / sqrt(2) is one ulp low)
 BUILTIN: dict[str, dict[str, Any]] = {
     # The paper's Section V: R(0) a rotation by 45 degrees about x ...
-    "paper-a": _paper("paper-a", [[1, 0, 0], [0, _S, -_S], [0, _S, _S]]),
-    # ... and R(0) = diag(1, -1, -1), upside down.
-    "paper-b": _paper("paper-b", [[1, 0, 0], [0, -1, 0], [0, 0, -1]]),
+    "paper-a": _paper("paper-a", [[1, 0, 0], [0, _S, -_S], [0, _S, _S]], "up"),
+    # ... and R(0) = diag(1, -1, -1), upside down, for which the paper states that the
+    # run ends with w = -e3, r3 = -e3: the line of sight pointing down.
+    "paper-b": _paper("paper-b", [[1, 0, 0], [0, -1, 0], [0, 0, -1]], "down"),
 }
 
 

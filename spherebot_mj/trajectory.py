@@ -11,6 +11,7 @@ import json
 import os
 import platform
 import tempfile
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -18,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from . import scenario as scenario_mod
+from .errors import SpherebotWarning
 from .scenario import Scenario
 
 MODELS = ("paper", "rolling", "mujoco")
@@ -126,7 +128,9 @@ class Trajectory:
             meta = json.loads(str(z["metadata_json"]))
             core = {k: z[k] for k in cls.CORE}
             extras = {k: z[k] for k in z.files if k not in cls.CORE and k != "metadata_json"}
-        scenario = scenario_mod.from_dict(meta["scenario"], source=str(path))
+        with warnings.catch_warnings():  # warned about when the run was made
+            warnings.simplefilter("ignore", SpherebotWarning)
+            scenario = scenario_mod.from_dict(meta["scenario"], source=str(path))
         return cls(**core, model=meta["model"], scenario=scenario, extras=extras, info=meta["info"])
 
 

@@ -1,0 +1,167 @@
+"""Build ``DIR/report.html``, ``DIR/metrics.json`` and ``DIR/figures/*.png`` from stored runs."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any
+
+from .. import analysis
+from ..trajectory import write_json
+from . import figures as fg
+from .page import CSS, MODELS, esc, explain_line_of_sight, img, lyapunov_rows, num, summary, table
+
+
+def build(out: Path) -> dict[str, Any]:
+    """Analyze the stored runs of ``out`` and write the report; returns the analysis."""
+    start = time.perf_counter()
+    a = analysis.analyze(out)
+    manifest, T = analysis.load(out)
+    figdir = out / "figures"
+    figdir.mkdir(exist_ok=True)
+    scen = {d["name"]: d for d in manifest["scenarios"]}
+    body = ["<h1>spherebot-mj validation report</h1>",
+            "<p>Do the claims of Kosaraju et al.'s feedforward PD geometric controller for the "
+            "spherical robot hold under contact physics? Three models of the same robot and "
+            "controller: the <b>paper model</b> (no torque from the ground), the exact "
+            "<b>rolling model</b> (rolling without slip, mass m at the centre) and <b>MuJoCo</b> "
+            "(soft contact, the controller in <code>mjcb_control</code>).</p>",
+            "<h2>Summary</h2>", summary(a)]
+    q1, q2, q3, q4 = [], [], [], []
+    for n in a["scenarios"]:
+        runs = {m: T[f"{n}/main/{m}"] for m in MODELS if f"{n}/main/{m}" in T}
+        checks = scen[n]["checks"]
+        tol = {"position": checks["position_tolerance"], "spin": checks["spin_tolerance"]}
+        rel = lambda p: str(p.relative_to(out))  # noqa: E731
+        if runs:
+            q1 += [f"<h3>{esc(n)}</h3>",
+                   img(rel(fg.attitude_response(runs, n, figdir / f"{n}-attitude.png")), "attitude"),
+                   img(rel(fg.xy_path(runs, n, figdir / f"{n}-xy.png")), "xy path"),
+                   img(rel(fg.errors(runs, n, figdir / f"{n}-errors.png", tol)), "errors"),
+                   img(rel(fg.line_of_sight(runs, n, figdir / f"{n}-los.png",
+                                            checks["line_of_sight"], checks["los_tolerance_deg"])),
+                       "line of sight"),
+                   explain_line_of_sight(a, n),
+                   img(rel(fg.lyapunov(runs, n, figdir / f"{n}-lyapunov.png")), "V(t)"),
+                   lyapunov_rows(a, n),
+                   img(rel(fg.torques(runs, n, figdir / f"{n}-torques.png")), "torques")]
+        q2 += [f"<h3>{esc(n)}</h3>", _no_slip_html(a["no_slip"][n])]
+        if "mujoco" in runs:
+            q2.append(img(rel(fg.contact(runs, n, figdir / f"{n}-contact.png",
+                                         scen[n]["contact"]["friction"],
+                                         checks["slip_tolerance"])), "contact"))
+        q3 += [f"<h3>{esc(n)}</h3>", _differences_html(a["differences"].get(n, {}))]
+        if len(runs) > 1:
+            q3.append(img(rel(fg.differences(runs, n, figdir / f"{n}-differences.png")), "gaps"))
+        if n in a["mass_study"]:
+            q3 += [f"<h4>Mass study ({esc(n)})</h4>", _mass_html(a["mass_study"][n]),
+                   img(rel(fg.mass_study(a["mass_study"][n], n, figdir / f"{n}-mass.png")), "mass")]
+        if n in a["numerics"]:
+            q4 += [f"<h3>{esc(n)}</h3>", _numerics_html(a["numerics"][n]),
+                   img(rel(fg.numerics(a["numerics"][n], n, figdir / f"{n}-numerics.png")),
+                       "numerics")]
+    body += ["<h2>1. Do the paper's claims hold?</h2>", *q1,
+             "<h2>2. Does the no-slip assumption hold under contact physics?</h2>", *q2,
+             "<h2>3. Is the controller robust under real contact, and where do the models part?</h2>",
+             *q3, "<h2>4. Are the numerics converged?</h2>", *q4,
+             "<h2>5. Is the contact model trustworthy?</h2>", _contact_checks_html(a),
+             "<h2>Run information</h2>", _info_html(a)]
+    page = (f"<!doctype html><html><head><meta charset='utf-8'><title>spherebot-mj validation</title>"
+            f"<style>{CSS}</style></head><body>{''.join(body)}</body></html>")
+    (out / "report.html").write_text(page, encoding="utf-8")
+    a["report_wall_time_s"] = time.perf_counter() - start
+    write_json(out / "metrics.json", a)
+    return a
+
+
+def _no_slip_html(ns: dict[str, Any]) -> str:
+    rows = [["verdict", esc(ns.get("verdict", ""))],
+            ["max slip speed after settling", num(ns.get("max_slip_speed_after_settle"), "m/s")],
+            ["max slip speed, whole run", num(ns.get("max_slip_speed"), "m/s")],
+            ["peak friction utilization |F_t| / (μ F_n)", num(ns.get("max_friction_utilization"))],
+            ["rolling model's friction needed, max μ_required", num(ns.get("mu_required_max"))],
+            ["MuJoCo utilization vs μ_required / μ, max difference",
+             num(ns.get("utilization_vs_prediction_max_abs_diff"))],
+            ["max penetration", num(ns.get("max_penetration"), "m")]]
+    text = table(["quantity", "value"], rows)
+    br = ns.get("friction_bracket", [])
+    if br:
+        text += ("<p>Smallest friction that keeps the run slip-free: the rolling model predicts "
+                 f"μ_min = max μ_required = {num(ns.get('mu_required_max'))}. MuJoCo runs just below "
+                 "and above it:</p>")
+        text += table(["μ", "× μ_min", "max slip after settling", "slip-free", "final position error"],
+                      [[num(r["friction"]), num(r["factor"]),
+                        num(r.get("max_slip_speed_after_settle"), "m/s"),
+                        num(r.get("slip_free")), num(r.get("final_position_error"), "m")] for r in br])
+    return text
+
+
+def _differences_html(d: dict[str, Any]) -> str:
+    rows = [[esc(k.replace("-", " vs ")), num(v["max_position"], "m"),
+             num(v["max_attitude_deg"], "deg"), num(v["max_angular_velocity"], "rad/s")]
+            for k, v in d.items()]
+    return table(["pair", "max position gap", "max attitude gap", "max angular velocity gap"], rows)
+
+
+def _mass_html(rows: list[dict[str, Any]]) -> str:
+    return ("<p>The paper's model leaves out the torque of the contact force, whose size relative "
+            "to the inertia is m r² / J. As m shrinks, MuJoCo should approach the paper's model; "
+            "the rolling model should follow MuJoCo at every mass.</p>" + table(
+                ["mass", "m r² / J1", "MuJoCo vs paper", "MuJoCo vs rolling", "rolling vs paper",
+                 "MuJoCo final tilt", "MuJoCo settling"],
+                [[num(r["mass"], "kg"), num(r["mr2_over_J1"]),
+                  num(r.get("mujoco-paper_max_position"), "m"),
+                  num(r.get("mujoco-rolling_max_position"), "m"),
+                  num(r.get("rolling-paper_max_position"), "m"),
+                  num(r.get("mujoco_final_los_tilt_deg"), "deg"),
+                  num(r.get("mujoco_settling_time"), "s")] for r in rows]))
+
+
+def _numerics_html(study: dict[str, Any]) -> str:
+    ref = study["reference"]
+    rows = []
+    for r in study["rows"]:
+        if r["status"] != "ok":
+            rows.append([esc(r["integrator"]), num(r["timestep"] * 1e3, "ms"), "failed", "", "", "", ""])
+            continue
+        verdicts = ", ".join(f"{k}: {'✔' if v else '✘'}" for k, v in r["claims"].items())
+        rows.append([esc(r["integrator"]), num(r["timestep"] * 1e3, "ms"),
+                     num(r["final_position_error"], "m"), num(r["final_los_tilt_deg"], "deg"),
+                     num(r.get("max_position_diff"), "m"), num(r.get("final_attitude_diff_deg"), "deg"),
+                     verdicts + ("" if r["verdicts_match_reference"] else " (differs!)")])
+    lead = ("<p><b>The verdicts do not depend on the integrator or timestep.</b></p>"
+            if study["verdicts_independent"] else
+            "<p><b>Some verdicts change with the integrator or timestep</b>: see the rows marked.</p>")
+    return lead + f"<p>Reference: {esc(ref['integrator'])} at {ref['timestep'] * 1e3:g} ms.</p>" + table(
+        ["integrator", "timestep", "final position error", "final tilt",
+         "max position diff from ref.", "final attitude diff from ref.", "claims"], rows)
+
+
+def _contact_checks_html(a: dict[str, Any]) -> str:
+    out = ["<p>MuJoCo's contact against closed forms, independent of the controller, with each "
+           "scenario's contact settings, on a uniform solid ball (I = 2/5 m r²) of the scenario's "
+           "radius and mass. The soft contact lets the ball rest slightly inside the floor, so "
+           "it rolls on a lever shorter by half the penetration: expect relative errors of a few "
+           "1e-4. The time to start rolling is limited by the contact's time constant "
+           "(solref[0]): MuJoCo's convex contact, asked to stop a fast slip within that time, "
+           "raises the normal force above m g and the ball hops.</p>"]
+    for n, rows in a["contact_checks"].items():
+        out += [f"<h3>{esc(n)}</h3>", table(
+            ["check", "quantity", "closed form", "predicted", "measured", "relative error"],
+            [[esc(r["name"]), esc(r["quantity"]), esc(r["formula"]), num(r["predicted"], r["unit"]),
+              num(r["measured"], r["unit"]), f"{r['relative_error']:.2e}"] for r in rows])]
+    return "".join(out)
+
+
+def _info_html(a: dict[str, Any]) -> str:
+    rows = [[esc(k), esc(v)] for k, v in a["versions"].items()]
+    rows.append(["simulation wall time", num(a["simulation_wall_time_s"], "s")])
+    text = table(["", ""], rows)
+    if a["failures"]:
+        text += "<p><b>Failed runs</b> (partial trajectories kept under runs/):</p>" + table(
+            ["run", "error"], [[esc(f["key"]), esc(f["error"])] for f in a["failures"]])
+    text += ("<p>Every number on this page is in <code>metrics.json</code>; every run's "
+             "trajectory is under <code>runs/</code>; <code>spherebot-mj report DIR</code> "
+             "rebuilds this page from them without simulating.</p>")
+    return text
+

@@ -1,0 +1,218 @@
+"""The report's figures (matplotlib, Agg). Each function saves one PNG and returns its path.
+
+Inputs are stored trajectories and the analysis dict; no figure simulates.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .. import metrics  # noqa: E402
+from ..analysis import gaps  # noqa: E402
+from ..trajectory import Trajectory  # noqa: E402
+
+STYLE = {
+    "paper": {"color": "#1f77b4", "ls": "--", "lw": 1.6, "label": "paper model"},
+    "rolling": {"color": "#2ca02c", "ls": "-.", "lw": 1.6, "label": "rolling model"},
+    "mujoco": {"color": "#d62728", "ls": "-", "lw": 1.2, "label": "MuJoCo"},
+}
+Runs = dict[str, Trajectory]
+
+
+def _save(fig: plt.Figure, path: Path) -> Path:
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return path
+
+
+def _each(runs: Runs):
+    for m in ("paper", "rolling", "mujoco"):
+        if m in runs:
+            yield m, runs[m], STYLE[m]
+
+
+def _positive(y: np.ndarray, floor: float = 1e-12) -> np.ndarray:
+    return np.maximum(y, floor)
+
+
+def attitude_response(runs: Runs, name: str, path: Path) -> Path:
+    """The paper's time-response figure: w components and r3 components, all models."""
+    fig, axes = plt.subplots(2, 3, figsize=(12, 5.5), sharex=True)
+    for m, tr, st in _each(runs):
+        for k in range(3):
+            axes[0, k].plot(tr.t, tr.angular_velocity[:, k], **st)
+            axes[1, k].plot(tr.t, tr.rotation[:, 2, k], **st)
+    for k in range(3):
+        axes[0, k].set_ylabel(f"$\\omega_{k + 1}$ (rad/s)")
+        axes[1, k].set_ylabel(f"$r_{{3{k + 1}}}$")
+        axes[1, k].set_xlabel("time (s)")
+        for ax in axes[:, k]:
+            ax.grid(alpha=0.3)
+    axes[0, 0].legend(loc="best", fontsize=8)
+    fig.suptitle(f"{name}: time response of the attitude (body angular velocity, third row of R)")
+    return _save(fig, path)
+
+
+def xy_path(runs: Runs, name: str, path: Path) -> Path:
+    fig, ax = plt.subplots(figsize=(6, 5.5))
+    for m, tr, st in _each(runs):
+        ax.plot(tr.position[:, 0], tr.position[:, 1], **st)
+    first = next(iter(runs.values()))
+    ax.plot(*first.position[0, :2], "ko", label="start")
+    ax.plot(0, 0, marker="*", color="k", ms=12, ls="none", label="target (origin)")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(f"{name}: (x, y) path of the centre")
+    return _save(fig, path)
+
+
+def errors(runs: Runs, name: str, path: Path, tol: dict[str, float]) -> Path:
+    """Position error and spin error, log scale, with the claims' tolerances."""
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4))
+    for m, tr, st in _each(runs):
+        axes[0].semilogy(tr.t, _positive(metrics.position_error(tr)), **st)
+        axes[1].semilogy(tr.t, _positive(metrics.spin_error(tr)), **st)
+    axes[0].axhline(tol["position"], color="gray", lw=1, ls=":", label="tolerance")
+    axes[1].axhline(tol["spin"], color="gray", lw=1, ls=":", label="tolerance")
+    axes[0].set_ylabel("position error |(x, y)| (m)")
+    axes[1].set_ylabel("spin error |R ω − e3| (rad/s)")
+    for ax in axes:
+        ax.set_xlabel("time (s)")
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=8)
+    fig.suptitle(f"{name}: convergence of position and spin (the proof's guarantees)")
+    return _save(fig, path)
+
+
+def line_of_sight(runs: Runs, name: str, path: Path, expected: str, tol_deg: float) -> Path:
+    fig, ax = plt.subplots(figsize=(8, 4))
+    for m, tr, st in _each(runs):
+        ax.plot(tr.t, metrics.los_tilt_deg(tr), **st)
+    target = 0.0 if expected == "up" else 180.0
+    ax.axhspan(target - tol_deg, target + tol_deg, color="gray", alpha=0.25,
+               label=f"paper's claim: {target:g}° ± {tol_deg:g}°")
+    ax.set_ylim(-5, 185)
+    ax.set_yticks([0, 30, 60, 90, 120, 150, 180])
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("tilt of Z_b from Z_i (deg)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(f"{name}: line-of-sight tilt")
+    return _save(fig, path)
+
+
+def lyapunov(runs: Runs, name: str, path: Path) -> Path:
+    fig, ax = plt.subplots(figsize=(8, 4))
+    for m, tr, st in _each(runs):
+        ax.semilogy(tr.t, _positive(metrics.lyapunov_function(tr), 1e-16), **st)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("V = ½ eᵀJe + ½ kp (x² + y²)  (J)")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    ax.set_title(f"{name}: Lyapunov function (non-increasing along the paper's model)")
+    return _save(fig, path)
+
+
+def torques(runs: Runs, name: str, path: Path) -> Path:
+    fig, axes = plt.subplots(1, 3, figsize=(12, 3.6), sharex=True)
+    for m, tr, st in _each(runs):
+        for k in range(3):
+            axes[k].plot(tr.t, tr.torque[:, k], **st)
+    for k, ax in enumerate(axes):
+        ax.set_title(f"$\\tau_{k + 1}$ (body {'xyz'[k]})")
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel("N m")
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    fig.suptitle(f"{name}: control torques")
+    return _save(fig, path)
+
+
+def contact(runs: Runs, name: str, path: Path, mu: float, slip_tol: float) -> Path:
+    """Slip speed, and friction utilization against the rolling model's mu_required / mu."""
+    mj = runs["mujoco"]
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4))
+    axes[0].semilogy(mj.t, _positive(mj.extras["slip_speed"], 1e-9), **STYLE["mujoco"])
+    axes[0].axhline(slip_tol, color="gray", ls=":", label="no-slip tolerance")
+    axes[0].set_ylabel("slip speed at the contact (m/s)")
+    axes[1].plot(mj.t, mj.extras["friction_utilization"], label="MuJoCo |F_t| / (μ F_n)",
+                 color=STYLE["mujoco"]["color"])
+    if "rolling" in runs:
+        ro = runs["rolling"]
+        axes[1].plot(ro.t, ro.extras["mu_required"] / mu, color=STYLE["rolling"]["color"], ls="--",
+                     label="rolling model: μ_required / μ")
+    axes[1].axhline(1.0, color="k", lw=0.8, ls=":", label="edge of the friction cone")
+    axes[1].set_ylabel("friction utilization")
+    for ax in axes:
+        ax.set_xlabel("time (s)")
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=8)
+    fig.suptitle(f"{name}: does no-slip hold? (μ = {mu:g})")
+    return _save(fig, path)
+
+
+def differences(runs: Runs, name: str, path: Path) -> Path:
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8), sharex=True)
+    pairs = [("mujoco", "rolling", "#2ca02c"), ("mujoco", "paper", "#1f77b4"),
+             ("rolling", "paper", "#9467bd")]
+    for a, b, color in pairs:
+        if a in runs and b in runs:
+            g = gaps(runs[a], runs[b])
+            t = runs[a].t[: len(g["position"])]
+            for ax, k in zip(axes, ("position", "attitude_deg", "angular_velocity")):
+                ax.semilogy(t, _positive(g[k]), color=color, label=f"{a} − {b}")
+    labels = ("position gap (m)", "attitude gap (deg)", "angular velocity gap (rad/s)")
+    for ax, lab in zip(axes, labels):
+        ax.set_ylabel(lab)
+        ax.set_xlabel("time (s)")
+        ax.grid(alpha=0.3, which="both")
+    axes[0].legend(fontsize=8)
+    fig.suptitle(f"{name}: where the models part")
+    return _save(fig, path)
+
+
+def mass_study(rows: list[dict[str, Any]], name: str, path: Path) -> Path:
+    fig, ax = plt.subplots(figsize=(7.5, 4.5))
+    m = np.array([r["mass"] for r in rows])
+    for key, color, label in (("mujoco-paper", "#1f77b4", "MuJoCo vs paper model"),
+                              ("mujoco-rolling", "#2ca02c", "MuJoCo vs rolling model"),
+                              ("rolling-paper", "#9467bd", "rolling vs paper model")):
+        y = np.array([r.get(f"{key}_max_position", np.nan) for r in rows])
+        ax.loglog(m, _positive(y), "o-", color=color, label=label)
+    ax.set_xlabel("robot mass m (kg)")
+    ax.set_ylabel("max position gap over the run (m)")
+    ax.grid(alpha=0.3, which="both")
+    sec = ax.secondary_xaxis("top", functions=(lambda x: x * rows[0]["mr2_over_J1"] / rows[0]["mass"],
+                                               lambda y: y * rows[0]["mass"] / rows[0]["mr2_over_J1"]))
+    sec.set_xlabel("m r² / J1")
+    ax.legend(fontsize=8)
+    fig.suptitle(f"{name}: the gap to the paper's model grows with m r² / J", fontsize=11, y=1.04)
+    return _save(fig, path)
+
+
+def numerics(study: dict[str, Any], name: str, path: Path) -> Path:
+    fig, ax = plt.subplots(figsize=(7.5, 4.5))
+    rows = [r for r in study["rows"] if r["status"] == "ok"]
+    for integ in sorted({r["integrator"] for r in rows}):
+        rs = sorted((r for r in rows if r["integrator"] == integ), key=lambda r: r["timestep"])
+        rs = [r for r in rs if r.get("max_position_diff", 0.0) > 0]  # the reference is 0
+        ax.loglog([r["timestep"] * 1e3 for r in rs], [r["max_position_diff"] for r in rs], "o-",
+                  label=integ)
+    ref = study["reference"]
+    ax.set_xlabel("timestep (ms)")
+    ax.set_ylabel("max position difference from the reference (m)")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    ax.set_title(f"{name}: convergence (reference {ref['integrator']} at "
+                 f"{ref['timestep'] * 1e3:g} ms)", fontsize=10)
+    return _save(fig, path)

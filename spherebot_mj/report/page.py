@@ -1,0 +1,141 @@
+"""The HTML page of the validation report: a summary verdict table, then one section per question.
+
+Self-contained apart from its PNG figures, referenced by relative path, so the page
+works opened from disk, offline.
+"""
+
+from __future__ import annotations
+
+import html
+from typing import Any
+
+CSS = """
+body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;max-width:1100px;margin:2em auto;
+padding:0 1em;color:#222;line-height:1.45}
+h1{font-size:1.7em}h2{border-bottom:2px solid #ddd;padding-bottom:.2em;margin-top:2em}
+table{border-collapse:collapse;margin:.8em 0;font-size:.92em}
+td,th{border:1px solid #ccc;padding:.3em .6em;text-align:left;vertical-align:top}
+th{background:#f4f4f4}.ok{background:#e5f5e5}.bad{background:#fbe3e3}.info{background:#fff6da}
+.req{font-size:.75em;color:#555;text-transform:uppercase;letter-spacing:.05em}
+img{max-width:100%;border:1px solid #eee;margin:.4em 0}
+.note{background:#f7f7fb;border-left:4px solid #88a;padding:.5em 1em}
+code{background:#f2f2f2;padding:0 .2em}
+"""
+
+MODELS = ("paper", "rolling", "mujoco")
+MODEL_NAMES = {"paper": "paper model", "rolling": "rolling model", "mujoco": "MuJoCo"}
+CLAIM_NAMES = {"position": "(a) position → origin", "spin": "(b) spin R ω → e3",
+               "line_of_sight": "(c) line of sight"}
+
+
+def esc(x: Any) -> str:
+    return html.escape(str(x))
+
+
+def num(x: Any, unit: str = "") -> str:
+    if x is None:
+        return "–"
+    if isinstance(x, bool):
+        return "yes" if x else "no"
+    if isinstance(x, (int, float)):
+        s = f"{x:.3g}" if abs(x) < 1e4 else f"{x:.3e}"
+        return f"{s} {unit}".strip()
+    return esc(x)
+
+
+def img(src: str, alt: str) -> str:
+    return f'<img src="{esc(src)}" alt="{esc(alt)}">'
+
+
+def table(headers: list[str], rows: list[list[str]], classes: list[list[str]] | None = None) -> str:
+    head = "".join(f"<th>{h}</th>" for h in headers)
+    body = []
+    for i, r in enumerate(rows):
+        cls = classes[i] if classes else [""] * len(r)
+        body.append("<tr>" + "".join(
+            f'<td class="{c}">{v}</td>' if c else f"<td>{v}</td>" for v, c in zip(r, cls)) + "</tr>")
+    return f"<table><tr>{head}</tr>{''.join(body)}</table>"
+
+
+def verdict_cell(c: dict[str, Any] | None) -> tuple[str, str]:
+    if c is None:
+        return "–", ""
+    if c.get("value") is None:
+        return "✘ not evaluated" + (' <span class="req">required</span>' if c["required"] else ""), "bad"
+    mark = "✔ holds" if c["holds"] else "✘ fails"
+    cmp = "≤" if c["holds"] else ">"
+    text = f"{mark}<br>{num(c['value'], c['unit'])} {cmp} {num(c['tolerance'], c['unit'])}"
+    if c.get("required"):
+        text += ' <span class="req">required</span>'
+    cls = "ok" if c["holds"] else ("bad" if c.get("required") else "info")
+    return text, cls
+
+
+def summary(a: dict[str, Any]) -> str:
+    rows, classes = [], []
+    for n in a["scenarios"]:
+        for claim in ("position", "spin", "line_of_sight"):
+            cells = [verdict_cell(next((c for c in a["claims"] if c["scenario"] == n
+                                        and c["model"] == m and c["claim"] == claim), None))
+                     for m in MODELS]
+            rows.append([esc(n), CLAIM_NAMES[claim]] + [c[0] for c in cells])
+            classes.append(["", ""] + [c[1] for c in cells])
+        cells = []
+        for m in MODELS:
+            ch = next(c for c in a["checks"] if c["scenario"] == n and c["model"] == m)
+            t = ("✔ ran clean" if ch["holds"] else "✘ " + esc(ch["detail"][:200]))
+            if ch["required"]:
+                t += ' <span class="req">required</span>'
+            cells.append((t, "ok" if ch["holds"] else "bad"))
+        rows.append([esc(n), "no warnings or divergence"] + [c[0] for c in cells])
+        classes.append(["", ""] + [c[1] for c in cells])
+        ns = a["no_slip"].get(n, {})
+        rows.append([esc(n), "no-slip under contact", "–", "–",
+                     ("✔ " if ns.get("holds") else "✘ ") + esc(ns.get("verdict", ""))])
+        classes.append(["", "", "", "", "ok" if ns.get("holds") else "info"])
+    verdict = ("<p><b>Every required check passed</b> (exit status 0).</p>" if a["passed"] else
+               "<p><b>A required check failed</b> (exit status 1).</p>")
+    return verdict + table(["scenario", "check", *[MODEL_NAMES[m] for m in MODELS]], rows, classes)
+
+
+def explain_line_of_sight(a: dict[str, Any], n: str) -> str:
+    runs = a["runs"].get(n, {})
+    parts = []
+    for m in MODELS:
+        if m not in runs:
+            continue
+        f = runs[m]["final"]
+        los = ", ".join(f"{v:+.3f}" for v in f["line_of_sight"])
+        w = ", ".join(f"{v:+.3f}" for v in f["angular_velocity"])
+        parts.append(f"<li>{MODEL_NAMES[m]}: ends at tilt {f['los_tilt_deg']:.1f}° with Z_b = ({los}), "
+                     f"body ω = ({w}) rad/s, spin error {f['spin_error']:.1e} rad/s, "
+                     f"position error {f['position_error']:.1e} m.</li>")
+    paper_claim = next((c for c in a["claims"] if c["scenario"] == n and c["model"] == "paper"
+                        and c["claim"] == "line_of_sight"), None)
+    lead = ""
+    if paper_claim and paper_claim.get("value") is not None and not paper_claim["holds"]:
+        lead = (f"<p><b>The line-of-sight claim fails even in the paper's own model</b>: "
+                f"{esc(paper_claim['statement'])}, but the tilt over the last part of the run stays "
+                f"{paper_claim['value']:.1f}° from it (tolerance {paper_claim['tolerance']:g}°).</p>")
+    return lead + (
+        '<div class="note"><p><b>Why.</b> The proof shows V = ½ eᵀJe + ½ kp (x² + y²), e = ω − Rᵀe3, '
+        "never increases along the paper's model and, by LaSalle, that the state approaches "
+        "E = {x = y = 0, ω = Rᵀe3}. E fixes the position and the <i>spatial</i> angular velocity "
+        "Rω = e3, but not the attitude: every R spinning at 1 rad/s about the world vertical is in E, "
+        "whichever body axis points up, and the feedforward term cancels the gyroscopic torque there "
+        "so each is an equilibrium. Nothing in V involves the tilt of Z_b, so the run stops "
+        "wherever its transient leaves it. Where each run ends in E:</p><ul>"
+        + "".join(parts) + "</ul></div>"
+    )
+
+
+def lyapunov_rows(a: dict[str, Any], n: str) -> str:
+    rows = []
+    for m in MODELS:
+        s = a["runs"].get(n, {}).get(m)
+        if s:
+            ly = s["lyapunov"]
+            rows.append([MODEL_NAMES[m], num(ly["initial"], "J"), num(ly["final"], "J"),
+                         "yes" if ly["non_increasing"] else f"no (largest rise {ly['max_increase']:.2g} J)",
+                         num(s["settling_time"], "s") if s["settling_time"] is not None else "never"])
+    return table(["model", "V(0)", "V(end)", "V non-increasing", "settling time"], rows)

@@ -9,7 +9,8 @@ from typing import Any
 from .. import analysis
 from ..trajectory import write_json
 from . import figures as fg
-from .page import CSS, MODELS, esc, explain_line_of_sight, img, lyapunov_rows, num, summary, table
+from .page import CSS, MODELS, esc, explain_line_of_sight, findings, img, lyapunov_rows, num
+from .page import summary, table
 
 
 def build(out: Path) -> dict[str, Any]:
@@ -26,7 +27,7 @@ def build(out: Path) -> dict[str, Any]:
             "controller: the <b>paper model</b> (no torque from the ground), the exact "
             "<b>rolling model</b> (rolling without slip, mass m at the centre) and <b>MuJoCo</b> "
             "(soft contact, the controller in <code>mjcb_control</code>).</p>",
-            "<h2>Summary</h2>", summary(a)]
+            "<h2>Summary</h2>", summary(a), findings(a)]
     q1, q2, q3, q4 = [], [], [], []
     for n in a["scenarios"]:
         runs = {m: T[f"{n}/main/{m}"] for m in MODELS if f"{n}/main/{m}" in T}

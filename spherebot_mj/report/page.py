@@ -98,6 +98,41 @@ def summary(a: dict[str, Any]) -> str:
     return verdict + table(["scenario", "check", *[MODEL_NAMES[m] for m in MODELS]], rows, classes)
 
 
+def findings(a: dict[str, Any]) -> str:
+    """The answers in words, generated from the numbers."""
+    items = []
+    for claim in ("position", "spin", "line_of_sight"):
+        cs = [c for c in a["claims"] if c["claim"] == claim]
+        held = [c for c in cs if c["holds"]]
+        where = lambda group: ", ".join(sorted({f"{c['scenario']}/{c['model']}" for c in group}))  # noqa: E731
+        if len(held) == len(cs):
+            items.append(f"Claim {CLAIM_NAMES[claim]} <b>holds</b> in every scenario and model.")
+        elif not held:
+            worst = min(c["value"] for c in cs if c["value"] is not None) if any(
+                c["value"] is not None for c in cs) else None
+            extra = (f" (the closest run stays {worst:.3g} {cs[0]['unit']} away, tolerance "
+                     f"{cs[0]['tolerance']:g})") if worst is not None else ""
+            items.append(f"Claim {CLAIM_NAMES[claim]} <b>fails</b> in every scenario and model, "
+                         f"the paper's own model included{extra}.")
+        else:
+            items.append(f"Claim {CLAIM_NAMES[claim]} holds in {esc(where(held))} and "
+                         f"<b>fails</b> in {esc(where([c for c in cs if not c['holds']]))}.")
+    for n, ns in a["no_slip"].items():
+        items.append(f"{esc(n)}: {esc(ns.get('verdict', ''))}; the rolling model needs at most "
+                     f"μ = {num(ns.get('mu_required_max'))}.")
+    for n, d in a["differences"].items():
+        mr, mp = d.get("mujoco-rolling"), d.get("mujoco-paper")
+        if mr and mp:
+            items.append(f"{esc(n)}: MuJoCo stays within {num(mr['max_position'], 'm')} and "
+                         f"{num(mr['max_attitude_deg'], '°')} of the rolling model, but up to "
+                         f"{num(mp['max_position'], 'm')} and {num(mp['max_attitude_deg'], '°')} "
+                         "from the paper's model, which omits the torque of the contact force.")
+    for n, st in a["numerics"].items():
+        items.append(f"{esc(n)}: the verdicts {'do not depend' if st['verdicts_independent'] else 'DEPEND'}"
+                     " on the integrator and timestep.")
+    return "<h3>Findings</h3><ul>" + "".join(f"<li>{i}</li>" for i in items) + "</ul>"
+
+
 def explain_line_of_sight(a: dict[str, Any], n: str) -> str:
     runs = a["runs"].get(n, {})
     parts = []

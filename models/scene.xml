@@ -9,7 +9,7 @@
   <visual>
     <headlight diffuse="0.6 0.6 0.6" ambient="0.3 0.3 0.3" specular="0 0 0"/>
     <global offwidth="1920" offheight="1080"/>
-    <quality shadowsize="0"/>
+    <quality shadowsize="0" numslices="20" numstacks="10" offsamples="2"/>
   </visual>
 
   <asset>
@@ -23,7 +23,7 @@
     <light name="sun" directional="true" pos="0 0 10" dir="0.3 0.2 -1" castshadow="false"/>
     <geom name="floor" type="plane" size="0 0 0.05" material="grid" condim="3"
           friction="1 0 0" solref="0.02 1" solimp="0.9 0.95 0.001 0.5 2"/>
-    <site name="target" type="cylinder" pos="0 0 0.001" size="0.25 0.001" rgba="0.1 0.7 0.2 0.6"
+    <site name="target" type="cylinder" pos="0 0 0.001" size="0.25 0.001" rgba="0.15 0.7 0.25 1"
           group="3"/>
     <camera name="top" mode="fixed" pos="2 1.5 14" xyaxes="1 0 0 0 1 0"/>
     <camera name="overview" mode="targetbody" target="spherebot" pos="6 -8 6"/>

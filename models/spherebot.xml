@@ -24,11 +24,8 @@
       <geom name="shell" type="sphere" size="0.4" material="shell" condim="3"
             friction="1 0 0" solref="0.02 1" solimp="0.9 0.95 0.001 0.5 2"/>
       <site name="center" pos="0 0 0" size="0.01" group="5"/>
-      <!-- Line of sight Z_b, drawn for viewers (group 3: visual only, no contact). -->
-      <site name="line_of_sight" type="capsule" fromto="0 0 0 0 0 0.6" size="0.012"
-            rgba="0.85 0.1 0.1 1" group="3"/>
       <!-- Follows the ball's position, not its rotation. -->
-      <camera name="track" mode="trackcom" pos="0 -4.5 2.6" xyaxes="1 0 0 0 0.5 0.866"/>
+      <camera name="track" mode="trackcom" pos="0 -5.5 3.2" xyaxes="1 0 0 0 0.5 0.866"/>
     </body>
   </worldbody>
 

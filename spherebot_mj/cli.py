@@ -127,6 +127,54 @@ def cmd_scenario(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_render(args: argparse.Namespace) -> int:
+    from . import video  # imports no mujoco: the backend must be chosen first
+
+    video.choose_backend(lambda line: print(line, file=sys.stderr))
+    from . import ideal, physics
+    from . import scenario as sc
+    from .render import OVERLAYS, VideoOptions
+    from .trajectory import Trajectory
+
+    overlays = set(OVERLAYS) if args.overlays == "all" else {
+        x.strip() for x in args.overlays.split(",") if x.strip() and x.strip() != "none"}
+    opts = VideoOptions(width=args.width, height=args.height, fps=args.fps, speed=args.speed,
+                        camera=args.camera, start=args.start, end=args.end,
+                        overlays=frozenset(overlays))
+    spec = args.scenario
+    if spec.endswith(".npz"):
+        if not Path(spec).exists():
+            raise UsageError(f"stored run {spec} does not exist")
+        tr = Trajectory.load(spec)
+        print(f"rendering the stored {tr.model} run {spec} (no simulation)", file=sys.stderr)
+    else:
+        tr = run_model(sc.load(spec), args.model)
+    ghost = None
+    if args.ghost != "none" and args.ghost != tr.model:
+        sibling = Path(spec).with_name(f"{args.ghost}.npz") if spec.endswith(".npz") else None
+        if sibling is not None and sibling.exists():
+            ghost = Trajectory.load(sibling)
+        elif args.ghost == "mujoco":
+            ghost = physics.simulate(tr.scenario)
+        else:
+            ghost = ideal.simulate(tr.scenario, args.ghost)
+    out = Path(args.out)
+    poster = out.with_suffix(".png") if args.poster else None
+    from tqdm import tqdm
+
+    with tqdm(desc=f"render {out.name}", unit="frame", delay=1.0, disable=None, leave=False,
+              file=sys.stderr) as bar:
+
+        def step(done: int, total: int) -> None:
+            bar.total = total
+            bar.update(done - bar.n)
+
+        video.write_video(tr, out, opts, ghost=ghost, side_by_side=args.side_by_side,
+                          poster=poster, progress=step)
+    print(f"wrote {out}" + (f" and {poster}" if poster else ""))
+    return 0
+
+
 def _verdict_table(a: dict[str, Any]) -> str:
     models = ("paper", "rolling", "mujoco")
     lines = [f"{'scenario':10s} {'check':16s} " + " ".join(f"{m:>22s}" for m in models)]
@@ -158,7 +206,17 @@ def _verdict_table(a: dict[str, Any]) -> str:
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
-    from . import report
+    log = lambda line: print(line, file=sys.stderr, flush=True)  # noqa: E731
+    videos = not args.no_videos
+    if videos:
+        from . import video  # before anything imports mujoco: it reads MUJOCO_GL at import
+
+        try:
+            video.choose_backend(log)
+        except SpherebotError as exc:
+            log(f"warning: no videos in the report: {exc}")
+            videos = False
+    from . import report  # imports mujoco: only after the GL backend is chosen
     from . import scenario as sc
     from . import validate
 
@@ -169,9 +227,15 @@ def cmd_validate(args: argparse.Namespace) -> int:
     require = _parse_require(args.require)
     opts = validate.Options.full(require=require) if args.full else validate.Options(require=require)
     out = Path(args.out)
-    log = lambda line: print(line, file=sys.stderr, flush=True)  # noqa: E731
     log(f"validating {', '.join(names)} into {out}/ ({'full' if args.full else 'default'} studies)")
     validate.execute(scenarios, out, opts, log=log)
+    if videos:
+        from . import video
+
+        try:
+            video.report_videos(out, [s.name for s in scenarios], log=log)
+        except SpherebotError as exc:
+            log(f"warning: no videos in the report: {exc}")
     log("building the report ...")
     a = report.build(out)
     print(_verdict_table(a))
@@ -226,10 +290,32 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--out", default="results/validate", help="output folder (default %(default)s)")
     v.add_argument("--full", action="store_true",
                    help="enlarged mass and timestep studies on every scenario (several minutes)")
+    v.add_argument("--no-videos", action="store_true", help="skip the report's videos")
     v.add_argument("--require", metavar="CHECKS",
                    help="comma-separated checks that decide the exit status, overriding the "
                         "scenarios' checks.required (position, spin, line_of_sight, no_warnings)")
     v.set_defaults(func=cmd_validate)
+
+    from .render import CAMERAS
+
+    v = sub.add_parser("render", help="offscreen video of a run (MP4 or GIF)")
+    v.add_argument("scenario", help="built-in name, .toml path, or a stored run's .npz")
+    v.add_argument("--model", choices=MODEL_CHOICES, default="mujoco")
+    v.add_argument("--out", required=True, help="video file, .mp4 (H.264) or .gif")
+    v.add_argument("--ghost", choices=(*MODEL_CHOICES, "none"), default="paper",
+                   help="model replayed as a translucent ghost ball (default %(default)s)")
+    v.add_argument("--width", type=int, default=640)
+    v.add_argument("--height", type=int, default=480)
+    v.add_argument("--fps", type=float, default=30.0)
+    v.add_argument("--speed", type=float, default=2.0, help="simulated s per video s")
+    v.add_argument("--camera", choices=CAMERAS, default="track")
+    v.add_argument("--start", type=float, default=0.0, help="s")
+    v.add_argument("--end", type=float, default=None, help="s (default: end of run)")
+    v.add_argument("--overlays", default="all",
+                   help="comma-separated: axes, ghost, target, text, trail; 'all' or 'none'")
+    v.add_argument("--side-by-side", action="store_true", help="ideal (ghost) model in its own pane")
+    v.add_argument("--poster", action="store_true", help="also write the first frame as PNG")
+    v.set_defaults(func=cmd_render)
 
     r = sub.add_parser("report", help="rebuild a validate report from its stored runs")
     r.add_argument("dir", help="output folder of a previous 'validate'")
@@ -240,6 +326,9 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     warnings.showwarning = _warn_line
     try:
+        from .video import check_gl_env
+
+        check_gl_env()  # an invalid MUJOCO_GL makes importing mujoco itself fail
         args = build_parser().parse_args(argv)
         return int(args.func(args))
     except SimulationError as exc:

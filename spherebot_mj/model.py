@@ -69,9 +69,6 @@ def build_spec(scenario: Scenario, *, scene: str = "scene.xml") -> mujoco.MjSpec
         geom.condim = con.condim
         geom.solref = list(con.solref)
         geom.solimp = list(con.solimp)
-    los = spec.site("line_of_sight")
-    if los is not None:
-        los.fromto = [0.0, 0.0, 0.0, 0.0, 0.0, 1.5 * rob.radius]
     opt = spec.option
     opt.timestep = sim.timestep
     opt.integrator = _INTEGRATORS[sim.integrator]

@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+import os
 import warnings
+
+# Tests render headless; the library itself never sets MUJOCO_GL. Must precede importing mujoco.
+os.environ.setdefault("MUJOCO_GL", "egl")
 
 import pytest
 

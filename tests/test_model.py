@@ -25,7 +25,7 @@ def test_scene_steps_one_second_with_random_torques_without_warnings():
 def test_named_elements_exist():
     m = model.compile_model(S)
     assert m.body("spherebot").id > 0
-    for name in ("center", "line_of_sight", "target"):
+    for name in ("center", "target"):
         m.site(name)
     for name in ACTUATORS:
         assert m.actuator(name).trntype == mujoco.mjtTrn.mjTRN_SITE

@@ -121,3 +121,19 @@ def test_scenario_key_chooses_the_required_checks(tmp_path):
     assert a["passed"]  # only no_warnings is required, and the runs are clean
     assert not any(c["holds"] for c in a["claims"] if c["claim"] == "position" and c["model"] == "mujoco")
     assert np.isfinite([c["value"] for c in a["claims"]]).all()
+
+
+def test_report_embeds_videos_rendered_from_stored_runs(validated, monkeypatch):
+    from spherebot_mj import video
+
+    out, _ = validated
+    monkeypatch.setattr(physics, "simulate", lambda *a, **k: (_ for _ in ()).throw(AssertionError))
+    opts = video.VideoOptions(width=96, height=64, fps=4, speed=4.0)
+    paths = video.report_videos(out, ["paper-a", "paper-b"], opts, log=lambda _s: None)
+    assert [p.name for p in paths] == ["paper-a.mp4", "paper-b.mp4"]
+    report.build(out)
+    page = (out / "report.html").read_text()
+    assert page.count("<video") == 2
+    for n in ("paper-a", "paper-b"):
+        assert f'src="videos/{n}.mp4"' in page and f'poster="videos/{n}.png"' in page
+        assert (out / "videos" / f"{n}.png").exists()

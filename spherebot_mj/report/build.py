@@ -35,7 +35,7 @@ def build(out: Path) -> dict[str, Any]:
         tol = {"position": checks["position_tolerance"], "spin": checks["spin_tolerance"]}
         rel = lambda p: str(p.relative_to(out))  # noqa: E731
         if runs:
-            q1 += [f"<h3>{esc(n)}</h3>",
+            q1 += [f"<h3>{esc(n)}</h3>", _video_html(out, n),
                    img(rel(fg.attitude_response(runs, n, figdir / f"{n}-attitude.png")), "attitude"),
                    img(rel(fg.xy_path(runs, n, figdir / f"{n}-xy.png")), "xy path"),
                    img(rel(fg.errors(runs, n, figdir / f"{n}-errors.png", tol)), "errors"),
@@ -73,6 +73,19 @@ def build(out: Path) -> dict[str, Any]:
     a["report_wall_time_s"] = time.perf_counter() - start
     write_json(out / "metrics.json", a)
     return a
+
+
+def _video_html(out: Path, n: str) -> str:
+    mp4 = out / "videos" / f"{n}.mp4"
+    if not mp4.exists():
+        return ""
+    poster = mp4.with_suffix(".png")
+    attrs = f' poster="videos/{esc(poster.name)}"' if poster.exists() else ""
+    return (f'<video controls muted loop preload="metadata" width="480"{attrs} '
+            f'src="videos/{esc(mp4.name)}"></video>'
+            "<p><small>MuJoCo run, 4× speed. Red arrow: the line of sight Z_b; grey arrow: the "
+            "vertical Z_i; translucent blue ball with its own arrow: the paper's model replayed "
+            "alongside; red line: the path of the centre; green disc: the target.</small></p>")
 
 
 def _no_slip_html(ns: dict[str, Any]) -> str:

@@ -1,0 +1,86 @@
+"""Benchmark: the package's video rendering against a bare mujoco.Renderer loop.
+
+Both render the same stored states (paper-a, MuJoCo) in the same scene, camera and
+size. The bare loop only poses the model and renders; the package also draws its
+overlays (ghost ball, axes, trail, target, text) and encodes H.264 through ffmpeg.
+Rounds alternate so that machine noise hits both alike; the best round of each counts.
+
+    MUJOCO_GL=egl python scripts/bench_render.py [--frames 300] [--width 640 --height 480]
+
+Last line: ``render/bare = R`` (package frames per second / bare frames per second).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import tempfile
+import time
+
+os.environ.setdefault("MUJOCO_GL", "egl")  # a script may choose; the library never does
+
+import mujoco  # noqa: E402
+
+from spherebot_mj import ideal, physics, render, scenario, video  # noqa: E402
+from spherebot_mj.model import compile_model  # noqa: E402
+
+
+def bare(tr, opts, n):  # type: ignore[no-untyped-def]
+    model = compile_model(tr.scenario)
+    data = mujoco.MjData(model)
+    p = render.poses(tr, render.frame_times(tr, opts)[:n])
+    with mujoco.Renderer(model, opts.height, opts.width) as r:
+        t0 = time.perf_counter()
+        for k in range(len(p.t)):
+            data.qpos[0:3], data.qpos[3:7] = p.position[k], p.quat[k]
+            mujoco.mj_kinematics(model, data)
+            mujoco.mj_comPos(model, data)
+            mujoco.mj_camlight(model, data)
+            r.update_scene(data, camera=opts.camera)
+            r.render()
+        return len(p.t) / (time.perf_counter() - t0)
+
+
+def package(tr, ghost, opts, n):  # type: ignore[no-untyped-def]
+    end = render.frame_times(tr, opts)[n - 1]
+    o = render.VideoOptions(**{**opts.__dict__, "end": end})
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        video.write_video(tr, os.path.join(tmp, "v.mp4"), o, ghost=ghost)
+        return n / (time.perf_counter() - t0)
+
+
+def frames_only(tr, ghost, opts, n):  # type: ignore[no-untyped-def]
+    end = render.frame_times(tr, opts)[n - 1]
+    o = render.VideoOptions(**{**opts.__dict__, "end": end})
+    t0 = time.perf_counter()
+    for _ in render.frames(tr, o, ghost=ghost):
+        pass
+    return n / (time.perf_counter() - t0)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--frames", type=int, default=300)
+    ap.add_argument("--width", type=int, default=640)
+    ap.add_argument("--height", type=int, default=480)
+    ap.add_argument("--rounds", type=int, default=3)
+    args = ap.parse_args()
+    s = scenario.load("paper-a")
+    tr, ghost = physics.simulate(s), ideal.simulate(s, "paper")
+    opts = render.VideoOptions(width=args.width, height=args.height, speed=1.0)
+    n = min(args.frames, len(render.frame_times(tr, opts)))
+    best_bare = best_pkg = best_frames = 0.0
+    for i in range(args.rounds):
+        b, f, p = bare(tr, opts, n), frames_only(tr, ghost, opts, n), package(tr, ghost, opts, n)
+        best_bare, best_pkg, best_frames = max(best_bare, b), max(best_pkg, p), max(best_frames, f)
+        print(f"round {i + 1}: bare {b:6.1f}   overlays, no encoding {f:6.1f}   "
+              f"package (overlays + H.264) {p:6.1f} frames/s   ratio {p / b:.3f}")
+    print(f"MUJOCO_GL={os.environ['MUJOCO_GL']}, {args.width}x{args.height}, {n} frames, "
+          f"best bare {best_bare:.1f}, overlays without encoding {best_frames:.1f}, "
+          f"package {best_pkg:.1f} frames/s")
+    print(f"render/bare = {best_pkg / best_bare:.3f}")
+
+
+if __name__ == "__main__":
+    main()

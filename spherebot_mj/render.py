@@ -1,0 +1,259 @@
+"""Record, then render: frames of stored trajectories, at the video frame rate.
+
+Rendering never simulates: it reads poses from a :class:`Trajectory` (MuJoCo's
+``qpos``, or an idealized model's position and R), interpolates them at the frame
+times (position and angular velocity linearly, the quaternion by normalized lerp;
+samples are 10 ms apart by default) and draws them in ``models/scene.xml``.
+
+What a frame shows: the floor grid (1 m squares), the marked shell, the line of
+sight Z_b (red arrow) and the inertial vertical Z_i (grey arrow) from the centre,
+the target disc at the origin, a trail of the centre's path, a translucent *ghost*
+ball replaying another model with its own Z_b arrow, and a text line with time,
+position error, line-of-sight tilt and spin error.
+
+The OpenGL backend comes from ``MUJOCO_GL``, which this module reads and never sets.
+"""
+
+from __future__ import annotations
+
+import os
+import warnings
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from . import so3
+from .errors import SpherebotError
+from .trajectory import Trajectory
+
+OVERLAYS = ("axes", "ghost", "target", "text", "trail")
+CAMERAS = ("track", "top", "overview")
+GL_HINT = ("set MUJOCO_GL=egl (Debian packages libegl1 and libgl1-mesa-dri) or MUJOCO_GL=osmesa "
+           "(Debian package libosmesa6)")
+
+
+class RenderError(SpherebotError):
+    """No OpenGL context, or bad rendering options."""
+
+
+@dataclass(frozen=True)
+class VideoOptions:
+    """What to render. Sizes in pixels; ``speed`` is simulated seconds per video second."""
+
+    width: int = 640
+    height: int = 480
+    fps: float = 30.0
+    speed: float = 2.0
+    camera: str = "track"
+    start: float = 0.0
+    end: float | None = None  # default: the end of the run
+    overlays: frozenset[str] = field(default_factory=lambda: frozenset(OVERLAYS))
+    trail_points: int = 60
+    text_rate: float = 10.0  # Hz of video time: the text is redrawn at this rate, then reused
+
+    def __post_init__(self) -> None:
+        for name in ("width", "height"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or v < 16 or v % 2:
+                raise RenderError(f"--{name} = {v}: must be an even number of pixels >= 16 (H.264)")
+        if not self.fps > 0 or not self.speed > 0:
+            raise RenderError(f"--fps = {self.fps}, --speed = {self.speed}: both must be > 0")
+        if self.camera not in CAMERAS:
+            raise RenderError(f"--camera {self.camera!r}: cameras are {', '.join(CAMERAS)}")
+        bad = set(self.overlays) - set(OVERLAYS)
+        if bad:
+            raise RenderError(f"unknown overlay {sorted(bad)[0]!r}: overlays are {', '.join(OVERLAYS)}")
+
+
+@dataclass
+class Poses:
+    """Interpolated states at the frame times. Shapes: (F,), (F, 3), (F, 4) wxyz, (F, 3)."""
+
+    t: np.ndarray
+    position: np.ndarray
+    quat: np.ndarray
+    omega: np.ndarray
+
+    @property
+    def rotation(self) -> np.ndarray:
+        return so3.quat_to_matrix(self.quat)
+
+
+def frame_times(tr: Trajectory, opts: VideoOptions) -> np.ndarray:
+    """Simulated time (s) of each video frame: start, start + speed / fps, ... <= end."""
+    end = tr.t[-1] if opts.end is None else min(opts.end, tr.t[-1])
+    if not tr.t[0] <= opts.start < end:
+        raise RenderError(
+            f"time span {opts.start:g} .. {end:g} s is empty or outside the run (0 .. {tr.t[-1]:g} s)"
+        )
+    n = int(np.floor((end - opts.start) * opts.fps / opts.speed + 1e-9)) + 1
+    return opts.start + np.arange(n) * opts.speed / opts.fps
+
+
+def poses(tr: Trajectory, times: np.ndarray) -> Poses:
+    """The trajectory's state at ``times`` (interpolated between stored samples)."""
+    if "qpos" in tr.extras:
+        pos, quat = tr.extras["qpos"][:, 0:3], tr.extras["qpos"][:, 3:7]
+    else:
+        pos, quat = tr.position, so3.quat_from_matrix(tr.rotation)
+    quat = quat.copy()
+    for i in range(1, len(quat)):  # one hemisphere, so neighbours interpolate the short way
+        if np.dot(quat[i], quat[i - 1]) < 0:
+            quat[i] = -quat[i]
+    i = np.clip(np.searchsorted(tr.t, times, side="right") - 1, 0, len(tr.t) - 2)
+    span = tr.t[i + 1] - tr.t[i]
+    a = np.clip((times - tr.t[i]) / span, 0.0, 1.0)[:, None]
+
+    def lerp(x: np.ndarray) -> np.ndarray:
+        return (1 - a) * x[i] + a * x[i + 1]
+
+    q = lerp(quat)
+    return Poses(times, lerp(pos), q / np.linalg.norm(q, axis=1, keepdims=True), lerp(tr.angular_velocity))
+
+
+def overlay_text(p: Poses, k: int, label: str) -> str:
+    R = so3.quat_to_matrix(p.quat[k])
+    tilt = np.degrees(so3.angle_between(R[:, 2], [0.0, 0.0, 1.0]))
+    spin = np.linalg.norm(R @ p.omega[k] - [0.0, 0.0, 1.0])
+    err = np.linalg.norm(p.position[k, :2])
+    return (f"{label}   t = {p.t[k]:5.1f} s\n"
+            f"position error {err:6.3f} m   LOS tilt {tilt:5.1f} deg   spin error {spin:5.3f} rad/s")
+
+
+class FrameRenderer:
+    """Draws frames of one scenario's scene; a context manager owning the GL context."""
+
+    def __init__(self, tr: Trajectory, opts: VideoOptions):
+        import mujoco
+
+        from .model import compile_model
+
+        self._mj = mujoco
+        self.opts = opts
+        self.model = compile_model(tr.scenario)
+        self.model.vis.global_.offwidth = max(self.model.vis.global_.offwidth, opts.width)
+        self.model.vis.global_.offheight = max(self.model.vis.global_.offheight, opts.height)
+        self.data = mujoco.MjData(self.model)
+        self.radius = tr.scenario.robot.radius
+        self.option = mujoco.MjvOption()
+        self.option.sitegroup[3] = int("target" in opts.overlays)
+        try:
+            with warnings.catch_warnings():  # GLFW warns before failing; the error says it all
+                warnings.simplefilter("ignore")
+                self.renderer = mujoco.Renderer(self.model, opts.height, opts.width)
+        except Exception as exc:  # noqa: BLE001 - any GL failure becomes one clear line
+            backend = os.environ.get("MUJOCO_GL") or "unset (glfw, needs a display)"
+            msg = " ".join(str(exc).split()) or type(exc).__name__
+            raise RenderError(
+                f"cannot create an OpenGL context (MUJOCO_GL {backend}): {msg}; {GL_HINT}"
+            ) from None
+        self._font: Any = None
+        self._px = max(2.0, opts.height / 160)  # line width, pixels
+        self._text_cache: tuple[int, np.ndarray] | None = None
+
+    def __enter__(self) -> FrameRenderer:
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.close()
+
+    def close(self) -> None:
+        self.renderer.close()
+
+    def _geom(self, kind: int, size, pos, mat, rgba) -> Any:  # type: ignore[no-untyped-def]
+        scene = self.renderer.scene
+        if scene.ngeom >= scene.maxgeom:
+            return None
+        g = scene.geoms[scene.ngeom]
+        self._mj.mjv_initGeom(g, kind, np.asarray(size, float), np.asarray(pos, float),
+                              np.asarray(mat, float).ravel(), np.asarray(rgba, np.float32))
+        scene.ngeom += 1
+        return g
+
+    def _connector(self, kind: int, width: float, a, b, rgba) -> None:  # type: ignore[no-untyped-def]
+        g = self._geom(kind, np.zeros(3), np.zeros(3), np.eye(3), rgba)
+        if g is not None:
+            self._mj.mjv_connector(g, kind, width, np.asarray(a, float), np.asarray(b, float))
+
+    def _arrow(self, start, end, rgba, width_px: float) -> None:  # type: ignore[no-untyped-def]
+        """An axis: a thick line with a ball at its tip (lines are cheap in software GL)."""
+        self._connector(self._mj.mjtGeom.mjGEOM_LINE, width_px, start, end, rgba)
+        s = 0.07 * self.radius
+        self._geom(self._mj.mjtGeom.mjGEOM_SPHERE, [s, s, s], end, np.eye(3), rgba)
+
+    def frame(self, p: Poses, k: int, *, ghost: Poses | None = None, label: str = "") -> np.ndarray:
+        """The image (height, width, 3) uint8 of frame ``k``."""
+        mj, d, ov, r = self._mj, self.data, self.opts.overlays, self.radius
+        d.qpos[0:3], d.qpos[3:7] = p.position[k], p.quat[k]
+        mj.mj_kinematics(self.model, d)
+        mj.mj_comPos(self.model, d)  # the tracking camera follows the subtree centre of mass
+        mj.mj_camlight(self.model, d)
+        self.renderer.update_scene(d, camera=self.opts.camera, scene_option=self.option)
+        c = p.position[k]
+        if "trail" in ov and k > 0:
+            idx = np.unique(np.linspace(0, k, min(k + 1, self.opts.trail_points)).astype(int))
+            pts = np.column_stack([p.position[idx, :2], np.full(len(idx), 0.01)])
+            for a, b in zip(pts[:-1], pts[1:]):
+                if np.any(a != b):  # lines: far cheaper than capsules in software GL
+                    self._connector(mj.mjtGeom.mjGEOM_LINE, self._px, a, b, [0.85, 0.2, 0.15, 1.0])
+        if "ghost" in ov and ghost is not None:
+            Rg = so3.quat_to_matrix(ghost.quat[k])
+            self._geom(mj.mjtGeom.mjGEOM_SPHERE, [r, r, r], ghost.position[k], Rg,
+                       [0.35, 0.65, 1.0, 0.35])
+            if "axes" in ov:
+                self._arrow(ghost.position[k], ghost.position[k] + 1.8 * r * Rg[:, 2],
+                            [0.3, 0.55, 1.0, 0.9], 1.5 * self._px)
+        if "axes" in ov:
+            R = so3.quat_to_matrix(p.quat[k])
+            self._arrow(c, c + 1.8 * r * R[:, 2], [0.9, 0.1, 0.1, 1.0], 2.0 * self._px)
+            side = c + 1.25 * r * np.array([1.0, 0.0, 0.0])
+            self._arrow(side, side + np.array([0.0, 0.0, 1.4 * r]), [0.35, 0.35, 0.35, 1.0], self._px)
+        img = self.renderer.render()
+        if "text" in ov:
+            every = max(1, int(round(self.opts.fps / self.opts.text_rate)))
+            if self._text_cache is None or k // every != self._text_cache[0] or k < self._text_cache[0] * every:
+                self._text_cache = (k // every, self._text(img, overlay_text(p, k, label)))
+            patch = self._text_cache[1]
+            img[: patch.shape[0], : patch.shape[1]] = patch
+        return img
+
+    def _text(self, img: np.ndarray, text: str) -> np.ndarray:
+        """The top-left patch of ``img`` with ``text`` drawn on it."""
+        from PIL import Image, ImageDraw, ImageFont
+
+        if self._font is None:
+            import matplotlib
+
+            size = max(9, min(self.opts.height // 32, self.opts.width // 48))
+            path = os.path.join(matplotlib.get_data_path(), "fonts", "ttf", "DejaVuSansMono.ttf")
+            self._font = ImageFont.truetype(path, size) if os.path.exists(path) else ImageFont.load_default()
+        probe = ImageDraw.Draw(Image.new("RGB", (1, 1)))
+        x0, y0, x1, y1 = probe.multiline_textbbox((6, 6), text, font=self._font)
+        h, w = min(img.shape[0], y1 + 4), min(img.shape[1], x1 + 5)
+        crop = Image.fromarray(img[:h, :w])  # draw on the corner only: a fraction of the frame
+        draw = ImageDraw.Draw(crop, "RGBA")
+        draw.rectangle((x0 - 4, y0 - 3, w, h), fill=(255, 255, 255, 190))
+        draw.multiline_text((6, 6), text, fill=(20, 20, 20, 255), font=self._font)
+        return np.asarray(crop)
+
+
+def frames(
+    tr: Trajectory, opts: VideoOptions, *, ghost: Trajectory | None = None,
+    side_by_side: bool = False,
+) -> Iterator[np.ndarray]:
+    """Yield every frame (height, width or 2 width, 3) uint8 of the video of ``tr``."""
+    times = frame_times(tr, opts)
+    p = poses(tr, times)
+    g = poses(ghost, times) if ghost is not None else None
+    label = {"mujoco": "MuJoCo", "paper": "paper model", "rolling": "rolling model"}[tr.model]
+    glabel = None if ghost is None else {"paper": "paper model", "rolling": "rolling model",
+                                         "mujoco": "MuJoCo"}[ghost.model]
+    with FrameRenderer(tr, opts) as fr:
+        for k in range(len(times)):
+            if side_by_side and g is not None:
+                yield np.hstack([fr.frame(p, k, label=label), fr.frame(g, k, label=glabel)])
+            else:
+                text = label if g is None else f"{label} (ghost: {glabel})"
+                yield fr.frame(p, k, ghost=g, label=text)

@@ -126,7 +126,8 @@ def _no_slip(s, main, T, manifest) -> dict[str, Any]:
     out.update({k: c[k] for k in ("max_slip_speed", "max_slip_speed_after_settle",
                                   "max_friction_utilization", "max_penetration",
                                   "min_contact_count")})
-    slip_free = c["max_slip_speed_after_settle"] <= s.checks.slip_tolerance
+    slip = c["max_slip_speed_after_settle"]
+    slip_free = slip is not None and slip <= s.checks.slip_tolerance and c["airborne_samples"] == 0
     in_cone = (c["max_friction_utilization"] or 0.0) < 1.0
     out["holds"] = bool(slip_free and in_cone and c["min_contact_count"] >= 1)
     if ro is not None:
@@ -140,17 +141,19 @@ def _no_slip(s, main, T, manifest) -> dict[str, Any]:
             row = dict(r["params"], status=r["status"])
             if tr is not None:
                 cc = metrics.summarize(tr)["contact"]
-                row["max_slip_speed_after_settle"] = cc["max_slip_speed_after_settle"]
-                row["slip_free"] = cc["max_slip_speed_after_settle"] <= s.checks.slip_tolerance
+                slip_b = cc["max_slip_speed_after_settle"]
+                row["max_slip_speed_after_settle"] = slip_b
+                row["slip_free"] = slip_b is not None and slip_b <= s.checks.slip_tolerance
                 row["final_position_error"] = float(metrics.position_error(tr)[-1])
             bracket.append(row)
     out["friction_bracket"] = bracket
     verdict = "holds" if out["holds"] else "fails"
     out["verdict"] = (
         f"no-slip {verdict} at mu = {s.contact.friction:g}: max slip "
-        f"{c['max_slip_speed_after_settle'] * 1e3:.3g} mm/s after {s.checks.settle_time:g} s "
+        f"{(slip or 0.0) * 1e3:.3g} mm/s after {s.checks.settle_time:g} s "
         f"(tolerance {s.checks.slip_tolerance * 1e3:g} mm/s), peak friction utilization "
         f"{(c['max_friction_utilization'] or 0):.3f}"
+        + (f"; off the floor in {c['airborne_samples']} samples" if c["airborne_samples"] else "")
     )
     return out
 

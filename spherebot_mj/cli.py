@@ -92,9 +92,12 @@ def cmd_simulate(args: argparse.Namespace) -> int:
           f"V non-increasing: {summary['lyapunov']['non_increasing']}")
     if "contact" in summary:
         c = summary["contact"]
-        print(f"  max slip {c['max_slip_speed_after_settle']:.3g} m/s after {c['settle_time']:g} s, "
-              f"max friction utilization {c['max_friction_utilization']:.3f}, "
-              f"max penetration {c['max_penetration'] * 1e3:.3f} mm")
+        slip, util = c["max_slip_speed_after_settle"], c["max_friction_utilization"]
+        print(f"  max slip {'n/a' if slip is None else f'{slip:.3g} m/s'} after "
+              f"{c['settle_time']:g} s, max friction utilization "
+              f"{'n/a' if util is None else f'{util:.3f}'}, max penetration "
+              f"{c['max_penetration'] * 1e3:.3f} mm"
+              + (f", off the floor in {c['airborne_samples']} samples" if c["airborne_samples"] else ""))
     if "max_mu_required" in summary:
         print(f"  max friction coefficient needed to roll: {summary['max_mu_required']:.3f}")
     print(f"  wrote {out}/metrics.json and {out}/trajectory.npz")
@@ -175,6 +178,45 @@ def cmd_render(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from . import sweep
+
+    from .sweep.runner import CHUNK_SIZE, prepare
+
+    spec = sweep.load(args.spec)
+    out = Path(args.out or f"results/sweep-{spec.name}")
+    if args.chunk_size is not None and args.chunk_size < 1:
+        raise UsageError(f"--chunk-size {args.chunk_size}: must be >= 1")
+    size = prepare(spec, out, overwrite=args.overwrite, chunk_size=args.chunk_size or CHUNK_SIZE)
+    where = f"the Dask cluster at {args.scheduler}" if args.scheduler else "this machine"
+    print(f"sweep {spec.name}: {spec.n_runs} runs on {where}, into {out}/", file=sys.stderr)
+    with tqdm(total=spec.n_runs, desc=spec.name, unit="run", file=sys.stderr, smoothing=0.1,
+              mininterval=0.5, disable=None if sys.stderr.isatty() else False) as bar:
+
+        def step(done: int, total: int) -> None:
+            bar.update(done - bar.n)
+
+        summary = sweep.run(spec, out, nthread=args.threads, scheduler=args.scheduler,
+                            progress=step, chunk_size=size)
+    n = summary["runs"]
+    print(f"{spec.name}: {n} runs ({summary['computed']} of {summary['chunks']} chunks computed "
+          f"now, {summary['wall']:.1f} s); converged {summary['converged']}/{n}, diverged "
+          f"{summary['diverged']}, slip-free {summary['slip_free']}/{n}")
+    print(f"table: {summary['table']}")
+    keep = sorted({*spec.keep, *[int(r["run"]) for r in sweep.worst(Path(summary["table"]),
+                                                                    spec.keep_worst)]})
+    if keep:
+        print("kept runs (worst first; each reproduces as a single scenario):")
+        sweep.keep_runs(spec, out, keep, log=print)
+    from .sweep import report as sweep_report
+
+    page = sweep_report.build(out)
+    print(f"report: {page}")
+    return 0
+
+
 def _verdict_table(a: dict[str, Any]) -> str:
     models = ("paper", "rolling", "mujoco")
     lines = [f"{'scenario':10s} {'check':16s} " + " ".join(f"{m:>22s}" for m in models)]
@@ -247,6 +289,11 @@ def cmd_report(args: argparse.Namespace) -> int:
     from . import report
 
     out = Path(args.dir)
+    if (out / "spec.json").exists() and not (out / "manifest.json").exists():
+        from .sweep import report as sweep_report
+
+        print(f"report: {sweep_report.build(out)}")
+        return 0
     a = report.build(out)
     print(_verdict_table(a))
     print(f"report: {out / 'report.html'}  data: {out / 'metrics.json'}")
@@ -317,7 +364,18 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--poster", action="store_true", help="also write the first frame as PNG")
     v.set_defaults(func=cmd_render)
 
-    r = sub.add_parser("report", help="rebuild a validate report from its stored runs")
+    w = sub.add_parser("sweep", help="robustness sweep (resumable; local or Dask)")
+    w.add_argument("spec", help="built-in sweep (robustness, robustness-large) or a .toml path")
+    w.add_argument("--out", help="output folder (default results/sweep-<name>)")
+    w.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler, e.g. tcp://host:8786")
+    w.add_argument("--threads", type=int, default=0, help="threads per batch (0: all CPUs)")
+    w.add_argument("--overwrite", action="store_true",
+                   help="discard results of a different spec in --out")
+    w.add_argument("--chunk-size", type=int, default=None,
+                   help="runs per chunk, the unit of resumption (default 32; a resumed sweep keeps its own)")
+    w.set_defaults(func=cmd_sweep)
+
+    r = sub.add_parser("report", help="rebuild a validate or sweep report from stored results")
     r.add_argument("dir", help="output folder of a previous 'validate'")
     r.set_defaults(func=cmd_report)
     return p

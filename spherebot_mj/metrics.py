@@ -108,9 +108,12 @@ def summarize(tr: Trajectory) -> dict[str, Any]:
         settle = tr.scenario.checks.settle_time
         after = tr.t >= min(settle, tr.t[-1])
         util = ex["friction_utilization"]
+        slip = ex["slip_speed"]  # NaN where the ball is off the floor
         out["contact"] = {
-            "max_slip_speed": float(np.max(ex["slip_speed"])),
-            "max_slip_speed_after_settle": float(np.max(ex["slip_speed"][after])),
+            "max_slip_speed": float(np.nanmax(slip)) if np.isfinite(slip).any() else None,
+            "max_slip_speed_after_settle": float(np.nanmax(slip[after]))
+            if np.isfinite(slip[after]).any() else None,
+            "airborne_samples": int(np.sum(ex["contact_count"] == 0)),
             "settle_time": settle,
             "max_friction_utilization": float(np.nanmax(util)) if np.isfinite(util).any() else None,
             "max_penetration": float(np.max(ex["penetration"])),

@@ -80,13 +80,7 @@ def make_callback(gains: Gains, law: ControlLaw = torque_components) -> Callable
     def callback(_m: mujoco.MjModel, d: mujoco.MjData) -> None:
         x, y, _z, qw, qx, qy, qz = d.qpos.tolist()
         _, _, _, w1, w2, w3 = d.qvel.tolist()
-        s = 2.0 / (qw * qw + qx * qx + qy * qy + qz * qz)
-        R = (
-            1.0 - s * (qy * qy + qz * qz), s * (qx * qy - qw * qz), s * (qx * qz + qw * qy),
-            s * (qx * qy + qw * qz), 1.0 - s * (qx * qx + qz * qz), s * (qy * qz - qw * qx),
-            s * (qx * qz - qw * qy), s * (qy * qz + qw * qx), 1.0 - s * (qx * qx + qy * qy),
-        )
-        d.ctrl[:] = law(x, y, R, (w1, w2, w3), gains)
+        d.ctrl[:] = law(x, y, so3.quat_entries(qw, qx, qy, qz), (w1, w2, w3), gains)
 
     return callback
 
@@ -101,7 +95,7 @@ def contact_diagnostics(model: mujoco.MjModel, data: mujoco.MjData, mu: float) -
     """Contact forces and slip of the ball at the data's current (forwarded) state.
 
     Returns (normal force N, |tangential force| N, |F_t| / (mu F_n), slip speed m/s,
-    deepest penetration m, contact count). The slip is that of the shell's material
+    deepest penetration m, contact count); utilization and slip are NaN off the floor. The slip is that of the shell's material
     point at the contact position MuJoCo reports (midway into the overlap), not at
     the nominal -r e3: the ball rests slightly inside the floor.
     """
@@ -129,6 +123,8 @@ def contact_diagnostics(model: mujoco.MjModel, data: mujoco.MjData, mu: float) -
         depth = max(depth, -float(c.dist))
     ftn = float(np.linalg.norm(ft))
     util = ftn / (mu * fn) if fn > 0 else float("nan")
+    if count == 0:
+        slip = float("nan")  # off the floor: no contact point, no slip
     return fn, ftn, util, slip, depth, count
 
 

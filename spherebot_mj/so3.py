@@ -122,3 +122,18 @@ def angle_between(a: ArrayLike, b: ArrayLike) -> Array:
     """Angle in radians between vectors ``a`` and ``b`` (..., 3), robust near 0 and pi."""
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
     return np.arctan2(np.linalg.norm(np.cross(a, b), axis=-1), np.sum(a * b, axis=-1))
+
+
+def quat_entries(qw, qx, qy, qz):  # type: ignore[no-untyped-def]
+    """The nine entries of R (row-major) of a quaternion (w, x, y, z), component-wise.
+
+    Works on floats and on arrays alike (only +, -, *, /), so the single-run MuJoCo
+    callback and the batched sweep engine compute bit-identical rotations. The
+    quaternion need not be unit: R is that of q / |q|.
+    """
+    s = 2.0 / (qw * qw + qx * qx + qy * qy + qz * qz)
+    return (
+        1.0 - s * (qy * qy + qz * qz), s * (qx * qy - qw * qz), s * (qx * qz + qw * qy),
+        s * (qx * qy + qw * qz), 1.0 - s * (qx * qx + qz * qz), s * (qy * qz - qw * qx),
+        s * (qx * qz - qw * qy), s * (qy * qz + qw * qx), 1.0 - s * (qx * qx + qy * qy),
+    )

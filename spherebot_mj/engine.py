@@ -1,0 +1,175 @@
+"""The sweep engine: many robots stepped at once by ``mujoco.batch``, one controller call for all.
+
+``mujoco.batch`` refuses Python callbacks, so the controller is not in
+``mjcb_control`` here: before every step the engine reads all robots' qpos and qvel
+and evaluates :func:`~spherebot_mj.controller.torque_components` on arrays, with
+the same arithmetic as the single-run callback (:mod:`spherebot_mj.physics`), and
+writes ctrl. Where the integrator calls the controller once per step (euler,
+implicitfast, implicit) the trajectories are therefore bit-identical to the
+single-run path. RK4 calls the callback at its 4 stages, while the engine holds the
+control over each step: the difference is first order in the timestep (measured on
+paper-a at 1 ms: under 1e-4 m in position over 40 s; see tests/test_engine.py).
+
+Contact diagnostics without per-robot MjData: the contact force is m (a - g)
+(actuators apply pure torques), so friction utilization is |a_xy| / (mu (a_z + g))
+with a the centre's acceleration; the slip is that of the shell's material point
+at MuJoCo's sphere-plane contact point, midway into the overlap.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import mujoco
+import numpy as np
+from mujoco import batch as mjbatch
+
+from . import so3
+from .controller import Gains, torque_components
+from .model import compile_model, initial_state
+from .scenario import Scenario
+
+STRUCTURE = ("simulation.timestep", "simulation.integrator", "simulation.duration",
+             "simulation.sample_rate", "contact.condim", "contact.cone")
+
+
+def structure_key(s: Scenario) -> tuple:
+    """Scenarios with equal keys can share one batch (same step count and MjData layout)."""
+    sim, con = s.simulation, s.contact
+    return (sim.timestep, sim.integrator, s.n_samples, sim.steps_per_sample, con.condim, con.cone)
+
+
+@dataclass
+class BatchResult:
+    """Per-robot results on the output grid. Arrays (N, S) over N robots and S samples."""
+
+    t: np.ndarray
+    qpos: np.ndarray | None  # (N, S, 7) when recorded
+    qvel: np.ndarray | None  # (N, S, 6)
+    position_error: np.ndarray
+    spin_error: np.ndarray
+    los_tilt_deg: np.ndarray
+    slip_speed: np.ndarray
+    friction_utilization: np.ndarray
+    final_angular_velocity: np.ndarray  # (N, 3)
+    diverged: list[str | None] = field(default_factory=list)  # reason, per robot
+    wall_time_s: float = 0.0
+
+
+def _gains(scenarios: list[Scenario]) -> Gains:
+    g = [Gains.from_scenario(s) for s in scenarios]
+    arr = lambda f: np.array([f(x) for x in g])  # noqa: E731
+    return Gains(kp=arr(lambda x: x.kp), kv=arr(lambda x: x.kv), radius=arr(lambda x: x.radius),
+                 inertia=tuple(arr(lambda x, i=i: x.inertia[i]) for i in range(3)))  # type: ignore[arg-type]
+
+
+def simulate_batch(
+    scenarios: list[Scenario],
+    *,
+    nthread: int = 0,
+    record: bool = False,
+    law: Callable[..., Any] = torque_components,
+    progress: Callable[[float], None] | None = None,
+) -> BatchResult:
+    """Run the MuJoCo closed loop of every scenario (all of one :func:`structure_key`).
+
+    Args:
+      nthread: threads of ``mujoco.batch`` (0: all CPUs); results do not depend on it.
+      record: also return qpos and qvel on the grid (memory N x S x 13 floats).
+    """
+    start = time.perf_counter()
+    keys = {structure_key(s) for s in scenarios}
+    if len(keys) != 1:
+        raise ValueError(f"scenarios of one batch must share {STRUCTURE}; got {len(keys)} kinds")
+    s0 = scenarios[0]
+    n, S, k = len(scenarios), s0.n_samples, s0.simulation.steps_per_sample
+    models = [compile_model(s) for s in scenarios]
+    states = [initial_state(s, m) for s, m in zip(scenarios, models)]
+    b = mjbatch.Batch(models[0], nsim=n, nthread=nthread)
+    b.set_models(models)
+    qpos, qvel, ctrl, simtime = b.bind("qpos"), b.bind("qvel"), b.bind("ctrl"), b.bind("time")
+    qacc = b.bind("qacc")
+    qpos[:] = np.array([q for q, _ in states])
+    qvel[:] = np.array([v for _, v in states])
+    simtime[:] = 0.0
+    gains = _gains(scenarios)
+    lim = np.array([s.actuators.torque_limit or (np.inf,) * 3 for s in scenarios])
+    mu = np.array([s.contact.friction for s in scenarios])
+    g = np.array([s.simulation.gravity for s in scenarios])
+    radius = np.array([s.robot.radius for s in scenarios])
+    dt = s0.simulation.timestep
+    out = {name: np.full((n, S), np.nan) for name in
+           ("position_error", "spin_error", "los_tilt_deg", "slip_speed", "friction_utilization")}
+    rec_q = np.full((n, S, 7), np.nan) if record else None
+    rec_v = np.full((n, S, 6), np.nan) if record else None
+    diverged: list[str | None] = [None] * n
+    active = np.ones(n, bool)
+
+    def control() -> None:
+        q, v = qpos.T, qvel.T
+        tau = law(q[0], q[1], so3.quat_entries(q[3], q[4], q[5], q[6]), (v[3], v[4], v[5]), gains)
+        ctrl[:] = np.clip(np.stack(tau, axis=1), -lim, lim)
+
+    def sample(i: int, q: np.ndarray, v: np.ndarray, acc: np.ndarray) -> None:
+        R = np.stack(so3.quat_entries(q[:, 3], q[:, 4], q[:, 5], q[:, 6]), axis=1).reshape(n, 3, 3)
+        spatial = np.einsum("nij,nj->ni", R, v[:, 3:6])
+        out["position_error"][:, i] = np.hypot(q[:, 0], q[:, 1])
+        out["spin_error"][:, i] = np.linalg.norm(spatial - [0.0, 0.0, 1.0], axis=1)
+        out["los_tilt_deg"][:, i] = np.degrees(so3.angle_between(R[:, :, 2], [0.0, 0.0, 1.0]))
+        h = 0.5 * (q[:, 2] + radius)  # centre to MuJoCo's contact point, which is midway in
+        sx, sy = v[:, 0] - h * spatial[:, 1], v[:, 1] + h * spatial[:, 0]
+        out["slip_speed"][:, i] = np.where(q[:, 2] < radius, np.hypot(sx, sy), np.nan)  # NaN: airborne
+        normal = acc[:, 2] + g  # per unit mass; <= 0: off the floor, utilization undefined
+        normal = np.where((normal > 0) & (q[:, 2] < radius), normal, np.nan)
+        util = np.hypot(acc[:, 0], acc[:, 1]) / (mu * normal)
+        out["friction_utilization"][:, i] = util
+        if rec_q is not None and rec_v is not None:
+            rec_q[:, i], rec_v[:, i] = q, v
+        dead = ~active
+        for arr in out.values():
+            arr[dead, i] = np.nan
+
+    def fail(ids: np.ndarray, reason: str, t: float) -> None:
+        for j in ids:
+            if active[j]:
+                active[j] = False
+                diverged[j] = f"diverged at t = {t:.4f} s ({reason})"
+
+    def step(t: float) -> None:
+        ids = np.flatnonzero(active)
+        if ids.size == 0:
+            return
+        expected = simtime[ids] + dt
+        control()
+        try:
+            b.step(ids=ids)
+        except mjbatch.SimulationError as exc:
+            fail(np.asarray(exc.ids), str(exc).split(": ", 1)[-1], t)
+        bad = (simtime[ids] != expected) | ~np.isfinite(qpos[ids]).all(axis=1)
+        if bad.any():
+            fail(ids[bad], "MuJoCo reset it after a bad state, or the state is not finite", t)
+
+    next_report = 1.0
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        for i in range(S):
+            t_i = i * k * dt
+            q_i, v_i = qpos.copy(), qvel.copy()
+            if i == S - 1:
+                control()
+                b.forward(ids=np.flatnonzero(active))
+                sample(i, q_i, v_i, qacc[:, 0:3])
+                break
+            step(t_i)  # after it, qacc is the acceleration at the sample's state
+            sample(i, q_i, v_i, qacc[:, 0:3])
+            for j in range(1, k):
+                step(t_i + j * dt)
+            if progress is not None and t_i + k * dt >= next_report:
+                progress(t_i + k * dt)
+                next_report += 1.0
+    return BatchResult(
+        t=s0.sample_times, qpos=rec_q, qvel=rec_v, final_angular_velocity=qvel[:, 3:6].copy(),
+        diverged=diverged, wall_time_s=time.perf_counter() - start, **out,
+    )

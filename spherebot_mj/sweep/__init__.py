@@ -1,0 +1,51 @@
+"""Robustness sweeps: specs, the resumable runner (local or Dask), kept runs and the report."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+from typing import Any
+
+from .. import scenario as sc
+from .runner import SweepError, run
+from .spec import BUILTIN, SpecError, SweepSpec, load
+
+__all__ = ["BUILTIN", "SpecError", "SweepError", "SweepSpec", "keep_runs", "load", "run", "worst"]
+
+
+def worst(table: Path, k: int) -> list[dict[str, Any]]:
+    """The ``k`` worst rows: diverged first, then not converged, by final position error."""
+    with open(table, newline="") as f:
+        rows = list(csv.DictReader(f))
+
+    def badness(r: dict[str, Any]) -> tuple:
+        err = float(r["final_position_error"]) if r["final_position_error"] else float("inf")
+        return (r["diverged"] == "True", r["converged"] != "True", err)
+
+    return sorted(rows, key=badness, reverse=True)[:k]
+
+
+def keep_runs(spec: SweepSpec, out: Path, indices: list[int], *, log: Any = print) -> list[Path]:
+    """Write each run's scenario TOML and re-simulate it on the single-run path (its trajectory).
+
+    The sweep engine and the single-run path agree bit for bit for integrators that
+    call the controller once per step, so the kept trajectory is the sweep's run.
+    """
+    from .. import physics
+    from ..errors import SimulationError
+
+    folder = out / "runs"
+    folder.mkdir(parents=True, exist_ok=True)
+    written = []
+    for i in indices:
+        s = spec.scenario(i)
+        toml = folder / f"{s.name}.toml"
+        toml.write_text(sc.to_toml(s))
+        try:
+            physics.simulate(s).save(folder / f"{s.name}.npz")
+        except SimulationError as exc:
+            if exc.partial is not None and len(exc.partial):
+                exc.partial.save(folder / f"{s.name}.partial.npz")
+        written.append(toml)
+        log(f"  run {i}: spherebot-mj simulate {toml}")
+    return written

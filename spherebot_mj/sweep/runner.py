@@ -1,0 +1,255 @@
+"""Run a sweep: chunks of runs through the batched engine, locally or on a Dask cluster.
+
+Safe to interrupt: each chunk's rows are written atomically (temporary file, fsync,
+rename) as ``DIR/chunks/chunk-NNNNNN.json`` with the spec's digest; a restart with
+the same spec and folder computes only the chunks that are missing or unreadable,
+and a different spec is refused unless ``overwrite``. The final table
+``DIR/results.csv`` is merged chunk by chunk (memory does not grow with the sweep).
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import json
+import math
+import os
+import shutil
+import time
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import SpherebotError
+from ..trajectory import _atomic_write, write_json
+from .spec import SweepSpec
+
+CHUNK_SIZE = 32
+SPEC_FILE = "spec.json"
+
+
+class SweepError(SpherebotError):
+    """A sweep cannot start or continue (e.g. a folder holding another spec's results)."""
+
+
+def _flat(key: str, value: Any) -> dict[str, Any]:
+    if isinstance(value, (list, tuple)):
+        out: dict[str, Any] = {}
+        for i, v in enumerate(value):
+            out.update(_flat(f"{key}[{i}]", v))
+        return out
+    return {key: value}
+
+
+def _nanmax(a: np.ndarray) -> float | None:
+    return float(np.nanmax(a)) if np.isfinite(a).any() else None
+
+
+def rows_for(spec: SweepSpec, results: Any, order: list[int]) -> list[dict]:
+    """Table rows from engine results (``order``: the run indices, in result order).
+
+    Claims are judged as ``validate`` judges them: the largest error over the tail
+    of the run against the scenario's ``[checks]`` tolerances.
+    """
+    rows = []
+    for j, index in enumerate(order):
+        s = spec.scenario(index)
+        ch = s.checks
+        t = results.t
+        tail = t >= t[-1] - ch.tail_fraction * (t[-1] - t[0]) - 1e-12
+        after = t >= min(ch.settle_time, t[-1])
+        pe, se, lt = results.position_error[j], results.spin_error[j], results.los_tilt_deg[j]
+        slip = results.slip_speed[j]  # NaN where the ball is off the floor
+        reason = results.diverged[j]
+        ok = reason is None
+        los_err = lt if ch.line_of_sight == "up" else 180.0 - lt
+        pos_holds = bool(ok and np.nanmax(pe[tail]) <= ch.position_tolerance)
+        spin_holds = bool(ok and np.nanmax(se[tail]) <= ch.spin_tolerance)
+        inside = (pe <= ch.position_tolerance) & (se <= ch.spin_tolerance)
+        settle = None
+        if ok and inside[-1]:
+            outside = np.flatnonzero(~inside)
+            settle = float(t[0] if outside.size == 0 else t[outside[-1] + 1])
+        R0 = np.array(s.initial.rotation)
+        row: dict[str, Any] = {"run": index}
+        for key, value in spec.parameters(index).items():
+            row.update(_flat(key, value))
+        fin = lambda a: float(a[-1]) if ok else None  # noqa: E731
+        row.update({
+            "initial_los_tilt_deg": float(np.degrees(np.arccos(np.clip(R0[2, 2], -1, 1)))),
+            "initial_distance": float(np.hypot(*s.initial.position)),
+            "final_position_error": fin(pe), "final_los_tilt_deg": fin(lt),
+            "final_spin_error": fin(se), "settling_time": settle,
+            "position_holds": pos_holds, "spin_holds": spin_holds,
+            "line_of_sight_holds": bool(ok and np.nanmax(los_err[tail]) <= ch.los_tolerance_deg),
+            "converged": pos_holds and spin_holds,
+            "max_slip_speed": _nanmax(slip[after]) if ok else None,
+            "max_friction_utilization": _nanmax(results.friction_utilization[j]) if ok else None,
+            "airborne": bool(ok and np.isnan(slip[after]).any()),
+            "slip_free": bool(ok and not np.isnan(slip[after]).any()
+                              and np.nanmax(slip[after]) <= ch.slip_tolerance),
+            "diverged": not ok, "diverged_reason": reason or "",
+            "wall_time_s": results.wall_time_s / len(order),
+        })
+        rows.append(row)
+    return rows
+
+
+def run_chunk(spec_data: dict[str, Any], start: int, stop: int, nthread: int = 0) -> list[dict]:
+    """Rows of runs ``start..stop``: one batch per structure kind. Pure: for local or Dask use."""
+    from .. import engine
+
+    spec = SweepSpec(**{**spec_data, "keep": tuple(spec_data["keep"])})
+    groups: dict[tuple, list[int]] = {}
+    for i in range(start, stop):
+        groups.setdefault(engine.structure_key(spec.scenario(i)), []).append(i)
+    rows: list[dict] = []
+    for order in groups.values():
+        res = engine.simulate_batch([spec.scenario(i) for i in order], nthread=nthread)
+        rows += rows_for(spec, res, order)
+    return sorted(rows, key=lambda r: r["run"])
+
+
+def chunks(spec: SweepSpec, size: int) -> list[tuple[int, int, int]]:
+    n = spec.n_runs
+    return [(c, c * size, min(n, (c + 1) * size)) for c in range(math.ceil(n / size))]
+
+
+def _chunk_path(out: Path, c: int) -> Path:
+    return out / "chunks" / f"chunk-{c:06d}.json"
+
+
+def read_chunk(out: Path, c: int, digest: str, expected: int) -> list[dict] | None:
+    """The rows of a finished chunk, or None if missing, partial, corrupt or of another spec."""
+    path = _chunk_path(out, c)
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+    if data.get("digest") != digest or len(data.get("rows", [])) != expected:
+        return None
+    return data["rows"]
+
+
+def prepare(spec: SweepSpec, out: Path, *, overwrite: bool = False, chunk_size: int = CHUNK_SIZE) -> int:
+    """Claim ``out`` for ``spec``; returns the chunk size in force (a resumed sweep keeps its own)."""
+    meta_path = out / SPEC_FILE
+    if meta_path.exists():
+        try:
+            meta = json.loads(meta_path.read_text())
+        except ValueError:
+            meta = {}
+        if meta.get("digest") != spec.digest():
+            if not overwrite:
+                raise SweepError(
+                    f"{out} holds results of another sweep spec ({meta.get('name', '?')}, digest "
+                    f"{meta.get('digest', '?')}): use another --out, or --overwrite to discard them"
+                )
+            shutil.rmtree(out / "chunks", ignore_errors=True)
+            for f in ("results.csv",):
+                (out / f).unlink(missing_ok=True)
+        else:
+            return int(meta.get("chunk_size", chunk_size))
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "chunks").mkdir(exist_ok=True)
+    write_json(meta_path, {"name": spec.name, "digest": spec.digest(), "n_runs": spec.n_runs,
+                           "chunk_size": chunk_size, "spec": dataclasses.asdict(spec)})
+    return chunk_size
+
+
+def _write_chunk(out: Path, c: int, digest: str, rows: list[dict]) -> None:
+    text = json.dumps({"digest": digest, "chunk": c, "rows": rows})
+    _atomic_write(_chunk_path(out, c), lambda f: f.write(text.encode()))
+
+
+def _local(spec_data, todo, nthread) -> Iterator[tuple[int, list[dict]]]:  # type: ignore[no-untyped-def]
+    for c, a, b in todo:
+        yield c, run_chunk(spec_data, a, b, nthread)
+
+
+def _dask(spec_data, todo, nthread, address) -> Iterator[tuple[int, list[dict]]]:  # type: ignore[no-untyped-def]
+    try:
+        from dask.distributed import Client, as_completed
+    except ImportError:
+        raise SweepError("--scheduler needs dask.distributed: pip install 'spherebot-mj[dask]'") from None
+    try:
+        client = Client(address, timeout="20s")
+    except OSError as exc:
+        raise SweepError(f"cannot reach the Dask scheduler at {address}: {exc}") from None
+    with client:
+        futures = {client.submit(run_chunk, spec_data, a, b, nthread, pure=False, retries=3,
+                                 key=f"spherebot-chunk-{spec_data['name']}-{c}-{os.getpid()}"): c
+                   for c, a, b in todo}
+        for fut in as_completed(futures):
+            yield futures[fut], fut.result()
+
+
+def run(
+    spec: SweepSpec, out: Path, *, nthread: int = 0, scheduler: str | None = None,
+    overwrite: bool = False, chunk_size: int = CHUNK_SIZE,
+    progress: Callable[[int, int], None] | None = None,
+) -> dict[str, Any]:
+    """Compute what is missing in ``out``, then merge the table. Returns a summary."""
+    start = time.perf_counter()
+    size = prepare(spec, out, overwrite=overwrite, chunk_size=chunk_size)
+    digest = spec.digest()
+    plan = chunks(spec, size)
+    todo = [(c, a, b) for c, a, b in plan if read_chunk(out, c, digest, b - a) is None]
+    done_runs = spec.n_runs - sum(b - a for _, a, b in todo)
+    if progress is not None:
+        progress(done_runs, spec.n_runs)
+    spec_data = dataclasses.asdict(spec)
+    source = _local(spec_data, todo, nthread) if scheduler is None else _dask(
+        spec_data, todo, nthread, scheduler)
+    sizes = {c: b - a for c, a, b in plan}
+    for c, rows in source:
+        _write_chunk(out, c, digest, rows)
+        done_runs += sizes[c]
+        if progress is not None:
+            progress(done_runs, spec.n_runs)
+    table = merge(spec, out, size)
+    return summarize(table, computed=len(todo), chunks=len(plan), wall=time.perf_counter() - start)
+
+
+def merge(spec: SweepSpec, out: Path, size: int) -> Path:
+    """Stream every chunk's rows, in run order, into ``results.csv`` (atomically)."""
+    digest = spec.digest()
+    plan = chunks(spec, size)
+    columns: list[str] = []
+    for c, a, b in plan:  # the union of columns, first seen first
+        rows = read_chunk(out, c, digest, b - a)
+        if rows is None:
+            raise SweepError(f"chunk {c} of {out} is missing: run the sweep again to finish it")
+        for key in rows[0]:
+            if key not in columns:
+                columns.append(key)
+
+    def write(f: Any) -> None:
+        import io
+
+        text = io.TextIOWrapper(f, encoding="utf-8", newline="")
+        w = csv.DictWriter(text, fieldnames=columns)
+        w.writeheader()
+        for c, a, b in plan:
+            for row in read_chunk(out, c, digest, b - a) or []:
+                w.writerow({k: ("" if v is None else v) for k, v in row.items()})
+        text.flush()
+        text.detach()
+
+    path = out / "results.csv"
+    _atomic_write(path, write)
+    return path
+
+
+def summarize(table: Path, **extra: Any) -> dict[str, Any]:
+    n = conv = div = slip_free = 0
+    with open(table, newline="") as f:
+        for row in csv.DictReader(f):
+            n += 1
+            conv += row["converged"] == "True"
+            div += row["diverged"] == "True"
+            slip_free += row["slip_free"] == "True"
+    return {"runs": n, "converged": conv, "diverged": div, "slip_free": slip_free,
+            "table": str(table), **extra}

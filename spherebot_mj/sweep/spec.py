@@ -1,0 +1,245 @@
+"""Sweep specifications: a base scenario, fixed changes, a grid and Monte Carlo draws.
+
+A spec (TOML, or a built-in name) looks like::
+
+    name = "robustness"
+    base = "paper-a"              # built-in scenario or a .toml path
+    seed = 0
+    [set]                         # applied to every run
+    "simulation.duration" = 20.0
+    [grid]                        # cartesian product of the listed values
+    "contact.friction" = [0.2, 0.5, 1.0]
+    "robot.mass" = [1.0, 4.0, 10.0]
+    [random]                      # Monte Carlo: n draws for each grid point
+    n = 8
+    "initial.position" = { dist = "uniform", low = [-5, -5], high = [5, 5] }
+    "initial.rotation" = { dist = "uniform_so3" }
+    "controller.kp" = { dist = "loguniform", low = 1.0, high = 20.0 }
+
+Keys are dotted scenario keys (any field); values are checked by the scenario's own
+validation. Distributions: ``uniform`` (low, high), ``loguniform`` (low, high > 0),
+``normal`` (mean, std), ``choice`` (values), ``uniform_so3`` (rotations, uniform on
+SO(3)). Run i's draws come from ``default_rng([seed, i])``, so a run's parameters do
+not depend on how the sweep is split among workers.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import itertools
+import json
+import sys
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .. import scenario as sc
+from ..errors import ScenarioError, SpherebotWarning
+from ..validation import unknown_key_error
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+DISTRIBUTIONS = {
+    "uniform": ("low", "high"),
+    "loguniform": ("low", "high"),
+    "normal": ("mean", "std"),
+    "choice": ("values",),
+    "uniform_so3": (),
+}
+TOP_KEYS = ("name", "base", "seed", "set", "grid", "random", "keep_worst", "keep")
+
+
+class SpecError(ScenarioError):
+    """A malformed sweep specification."""
+
+
+def _valid_keys() -> list[str]:
+    out = []
+    for section, cls in sc.SECTIONS.items():
+        out += [f"{section}.{f.name}" for f in dataclasses.fields(cls)]
+    return out
+
+
+def _check_key(key: str, where: str) -> None:
+    valid = _valid_keys()
+    if key not in valid:
+        raise unknown_key_error(key, where, valid)
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    name: str
+    base: dict[str, Any]  # the base scenario, as a dict
+    seed: int = 0
+    set: dict[str, Any] = dataclasses.field(default_factory=dict)
+    grid: dict[str, list[Any]] = dataclasses.field(default_factory=dict)
+    random: dict[str, dict[str, Any]] = dataclasses.field(default_factory=dict)
+    n_random: int = 1
+    keep_worst: int = 5
+    keep: tuple[int, ...] = ()
+
+    @property
+    def grid_points(self) -> list[dict[str, Any]]:
+        keys = list(self.grid)
+        return [dict(zip(keys, values)) for values in itertools.product(*self.grid.values())]
+
+    @property
+    def n_runs(self) -> int:
+        return len(self.grid_points) * self.n_random
+
+    def digest(self) -> str:
+        """A hash of everything that decides the results (refuses mixing two specs' results)."""
+        data = json.dumps(dataclasses.asdict(self), sort_keys=True, default=str)
+        return hashlib.sha256(data.encode()).hexdigest()[:16]
+
+    def parameters(self, index: int) -> dict[str, Any]:
+        """The dotted-key changes of run ``index`` (grid point, then its draws)."""
+        point = self.grid_points[index // self.n_random]
+        rng = np.random.default_rng([self.seed, index])
+        params = dict(point)
+        for key, dist in self.random.items():
+            params[key] = _draw(rng, dist)
+        return params
+
+    def scenario(self, index: int) -> sc.Scenario:
+        """The full scenario of run ``index``; its name says which run it is."""
+        data = json.loads(json.dumps(self.base))
+        changes = {**self.set, **self.parameters(index)}
+        for dotted, value in changes.items():
+            section, key = dotted.split(".", 1)
+            data.setdefault(section, {})[key] = value
+        data["name"] = f"{self.name}-{index:05d}"
+        with warnings.catch_warnings():  # a sweep may go below the mass bound on purpose
+            warnings.simplefilter("ignore", SpherebotWarning)
+            return sc.from_dict(data, source=f"sweep {self.name}, run {index}")
+
+
+def _draw(rng: np.random.Generator, dist: dict[str, Any]) -> Any:
+    kind = dist["dist"]
+    if kind == "uniform_so3":
+        from scipy.spatial.transform import Rotation
+
+        return Rotation.random(random_state=rng).as_matrix().tolist()
+    if kind == "choice":
+        values = dist["values"]
+        return values[int(rng.integers(len(values)))]
+    a, b = (np.asarray(dist[p], dtype=float) for p in DISTRIBUTIONS[kind])
+    if kind == "uniform":
+        x = rng.uniform(a, b)
+    elif kind == "loguniform":
+        x = np.exp(rng.uniform(np.log(a), np.log(b)))
+    else:
+        x = rng.normal(a, b)
+    return x.tolist() if np.ndim(x) else float(x)
+
+
+def _check_random(key: str, dist: Any) -> None:
+    if not isinstance(dist, dict) or "dist" not in dist:
+        raise SpecError(f'[random] {key} = {dist!r}: must be a table like {{ dist = "uniform", low = 0, high = 1 }}')
+    kind = dist["dist"]
+    if kind not in DISTRIBUTIONS:
+        raise SpecError(f"[random] {key}: unknown dist {kind!r}: use one of {', '.join(DISTRIBUTIONS)}")
+    need = DISTRIBUTIONS[kind]
+    extra = set(dist) - {"dist", *need}
+    missing = [p for p in need if p not in dist]
+    if missing or extra:
+        raise SpecError(f"[random] {key}: dist = {kind!r} takes {', '.join(need) or 'no parameters'}"
+                        + (f"; missing {', '.join(missing)}" if missing else "")
+                        + (f"; unknown {', '.join(sorted(extra))}" if extra else ""))
+    if kind == "loguniform" and np.any(np.asarray(dist["low"], float) <= 0):
+        raise SpecError(f"[random] {key}: loguniform needs low > 0")
+    if kind == "uniform_so3" and key != "initial.rotation":
+        raise SpecError(f"[random] {key}: uniform_so3 draws rotations: use it for initial.rotation")
+
+
+def from_dict(data: dict[str, Any], *, source: str) -> SweepSpec:
+    try:
+        for key in data:
+            if key not in TOP_KEYS:
+                raise unknown_key_error(key, "", list(TOP_KEYS))
+        base = sc.load(data.get("base", "paper-a"))
+        for table in ("set", "grid", "random"):
+            if not isinstance(data.get(table, {}), dict):
+                raise SpecError(f"[{table}] must be a table of dotted scenario keys")
+        for key in data.get("set", {}):
+            _check_key(key, "set")
+        for key, values in data.get("grid", {}).items():
+            _check_key(key, "grid")
+            if not isinstance(values, list) or not values:
+                raise SpecError(f"[grid] {key} = {values!r}: must be a non-empty list of values")
+        rnd = dict(data.get("random", {}))
+        n = rnd.pop("n", 1 if not rnd else None)
+        if n is None:
+            raise SpecError("[random] needs n, the number of draws (per grid point)")
+        if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+            raise SpecError(f"[random] n = {n!r}: must be a positive integer")
+        for key, dist in rnd.items():
+            _check_key(key, "random")
+            _check_random(key, dist)
+        spec = SweepSpec(
+            name=str(data.get("name", "sweep")), base=sc.to_dict(base), seed=int(data.get("seed", 0)),
+            set=dict(data.get("set", {})), grid={k: list(v) for k, v in data.get("grid", {}).items()},
+            random=rnd, n_random=n, keep_worst=int(data.get("keep_worst", 5)),
+            keep=tuple(int(i) for i in data.get("keep", [])),
+        )
+        # Every run must be a valid scenario: check the corners now, not an hour in.
+        for i in sorted({0, spec.n_runs - 1, *[i for i in spec.keep if i < spec.n_runs]}):
+            spec.scenario(i)
+        bad_keep = [i for i in spec.keep if not 0 <= i < spec.n_runs]
+        if bad_keep:
+            raise SpecError(f"keep = {list(spec.keep)}: run indices go from 0 to {spec.n_runs - 1}")
+    except ScenarioError as exc:
+        raise SpecError(f"{source}: {exc}") from None
+    return spec
+
+
+BUILTIN: dict[str, dict[str, Any]] = {
+    # Small enough for validate: 18 runs of 20 s on one batch.
+    "robustness": {
+        "name": "robustness", "base": "paper-a", "seed": 0,
+        "set": {"simulation.duration": 20.0, "simulation.integrator": "implicitfast"},
+        "grid": {"contact.friction": [0.1, 0.2, 0.4], "robot.mass": [1.0, 4.0, 10.0]},
+        "random": {"n": 2, "initial.rotation": {"dist": "uniform_so3"},
+                   "initial.position": {"dist": "uniform", "low": [-4.0, -4.0], "high": [4.0, 4.0]}},
+        "keep_worst": 3,
+    },
+    # For users: 1000 runs over contact, mass, model mismatch, gains and initial conditions.
+    "robustness-large": {
+        "name": "robustness-large", "base": "paper-a", "seed": 0,
+        "set": {"simulation.duration": 30.0, "simulation.integrator": "implicitfast"},
+        "grid": {"contact.friction": [0.1, 0.2, 0.3, 0.5, 1.0], "robot.mass": [1.0, 4.0, 10.0, 20.0]},
+        "random": {
+            "n": 50,
+            "initial.rotation": {"dist": "uniform_so3"},
+            "initial.position": {"dist": "uniform", "low": [-6.0, -6.0], "high": [6.0, 6.0]},
+            "initial.angular_velocity": {"dist": "normal", "mean": [0.0, 0.0, 0.0], "std": [1.0, 1.0, 1.0]},
+            "controller.inertia": {"dist": "uniform", "low": [0.25, 0.35, 0.45], "high": [0.35, 0.45, 0.55]},
+            "controller.kp": {"dist": "loguniform", "low": 2.0, "high": 10.0},
+        },
+        "keep_worst": 10,
+    },
+}
+
+
+def load(spec: str | Path) -> SweepSpec:
+    """A built-in sweep name or a TOML path."""
+    text = str(spec)
+    if text in BUILTIN:
+        return from_dict(BUILTIN[text], source=text)
+    path = Path(text)
+    if not path.exists():
+        raise SpecError(f"no built-in sweep '{text}' and no such file: built-ins are "
+                        f"{', '.join(BUILTIN)}, or give a .toml path")
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise SpecError(f"{text}: not valid TOML ({exc})") from None
+    data.setdefault("name", path.stem)
+    return from_dict(data, source=text)

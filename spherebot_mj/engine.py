@@ -57,6 +57,8 @@ class BatchResult:
     final_angular_velocity: np.ndarray  # (N, 3)
     diverged: list[str | None] = field(default_factory=list)  # reason, per robot
     wall_time_s: float = 0.0
+    setup_s: float = 0.0  # compiling and settling the robots on the floor
+    steps: int = 0  # physics steps per robot
 
 
 def _gains(scenarios: list[Scenario]) -> Gains:
@@ -73,12 +75,15 @@ def simulate_batch(
     record: bool = False,
     law: Callable[..., Any] = torque_components,
     progress: Callable[[float], None] | None = None,
+    controls: np.ndarray | None = None,
 ) -> BatchResult:
     """Run the MuJoCo closed loop of every scenario (all of one :func:`structure_key`).
 
     Args:
       nthread: threads of ``mujoco.batch`` (0: all CPUs); results do not depend on it.
       record: also return qpos and qvel on the grid (memory N x S x 13 floats).
+      controls: an (N, steps, 3) array to fill with the torques applied at every step (to
+        replay them open loop, as scripts/bench_throughput.py does).
     """
     start = time.perf_counter()
     keys = {structure_key(s) for s in scenarios}
@@ -88,7 +93,9 @@ def simulate_batch(
     n, S, k = len(scenarios), s0.n_samples, s0.simulation.steps_per_sample
     models = [compile_model(s) for s in scenarios]
     states = [initial_state(s, m) for s, m in zip(scenarios, models)]
-    b = mjbatch.Batch(models[0], nsim=n, nthread=nthread)
+    setup_s = time.perf_counter() - start
+    # persistent: one MjData per robot, no state-row copies on every call (much faster here)
+    b = mjbatch.Batch(models[0], nsim=n, nthread=nthread, persistent=True)
     b.set_models(models)
     qpos, qvel, ctrl, simtime = b.bind("qpos"), b.bind("qvel"), b.bind("ctrl"), b.bind("time")
     qacc = b.bind("qacc")
@@ -108,10 +115,15 @@ def simulate_batch(
     diverged: list[str | None] = [None] * n
     active = np.ones(n, bool)
 
+    limited = bool(np.isfinite(lim).any())
+
     def control() -> None:
         q, v = qpos.T, qvel.T
         tau = law(q[0], q[1], so3.quat_entries(q[3], q[4], q[5], q[6]), (v[3], v[4], v[5]), gains)
-        ctrl[:] = np.clip(np.stack(tau, axis=1), -lim, lim)
+        c = ctrl.T
+        c[0], c[1], c[2] = tau
+        if limited:
+            np.clip(ctrl, -lim, lim, out=ctrl)
 
     def sample(i: int, q: np.ndarray, v: np.ndarray, acc: np.ndarray) -> None:
         R = np.stack(so3.quat_entries(q[:, 3], q[:, 4], q[:, 5], q[:, 6]), axis=1).reshape(n, 3, 3)
@@ -138,28 +150,45 @@ def simulate_batch(
                 active[j] = False
                 diverged[j] = f"diverged at t = {t:.4f} s ({reason})"
 
+    ids_now: list[np.ndarray | None] = [None]  # None: every robot is still running
+
     def step(t: float) -> None:
-        ids = np.flatnonzero(active)
-        if ids.size == 0:
-            return
-        expected = simtime[ids] + dt
         control()
+        if controls is not None:
+            controls[:, counter[0]] = ctrl
+        counter[0] += 1
+        t_ref[0] += dt  # as MuJoCo advances time: a healthy robot's clock equals it exactly
         try:
-            b.step(ids=ids)
+            b.step(ids=ids_now[0])
         except mjbatch.SimulationError as exc:
             fail(np.asarray(exc.ids), str(exc).split(": ", 1)[-1], t)
-        bad = (simtime[ids] != expected) | ~np.isfinite(qpos[ids]).all(axis=1)
-        if bad.any():
-            fail(ids[bad], "MuJoCo reset it after a bad state, or the state is not finite", t)
+            refresh()
 
+    def check(t_expected: float, t: float) -> None:
+        """At each sample: a reset robot's clock fell behind; a blown-up one is not finite."""
+        bad = active & ((simtime != t_expected) | ~np.isfinite(qpos).all(axis=1))
+        if bad.any():
+            fail(np.flatnonzero(bad), "MuJoCo reset it after a bad state, or the state is not "
+                 "finite", t)
+            refresh()
+
+    def refresh() -> None:
+        ids_now[0] = None if active.all() else np.flatnonzero(active)
+
+    counter = [0]
+    t_ref = [0.0]
     next_report = 1.0
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
         for i in range(S):
             t_i = i * k * dt
+            if i:
+                check(t_ref[0], t_i)
+            if not active.any():
+                break
             q_i, v_i = qpos.copy(), qvel.copy()
             if i == S - 1:
                 control()
-                b.forward(ids=np.flatnonzero(active))
+                b.forward(ids=ids_now[0])
                 sample(i, q_i, v_i, qacc[:, 0:3])
                 break
             step(t_i)  # after it, qacc is the acceleration at the sample's state
@@ -171,5 +200,6 @@ def simulate_batch(
                 next_report += 1.0
     return BatchResult(
         t=s0.sample_times, qpos=rec_q, qvel=rec_v, final_angular_velocity=qvel[:, 3:6].copy(),
-        diverged=diverged, wall_time_s=time.perf_counter() - start, **out,
+        diverged=diverged, wall_time_s=time.perf_counter() - start, setup_s=setup_s,
+        steps=(S - 1) * k, **out,
     )

@@ -123,6 +123,16 @@ def rest_height(model: mujoco.MjModel, radius: float) -> float:
     return float(data.qpos[2])
 
 
+_REST: dict[tuple, float] = {}
+
+
+def _rest_key(s: Scenario) -> tuple:
+    """Everything the resting height depends on (not the initial pose or the controller)."""
+    c, sim = s.contact, s.simulation
+    return (s.robot, c.solref, c.solimp, c.condim, c.cone, c.impratio, c.friction,
+            sim.timestep, sim.integrator, sim.gravity)
+
+
 def initial_state(scenario: Scenario, model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
     """(qpos (7,), qvel (6,)) of the idealized models' start, resting on the floor.
 
@@ -130,7 +140,10 @@ def initial_state(scenario: Scenario, model: mujoco.MjModel) -> tuple[np.ndarray
     distance from the centre to the contact point (r less half the penetration).
     """
     r = scenario.robot.radius
-    z = rest_height(model, r)
+    key = _rest_key(scenario)
+    if key not in _REST:  # a sweep settles each kind of robot once
+        _REST[key] = rest_height(model, r)
+    z = _REST[key]
     R0 = np.array(scenario.initial.rotation)
     w0 = np.array(scenario.initial.angular_velocity)
     qpos = np.concatenate([scenario.initial.position, [z], so3.quat_from_matrix(R0)])

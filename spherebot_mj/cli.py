@@ -271,6 +271,12 @@ def cmd_validate(args: argparse.Namespace) -> int:
     out = Path(args.out)
     log(f"validating {', '.join(names)} into {out}/ ({'full' if args.full else 'default'} studies)")
     validate.execute(scenarios, out, opts, log=log)
+    if not args.no_robustness:
+        from . import sweep
+
+        spec = sweep.load("robustness")
+        log(f"robustness sweep '{spec.name}': {spec.n_runs} runs (batched) ...")
+        sweep.run(spec, out / "robustness", overwrite=True)
     if videos:
         from . import video
 
@@ -338,6 +344,8 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--full", action="store_true",
                    help="enlarged mass and timestep studies on every scenario (several minutes)")
     v.add_argument("--no-videos", action="store_true", help="skip the report's videos")
+    v.add_argument("--no-robustness", action="store_true",
+                   help="skip the built-in robustness sweep section")
     v.add_argument("--require", metavar="CHECKS",
                    help="comma-separated checks that decide the exit status, overriding the "
                         "scenarios' checks.required (position, spin, line_of_sight, no_warnings)")

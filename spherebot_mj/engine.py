@@ -27,7 +27,7 @@ import mujoco
 import numpy as np
 from mujoco import batch as mjbatch
 
-from . import so3
+from . import sensing, so3
 from .controller import Gains, torque_components
 from .model import compile_model, initial_state
 from .scenario import Scenario
@@ -39,7 +39,8 @@ STRUCTURE = ("simulation.timestep", "simulation.integrator", "simulation.duratio
 def structure_key(s: Scenario) -> tuple:
     """Scenarios with equal keys can share one batch (same step count and MjData layout)."""
     sim, con = s.simulation, s.contact
-    return (sim.timestep, sim.integrator, s.n_samples, sim.steps_per_sample, con.condim, con.cone)
+    return (sim.timestep, sim.integrator, s.n_samples, sim.steps_per_sample, con.condim, con.cone,
+            sensing.held(s), sensing.hold_steps(s), sensing.noisy(s))
 
 
 @dataclass
@@ -116,10 +117,23 @@ def simulate_batch(
     active = np.ones(n, bool)
 
     limited = bool(np.isfinite(lim).any())
+    held = [sensing.held(s) for s in scenarios]
+    if len(set(held)) > 1 or len({sensing.hold_steps(s) for s in scenarios}) > 1:
+        raise ValueError("scenarios of one batch must share the controller's rate and noise use")
+    hold = sensing.hold_steps(s0) if held[0] else 1
+    noises = [sensing.Noise(s.controller.noise_seed) for s in scenarios] if held[0] else None
+    sigma = tuple(np.array([getattr(s.controller, f) for s in scenarios]) for f in
+                  ("noise_position", "noise_attitude", "noise_angular_velocity"))
 
     def control() -> None:
+        if held[0] and counter[0] % hold:
+            return  # zero-order hold: ctrl keeps the last update's torque
         q, v = qpos.T, qvel.T
-        tau = law(q[0], q[1], so3.quat_entries(q[3], q[4], q[5], q[6]), (v[3], v[4], v[5]), gains)
+        x, y, quat, w = q[0], q[1], (q[3], q[4], q[5], q[6]), (v[3], v[4], v[5])
+        if noises is not None and sensing.noisy(s0):
+            n_ = np.stack([nz.next() for nz in noises], axis=1)  # (8, N)
+            x, y, quat, w = sensing.perturb(x, y, quat, w, n_, sigma)
+        tau = law(x, y, so3.quat_entries(*quat), w, gains)
         c = ctrl.T
         c[0], c[1], c[2] = tau
         if limited:

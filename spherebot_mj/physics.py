@@ -26,7 +26,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from . import so3
+from . import sensing, so3
 from .controller import Gains, torque_components
 from .errors import CallbackError, DivergenceError
 from .model import BODY, compile_model, initial_state
@@ -70,19 +70,52 @@ def control_hook(
         _HOOK_LOCK.release()
 
 
-def make_callback(gains: Gains, law: ControlLaw = torque_components) -> Callable[..., None]:
+class Clock:
+    """Physics steps completed, set by the simulation loop for the held callback."""
+
+    step = 0
+
+
+def make_callback(
+    gains: Gains, law: ControlLaw = torque_components, *, scenario: Scenario | None = None,
+    clock: Clock | None = None,
+) -> Callable[..., None]:
     """An ``mjcb_control`` callback evaluating ``law`` on MuJoCo's state.
 
     Reads qpos (x, y, z, quaternion w, x, y, z) and qvel (v world, w body) and
-    writes ctrl; actuator limits (ctrlrange) are applied by MuJoCo.
+    writes ctrl; actuator limits (ctrlrange) are applied by MuJoCo. With a scenario
+    whose controller has a rate or noise (see :mod:`spherebot_mj.sensing`), a new
+    torque is computed only at the first call of every ``hold``-th step (``clock``
+    counts steps) and held otherwise.
     """
+    if scenario is None or not sensing.held(scenario):
 
-    def callback(_m: mujoco.MjModel, d: mujoco.MjData) -> None:
-        x, y, _z, qw, qx, qy, qz = d.qpos.tolist()
-        _, _, _, w1, w2, w3 = d.qvel.tolist()
-        d.ctrl[:] = law(x, y, so3.quat_entries(qw, qx, qy, qz), (w1, w2, w3), gains)
+        def callback(_m: mujoco.MjModel, d: mujoco.MjData) -> None:
+            x, y, _z, qw, qx, qy, qz = d.qpos.tolist()
+            _, _, _, w1, w2, w3 = d.qvel.tolist()
+            d.ctrl[:] = law(x, y, so3.quat_entries(qw, qx, qy, qz), (w1, w2, w3), gains)
 
-    return callback
+        return callback
+
+    assert clock is not None
+    hold = sensing.hold_steps(scenario)
+    c = scenario.controller
+    sigma = (c.noise_position, c.noise_attitude, c.noise_angular_velocity)
+    noise = sensing.Noise(c.noise_seed) if sensing.noisy(scenario) else None
+    last = {"step": -1, "tau": (0.0, 0.0, 0.0)}
+
+    def held_callback(_m: mujoco.MjModel, d: mujoco.MjData) -> None:
+        if clock.step % hold == 0 and last["step"] != clock.step:
+            x, y, _z, qw, qx, qy, qz = d.qpos.tolist()
+            w = d.qvel.tolist()[3:6]
+            q = (qw, qx, qy, qz)
+            if noise is not None:
+                x, y, q, w = sensing.perturb(x, y, q, w, noise.next().tolist(), sigma)
+            last["tau"] = law(x, y, so3.quat_entries(*q), tuple(w), gains)
+            last["step"] = clock.step
+        d.ctrl[:] = last["tau"]
+
+    return held_callback
 
 
 _DIAGNOSTICS = (
@@ -160,7 +193,8 @@ def simulate(
         **{name: np.empty(n) for name in _DIAGNOSTICS},
     }
     mu = scenario.contact.friction
-    callback = make_callback(Gains.from_scenario(scenario), law)
+    clock = Clock()
+    callback = make_callback(Gains.from_scenario(scenario), law, scenario=scenario, clock=clock)
     filled = 0
     next_report = 1.0
     with control_hook(callback) as messages:
@@ -178,6 +212,7 @@ def simulate(
                 for _ in range(k):
                     t_next = data.time + dt
                     mujoco.mj_step(model, data)
+                    clock.step += 1
                     if data.time != t_next or data.warning.number.any():
                         _diverged(scenario, data, t_next - dt, rec, filled, messages)
                 if progress is not None and data.time >= next_report:

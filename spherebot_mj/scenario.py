@@ -74,6 +74,16 @@ class Controller:
         None, kind="vector", n=3, positive=True, optional=True,
         help="kg m^2, inertia the controller assumes",
     )
+    rate: float | None = field(
+        None, positive=True, optional=True,
+        help="Hz, controller update rate (zero-order hold); default: continuous",
+    )
+    noise_position: float = field(0.0, nonnegative=True, help="m, std of measured x and y")
+    noise_attitude: float = field(0.0, nonnegative=True, help="rad, std of the measured attitude")
+    noise_angular_velocity: float = field(
+        0.0, nonnegative=True, help="rad/s, std of the measured body angular velocity"
+    )
+    noise_seed: int = field(0, kind="int", nonnegative=True, help="seed of the measurement noise")
 
     def __post_init__(self) -> None:
         check_section(self, "controller")
@@ -266,6 +276,14 @@ class Scenario:
         for key, cls in SECTIONS.items():
             if not isinstance(getattr(self, key), cls):
                 raise ScenarioError(f"[{key}] must be a {cls.__name__}, got {getattr(self, key)!r}")
+        rate, dt = self.controller.rate, self.simulation.timestep
+        if rate is not None:
+            hold = 1.0 / (rate * dt)
+            if hold < 1 - 1e-9 or abs(hold - round(hold)) > 1e-6 * hold:
+                raise ScenarioError(
+                    f"controller.rate = {rate:g} Hz must divide the physics rate {1 / dt:g} Hz "
+                    "(a whole number of timesteps per controller update)"
+                )
 
     # Derived quantities used by every consumer: computed here, never copied.
     @property

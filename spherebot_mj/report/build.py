@@ -64,7 +64,7 @@ def build(out: Path) -> dict[str, Any]:
     body += ["<h2>1. Do the paper's claims hold?</h2>", *q1,
              "<h2>2. Does the no-slip assumption hold under contact physics?</h2>", *q2,
              "<h2>3. Is the controller robust under real contact, and where do the models part?</h2>",
-             *q3, "<h2>4. Are the numerics converged?</h2>", *q4,
+             *q3, _robustness_html(out), "<h2>4. Are the numerics converged?</h2>", *q4,
              "<h2>5. Is the contact model trustworthy?</h2>", _contact_checks_html(a),
              "<h2>Run information</h2>", _info_html(a)]
     page = (f"<!doctype html><html><head><meta charset='utf-8'><title>spherebot-mj validation</title>"
@@ -73,6 +73,28 @@ def build(out: Path) -> dict[str, Any]:
     a["report_wall_time_s"] = time.perf_counter() - start
     write_json(out / "metrics.json", a)
     return a
+
+
+def _robustness_html(out: Path) -> str:
+    """A summary of the built-in robustness sweep, when validate ran it (DIR/robustness/)."""
+    folder = out / "robustness"
+    if not (folder / "results.csv").exists():
+        return ""
+    from ..sweep import report as sweep_report
+
+    page = sweep_report.build(folder)
+    cols = sweep_report.load_table(folder / "results.csv")
+    n, k = len(cols["run"]), int(cols["converged"].sum())
+    lo, hi = sweep_report.wilson(k, n)
+    text = (f"<h3>Robustness sweep</h3><p>{n} MuJoCo runs of the built-in <code>robustness</code> "
+            f"sweep (friction, mass, random attitude and start; see "
+            f"<a href='{page.relative_to(out)}'>its report</a>): {k} converged ({k / n:.0%}, "
+            f"95 % interval {lo:.0%} – {hi:.0%}), {int(cols['diverged'].sum())} diverged, "
+            f"{int(cols['slip_free'].sum())} slip-free.</p>")
+    heat = folder / "figures" / "heatmaps.png"
+    if heat.exists():
+        text += img(str(heat.relative_to(out)), "robustness heatmaps")
+    return text
 
 
 def _video_html(out: Path, n: str) -> str:

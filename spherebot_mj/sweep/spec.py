@@ -18,8 +18,8 @@ A spec (TOML, or a built-in name) looks like::
 
 Keys are dotted scenario keys (any field); values are checked by the scenario's own
 validation. Distributions: ``uniform`` (low, high), ``loguniform`` (low, high > 0),
-``normal`` (mean, std), ``choice`` (values), ``uniform_so3`` (rotations, uniform on
-SO(3)). Run i's draws come from ``default_rng([seed, i])``, so a run's parameters do
+``normal`` (mean, std), ``choice`` (values), ``randint`` (low, high, inclusive),
+``uniform_so3`` (rotations, uniform on SO(3)). Run i's draws come from ``default_rng([seed, i])``, so a run's parameters do
 not depend on how the sweep is split among workers.
 """
 
@@ -51,6 +51,7 @@ DISTRIBUTIONS = {
     "loguniform": ("low", "high"),
     "normal": ("mean", "std"),
     "choice": ("values",),
+    "randint": ("low", "high"),
     "uniform_so3": (),
 }
 TOP_KEYS = ("name", "base", "seed", "set", "grid", "random", "keep_worst", "keep")
@@ -130,6 +131,8 @@ def _draw(rng: np.random.Generator, dist: dict[str, Any]) -> Any:
     if kind == "choice":
         values = dist["values"]
         return values[int(rng.integers(len(values)))]
+    if kind == "randint":
+        return int(rng.integers(int(dist["low"]), int(dist["high"]) + 1))
     a, b = (np.asarray(dist[p], dtype=float) for p in DISTRIBUTIONS[kind])
     if kind == "uniform":
         x = rng.uniform(a, b)
@@ -213,7 +216,9 @@ BUILTIN: dict[str, dict[str, Any]] = {
     # For users: 1000 runs over contact, mass, model mismatch, gains and initial conditions.
     "robustness-large": {
         "name": "robustness-large", "base": "paper-a", "seed": 0,
-        "set": {"simulation.duration": 30.0, "simulation.integrator": "implicitfast"},
+        "set": {"simulation.duration": 30.0, "simulation.integrator": "implicitfast",
+                "controller.rate": 100.0, "controller.noise_position": 0.005,
+                "controller.noise_attitude": 0.005, "controller.noise_angular_velocity": 0.01},
         "grid": {"contact.friction": [0.1, 0.2, 0.3, 0.5, 1.0], "robot.mass": [1.0, 4.0, 10.0, 20.0]},
         "random": {
             "n": 50,
@@ -222,6 +227,7 @@ BUILTIN: dict[str, dict[str, Any]] = {
             "initial.angular_velocity": {"dist": "normal", "mean": [0.0, 0.0, 0.0], "std": [1.0, 1.0, 1.0]},
             "controller.inertia": {"dist": "uniform", "low": [0.25, 0.35, 0.45], "high": [0.35, 0.45, 0.55]},
             "controller.kp": {"dist": "loguniform", "low": 2.0, "high": 10.0},
+            "controller.noise_seed": {"dist": "randint", "low": 0, "high": 2**31 - 1},
         },
         "keep_worst": 10,
     },

@@ -182,7 +182,6 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from . import sweep
-
     from .sweep.runner import CHUNK_SIZE, prepare
 
     spec = sweep.load(args.spec)
@@ -193,7 +192,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     where = f"the Dask cluster at {args.scheduler}" if args.scheduler else "this machine"
     print(f"sweep {spec.name}: {spec.n_runs} runs on {where}, into {out}/", file=sys.stderr)
     with tqdm(total=spec.n_runs, desc=spec.name, unit="run", file=sys.stderr, smoothing=0.1,
-              mininterval=0.5, disable=None if sys.stderr.isatty() else False) as bar:
+              mininterval=0.5 if sys.stderr.isatty() else 10.0, disable=False) as bar:
 
         def step(done: int, total: int) -> None:
             bar.update(done - bar.n)
@@ -258,9 +257,11 @@ def cmd_validate(args: argparse.Namespace) -> int:
         except SpherebotError as exc:
             log(f"warning: no videos in the report: {exc}")
             videos = False
-    from . import report  # imports mujoco: only after the GL backend is chosen
+    from . import (
+        report,  # imports mujoco: only after the GL backend is chosen
+        validate,
+    )
     from . import scenario as sc
-    from . import validate
 
     names = args.scenario or ["paper-a", "paper-b"]
     scenarios = [sc.load(n) for n in names]

@@ -8,7 +8,9 @@ writes ctrl. Where the integrator calls the controller once per step (euler,
 implicitfast, implicit) the trajectories are therefore bit-identical to the
 single-run path. RK4 calls the callback at its 4 stages, while the engine holds the
 control over each step: the difference is first order in the timestep (measured on
-paper-a at 1 ms: under 1e-4 m in position over 40 s; see tests/test_engine.py).
+paper-a at 1 ms: about 1.4e-3 in qpos during the first seconds; see tests/test_engine.py).
+With a controller rate or noise (:mod:`spherebot_mj.sensing`) both paths hold the
+control over each update, and agree bit for bit for every integrator.
 
 Contact diagnostics without per-robot MjData: the contact force is m (a - g)
 (actuators apply pure torques), so friction utilization is |a_xy| / (mu (a_z + g))
@@ -23,7 +25,6 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-import mujoco
 import numpy as np
 from mujoco import batch as mjbatch
 
@@ -31,9 +32,6 @@ from . import sensing, so3
 from .controller import Gains, torque_components
 from .model import compile_model, initial_state
 from .scenario import Scenario
-
-STRUCTURE = ("simulation.timestep", "simulation.integrator", "simulation.duration",
-             "simulation.sample_rate", "contact.condim", "contact.cone")
 
 
 def structure_key(s: Scenario) -> tuple:
@@ -89,7 +87,8 @@ def simulate_batch(
     start = time.perf_counter()
     keys = {structure_key(s) for s in scenarios}
     if len(keys) != 1:
-        raise ValueError(f"scenarios of one batch must share {STRUCTURE}; got {len(keys)} kinds")
+        raise ValueError("scenarios of one batch must share timestep, integrator, duration, "
+                         f"sample rate, condim, cone and controller rate/noise; got {len(keys)} kinds")
     s0 = scenarios[0]
     n, S, k = len(scenarios), s0.n_samples, s0.simulation.steps_per_sample
     models = [compile_model(s) for s in scenarios]
@@ -117,20 +116,18 @@ def simulate_batch(
     active = np.ones(n, bool)
 
     limited = bool(np.isfinite(lim).any())
-    held = [sensing.held(s) for s in scenarios]
-    if len(set(held)) > 1 or len({sensing.hold_steps(s) for s in scenarios}) > 1:
-        raise ValueError("scenarios of one batch must share the controller's rate and noise use")
-    hold = sensing.hold_steps(s0) if held[0] else 1
-    noises = [sensing.Noise(s.controller.noise_seed) for s in scenarios] if held[0] else None
+    held = sensing.held(s0)  # the same for every robot of a batch (structure_key)
+    hold = sensing.hold_steps(s0) if held else 1
+    noises = [sensing.Noise(s.controller.noise_seed) for s in scenarios] if sensing.noisy(s0) else None
     sigma = tuple(np.array([getattr(s.controller, f) for s in scenarios]) for f in
                   ("noise_position", "noise_attitude", "noise_angular_velocity"))
 
     def control() -> None:
-        if held[0] and counter[0] % hold:
+        if held and counter[0] % hold:
             return  # zero-order hold: ctrl keeps the last update's torque
         q, v = qpos.T, qvel.T
         x, y, quat, w = q[0], q[1], (q[3], q[4], q[5], q[6]), (v[3], v[4], v[5])
-        if noises is not None and sensing.noisy(s0):
+        if noises is not None:
             n_ = np.stack([nz.next() for nz in noises], axis=1)  # (8, N)
             x, y, quat, w = sensing.perturb(x, y, quat, w, n_, sigma)
         tau = law(x, y, so3.quat_entries(*quat), w, gains)

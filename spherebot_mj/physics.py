@@ -128,9 +128,10 @@ def contact_diagnostics(model: mujoco.MjModel, data: mujoco.MjData, mu: float) -
     """Contact forces and slip of the ball at the data's current (forwarded) state.
 
     Returns (normal force N, |tangential force| N, |F_t| / (mu F_n), slip speed m/s,
-    deepest penetration m, contact count); utilization and slip are NaN off the floor. The slip is that of the shell's material
-    point at the contact position MuJoCo reports (midway into the overlap), not at
-    the nominal -r e3: the ball rests slightly inside the floor.
+    deepest penetration m, contact count); utilization and slip are NaN off the floor.
+    The slip is that of the shell's material point at the contact position MuJoCo
+    reports (midway into the overlap), not at the nominal -r e3: the ball rests
+    slightly inside the floor.
     """
     body = model.body(BODY).id
     center = data.xpos[body]
@@ -194,7 +195,8 @@ def simulate(
     }
     mu = scenario.contact.friction
     clock = Clock()
-    callback = make_callback(Gains.from_scenario(scenario), law, scenario=scenario, clock=clock)
+    gains = Gains.from_scenario(scenario)
+    callback = make_callback(gains, law, scenario=scenario, clock=clock)
     filled = 0
     next_report = 1.0
     with control_hook(callback) as messages:

@@ -213,7 +213,7 @@ class FrameRenderer:
         img = self.renderer.render()
         if "text" in ov:
             every = max(1, int(round(self.opts.fps / self.opts.text_rate)))
-            if self._text_cache is None or k // every != self._text_cache[0] or k < self._text_cache[0] * every:
+            if self._text_cache is None or self._text_cache[0] != k // every:
                 self._text_cache = (k // every, self._text(img, overlay_text(p, k, label)))
             patch = self._text_cache[1]
             img[: patch.shape[0], : patch.shape[1]] = patch

@@ -36,7 +36,7 @@ def _mediapy():
 def write_video(
     tr: Trajectory,
     path: str | Path,
-    opts: VideoOptions = VideoOptions(),
+    opts: VideoOptions | None = None,
     *,
     ghost: Trajectory | None = None,
     side_by_side: bool = False,
@@ -50,6 +50,7 @@ def write_video(
       progress: called with (frames done, total frames).
     Returns the written path. Writes through a temporary file renamed at the end.
     """
+    opts = opts or VideoOptions()
     media = _mediapy()
     path = Path(path)
     suffix = path.suffix.lower()

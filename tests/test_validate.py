@@ -8,8 +8,8 @@ import matplotlib.image as mpimg
 import numpy as np
 import pytest
 
-from spherebot_mj import physics, report, scenario, validate
 from spherebot_mj import ideal as ideal_mod
+from spherebot_mj import physics, report, scenario, validate
 
 SMALL = validate.Options(masses=(0.1,), timesteps=(0.002,), integrators=("rk4",))
 

@@ -9,8 +9,7 @@ from typing import Any
 from .. import analysis
 from ..trajectory import write_json
 from . import figures as fg
-from .page import CSS, MODELS, esc, explain_line_of_sight, findings, img, lyapunov_rows, num
-from .page import summary, table
+from .page import CSS, MODELS, esc, explain_line_of_sight, findings, img, lyapunov_rows, num, summary, table
 
 
 def build(out: Path) -> dict[str, Any]:

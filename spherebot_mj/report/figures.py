@@ -33,9 +33,10 @@ def _save(fig: plt.Figure, path: Path) -> Path:
 
 
 def _each(runs: Runs):
+    """(trajectory, line style) of each model present, in a fixed order."""
     for m in ("paper", "rolling", "mujoco"):
         if m in runs:
-            yield m, runs[m], STYLE[m]
+            yield runs[m], STYLE[m]
 
 
 def _positive(y: np.ndarray, floor: float = 1e-12) -> np.ndarray:
@@ -45,7 +46,7 @@ def _positive(y: np.ndarray, floor: float = 1e-12) -> np.ndarray:
 def attitude_response(runs: Runs, name: str, path: Path) -> Path:
     """The paper's time-response figure: w components and r3 components, all models."""
     fig, axes = plt.subplots(2, 3, figsize=(12, 5.5), sharex=True)
-    for m, tr, st in _each(runs):
+    for tr, st in _each(runs):
         for k in range(3):
             axes[0, k].plot(tr.t, tr.angular_velocity[:, k], **st)
             axes[1, k].plot(tr.t, tr.rotation[:, 2, k], **st)
@@ -62,7 +63,7 @@ def attitude_response(runs: Runs, name: str, path: Path) -> Path:
 
 def xy_path(runs: Runs, name: str, path: Path) -> Path:
     fig, ax = plt.subplots(figsize=(6, 5.5))
-    for m, tr, st in _each(runs):
+    for tr, st in _each(runs):
         ax.plot(tr.position[:, 0], tr.position[:, 1], **st)
     first = next(iter(runs.values()))
     ax.plot(*first.position[0, :2], "ko", label="start")
@@ -79,7 +80,7 @@ def xy_path(runs: Runs, name: str, path: Path) -> Path:
 def errors(runs: Runs, name: str, path: Path, tol: dict[str, float]) -> Path:
     """Position error and spin error, log scale, with the claims' tolerances."""
     fig, axes = plt.subplots(1, 2, figsize=(12, 4))
-    for m, tr, st in _each(runs):
+    for tr, st in _each(runs):
         axes[0].semilogy(tr.t, _positive(metrics.position_error(tr)), **st)
         axes[1].semilogy(tr.t, _positive(metrics.spin_error(tr)), **st)
     axes[0].axhline(tol["position"], color="gray", lw=1, ls=":", label="tolerance")
@@ -96,7 +97,7 @@ def errors(runs: Runs, name: str, path: Path, tol: dict[str, float]) -> Path:
 
 def line_of_sight(runs: Runs, name: str, path: Path, expected: str, tol_deg: float) -> Path:
     fig, ax = plt.subplots(figsize=(8, 4))
-    for m, tr, st in _each(runs):
+    for tr, st in _each(runs):
         ax.plot(tr.t, metrics.los_tilt_deg(tr), **st)
     target = 0.0 if expected == "up" else 180.0
     ax.axhspan(target - tol_deg, target + tol_deg, color="gray", alpha=0.25,
@@ -113,7 +114,7 @@ def line_of_sight(runs: Runs, name: str, path: Path, expected: str, tol_deg: flo
 
 def lyapunov(runs: Runs, name: str, path: Path) -> Path:
     fig, ax = plt.subplots(figsize=(8, 4))
-    for m, tr, st in _each(runs):
+    for tr, st in _each(runs):
         ax.semilogy(tr.t, _positive(metrics.lyapunov_function(tr), 1e-16), **st)
     ax.set_xlabel("time (s)")
     ax.set_ylabel("V = ½ eᵀJe + ½ kp (x² + y²)  (J)")
@@ -125,7 +126,7 @@ def lyapunov(runs: Runs, name: str, path: Path) -> Path:
 
 def torques(runs: Runs, name: str, path: Path) -> Path:
     fig, axes = plt.subplots(1, 3, figsize=(12, 3.6), sharex=True)
-    for m, tr, st in _each(runs):
+    for tr, st in _each(runs):
         for k in range(3):
             axes[k].plot(tr.t, tr.torque[:, k], **st)
     for k, ax in enumerate(axes):

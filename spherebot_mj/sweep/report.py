@@ -12,6 +12,7 @@ import csv
 import json
 import math
 from pathlib import Path
+
 import matplotlib
 
 matplotlib.use("Agg")
@@ -64,9 +65,9 @@ def _heatmaps(cols, kx: str, ky: str, figdir: Path) -> Path:
                 cols["max_slip_speed"][m]).any() else np.nan
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
     for ax, (title, M) in zip(axes, maps.items()):
-        cmap = "RdYlGn" if title.startswith("conv") else "viridis"
-        im = ax.imshow(M, origin="lower", cmap=cmap, aspect="auto",
-                       vmin=0 if title.startswith("conv") else None, vmax=1 if title.startswith("conv") else None)
+        rate = title.startswith("conv")
+        im = ax.imshow(M, origin="lower", cmap="RdYlGn" if rate else "viridis", aspect="auto",
+                       vmin=0 if rate else None, vmax=1 if rate else None)
         ax.set_xticks(range(len(xs)), [f"{x:g}" for x in xs])
         ax.set_yticks(range(len(ys)), [f"{y:g}" for y in ys])
         ax.set_xlabel(kx)
@@ -144,8 +145,9 @@ def build(out: Path) -> Path:
             m = np.all([cols[g] == v for g, v in zip(grid, point)], axis=0)
             kk, nn = int(cols["converged"][m].sum()), int(m.sum())
             a, b = wilson(kk, nn)
+            median = float(np.nanmedian(cols["final_position_error"][m]))
             rows.append([esc(", ".join(f"{g} = {v:g}" for g, v in zip(grid, point))), f"{kk}/{nn}",
-                         f"{a:.0%} – {b:.0%}", num(float(np.nanmedian(cols["final_position_error"][m])), "m")])
+                         f"{a:.0%} – {b:.0%}", num(median, "m")])
         body += ["<h2>Convergence per grid point (95 % Wilson intervals)</h2>",
                  table(["grid point", "converged", "95 % interval", "median final position error"], rows)]
     body += ["<h2>Region of attraction</h2>", img(str(_attraction(cols, figdir).relative_to(out)), "ROA")]

@@ -76,12 +76,12 @@ def rows_for(spec: SweepSpec, results: Any, order: list[int]) -> list[dict]:
         row: dict[str, Any] = {"run": index}
         for key, value in spec.parameters(index).items():
             row.update(_flat(key, value))
-        fin = lambda a: float(a[-1]) if ok else None  # noqa: E731
         row.update({
             "initial_los_tilt_deg": float(np.degrees(np.arccos(np.clip(R0[2, 2], -1, 1)))),
             "initial_distance": float(np.hypot(*s.initial.position)),
-            "final_position_error": fin(pe), "final_los_tilt_deg": fin(lt),
-            "final_spin_error": fin(se), "settling_time": settle,
+            "final_position_error": float(pe[-1]) if ok else None,
+            "final_los_tilt_deg": float(lt[-1]) if ok else None,
+            "final_spin_error": float(se[-1]) if ok else None, "settling_time": settle,
             "position_holds": pos_holds, "spin_holds": spin_holds,
             "line_of_sight_holds": bool(ok and np.nanmax(los_err[tail]) <= ch.los_tolerance_deg),
             "converged": pos_holds and spin_holds,

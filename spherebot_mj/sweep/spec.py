@@ -19,8 +19,9 @@ A spec (TOML, or a built-in name) looks like::
 Keys are dotted scenario keys (any field); values are checked by the scenario's own
 validation. Distributions: ``uniform`` (low, high), ``loguniform`` (low, high > 0),
 ``normal`` (mean, std), ``choice`` (values), ``randint`` (low, high, inclusive),
-``uniform_so3`` (rotations, uniform on SO(3)). Run i's draws come from ``default_rng([seed, i])``, so a run's parameters do
-not depend on how the sweep is split among workers.
+``uniform_so3`` (rotations, uniform on SO(3)). Run i's draws come from
+``default_rng([seed, i])``, so a run's parameters do not depend on how the sweep is
+split among workers.
 """
 
 from __future__ import annotations
@@ -145,7 +146,8 @@ def _draw(rng: np.random.Generator, dist: dict[str, Any]) -> Any:
 
 def _check_random(key: str, dist: Any) -> None:
     if not isinstance(dist, dict) or "dist" not in dist:
-        raise SpecError(f'[random] {key} = {dist!r}: must be a table like {{ dist = "uniform", low = 0, high = 1 }}')
+        raise SpecError(f"[random] {key} = {dist!r}: must be a table like "
+                        '{ dist = "uniform", low = 0, high = 1 }')
     kind = dist["dist"]
     if kind not in DISTRIBUTIONS:
         raise SpecError(f"[random] {key}: unknown dist {kind!r}: use one of {', '.join(DISTRIBUTIONS)}")

@@ -29,6 +29,7 @@ from .errors import SpherebotError
 from .trajectory import Trajectory
 
 OVERLAYS = ("axes", "ghost", "target", "text", "trail")
+TRAIL_PX = 3.0  # trail line width, pixels
 CAMERAS = ("track", "top", "overview")
 GL_HINT = ("set MUJOCO_GL=egl (Debian packages libegl1 and libgl1-mesa-dri) or MUJOCO_GL=osmesa "
            "(Debian package libosmesa6)")
@@ -50,7 +51,7 @@ class VideoOptions:
     start: float = 0.0
     end: float | None = None  # default: the end of the run
     overlays: frozenset[str] = field(default_factory=lambda: frozenset(OVERLAYS))
-    trail_points: int = 60
+    trail_points: int = 32
     text_rate: float = 10.0  # Hz of video time: the text is redrawn at this rate, then reused
 
     def __post_init__(self) -> None:
@@ -178,10 +179,8 @@ class FrameRenderer:
             self._mj.mjv_connector(g, kind, width, np.asarray(a, float), np.asarray(b, float))
 
     def _arrow(self, start, end, rgba, width_px: float) -> None:  # type: ignore[no-untyped-def]
-        """An axis: a thick line with a ball at its tip (lines are cheap in software GL)."""
+        """An axis: a thick line (lines are cheap in software GL; tessellated tips are not)."""
         self._connector(self._mj.mjtGeom.mjGEOM_LINE, width_px, start, end, rgba)
-        s = 0.07 * self.radius
-        self._geom(self._mj.mjtGeom.mjGEOM_SPHERE, [s, s, s], end, np.eye(3), rgba)
 
     def frame(self, p: Poses, k: int, *, ghost: Poses | None = None, label: str = "") -> np.ndarray:
         """The image (height, width, 3) uint8 of frame ``k``."""
@@ -197,7 +196,7 @@ class FrameRenderer:
             pts = np.column_stack([p.position[idx, :2], np.full(len(idx), 0.01)])
             for a, b in zip(pts[:-1], pts[1:]):
                 if np.any(a != b):  # lines: far cheaper than capsules in software GL
-                    self._connector(mj.mjtGeom.mjGEOM_LINE, self._px, a, b, [0.85, 0.2, 0.15, 1.0])
+                    self._connector(mj.mjtGeom.mjGEOM_LINE, TRAIL_PX, a, b, [0.85, 0.2, 0.15, 1.0])
         if "ghost" in ov and ghost is not None:
             Rg = so3.quat_to_matrix(ghost.quat[k])
             self._geom(mj.mjtGeom.mjGEOM_SPHERE, [r, r, r], ghost.position[k], Rg,
@@ -207,7 +206,7 @@ class FrameRenderer:
                             [0.3, 0.55, 1.0, 0.9], 1.5 * self._px)
         if "axes" in ov:
             R = so3.quat_to_matrix(p.quat[k])
-            self._arrow(c, c + 1.8 * r * R[:, 2], [0.9, 0.1, 0.1, 1.0], 2.0 * self._px)
+            self._arrow(c, c + 1.9 * r * R[:, 2], [0.9, 0.1, 0.1, 1.0], 2.5 * self._px)
             side = c + 1.25 * r * np.array([1.0, 0.0, 0.0])
             self._arrow(side, side + np.array([0.0, 0.0, 1.4 * r]), [0.35, 0.35, 0.35, 1.0], self._px)
         img = self.renderer.render()
@@ -228,14 +227,15 @@ class FrameRenderer:
 
             size = max(9, min(self.opts.height // 32, self.opts.width // 48))
             path = os.path.join(matplotlib.get_data_path(), "fonts", "ttf", "DejaVuSansMono.ttf")
-            self._font = ImageFont.truetype(path, size) if os.path.exists(path) else ImageFont.load_default()
+            self._font = (ImageFont.truetype(path, size, layout_engine=ImageFont.Layout.BASIC)
+                          if os.path.exists(path) else ImageFont.load_default())
         probe = ImageDraw.Draw(Image.new("RGB", (1, 1)))
         x0, y0, x1, y1 = probe.multiline_textbbox((6, 6), text, font=self._font)
         h, w = min(img.shape[0], y1 + 4), min(img.shape[1], x1 + 5)
         crop = Image.fromarray(img[:h, :w])  # draw on the corner only: a fraction of the frame
-        draw = ImageDraw.Draw(crop, "RGBA")
-        draw.rectangle((x0 - 4, y0 - 3, w, h), fill=(255, 255, 255, 190))
-        draw.multiline_text((6, 6), text, fill=(20, 20, 20, 255), font=self._font)
+        draw = ImageDraw.Draw(crop)
+        draw.rectangle((x0 - 4, y0 - 3, w, h), fill=(245, 245, 245))
+        draw.multiline_text((6, 6), text, fill=(20, 20, 20), font=self._font)
         return np.asarray(crop)
 
 

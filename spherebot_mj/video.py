@@ -11,8 +11,10 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import threading
 from collections.abc import Callable
 from pathlib import Path
+from queue import Queue
 
 import numpy as np
 
@@ -65,12 +67,35 @@ def write_video(
         with media.VideoWriter(tmp, shape=(opts.height, width), fps=opts.fps, codec=codec,
                                encoded_format="yuv420p" if codec == "h264" else None,
                                ffmpeg_args=X264_ARGS if codec == "h264" else []) as writer:
-            for k, img in enumerate(frames(tr, opts, ghost=ghost, side_by_side=side_by_side)):
-                if k == 0 and poster is not None:
-                    media.write_image(poster, img)
-                writer.add_image(img)
-                if progress is not None:
-                    progress(k + 1, total)
+            # A frame is far larger than a pipe's buffer: hand frames to ffmpeg from a thread,
+            # so that rendering the next frame overlaps encoding this one.
+            queue: Queue = Queue(maxsize=4)
+            failure: list[BaseException] = []
+
+            def feed() -> None:
+                while (item := queue.get()) is not None:
+                    if not failure:
+                        try:
+                            writer.add_image(item)
+                        except BaseException as exc:  # noqa: BLE001 - re-raised below
+                            failure.append(exc)
+
+            feeder = threading.Thread(target=feed, daemon=True)
+            feeder.start()
+            try:
+                for k, img in enumerate(frames(tr, opts, ghost=ghost, side_by_side=side_by_side)):
+                    if failure:
+                        break
+                    if k == 0 and poster is not None:
+                        media.write_image(poster, img)
+                    queue.put(img)
+                    if progress is not None:
+                        progress(k + 1, total)
+            finally:
+                queue.put(None)
+                feeder.join()
+            if failure:
+                raise failure[0]
         os.replace(tmp, path)
     finally:
         if tmp.exists():

@@ -219,8 +219,10 @@ BUILTIN: dict[str, dict[str, Any]] = {
     "robustness-large": {
         "name": "robustness-large", "base": "paper-a", "seed": 0,
         "set": {"simulation.duration": 30.0, "simulation.integrator": "implicitfast",
-                "controller.rate": 100.0, "controller.noise_position": 0.005,
-                "controller.noise_attitude": 0.005, "controller.noise_angular_velocity": 0.01},
+                # sensor noise at a tenth of the claims' tolerances (1 cm, 0.01 rad/s): the
+                # verdicts then test robustness, not the noise floor
+                "controller.rate": 100.0, "controller.noise_position": 0.001,
+                "controller.noise_attitude": 0.001, "controller.noise_angular_velocity": 0.001},
         "grid": {"contact.friction": [0.1, 0.2, 0.3, 0.5, 1.0], "robot.mass": [1.0, 4.0, 10.0, 20.0]},
         "random": {
             "n": 50,

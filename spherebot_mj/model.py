@@ -39,6 +39,8 @@ _INTEGRATORS = {
     "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
     "rk4": mujoco.mjtIntegrator.mjINT_RK4,
 }
+_SOLVERS = {"newton": mujoco.mjtSolver.mjSOL_NEWTON, "cg": mujoco.mjtSolver.mjSOL_CG,
+            "pgs": mujoco.mjtSolver.mjSOL_PGS}
 _CONES = {"elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC, "pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL}
 
 
@@ -75,6 +77,10 @@ def build_spec(scenario: Scenario, *, scene: str = "scene.xml") -> mujoco.MjSpec
     opt.cone = _CONES[con.cone]
     opt.impratio = con.impratio
     opt.gravity = [0.0, 0.0, -sim.gravity]
+    opt.solver = _SOLVERS[sim.solver]
+    opt.iterations = sim.iterations
+    opt.tolerance = sim.tolerance
+    opt.noslip_iterations = sim.noslip_iterations
     limits = scenario.actuators.torque_limit
     for i, name in enumerate(ACTUATORS):
         act = spec.actuator(name)

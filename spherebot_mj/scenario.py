@@ -32,6 +32,7 @@ else:  # pragma: no cover
     import tomli as tomllib
 
 INTEGRATORS = ("euler", "implicitfast", "implicit", "rk4")
+SOLVERS = ("newton", "cg", "pgs")
 CLAIMS = ("position", "spin", "line_of_sight")
 REQUIRED_CHOICES = CLAIMS + ("no_warnings",)
 _IDENTITY = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
@@ -185,6 +186,12 @@ class Simulation:
     integrator: str = field("rk4", kind="str", choices=INTEGRATORS, help="MuJoCo integrator")
     sample_rate: float = field(100.0, positive=True, help="Hz, output grid")
     gravity: float = field(9.81, positive=True, help="m/s^2")
+    solver: str = field("newton", kind="str", choices=SOLVERS, help="MuJoCo constraint solver")
+    iterations: int = field(100, kind="int", positive=True, help="constraint solver iterations")
+    tolerance: float = field(1e-8, nonnegative=True, help="constraint solver tolerance")
+    noslip_iterations: int = field(
+        0, kind="int", nonnegative=True, help="MuJoCo's no-slip post-pass (0: off)"
+    )
 
     def __post_init__(self) -> None:
         check_section(self, "simulation")

@@ -41,6 +41,7 @@ def test_scenario_parameters_reach_the_model():
         "contact.impratio": 20.0, "contact.cone": "pyramidal",
         "simulation.timestep": 0.002, "simulation.integrator": "implicitfast",
         "actuators.torque_limit": [1.0, 2.0, 3.0], "simulation.sample_rate": 50.0,
+        "simulation.solver": "cg", "simulation.iterations": 30, "simulation.noslip_iterations": 5,
     })
     m = model.compile_model(s)
     b, g = m.body("spherebot").id, m.geom("shell").id
@@ -54,6 +55,8 @@ def test_scenario_parameters_reach_the_model():
     assert m.opt.timestep == 0.002 and m.opt.impratio == 20.0
     assert m.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     assert m.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL
+    assert m.opt.solver == mujoco.mjtSolver.mjSOL_CG and m.opt.iterations == 30
+    assert m.opt.noslip_iterations == 5
     np.testing.assert_array_equal(m.actuator_ctrlrange, [[-1, 1], [-2, 2], [-3, 3]])
     assert m.actuator_ctrllimited.all()
 

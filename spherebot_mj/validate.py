@@ -43,7 +43,7 @@ class Options:
         """The enlarged studies of ``validate --full``."""
         return cls(
             masses=(0.001, 0.01, 0.03, 0.1, 0.3, 1.0, 4.0, 10.0, 30.0),
-            timesteps=(0.004, 0.002, 0.001, 0.0005, 0.00025),
+            timesteps=(0.005, 0.002, 0.001, 0.0005, 0.00025),  # each divides the 10 ms samples
             integrators=("euler", "implicitfast", "implicit", "rk4"),
             studies_on_all=True, **kw,
         )

@@ -1,0 +1,1 @@
+"""One module per command: each has ``add(subparsers)`` and the functions it runs."""

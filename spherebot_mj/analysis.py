@@ -84,24 +84,23 @@ def analyze(out: Path) -> dict[str, Any]:
                 else recs[key].get("error", "missing"),
             })
             if not ok:
-                for c in claims.STATEMENTS:
-                    if c.startswith("line_of_sight_"):
+                for name in claims.STATEMENTS:
+                    if name.startswith("line_of_sight_"):
                         continue
                     result["claims"].append({
-                        "scenario": n, "model": m, "claim": c, "holds": False, "value": None,
-                        "final": None, "tolerance": None, "unit": "", "required": c in req,
+                        "scenario": n, "model": m, "claim": name, "holds": False, "value": None,
+                        "final": None, "tolerance": None, "unit": "", "required": name in req,
                         "statement": "not evaluated: the run failed",
                     })
                 continue
-            summary = metrics.summarize(tr)
-            result["runs"][n][m] = summary
-            for c in claims.check_all(tr, req):
-                result["claims"].append(c.as_dict())
+            assert tr is not None
+            result["runs"][n][m] = metrics.summarize(tr)
+            result["claims"] += [c.as_dict() for c in claims.check_all(tr, req)]
         main = {m: T.get(f"{n}/main/{m}") for m in MODELS}
         result["differences"][n] = {
-            f"{a}-{b}": _max_gaps(main[a], main[b])
+            f"{a}-{b}": _max_gaps(ta, tb)
             for a, b in (("mujoco", "rolling"), ("mujoco", "paper"), ("rolling", "paper"))
-            if main[a] is not None and main[b] is not None
+            if (ta := main[a]) is not None and (tb := main[b]) is not None
         }
         result["no_slip"][n] = _no_slip(s, main, T, manifest)
         if any(r["group"] == "mass" and r["scenario"] == n for r in manifest["runs"]):

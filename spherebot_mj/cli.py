@@ -12,7 +12,7 @@ import contextlib
 import sys
 import warnings
 from collections.abc import Callable, Iterator
-from typing import Any
+from typing import Any, NoReturn
 
 from . import __version__
 from .errors import SimulationError, SpherebotError, SpherebotWarning
@@ -25,7 +25,7 @@ class UsageError(SpherebotError):
 
 
 class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # one line, exit 2, like every user error
+    def error(self, message: str) -> NoReturn:  # one line, exit 2, like every user error
         raise UsageError(f"{self.prog}: {message} (see --help)")
 
 

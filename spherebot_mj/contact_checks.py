@@ -120,11 +120,11 @@ def torque_rolling(scenario: Scenario, tau: float = 0.5, duration: float = 1.0) 
     m, r = scenario.robot.mass, scenario.robot.radius
     data.ctrl[:] = [0.0, tau, 0.0]
     t0 = 0.2 * duration  # skip the start, where the soft contact takes up the load
-    v0 = x = None
+    while data.time < t0:
+        mujoco.mj_step(model, data)
+    v0, x = float(data.qvel[0]), float(data.time)
     while data.time < duration:
         mujoco.mj_step(model, data)
-        if v0 is None and data.time >= t0:
-            v0, x = float(data.qvel[0]), data.time
     measured = (float(data.qvel[0]) - v0) / (data.time - x)
     predicted = tau * r / (inertia + m * r * r)
     return CheckResult("torque_rolling", "acceleration", "m/s^2", measured, predicted,

@@ -31,10 +31,10 @@ from numpy.typing import ArrayLike, NDArray
 class Gains:
     """What the controller knows: gains and the (believed) robot parameters."""
 
-    kp: float
-    kv: float
-    radius: float
-    inertia: tuple[float, float, float]
+    kp: Any  # float, or an array (N,) of them for N robots at once (the sweep engine)
+    kv: Any
+    radius: Any
+    inertia: tuple[Any, Any, Any]
     torque_limit: tuple[float, float, float] | None = None
 
     @classmethod

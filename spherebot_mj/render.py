@@ -100,9 +100,9 @@ def poses(tr: Trajectory, times: np.ndarray) -> Poses:
     else:
         pos, quat = tr.position, so3.quat_from_matrix(tr.rotation)
     quat = quat.copy()
-    for i in range(1, len(quat)):  # one hemisphere, so neighbours interpolate the short way
-        if np.dot(quat[i], quat[i - 1]) < 0:
-            quat[i] = -quat[i]
+    for j in range(1, len(quat)):  # one hemisphere, so neighbours interpolate the short way
+        if np.dot(quat[j], quat[j - 1]) < 0:
+            quat[j] = -quat[j]
     i = np.clip(np.searchsorted(tr.t, times, side="right") - 1, 0, len(tr.t) - 2)
     span = tr.t[i + 1] - tr.t[i]
     a = np.clip((times - tr.t[i]) / span, 0.0, 1.0)[:, None]
@@ -248,8 +248,8 @@ def frames(
     p = poses(tr, times)
     g = poses(ghost, times) if ghost is not None else None
     label = {"mujoco": "MuJoCo", "paper": "paper model", "rolling": "rolling model"}[tr.model]
-    glabel = None if ghost is None else {"paper": "paper model", "rolling": "rolling model",
-                                         "mujoco": "MuJoCo"}[ghost.model]
+    glabel = "" if ghost is None else {"paper": "paper model", "rolling": "rolling model",
+                                       "mujoco": "MuJoCo"}[ghost.model]
     with FrameRenderer(tr, opts) as fr:
         for k in range(len(times)):
             if side_by_side and g is not None:

@@ -17,9 +17,9 @@ from numpy.typing import ArrayLike, NDArray
 Array = NDArray[np.float64]
 
 
-def hat(v: ArrayLike) -> Array:
+def hat(v_in: ArrayLike) -> Array:
     """Skew matrix of ``v`` (..., 3) -> (..., 3, 3), with ``hat(a) @ b == a x b``."""
-    v = np.asarray(v, dtype=float)
+    v: Array = np.asarray(v_in, dtype=float)
     z = np.zeros(v.shape[:-1])
     x, y, w = v[..., 0], v[..., 1], v[..., 2]
     return np.stack(
@@ -27,17 +27,17 @@ def hat(v: ArrayLike) -> Array:
     )
 
 
-def vee(m: ArrayLike) -> Array:
+def vee(m_in: ArrayLike) -> Array:
     """Inverse of :func:`hat`: (..., 3, 3) skew matrix -> (..., 3) (skew part only)."""
-    m = np.asarray(m, dtype=float)
+    m: Array = np.asarray(m_in, dtype=float)
     return 0.5 * np.stack(
         [m[..., 2, 1] - m[..., 1, 2], m[..., 0, 2] - m[..., 2, 0], m[..., 1, 0] - m[..., 0, 1]], -1
     )
 
 
-def expm(phi: ArrayLike) -> Array:
+def expm(phi_in: ArrayLike) -> Array:
     """Exponential map so(3) -> SO(3) of the rotation vector ``phi`` (..., 3), rad."""
-    phi = np.asarray(phi, dtype=float)
+    phi: Array = np.asarray(phi_in, dtype=float)
     theta = np.linalg.norm(phi, axis=-1)[..., None, None]
     k = hat(phi)
     small = theta < 1e-8
@@ -52,9 +52,9 @@ def logm(R: ArrayLike) -> Array:
     return quat_to_rotvec(quat_from_matrix(R))
 
 
-def quat_to_rotvec(q: ArrayLike) -> Array:
+def quat_to_rotvec(q_in: ArrayLike) -> Array:
     """Rotation vector (..., 3) of the unit quaternion ``q`` (w, x, y, z), angle in [0, pi]."""
-    q = np.asarray(q, dtype=float)
+    q: Array = np.asarray(q_in, dtype=float)
     q = q * np.where(q[..., :1] < 0, -1.0, 1.0)
     s = np.linalg.norm(q[..., 1:], axis=-1)
     angle = 2.0 * np.arctan2(s, q[..., 0])
@@ -62,12 +62,12 @@ def quat_to_rotvec(q: ArrayLike) -> Array:
     return q[..., 1:] * scale[..., None]
 
 
-def quat_to_matrix(q: ArrayLike) -> Array:
+def quat_to_matrix(q_in: ArrayLike) -> Array:
     """Rotation matrix (..., 3, 3) of the quaternion ``q`` (w, x, y, z); q and -q agree.
 
     ``q`` is normalized first, so any non-zero quaternion is accepted.
     """
-    q = np.asarray(q, dtype=float)
+    q: Array = np.asarray(q_in, dtype=float)
     q = q / np.linalg.norm(q, axis=-1, keepdims=True)
     w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
     return np.stack(
@@ -80,23 +80,24 @@ def quat_to_matrix(q: ArrayLike) -> Array:
     )
 
 
-def quat_from_matrix(R: ArrayLike) -> Array:
+def quat_from_matrix(R_in: ArrayLike) -> Array:
     """Unit quaternion (w, x, y, z) with w >= 0 of the rotation ``R`` (..., 3, 3).
 
     Uses scipy's ``Rotation`` (which is x, y, z, w) and reorders.
     """
     from scipy.spatial.transform import Rotation
 
-    R = np.asarray(R, dtype=float)
+    R: Array = np.asarray(R_in, dtype=float)
     xyzw = Rotation.from_matrix(R.reshape(-1, 3, 3)).as_quat()
     wxyz = xyzw[:, [3, 0, 1, 2]]
     wxyz *= np.where(wxyz[:, :1] < 0, -1.0, 1.0)
     return wxyz.reshape(R.shape[:-2] + (4,))
 
 
-def quat_multiply(p: ArrayLike, q: ArrayLike) -> Array:
+def quat_multiply(p_in: ArrayLike, q_in: ArrayLike) -> Array:
     """Hamilton product ``p * q`` of quaternions (w, x, y, z); composes like ``Rp @ Rq``."""
-    p, q = np.asarray(p, dtype=float), np.asarray(q, dtype=float)
+    p: Array = np.asarray(p_in, dtype=float)
+    q: Array = np.asarray(q_in, dtype=float)
     pw, pv = p[..., :1], p[..., 1:]
     qw, qv = q[..., :1], q[..., 1:]
     w = pw * qw - np.sum(pv * qv, axis=-1, keepdims=True)
@@ -112,15 +113,16 @@ def orthonormalize(R: ArrayLike) -> Array:
     return u @ vt
 
 
-def orthogonality_error(R: ArrayLike) -> Array:
+def orthogonality_error(R_in: ArrayLike) -> Array:
     """``||R^T R - I||_F`` for each matrix in ``R`` (..., 3, 3)."""
-    R = np.asarray(R, dtype=float)
+    R: Array = np.asarray(R_in, dtype=float)
     return np.linalg.norm(np.swapaxes(R, -1, -2) @ R - np.eye(3), axis=(-2, -1))
 
 
-def angle_between(a: ArrayLike, b: ArrayLike) -> Array:
+def angle_between(a_in: ArrayLike, b_in: ArrayLike) -> Array:
     """Angle in radians between vectors ``a`` and ``b`` (..., 3), robust near 0 and pi."""
-    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    a: Array = np.asarray(a_in, dtype=float)
+    b: Array = np.asarray(b_in, dtype=float)
     return np.arctan2(np.linalg.norm(np.cross(a, b), axis=-1), np.sum(a * b, axis=-1))
 
 

@@ -116,7 +116,7 @@ class Trajectory:
         arrays = {k: np.asarray(getattr(self, k)) for k in self.CORE}
         arrays.update({k: np.asarray(v) for k, v in self.extras.items()})
         arrays["metadata_json"] = np.array(json.dumps(meta, default=_json_default))
-        _atomic_write(path, lambda f: np.savez_compressed(f, **arrays))
+        _atomic_write(path, lambda f: np.savez_compressed(f, **arrays))  # type: ignore[arg-type]
         text = json.dumps(meta, indent=2, default=_json_default)
         _atomic_write(path.with_suffix(".json"), lambda f: f.write(text.encode()))
         return path

@@ -203,3 +203,14 @@ def test_dask_cluster_gives_the_same_table_and_survives_a_killed_worker(referenc
     rows = table(tmp_path / "o" / "results.csv")
     assert [int(r["run"]) for r in rows] == list(range(24))  # nothing lost, nothing twice
     assert rows == ref
+
+
+def test_report_command_rebuilds_a_sweep_report(reference):
+    d, _ = reference
+    page = d / "out" / "report.html"
+    page.unlink()
+    res = cli("report", str(d / "out"))
+    assert res.returncode == 0, res.stderr[-2000:]
+    text = page.read_text()
+    assert "Where the controller stops working" in text and "95 % interval" in text
+    assert (d / "out" / "figures" / "heatmaps.png").exists()

@@ -75,9 +75,17 @@ def summary(a: dict[str, Any]) -> str:
     rows, classes = [], []
     for n in a["scenarios"]:
         for claim in ("position", "spin", "line_of_sight"):
-            cells = [verdict_cell(next((c for c in a["claims"] if c["scenario"] == n
-                                        and c["model"] == m and c["claim"] == claim), None))
-                     for m in MODELS]
+            cells = []
+            for m in MODELS:
+                text, cls = verdict_cell(next((c for c in a["claims"] if c["scenario"] == n
+                                               and c["model"] == m and c["claim"] == claim), None))
+                run = a["runs"].get(n, {}).get(m)
+                if claim == "line_of_sight" and run:
+                    down = "r3 = -e3" in next(c["statement"] for c in a["claims"]
+                                              if c["scenario"] == n and c["claim"] == claim)
+                    text += (f"<br><small>ends at tilt {run['final']['los_tilt_deg']:.1f}°; "
+                             f"claimed {180 if down else 0}°</small>")
+                cells.append((text, cls))
             rows.append([esc(n), CLAIM_NAMES[claim]] + [c[0] for c in cells])
             classes.append(["", ""] + [c[1] for c in cells])
         cells = []

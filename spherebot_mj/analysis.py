@@ -54,9 +54,14 @@ def required_for(s: sc.Scenario, manifest: dict[str, Any]) -> tuple[str, ...]:
     return tuple(override) if override else s.checks.required
 
 
-def analyze(out: Path) -> dict[str, Any]:
-    """Everything in the report as data; ``passed`` says whether every required check held."""
-    manifest, T = load(out)
+def analyze(
+    out: Path, loaded: tuple[dict[str, Any], dict[str, Trajectory]] | None = None
+) -> dict[str, Any]:
+    """Everything in the report as data; ``passed`` says whether every required check held.
+
+    ``loaded``: the result of :func:`load`, when the caller has it already.
+    """
+    manifest, T = loaded if loaded is not None else load(out)
     scenarios = [sc.from_dict(d, source=d["name"]) for d in manifest["scenarios"]]
     recs = {r["key"]: r for r in manifest["runs"]}
     result: dict[str, Any] = {

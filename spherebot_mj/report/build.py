@@ -15,8 +15,8 @@ from .page import CSS, MODELS, esc, explain_line_of_sight, findings, img, lyapun
 def build(out: Path) -> dict[str, Any]:
     """Analyze the stored runs of ``out`` and write the report; returns the analysis."""
     start = time.perf_counter()
-    a = analysis.analyze(out)
-    manifest, T = analysis.load(out)
+    manifest, T = loaded = analysis.load(out)  # every trajectory read once
+    a = analysis.analyze(out, loaded)
     figdir = out / "figures"
     figdir.mkdir(exist_ok=True)
     scen = {d["name"]: d for d in manifest["scenarios"]}

@@ -47,15 +47,14 @@ def _nanmax(a: np.ndarray) -> float | None:
     return float(np.nanmax(a)) if np.isfinite(a).any() else None
 
 
-def rows_for(spec: SweepSpec, results: Any, order: list[int]) -> list[dict]:
+def rows_for(spec: SweepSpec, results: Any, order: list[int], scenarios: list[Any]) -> list[dict]:
     """Table rows from engine results (``order``: the run indices, in result order).
 
     Claims are judged as ``validate`` judges them: the largest error over the tail
     of the run against the scenario's ``[checks]`` tolerances.
     """
     rows = []
-    for j, index in enumerate(order):
-        s = spec.scenario(index)
+    for j, (index, s) in enumerate(zip(order, scenarios)):
         ch = s.checks
         t = results.t
         tail = t >= t[-1] - ch.tail_fraction * (t[-1] - t[0]) - 1e-12
@@ -102,13 +101,14 @@ def run_chunk(spec_data: dict[str, Any], start: int, stop: int, nthread: int = 0
     from .. import engine
 
     spec = SweepSpec(**{**spec_data, "keep": tuple(spec_data["keep"])})
+    scenarios = {i: spec.scenario(i) for i in range(start, stop)}
     groups: dict[tuple, list[int]] = {}
-    for i in range(start, stop):
-        groups.setdefault(engine.structure_key(spec.scenario(i)), []).append(i)
+    for i, s in scenarios.items():
+        groups.setdefault(engine.structure_key(s), []).append(i)
     rows: list[dict] = []
     for order in groups.values():
-        res = engine.simulate_batch([spec.scenario(i) for i in order], nthread=nthread)
-        rows += rows_for(spec, res, order)
+        batch = [scenarios[i] for i in order]
+        rows += rows_for(spec, engine.simulate_batch(batch, nthread=nthread), order, batch)
     return sorted(rows, key=lambda r: r["run"])
 
 

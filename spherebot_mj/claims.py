@@ -58,29 +58,45 @@ def error_series(tr: Trajectory, claim: str) -> tuple[np.ndarray, float, str]:
     if claim == "spin":
         return metrics.spin_error(tr), ch.spin_tolerance, "rad/s"
     if claim == "line_of_sight":
-        tilt = metrics.los_tilt_deg(tr)
-        err = tilt if ch.line_of_sight == "up" else 180.0 - tilt
-        return err, ch.los_tolerance_deg, "deg"
+        return los_error(metrics.los_tilt_deg(tr), ch), ch.los_tolerance_deg, "deg"
     raise ValueError(f"unknown claim {claim!r}: claims are position, spin, line_of_sight")
+
+
+def los_error(tilt_deg: np.ndarray, checks: Any) -> np.ndarray:
+    """Degrees from the direction the paper states for Z_b: up (tilt 0) or down (tilt 180)."""
+    return tilt_deg if checks.line_of_sight == "up" else 180.0 - tilt_deg
+
+
+def tail_start_of(t: np.ndarray, checks: Any) -> float:
+    """First time (s) of the tail over which claims are judged, on the grid ``t``."""
+    return float(t[-1] - checks.tail_fraction * (t[-1] - t[0]))
 
 
 def tail_start(tr: Trajectory) -> float:
     """First time (s) of the tail over which claims are judged."""
-    return float(tr.t[-1] - tr.scenario.checks.tail_fraction * (tr.t[-1] - tr.t[0]))
+    return tail_start_of(tr.t, tr.scenario.checks)
+
+
+def judge(t: np.ndarray, err: np.ndarray, tol: float, checks: Any) -> tuple[bool, float]:
+    """(holds, largest error over the tail): the verdict of one error series (N,) on grid t.
+
+    Shared by single runs (:func:`check`) and sweep rows (``sweep.runner``).
+    """
+    value = float(np.max(err[t >= tail_start_of(t, checks) - 1e-12]))
+    return bool(np.isfinite(value) and value <= tol), value
 
 
 def check(tr: Trajectory, claim: str, *, required: bool = False) -> Claim:
     """Judge one claim on one trajectory."""
     err, tol, unit = error_series(tr, claim)
     t0 = tail_start(tr)
-    tail = err[tr.t >= t0 - 1e-12]
-    value = float(np.max(tail))
+    holds, value = judge(tr.t, err, tol, tr.scenario.checks)
     stated = claim
     if claim == "line_of_sight" and tr.scenario.checks.line_of_sight == "down":
         stated = "line_of_sight_down"
     return Claim(
         scenario=tr.scenario.name, model=tr.model, claim=claim,
-        holds=bool(np.isfinite(value) and value <= tol), value=value, final=float(err[-1]),
+        holds=holds, value=value, final=float(err[-1]),
         tolerance=tol, unit=unit, statement=STATEMENTS[stated], tail_start=t0, required=required,
     )
 

@@ -52,12 +52,18 @@ def settling_time(tr: Trajectory) -> float | None:
 
     None if the run never settles (still outside at its last sample).
     """
-    ch = tr.scenario.checks
-    inside = (position_error(tr) <= ch.position_tolerance) & (spin_error(tr) <= ch.spin_tolerance)
+    return settle_time_of(tr.t, position_error(tr), spin_error(tr), tr.scenario.checks)
+
+
+def settle_time_of(
+    t: np.ndarray, position_err: np.ndarray, spin_err: np.ndarray, checks: Any
+) -> float | None:
+    """:func:`settling_time` on arrays (N,): shared with the sweep's rows."""
+    inside = (position_err <= checks.position_tolerance) & (spin_err <= checks.spin_tolerance)
     if not inside[-1]:
         return None
     outside = np.flatnonzero(~inside)
-    return float(tr.t[0] if outside.size == 0 else tr.t[outside[-1] + 1])
+    return float(t[0] if outside.size == 0 else t[outside[-1] + 1])
 
 
 def lyapunov_summary(V: np.ndarray) -> dict[str, Any]:

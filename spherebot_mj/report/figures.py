@@ -39,6 +39,15 @@ def _each(runs: Runs):
             yield runs[m], STYLE[m]
 
 
+def _time_axis(ax: Any, ylabel: str, *, legend: bool = True) -> None:
+    """Label, grid and legend of a plot over time, as every time-series figure has them."""
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel(ylabel)
+    ax.grid(alpha=0.3, which="both")
+    if legend:
+        ax.legend(fontsize=8)
+
+
 def _positive(y: np.ndarray, floor: float = 1e-12) -> np.ndarray:
     return np.maximum(y, floor)
 
@@ -85,12 +94,8 @@ def errors(runs: Runs, name: str, path: Path, tol: dict[str, float]) -> Path:
         axes[1].semilogy(tr.t, _positive(metrics.spin_error(tr)), **st)
     axes[0].axhline(tol["position"], color="gray", lw=1, ls=":", label="tolerance")
     axes[1].axhline(tol["spin"], color="gray", lw=1, ls=":", label="tolerance")
-    axes[0].set_ylabel("position error |(x, y)| (m)")
-    axes[1].set_ylabel("spin error |R ω − e3| (rad/s)")
-    for ax in axes:
-        ax.set_xlabel("time (s)")
-        ax.grid(alpha=0.3, which="both")
-        ax.legend(fontsize=8)
+    _time_axis(axes[0], "position error |(x, y)| (m)")
+    _time_axis(axes[1], "spin error |R ω − e3| (rad/s)")
     fig.suptitle(f"{name}: convergence of position and spin (the proof's guarantees)")
     return _save(fig, path)
 
@@ -104,10 +109,7 @@ def line_of_sight(runs: Runs, name: str, path: Path, expected: str, tol_deg: flo
                label=f"paper's claim: {target:g}° ± {tol_deg:g}°")
     ax.set_ylim(-5, 185)
     ax.set_yticks([0, 30, 60, 90, 120, 150, 180])
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("tilt of Z_b from Z_i (deg)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+    _time_axis(ax, "tilt of Z_b from Z_i (deg)")
     ax.set_title(f"{name}: line-of-sight tilt")
     return _save(fig, path)
 
@@ -116,10 +118,7 @@ def lyapunov(runs: Runs, name: str, path: Path) -> Path:
     fig, ax = plt.subplots(figsize=(8, 4))
     for tr, st in _each(runs):
         ax.semilogy(tr.t, _positive(metrics.lyapunov_function(tr), 1e-16), **st)
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("V = ½ eᵀJe + ½ kp (x² + y²)  (J)")
-    ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=8)
+    _time_axis(ax, "V = ½ eᵀJe + ½ kp (x² + y²)  (J)")
     ax.set_title(f"{name}: Lyapunov function (non-increasing along the paper's model)")
     return _save(fig, path)
 
@@ -131,11 +130,8 @@ def torques(runs: Runs, name: str, path: Path) -> Path:
             axes[k].plot(tr.t, tr.torque[:, k], **st)
     for k, ax in enumerate(axes):
         ax.set_title(f"$\\tau_{k + 1}$ (body {'xyz'[k]})")
-        ax.set_xlabel("time (s)")
-        ax.set_ylabel("N m")
-        ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=8)
-    fig.suptitle(f"{name}: control torques")
+        _time_axis(ax, "N m", legend=k == 0)
+    fig.suptitle(f"{name}: control torques", y=1.03)
     return _save(fig, path)
 
 
@@ -145,7 +141,6 @@ def contact(runs: Runs, name: str, path: Path, mu: float, slip_tol: float) -> Pa
     fig, axes = plt.subplots(1, 2, figsize=(12, 4))
     axes[0].semilogy(mj.t, _positive(mj.extras["slip_speed"], 1e-9), **STYLE["mujoco"])
     axes[0].axhline(slip_tol, color="gray", ls=":", label="no-slip tolerance")
-    axes[0].set_ylabel("slip speed at the contact (m/s)")
     axes[1].plot(mj.t, mj.extras["friction_utilization"], label="MuJoCo |F_t| / (μ F_n)",
                  color=STYLE["mujoco"]["color"])
     if "rolling" in runs:
@@ -153,11 +148,8 @@ def contact(runs: Runs, name: str, path: Path, mu: float, slip_tol: float) -> Pa
         axes[1].plot(ro.t, ro.extras["mu_required"] / mu, color=STYLE["rolling"]["color"], ls="--",
                      label="rolling model: μ_required / μ")
     axes[1].axhline(1.0, color="k", lw=0.8, ls=":", label="edge of the friction cone")
-    axes[1].set_ylabel("friction utilization")
-    for ax in axes:
-        ax.set_xlabel("time (s)")
-        ax.grid(alpha=0.3, which="both")
-        ax.legend(fontsize=8)
+    _time_axis(axes[0], "slip speed at the contact (m/s)")
+    _time_axis(axes[1], "friction utilization")
     fig.suptitle(f"{name}: does no-slip hold? (μ = {mu:g})")
     return _save(fig, path)
 
@@ -173,11 +165,8 @@ def differences(runs: Runs, name: str, path: Path) -> Path:
             for ax, k in zip(axes, ("position", "attitude_deg", "angular_velocity")):
                 ax.semilogy(t, _positive(g[k]), color=color, label=f"{a} − {b}")
     labels = ("position gap (m)", "attitude gap (deg)", "angular velocity gap (rad/s)")
-    for ax, lab in zip(axes, labels):
-        ax.set_ylabel(lab)
-        ax.set_xlabel("time (s)")
-        ax.grid(alpha=0.3, which="both")
-    axes[0].legend(fontsize=8)
+    for i, (ax, lab) in enumerate(zip(axes, labels)):
+        _time_axis(ax, lab, legend=i == 0)
     fig.suptitle(f"{name}: where the models part")
     return _save(fig, path)
 

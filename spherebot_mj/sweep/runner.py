@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from .. import claims, metrics
 from ..errors import SpherebotError
 from ..trajectory import _atomic_write, write_json
 from .spec import SweepSpec
@@ -57,20 +58,15 @@ def rows_for(spec: SweepSpec, results: Any, order: list[int], scenarios: list[An
     for j, (index, s) in enumerate(zip(order, scenarios)):
         ch = s.checks
         t = results.t
-        tail = t >= t[-1] - ch.tail_fraction * (t[-1] - t[0]) - 1e-12
         after = t >= min(ch.settle_time, t[-1])
         pe, se, lt = results.position_error[j], results.spin_error[j], results.los_tilt_deg[j]
         slip = results.slip_speed[j]  # NaN where the ball is off the floor
         reason = results.diverged[j]
         ok = reason is None
-        los_err = lt if ch.line_of_sight == "up" else 180.0 - lt
-        pos_holds = bool(ok and np.nanmax(pe[tail]) <= ch.position_tolerance)
-        spin_holds = bool(ok and np.nanmax(se[tail]) <= ch.spin_tolerance)
-        inside = (pe <= ch.position_tolerance) & (se <= ch.spin_tolerance)
-        settle = None
-        if ok and inside[-1]:
-            outside = np.flatnonzero(~inside)
-            settle = float(t[0] if outside.size == 0 else t[outside[-1] + 1])
+        pos_holds = ok and claims.judge(t, pe, ch.position_tolerance, ch)[0]
+        spin_holds = ok and claims.judge(t, se, ch.spin_tolerance, ch)[0]
+        los_holds = ok and claims.judge(t, claims.los_error(lt, ch), ch.los_tolerance_deg, ch)[0]
+        settle = metrics.settle_time_of(t, pe, se, ch) if ok else None
         R0 = np.array(s.initial.rotation)
         row: dict[str, Any] = {"run": index}
         for key, value in spec.parameters(index).items():
@@ -82,7 +78,7 @@ def rows_for(spec: SweepSpec, results: Any, order: list[int], scenarios: list[An
             "final_los_tilt_deg": float(lt[-1]) if ok else None,
             "final_spin_error": float(se[-1]) if ok else None, "settling_time": settle,
             "position_holds": pos_holds, "spin_holds": spin_holds,
-            "line_of_sight_holds": bool(ok and np.nanmax(los_err[tail]) <= ch.los_tolerance_deg),
+            "line_of_sight_holds": los_holds,
             "converged": pos_holds and spin_holds,
             "max_slip_speed": _nanmax(slip[after]) if ok else None,
             "max_friction_utilization": _nanmax(results.friction_utilization[j]) if ok else None,

@@ -1,9 +1,11 @@
 """Benchmark: the package's video rendering against a bare mujoco.Renderer loop.
 
 Both render the same stored states (paper-a, MuJoCo) in the same scene, camera and
-size. The bare loop only poses the model and renders; the package also draws its
-overlays (ghost ball, axes, trail, target, text) and encodes H.264 through ffmpeg.
-Rounds alternate so that machine noise hits both alike; the best round of each counts.
+size, and both are timed from the stored trajectory to the last frame, so both pay for
+compiling the model and creating the GL context (~0.2 s with Mesa here). The bare loop
+only poses the model and renders; the package also draws its overlays (ghost ball,
+axes, trail, target, text) and encodes H.264 through ffmpeg. Rounds alternate so that
+machine noise hits both alike; the best round of each counts.
 
     MUJOCO_GL=egl python scripts/bench_render.py [--frames 300] [--width 640 --height 480]
 
@@ -26,11 +28,11 @@ from spherebot_mj.model import compile_model  # noqa: E402
 
 
 def bare(tr, opts, n):  # type: ignore[no-untyped-def]
+    t0 = time.perf_counter()  # from the states to the last frame, as write_video is timed
     model = compile_model(tr.scenario)
     data = mujoco.MjData(model)
     p = render.poses(tr, render.frame_times(tr, opts)[:n])
     with mujoco.Renderer(model, opts.height, opts.width) as r:
-        t0 = time.perf_counter()
         for k in range(len(p.t)):
             data.qpos[0:3], data.qpos[3:7] = p.position[k], p.quat[k]
             mujoco.mj_kinematics(model, data)

@@ -3,13 +3,15 @@
 In one run, on the same model (paper-a), integrator (implicitfast: one controller
 call per step) and thread count, it prints robot-steps per second of
 
-* the sweep engine (``spherebot_mj.engine``: mujoco.batch, the controller evaluated
-  for all robots at once between steps), stepping only (set-up printed apart);
+* the sweep engine (``spherebot_mj.engine``: mujoco.batch with the compiled controller
+  as mjcb_control), stepping only (set-up printed apart);
 * open-loop ``mujoco.rollout`` of the same robots replaying the very torques the engine
-  applied: the same physics work without any controller, the physics-only limit (it also
-  reproduces the engine's final states, which the script checks);
-* one robot through the single-run ``mjcb_control`` path (``spherebot_mj.physics``),
-  against open-loop rollout of one robot on one thread.
+  applied (recorded by the engine's numpy controller, whose arithmetic is the same): the
+  same physics work without any controller, the physics-only limit. It also reproduces
+  the compiled engine's final states bit for bit, which the script checks and prints;
+* one robot through the single-run ``mjcb_control`` path (``spherebot_mj.physics.simulate``,
+  recording included, set-up excluded), against open-loop rollout of one robot on one
+  thread.
 
     python scripts/bench_throughput.py [--robots 256] [--seconds 2] [--threads 2]
 
@@ -60,20 +62,21 @@ def main() -> None:
     ap.add_argument("--robots", type=int, default=256)
     ap.add_argument("--seconds", type=float, default=2.0, help="simulated time per robot")
     ap.add_argument("--threads", type=int, default=os.cpu_count() or 1)
-    ap.add_argument("--rounds", type=int, default=2)
+    ap.add_argument("--rounds", type=int, default=5)
     args = ap.parse_args()
     scs = scenarios(args.robots, args.seconds)
     nstep = int(round(args.seconds / scs[0].simulation.timestep))
     best = {"sweep": 0.0, "open": 0.0, "single": 0.0, "open1": 0.0}
     for i in range(args.rounds):
         controls = np.zeros((args.robots, nstep, 3))
-        res = engine.simulate_batch(scs, nthread=args.threads, controls=controls, record=True)
+        # the torques to replay, recorded by the numpy controller (bit-identical arithmetic)
+        engine.simulate_batch(scs, nthread=args.threads, controls=controls, use_compiled=False)
+        res = engine.simulate_batch(scs, nthread=args.threads, record=True)  # compiled controller
         sweep = args.robots * res.steps / (res.wall_time_s - res.setup_s)
         ol, state = open_loop(scs, controls, args.threads)
         same = np.array_equal(state[:, -1, 1:8], res.qpos[:, -1])  # state row: time, qpos, ...
-        t0 = time.perf_counter()
         tr = physics.simulate(scs[0])
-        single = nstep / (time.perf_counter() - t0)
+        single = nstep / (tr.info["wall_time_s"] - tr.info["setup_wall_time_s"])
         ol1, _ = open_loop(scs[:1], controls[:1], 1)
         for k, v in zip(best, (sweep, ol, single, ol1)):
             best[k] = max(best[k], v)

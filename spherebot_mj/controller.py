@@ -59,10 +59,18 @@ def torque_components(x, y, R, w, gains: Gains):  # type: ignore[no-untyped-def]
     Returns:
       (tau1, tau2, tau3), body frame, N m, before actuator limits.
     """
+    J1, J2, J3 = gains.inertia
+    return torque_law(x, y, R, w, gains.kp, gains.kv, gains.radius, J1, J2, J3)
+
+
+def torque_law(x, y, R, w, kp, kv, rad, J1, J2, J3):  # type: ignore[no-untyped-def]
+    """:func:`torque_components` with the gains as numbers: the one copy of the law.
+
+    numba compiles this very function into the C callback of :mod:`spherebot_mj.compiled`,
+    so it stays plain arithmetic on tuples (no attribute access, no numpy calls).
+    """
     r11, r12, r13, r21, r22, r23, r31, r32, r33 = R
     w1, w2, w3 = w
-    J1, J2, J3 = gains.inertia
-    kp, kv, rad = gains.kp, gains.kv, gains.radius
     n1, n2, n3 = r31, r32, r33  # n = R^T e3, the third row of R
     # f_ff = n x w + 1/2 (w x n + J^-1 (w x J n - J w x n))
     Jn1, Jn2, Jn3 = J1 * n1, J2 * n2, J3 * n3

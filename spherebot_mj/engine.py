@@ -1,16 +1,24 @@
-"""The sweep engine: many robots stepped at once by ``mujoco.batch``, one controller call for all.
+"""The sweep engine: many robots stepped at once by ``mujoco.batch`` on its threads.
 
-``mujoco.batch`` refuses Python callbacks, so the controller is not in
-``mjcb_control`` here: before every step the engine reads all robots' qpos and qvel
-and evaluates :func:`~spherebot_mj.controller.torque_components` on arrays, with
-the same arithmetic as the single-run callback (:mod:`spherebot_mj.physics`), and
-writes ctrl. Where the integrator calls the controller once per step (euler,
-implicitfast, implicit) the trajectories are therefore bit-identical to the
-single-run path. RK4 calls the callback at its 4 stages, while the engine holds the
-control over each step: the difference is first order in the timestep (measured on
-paper-a at 1 ms: about 1.4e-3 in qpos during the first seconds; see tests/test_engine.py).
-With a controller rate or noise (:mod:`spherebot_mj.sensing`) both paths hold the
-control over each update, and agree bit for bit for every integrator.
+Two ways to run the controller, both giving the single-run path's trajectories
+(:mod:`spherebot_mj.physics`) bit for bit where they apply:
+
+* compiled (the default for the paper's law without a controller rate or noise): the
+  C callback of :mod:`spherebot_mj.compiled` is ``mjcb_control``, so MuJoCo runs the
+  controller inside every step on the batch's threads, at every RK4 stage too, and
+  the batch steps a whole sample interval per call. Bit-identical to the single-run
+  path for every integrator.
+* numpy (a controller rate or noise, a user's law, or ``use_compiled=False``): ``mujoco.batch``
+  refuses Python callbacks, so before every step the engine reads all robots' qpos
+  and qvel, evaluates :func:`~spherebot_mj.controller.torque_components` on arrays,
+  with the same arithmetic as the single-run callback, and writes ctrl. Where the
+  integrator calls the controller once per step (euler, implicitfast, implicit) that
+  is bit-identical to the single-run path; RK4 calls the callback at its 4 stages,
+  while this holds the control over each step: the difference is first order in the
+  timestep (measured on paper-a at 1 ms: about 1.4e-3 in qpos during the first
+  seconds; see tests/test_engine.py). With a controller rate or noise
+  (:mod:`spherebot_mj.sensing`) both paths hold the control over each update, and
+  agree bit for bit for every integrator.
 
 Contact diagnostics without per-robot MjData: the contact force is m (a - g)
 (actuators apply pure torques), so friction utilization is |a_xy| / (mu (a_z + g))
@@ -20,6 +28,7 @@ at MuJoCo's sphere-plane contact point, midway into the overlap.
 
 from __future__ import annotations
 
+import contextlib
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -28,7 +37,7 @@ from typing import Any
 import numpy as np
 from mujoco import batch as mjbatch
 
-from . import sensing, so3
+from . import compiled, physics, sensing, so3
 from .controller import Gains, torque_components
 from .model import compile_model, initial_state
 from .scenario import Scenario
@@ -75,6 +84,7 @@ def simulate_batch(
     law: Callable[..., Any] = torque_components,
     progress: Callable[[float], None] | None = None,
     controls: np.ndarray | None = None,
+    use_compiled: bool | None = None,
 ) -> BatchResult:
     """Run the MuJoCo closed loop of every scenario (all of one :func:`structure_key`).
 
@@ -82,7 +92,9 @@ def simulate_batch(
       nthread: threads of ``mujoco.batch`` (0: all CPUs); results do not depend on it.
       record: also return qpos and qvel on the grid (memory N x S x 13 floats).
       controls: an (N, steps, 3) array to fill with the torques applied at every step (to
-        replay them open loop, as scripts/bench_throughput.py does).
+        replay them open loop, as scripts/bench_throughput.py does); numpy controller only.
+      use_compiled: the compiled controller (see the module's docstring); None: wherever
+        it applies.
     """
     start = time.perf_counter()
     keys = {structure_key(s) for s in scenarios}
@@ -91,8 +103,18 @@ def simulate_batch(
                          f"sample rate, condim, cone and controller rate/noise; got {len(keys)} kinds")
     s0 = scenarios[0]
     n, S, k = len(scenarios), s0.n_samples, s0.simulation.steps_per_sample
+    if use_compiled is None:
+        use_compiled = controls is None and compiled.eligible(s0, law)
+    if use_compiled and (controls is not None or not compiled.eligible(s0, law)):
+        raise ValueError("the compiled controller runs the paper's law without rate or noise, "
+                         "and records no controls: pass use_compiled=False")
     models = [compile_model(s) for s in scenarios]
+    if use_compiled:
+        for m in models:
+            compiled.check(m)
     states = [initial_state(s, m) for s, m in zip(scenarios, models)]
+    if use_compiled:
+        compiled.callback()  # compiled once per process (about 0.6 s), part of the set-up
     setup_s = time.perf_counter() - start
     # persistent: one MjData per robot, no state-row copies on every call (much faster here)
     b = mjbatch.Batch(models[0], nsim=n, nthread=nthread, persistent=True)
@@ -136,24 +158,43 @@ def simulate_batch(
         if limited:
             np.clip(ctrl, -lim, lim, out=ctrl)
 
+    block = max(1, min(S, 64))  # samples whose metrics are computed together (few numpy calls)
+    buf_q, buf_v, buf_a = np.empty((block, n, 7)), np.empty((block, n, 6)), np.empty((block, n, 3))
+    buf_dead = np.empty((block, n), bool)
+    buf_i: list[int] = []
+
     def sample(i: int, q: np.ndarray, v: np.ndarray, acc: np.ndarray) -> None:
-        R = np.stack(so3.quat_entries(q[:, 3], q[:, 4], q[:, 5], q[:, 6]), axis=1).reshape(n, 3, 3)
-        spatial = np.einsum("nij,nj->ni", R, v[:, 3:6])
-        out["position_error"][:, i] = np.hypot(q[:, 0], q[:, 1])
-        out["spin_error"][:, i] = np.linalg.norm(spatial - [0.0, 0.0, 1.0], axis=1)
-        out["los_tilt_deg"][:, i] = np.degrees(so3.angle_between(R[:, :, 2], [0.0, 0.0, 1.0]))
-        h = 0.5 * (q[:, 2] + radius)  # centre to MuJoCo's contact point, which is midway in
-        sx, sy = v[:, 0] - h * spatial[:, 1], v[:, 1] + h * spatial[:, 0]
-        out["slip_speed"][:, i] = np.where(q[:, 2] < radius, np.hypot(sx, sy), np.nan)  # NaN: airborne
-        normal = acc[:, 2] + g  # per unit mass; <= 0: off the floor, utilization undefined
-        normal = np.where((normal > 0) & (q[:, 2] < radius), normal, np.nan)
-        util = np.hypot(acc[:, 0], acc[:, 1]) / (mu * normal)
-        out["friction_utilization"][:, i] = util
+        j = len(buf_i)
+        buf_q[j], buf_v[j], buf_a[j], buf_dead[j] = q, v, acc, ~active
+        buf_i.append(i)
         if rec_q is not None and rec_v is not None:
             rec_q[:, i], rec_v[:, i] = q, v
-        dead = ~active
-        for arr in out.values():
-            arr[dead, i] = np.nan
+        if len(buf_i) == block:
+            flush()
+
+    def flush() -> None:
+        """Metrics of the buffered samples, arrays (B, N) over B samples and N robots."""
+        if not buf_i:
+            return
+        B, idx = len(buf_i), np.array(buf_i)
+        q, v, acc = buf_q[:B], buf_v[:B], buf_a[:B]
+        R = np.stack(so3.quat_entries(q[..., 3], q[..., 4], q[..., 5], q[..., 6]), axis=-1)
+        R = R.reshape(B, n, 3, 3)
+        spatial = np.einsum("...ij,...j->...i", R, v[..., 3:6])
+        z = q[..., 2]
+        res = {"position_error": np.hypot(q[..., 0], q[..., 1]),
+               "spin_error": np.linalg.norm(spatial - [0.0, 0.0, 1.0], axis=-1),
+               "los_tilt_deg": np.degrees(so3.angle_between(R[..., :, 2], [0.0, 0.0, 1.0]))}
+        h = 0.5 * (z + radius)  # centre to MuJoCo's contact point, which is midway in
+        sx, sy = v[..., 0] - h * spatial[..., 1], v[..., 1] + h * spatial[..., 0]
+        res["slip_speed"] = np.where(z < radius, np.hypot(sx, sy), np.nan)  # NaN: airborne
+        normal = acc[..., 2] + g  # per unit mass; <= 0: off the floor, utilization undefined
+        normal = np.where((normal > 0) & (z < radius), normal, np.nan)
+        res["friction_utilization"] = np.hypot(acc[..., 0], acc[..., 1]) / (mu * normal)
+        for name, arr in res.items():
+            arr[buf_dead[:B]] = np.nan
+            out[name][:, idx] = arr.T
+        buf_i.clear()
 
     def fail(ids: np.ndarray, reason: str, t: float) -> None:
         for j in ids:
@@ -186,10 +227,33 @@ def simulate_batch(
     def refresh() -> None:
         ids_now[0] = None if active.all() else np.flatnonzero(active)
 
+    def run(nstep: int, t: float) -> None:
+        """nstep physics steps of every running robot, from time t."""
+        if not use_compiled:
+            for j in range(nstep):
+                step(t + j * dt)
+            return
+        counter[0] += nstep
+        for _ in range(nstep):
+            t_ref[0] += dt
+        try:
+            b.step(ids=ids_now[0], nstep=nstep)
+        except mjbatch.SimulationError as exc:
+            fail(np.asarray(exc.ids), str(exc).split(": ", 1)[-1], t)
+            refresh()
+
     counter = [0]
     t_ref = [0.0]
     next_report = 1.0
-    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+    # RK4's stages overwrite the derived fields (and call the callback 4 times a step):
+    # forward at each sample. Otherwise the compiled callback captures the sample's
+    # acceleration inside the call that steps the whole interval (see compiled.py).
+    forward_each = use_compiled and s0.simulation.integrator == "rk4"
+    capture = use_compiled and not forward_each and k > 1
+    userdata = b.bind("userdata")
+    hook = (physics.control_hook(compiled.callback(), capture_warnings=False, wait=True)
+            if use_compiled else contextlib.nullcontext())
+    with hook, np.errstate(invalid="ignore", divide="ignore", over="ignore"):
         for i in range(S):
             t_i = i * k * dt
             if i:
@@ -197,18 +261,26 @@ def simulate_batch(
             if not active.any():
                 break
             q_i, v_i = qpos.copy(), qvel.copy()
-            if i == S - 1:
-                control()
+            if i == S - 1 or forward_each:
+                if not use_compiled:
+                    control()
                 b.forward(ids=ids_now[0])
                 sample(i, q_i, v_i, qacc[:, 0:3])
-                break
-            step(t_i)  # after it, qacc is the acceleration at the sample's state
-            sample(i, q_i, v_i, qacc[:, 0:3])
-            for j in range(1, k):
-                step(t_i + j * dt)
+                if i == S - 1:
+                    break
+                run(k, t_i)
+            elif capture:
+                userdata[:, 0] = 1.0
+                run(k, t_i)
+                sample(i, q_i, v_i, userdata[:, 1:4])
+            else:
+                run(1, t_i)  # after it, qacc is the acceleration at the sample's state
+                sample(i, q_i, v_i, qacc[:, 0:3])
+                run(k - 1, t_i + dt)
             if progress is not None and t_i + k * dt >= next_report:
                 progress(t_i + k * dt)
                 next_report += 1.0
+        flush()
     return BatchResult(
         t=s0.sample_times, qpos=rec_q, qvel=rec_v, final_angular_velocity=qvel[:, 3:6].copy(),
         diverged=diverged, wall_time_s=time.perf_counter() - start, setup_s=setup_s,

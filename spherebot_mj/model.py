@@ -2,7 +2,9 @@
 
 The XML files hold structure (bodies, sites, actuators, cameras, looks); every
 physical number comes from the :class:`~spherebot_mj.scenario.Scenario`, so a
-file and a scenario never disagree.
+file and a scenario never disagree. The controller's gains and beliefs travel in the
+model too, as the custom numeric field ``spherebot_controller`` (kp, kv, radius, J1,
+J2, J3), where the compiled ``mjcb_control`` of :mod:`spherebot_mj.compiled` reads them.
 
 Contact and integration defaults, and why (``scripts/study_contact.py``, paper-a):
   * elliptic cone, condim 3: sliding friction only, so the ball spins freely about
@@ -28,10 +30,16 @@ import mujoco
 import numpy as np
 
 from . import so3
+from .controller import Gains
 from .errors import CallbackError
 from .scenario import Scenario
 
 BODY, GEOM, FLOOR, SITE = "spherebot", "shell", "floor", "center"
+# custom numeric field: what the controller believes, read by the compiled callback
+CONTROLLER = "spherebot_controller"
+CONTROLLER_FIELDS = ("kp", "kv", "radius", "J1", "J2", "J3")
+# d->userdata: the compiled callback's capture of the acceleration at a sample (flag, 3)
+NUSERDATA = 4
 ACTUATORS = ("torque_x", "torque_y", "torque_z")
 _INTEGRATORS = {
     "euler": mujoco.mjtIntegrator.mjINT_EULER,
@@ -89,6 +97,9 @@ def build_spec(scenario: Scenario, *, scene: str = "scene.xml") -> mujoco.MjSpec
         else:
             act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
             act.ctrlrange = [-limits[i], limits[i]]
+    g = Gains.from_scenario(scenario)
+    spec.add_numeric(name=CONTROLLER, data=[g.kp, g.kv, g.radius, *g.inertia])
+    spec.nuserdata = NUSERDATA
     return spec
 
 

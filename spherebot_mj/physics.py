@@ -18,6 +18,7 @@ trajectory bit-identical: the step recomputes everything from the state).
 from __future__ import annotations
 
 import contextlib
+import math
 import threading
 import time
 from collections.abc import Callable, Iterator
@@ -26,7 +27,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from . import sensing, so3
+from . import compiled, sensing, so3
 from .controller import Gains, torque_components
 from .errors import CallbackError, DivergenceError
 from .model import BODY, compile_model, initial_state
@@ -39,15 +40,19 @@ _HOOK_LOCK = threading.Lock()
 
 @contextlib.contextmanager
 def control_hook(
-    callback: Callable[[mujoco.MjModel, mujoco.MjData], None],
+    callback: Callable[[mujoco.MjModel, mujoco.MjData], None] | Any, *, capture_warnings: bool = True,
+    wait: bool = False,
 ) -> Iterator[list[str]]:
-    """Install ``callback`` as ``mjcb_control`` for the ``with`` block, then remove it.
+    """Install ``callback`` (a Python callable or a C function pointer) as ``mjcb_control``
+    for the ``with`` block, then remove it.
 
-    Also routes MuJoCo's warning messages (which it otherwise prints to stderr)
-    into the list this yields, and restores the previous handler afterwards.
-    Raises CallbackError if another simulation in this process holds the hook.
+    With ``capture_warnings``, also routes MuJoCo's warning messages (which it otherwise
+    prints to stderr) into the list this yields, and restores the previous handler
+    afterwards (``mujoco.batch`` needs it off: its threads must not call Python).
+    Raises CallbackError if another simulation in this process holds the hook, or,
+    with ``wait``, waits for it (the sweep engine: chunks of one process run in turn).
     """
-    if not _HOOK_LOCK.acquire(blocking=False):
+    if not _HOOK_LOCK.acquire(blocking=wait):
         raise CallbackError(
             "mjcb_control is held by another simulation in this process (it is process-global): "
             "run simulations one at a time per process, or use separate processes"
@@ -59,13 +64,15 @@ def control_hook(
             )
         messages: list[str] = []
         previous = mujoco.get_mju_user_warning()
-        mujoco.set_mju_user_warning(lambda msg: messages.append(" ".join(str(msg).split())))
+        if capture_warnings:
+            mujoco.set_mju_user_warning(lambda msg: messages.append(" ".join(str(msg).split())))
         mujoco.set_mjcb_control(callback)
         try:
             yield messages
         finally:
             mujoco.set_mjcb_control(None)
-            mujoco.set_mju_user_warning(previous)
+            if capture_warnings:
+                mujoco.set_mju_user_warning(previous)
     finally:
         _HOOK_LOCK.release()
 
@@ -124,38 +131,50 @@ _DIAGNOSTICS = (
 )
 
 
-def contact_diagnostics(model: mujoco.MjModel, data: mujoco.MjData, mu: float) -> tuple:
-    """Contact forces and slip of the ball at the data's current (forwarded) state.
+def contact_diagnostics(
+    model: mujoco.MjModel, data: mujoco.MjData, mu: float, qvel: np.ndarray | None = None,
+    *, body: int | None = None,
+) -> tuple:
+    """Contact forces and slip of the ball at the state ``data``'s derived fields describe.
 
+    That is the forwarded state, or, right after ``mj_step``, the state before the step
+    (whose velocity ``qvel`` (6,) must then be passed: data.qvel has advanced).
     Returns (normal force N, |tangential force| N, |F_t| / (mu F_n), slip speed m/s,
     deepest penetration m, contact count); utilization and slip are NaN off the floor.
     The slip is that of the shell's material point at the contact position MuJoCo
     reports (midway into the overlap), not at the nominal -r e3: the ball rests
     slightly inside the floor.
     """
-    body = model.body(BODY).id
-    center = data.xpos[body]
-    v = data.qvel[0:3]
-    spatial_w = data.xmat[body].reshape(3, 3) @ data.qvel[3:6]
-    fn = 0.0
-    ft = np.zeros(3)
-    slip = depth = 0.0
+    if body is None:
+        body = model.body(BODY).id
+    cx, cy, cz = data.xpos[body].tolist()
+    v1, v2, v3, b1, b2, b3 = (data.qvel if qvel is None else qvel).tolist()
+    r = data.xmat[body].tolist()  # row-major body-to-world: spatial w = R w_body
+    w1 = r[0] * b1 + r[1] * b2 + r[2] * b3
+    w2 = r[3] * b1 + r[4] * b2 + r[5] * b3
+    w3 = r[6] * b1 + r[7] * b2 + r[8] * b3
+    fn = ftx = fty = ftz = slip = depth = 0.0
     force = np.zeros(6)
     count = 0
+    geom_body = model.geom_bodyid
     for i in range(data.ncon):
         c = data.contact[i]
-        if body not in (model.geom_bodyid[c.geom1], model.geom_bodyid[c.geom2]):
+        if body not in (geom_body[c.geom1], geom_body[c.geom2]):
             continue
         count += 1
         mujoco.mj_contactForce(model, data, i, force)
-        frame = c.frame.reshape(3, 3)
-        fn += force[0]
-        ft += force[1] * frame[1] + force[2] * frame[2]
-        vp = v + np.cross(spatial_w, c.pos - center)
-        vt = vp - np.dot(vp, frame[0]) * frame[0]
-        slip = max(slip, float(np.linalg.norm(vt)))
+        f0, f1, f2 = force[0:3].tolist()
+        n1, n2, n3, s1, s2, s3, t1, t2, t3 = c.frame.tolist()
+        fn += f0
+        ftx, fty, ftz = ftx + f1 * s1 + f2 * t1, fty + f1 * s2 + f2 * t2, ftz + f1 * s3 + f2 * t3
+        px, py, pz = c.pos.tolist()
+        dx, dy, dz = px - cx, py - cy, pz - cz
+        # velocity of the shell's point at the contact, less its normal part
+        u1, u2, u3 = v1 + w2 * dz - w3 * dy, v2 + w3 * dx - w1 * dz, v3 + w1 * dy - w2 * dx
+        un = u1 * n1 + u2 * n2 + u3 * n3
+        slip = max(slip, math.sqrt((u1 - un * n1) ** 2 + (u2 - un * n2) ** 2 + (u3 - un * n3) ** 2))
         depth = max(depth, -float(c.dist))
-    ftn = float(np.linalg.norm(ft))
+    ftn = math.sqrt(ftx * ftx + fty * fty + ftz * ftz)
     util = ftn / (mu * fn) if fn > 0 else float("nan")
     if count == 0:
         slip = float("nan")  # off the floor: no contact point, no slip
@@ -167,12 +186,16 @@ def simulate(
     *,
     law: ControlLaw = torque_components,
     progress: Callable[[float], None] | None = None,
+    use_compiled: bool | None = None,
 ) -> Trajectory:
     """Run the MuJoCo closed loop of ``scenario``, recorded on its output grid.
 
     Args:
       law: the control law, ``law(x, y, R9, w3, gains) -> tau3`` (default: the paper's).
       progress: called with the simulated time (s) about once per simulated second.
+      use_compiled: run the controller as the compiled C callback of
+        :mod:`spherebot_mj.compiled` (bit-identical, faster); None: whenever it applies
+        (the paper's law, no controller rate or noise).
     Returns:
       A Trajectory (model "mujoco") with extras qpos (N, 7), qvel (N, 6),
       linear_velocity (N, 3) and the contact diagnostics of :func:`contact_diagnostics`.
@@ -195,28 +218,66 @@ def simulate(
     }
     mu = scenario.contact.friction
     clock = Clock()
-    gains = Gains.from_scenario(scenario)
-    callback = make_callback(gains, law, scenario=scenario, clock=clock)
+    if use_compiled is None:
+        use_compiled = compiled.eligible(scenario, law)
+    if use_compiled:
+        compiled.check(model, data)
+        callback: Any = compiled.callback()
+    else:
+        callback = make_callback(Gains.from_scenario(scenario), law, scenario=scenario, clock=clock)
+    per_step = sensing.held(scenario) and not use_compiled  # the held callback reads the clock
+    body = model.body(BODY).id
+    rk4 = model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4  # its stages overwrite derived fields
+
+    def advance(nstep: int) -> bool:
+        """nstep physics steps; False on a divergence: a reset (time off) or any warning."""
+        t_next = data.time
+        for _ in range(nstep):
+            t_next += dt  # as MuJoCo advances time
+        if per_step:
+            for _ in range(nstep):
+                mujoco.mj_step(model, data)
+                clock.step += 1
+        else:
+            mujoco.mj_step(model, data, nstep=nstep)
+        return data.time == t_next and not data.warning.number.any()
+
+    def record(i: int, qvel: np.ndarray) -> None:
+        rec["qvel"][i] = qvel
+        rec["torque"][i] = data.actuator_force
+        diag = contact_diagnostics(model, data, mu, qvel, body=body)
+        for name, value in zip(_DIAGNOSTICS, diag):
+            rec[name][i] = value
+
     filled = 0
     next_report = 1.0
+    setup_s = time.perf_counter() - start
     with control_hook(callback) as messages:
         try:
             for i in range(n):
-                mujoco.mj_forward(model, data)
-                rec["qpos"][i], rec["qvel"][i] = data.qpos, data.qvel
-                rec["torque"][i] = data.actuator_force
-                diag = contact_diagnostics(model, data, mu)
-                for name, value in zip(_DIAGNOSTICS, diag):
-                    rec[name][i] = value
-                filled = i + 1
-                if i == n - 1:
-                    break
-                for _ in range(k):
-                    t_next = data.time + dt
-                    mujoco.mj_step(model, data)
-                    clock.step += 1
-                    if data.time != t_next or data.warning.number.any():
-                        _diverged(scenario, data, t_next - dt, rec, filled, messages)
+                rec["qpos"][i] = data.qpos
+                qvel, t_i = data.qvel.copy(), data.time
+                if i == n - 1 or rk4:
+                    mujoco.mj_forward(model, data)
+                    record(i, qvel)
+                    filled = i + 1
+                    if i == n - 1:
+                        break
+                    if not advance(k):
+                        _diverged(scenario, _reason(data, messages), t_i, k, rec, filled)
+                else:
+                    # after one step of these integrators the derived fields (contacts, forces,
+                    # actuator_force) are those of the sample's state: no extra mj_forward
+                    if not advance(1):  # keep the sample: forward its state again to record it
+                        reason = _reason(data, messages)
+                        data.qpos[:], data.qvel[:], data.time = rec["qpos"][i], qvel, t_i
+                        mujoco.mj_forward(model, data)
+                        record(i, qvel)
+                        _diverged(scenario, reason, t_i, 1, rec, i + 1)
+                    record(i, qvel)
+                    filled = i + 1
+                    if k > 1 and not advance(k - 1):
+                        _diverged(scenario, _reason(data, messages), t_i + dt, k - 1, rec, filled)
                 if progress is not None and data.time >= next_report:
                     progress(float(data.time))
                     next_report = float(np.floor(data.time)) + 1.0
@@ -229,25 +290,28 @@ def simulate(
                 f"{type(exc).__name__}: {exc}",
                 partial=partial,
             ) from exc
-    info = {"wall_time_s": time.perf_counter() - start, "rest_height": float(qpos0[2])}
+    info = {"wall_time_s": time.perf_counter() - start, "setup_wall_time_s": setup_s,
+            "rest_height": float(qpos0[2]),
+            "compiled_controller": bool(use_compiled)}
     return _trajectory(scenario, rec, filled, info)
 
 
-def _diverged(
-    scenario: Scenario, data: mujoco.MjData, t: float, rec: dict, filled: int, messages: list[str]
-) -> None:
+def _reason(data: mujoco.MjData, messages: list[str]) -> str:
     counts = data.warning.number
     names = [mujoco.mjtWarning(i).name for i in range(len(counts)) if counts[i]]
     if messages:
-        reason = "MuJoCo: " + messages[-1].rstrip(".")
-    elif names:
-        reason = "MuJoCo warning " + ", ".join(names)
-    else:
-        reason = f"MuJoCo reset the simulation (time jumped to {data.time:g} s)"
+        return "MuJoCo: " + messages[-1].rstrip(".")
+    if names:
+        return "MuJoCo warning " + ", ".join(names)
+    return f"MuJoCo reset the simulation (time jumped to {data.time:g} s)"
+
+
+def _diverged(scenario: Scenario, reason: str, t: float, nstep: int, rec: dict, filled: int) -> None:
+    within = f" (within {nstep} steps)" if nstep > 1 else ""
     state = "qpos = [" + ", ".join(f"{v:.4g}" for v in rec["qpos"][filled - 1]) + "]"
     partial = _trajectory(scenario, rec, filled, {"diverged_at": t})
     raise DivergenceError(
-        f"{scenario.name}/mujoco diverged at t = {t:.4f} s ({reason}); last recorded {state}; "
+        f"{scenario.name}/mujoco diverged at t = {t:.4f} s{within} ({reason}); last recorded {state}; "
         f"try a smaller simulation.timestep (now {scenario.simulation.timestep:g} s), lower gains "
         "or a softer contact",
         partial=partial,

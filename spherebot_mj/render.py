@@ -16,6 +16,7 @@ The OpenGL backend comes from ``MUJOCO_GL``, which this module reads and never s
 
 from __future__ import annotations
 
+import functools
 import os
 import warnings
 from collections.abc import Iterator
@@ -77,9 +78,15 @@ class Poses:
     quat: np.ndarray
     omega: np.ndarray
 
-    @property
+    @functools.cached_property
     def rotation(self) -> np.ndarray:
+        """(F, 3, 3) body-to-world, computed once for all frames."""
         return so3.quat_to_matrix(self.quat)
+
+    @functools.cached_property
+    def trail(self) -> np.ndarray:
+        """(F, 3) the centre's path just above the floor."""
+        return np.column_stack([self.position[:, :2], np.full(len(self.t), 0.01)])
 
 
 def frame_times(tr: Trajectory, opts: VideoOptions) -> np.ndarray:
@@ -150,9 +157,11 @@ class FrameRenderer:
             raise RenderError(
                 f"cannot create an OpenGL context (MUJOCO_GL {backend}): {msg}; {GL_HINT}"
             ) from None
-        self._font: Any = None
+        self._painter: TextPainter | None = None
         self._px = max(2.0, opts.height / 160)  # line width, pixels
         self._text_cache: tuple[int, np.ndarray] | None = None
+        self._zero3, self._eye9 = np.zeros(3), np.eye(3).ravel()
+        self._rgba: dict[tuple, np.ndarray] = {}
 
     def __enter__(self) -> FrameRenderer:
         return self
@@ -163,22 +172,27 @@ class FrameRenderer:
     def close(self) -> None:
         self.renderer.close()
 
-    def _geom(self, kind: int, size, pos, mat, rgba) -> Any:  # type: ignore[no-untyped-def]
+    def _color(self, rgba: tuple) -> np.ndarray:
+        if rgba not in self._rgba:
+            self._rgba[rgba] = np.array(rgba, np.float32)
+        return self._rgba[rgba]
+
+    def _geom(self, kind: int, size, pos, mat, rgba: tuple) -> Any:  # type: ignore[no-untyped-def]
         scene = self.renderer.scene
         if scene.ngeom >= scene.maxgeom:
             return None
         g = scene.geoms[scene.ngeom]
-        self._mj.mjv_initGeom(g, kind, np.asarray(size, float), np.asarray(pos, float),
-                              np.asarray(mat, float).ravel(), np.asarray(rgba, np.float32))
+        self._mj.mjv_initGeom(g, kind, size, pos, mat, self._color(rgba))
         scene.ngeom += 1
         return g
 
-    def _connector(self, kind: int, width: float, a, b, rgba) -> None:  # type: ignore[no-untyped-def]
-        g = self._geom(kind, np.zeros(3), np.zeros(3), np.eye(3), rgba)
+    def _connector(self, kind: int, width: float, a, b, rgba: tuple) -> None:  # type: ignore[no-untyped-def]
+        """A segment from a to b, float64 arrays (3,)."""
+        g = self._geom(kind, self._zero3, self._zero3, self._eye9, rgba)
         if g is not None:
-            self._mj.mjv_connector(g, kind, width, np.asarray(a, float), np.asarray(b, float))
+            self._mj.mjv_connector(g, kind, width, a, b)
 
-    def _arrow(self, start, end, rgba, width_px: float) -> None:  # type: ignore[no-untyped-def]
+    def _arrow(self, start, end, rgba: tuple, width_px: float) -> None:  # type: ignore[no-untyped-def]
         """An axis: a thick line (lines are cheap in software GL; tessellated tips are not)."""
         self._connector(self._mj.mjtGeom.mjGEOM_LINE, width_px, start, end, rgba)
 
@@ -193,50 +207,78 @@ class FrameRenderer:
         c = p.position[k]
         if "trail" in ov and k > 0:
             idx = np.unique(np.linspace(0, k, min(k + 1, self.opts.trail_points)).astype(int))
-            pts = np.column_stack([p.position[idx, :2], np.full(len(idx), 0.01)])
-            for a, b in zip(pts[:-1], pts[1:]):
-                if np.any(a != b):  # lines: far cheaper than capsules in software GL
-                    self._connector(mj.mjtGeom.mjGEOM_LINE, TRAIL_PX, a, b, [0.85, 0.2, 0.15, 1.0])
+            pts = p.trail[idx]
+            moved = np.any(pts[1:] != pts[:-1], axis=1)
+            line = mj.mjtGeom.mjGEOM_LINE  # lines: far cheaper than capsules in software GL
+            for j in np.flatnonzero(moved).tolist():
+                self._connector(line, TRAIL_PX, pts[j], pts[j + 1], (0.85, 0.2, 0.15, 1.0))
         if "ghost" in ov and ghost is not None:
-            Rg = so3.quat_to_matrix(ghost.quat[k])
-            self._geom(mj.mjtGeom.mjGEOM_SPHERE, [r, r, r], ghost.position[k], Rg,
-                       [0.35, 0.65, 1.0, 0.35])
+            Rg, gc = ghost.rotation[k], ghost.position[k]
+            self._geom(mj.mjtGeom.mjGEOM_SPHERE, np.full(3, r), gc, Rg.ravel(), (0.35, 0.65, 1.0, 0.35))
             if "axes" in ov:
-                self._arrow(ghost.position[k], ghost.position[k] + 1.8 * r * Rg[:, 2],
-                            [0.3, 0.55, 1.0, 0.9], 1.5 * self._px)
+                self._arrow(gc, gc + 1.8 * r * Rg[:, 2], (0.3, 0.55, 1.0, 0.9), 1.5 * self._px)
         if "axes" in ov:
-            R = so3.quat_to_matrix(p.quat[k])
-            self._arrow(c, c + 1.9 * r * R[:, 2], [0.9, 0.1, 0.1, 1.0], 2.5 * self._px)
-            side = c + 1.25 * r * np.array([1.0, 0.0, 0.0])
-            self._arrow(side, side + np.array([0.0, 0.0, 1.4 * r]), [0.35, 0.35, 0.35, 1.0], self._px)
+            R = p.rotation[k]
+            self._arrow(c, c + 1.9 * r * R[:, 2], (0.9, 0.1, 0.1, 1.0), 2.5 * self._px)
+            side = c + np.array([1.25 * r, 0.0, 0.0])
+            self._arrow(side, side + np.array([0.0, 0.0, 1.4 * r]), (0.35, 0.35, 0.35, 1.0), self._px)
         img = self.renderer.render()
         if "text" in ov:
             every = max(1, int(round(self.opts.fps / self.opts.text_rate)))
             if self._text_cache is None or self._text_cache[0] != k // every:
-                self._text_cache = (k // every, self._text(img, overlay_text(p, k, label)))
+                if self._painter is None:
+                    self._painter = TextPainter(max(9, min(self.opts.height // 32, self.opts.width // 48)))
+                self._text_cache = (k // every, self._painter.patch(overlay_text(p, k, label)))
             patch = self._text_cache[1]
-            img[: patch.shape[0], : patch.shape[1]] = patch
+            h, w = min(patch.shape[0], img.shape[0]), min(patch.shape[1], img.shape[1])
+            img[:h, :w] = patch[:h, :w]
         return img
 
-    def _text(self, img: np.ndarray, text: str) -> np.ndarray:
-        """The top-left patch of ``img`` with ``text`` drawn on it."""
+
+class TextPainter:
+    """Text in a monospaced font, composed from glyphs drawn once (PIL) into an atlas.
+
+    Drawing text with PIL on every update cost about a millisecond; composing the
+    pre-drawn glyphs with numpy costs a tenth of that.
+    """
+
+    FIRST, LAST = 32, 127  # printable ASCII; anything else is drawn as "?"
+    PAD, SPACING = 6, 4  # pixels: margin, and between lines
+    INK, PAPER = 20.0, 245.0
+
+    def __init__(self, size: int):
+        import matplotlib
         from PIL import Image, ImageDraw, ImageFont
 
-        if self._font is None:
-            import matplotlib
+        path = os.path.join(matplotlib.get_data_path(), "fonts", "ttf", "DejaVuSansMono.ttf")
+        font: Any = (ImageFont.truetype(path, size, layout_engine=ImageFont.Layout.BASIC)
+                     if os.path.exists(path) else ImageFont.load_default())
+        chars = [chr(c) for c in range(self.FIRST, self.LAST)]
+        ascent, descent = font.getmetrics()
+        self.ch = int(ascent + descent)
+        self.cw = int(np.ceil(max(font.getlength(c) for c in chars)))
+        atlas = np.zeros((len(chars), self.ch, self.cw), np.float32)
+        for i, c in enumerate(chars):
+            glyph = Image.new("L", (self.cw, self.ch), 0)
+            ImageDraw.Draw(glyph).text((0, 0), c, fill=255, font=font)
+            atlas[i] = np.asarray(glyph, np.float32) / 255.0
+        self.atlas = atlas
 
-            size = max(9, min(self.opts.height // 32, self.opts.width // 48))
-            path = os.path.join(matplotlib.get_data_path(), "fonts", "ttf", "DejaVuSansMono.ttf")
-            self._font = (ImageFont.truetype(path, size, layout_engine=ImageFont.Layout.BASIC)
-                          if os.path.exists(path) else ImageFont.load_default())
-        probe = ImageDraw.Draw(Image.new("RGB", (1, 1)))
-        x0, y0, x1, y1 = probe.multiline_textbbox((6, 6), text, font=self._font)
-        h, w = min(img.shape[0], y1 + 4), min(img.shape[1], x1 + 5)
-        crop = Image.fromarray(img[:h, :w])  # draw on the corner only: a fraction of the frame
-        draw = ImageDraw.Draw(crop)
-        draw.rectangle((x0 - 4, y0 - 3, w, h), fill=(245, 245, 245))
-        draw.multiline_text((6, 6), text, fill=(20, 20, 20), font=self._font)
-        return np.asarray(crop)
+    def patch(self, text: str) -> np.ndarray:
+        """(h, w, 3) uint8: ``text`` (lines split at newlines), dark on a light box."""
+        lines = text.split("\n")
+        n = max(len(line) for line in lines)
+        h = 2 * self.PAD + len(lines) * self.ch + (len(lines) - 1) * self.SPACING
+        alpha = np.zeros((h, 2 * self.PAD + n * self.cw), np.float32)
+        for j, line in enumerate(lines):
+            codes = np.frombuffer(line.encode("ascii", "replace"), np.uint8).astype(int)
+            codes = np.where((codes >= self.FIRST) & (codes < self.LAST), codes, ord("?")) - self.FIRST
+            glyphs = self.atlas[codes]  # (L, ch, cw)
+            y = self.PAD + j * (self.ch + self.SPACING)
+            alpha[y:y + self.ch, self.PAD:self.PAD + len(codes) * self.cw] = (
+                glyphs.transpose(1, 0, 2).reshape(self.ch, -1))
+        grey = self.PAPER + (self.INK - self.PAPER) * alpha
+        return np.repeat(grey.astype(np.uint8)[:, :, None], 3, axis=2)
 
 
 def frames(

@@ -67,6 +67,7 @@ def write_video(
         with media.VideoWriter(tmp, shape=(opts.height, width), fps=opts.fps, codec=codec,
                                encoded_format="yuv420p" if codec == "h264" else None,
                                ffmpeg_args=X264_ARGS if codec == "h264" else []) as writer:
+            _lower_priority(writer)
             # A frame is far larger than a pipe's buffer: hand frames to ffmpeg from a thread,
             # so that rendering the next frame overlaps encoding this one.
             queue: Queue = Queue(maxsize=4)
@@ -101,6 +102,17 @@ def write_video(
         if tmp.exists():
             tmp.unlink()
     return path
+
+
+def _lower_priority(writer: object) -> None:
+    """Let the encoder run on the cycles the renderer leaves idle (software GL keeps about
+    1.5 of 2 cores busy here): at equal priority it slows rendering more than it costs."""
+    proc = getattr(writer, "_popen", None)  # mediapy's ffmpeg process, if it is exposed
+    if proc is not None and hasattr(os, "setpriority"):
+        try:
+            os.setpriority(os.PRIO_PROCESS, proc.pid, 19)
+        except OSError:
+            pass  # not permitted here: encode at normal priority
 
 
 def render_frames(tr: Trajectory, opts: VideoOptions, **kw) -> np.ndarray:  # type: ignore[no-untyped-def]

@@ -18,10 +18,15 @@ def three(integrator, duration=5.0):
                             "actuators.torque_limit": 1.5})]
 
 
-@pytest.mark.parametrize("integrator", ["implicitfast", "euler"])
-def test_bit_identical_to_the_callback_path_when_the_controller_runs_once_a_step(integrator):
+@pytest.mark.parametrize("integrator,compiled", [
+    ("implicitfast", True), ("euler", True), ("rk4", True), ("implicit", True),
+    ("implicitfast", False), ("euler", False),
+])
+def test_bit_identical_to_the_callback_path(integrator, compiled):
+    """The compiled engine for every integrator; the numpy one where the controller runs
+    once a step."""
     scs = three(integrator)
-    res = engine.simulate_batch(scs, record=True)
+    res = engine.simulate_batch(scs, record=True, use_compiled=compiled)
     for i, s in enumerate(scs):
         mj = physics.simulate(s)
         assert np.array_equal(res.qpos[i], mj.extras["qpos"])
@@ -39,19 +44,30 @@ def test_bit_identical_to_the_callback_path_when_the_controller_runs_once_a_step
         assert res.diverged[i] is None
 
 
-def test_rk4_within_first_order_of_the_callback_path():
-    """RK4 evaluates the callback at 4 stages; the engine holds it over the step.
+def test_numpy_engine_rk4_within_first_order_of_the_callback_path():
+    """RK4 evaluates the callback at 4 stages; the numpy engine holds it over the step.
 
     The difference is first order in the timestep; measured 1.4e-3 in qpos and 0.033 rad/s in
     qvel over 5 s at 1 ms (during the transient), while final errors converge to 1e-6 either
     way. We allow 5e-3 and 0.05.
     """
     scs = three("rk4")
-    res = engine.simulate_batch(scs, record=True)
+    res = engine.simulate_batch(scs, record=True, use_compiled=False)
     for i, s in enumerate(scs):
         mj = physics.simulate(s)
         assert np.abs(res.qpos[i] - mj.extras["qpos"]).max() < 5e-3
         assert np.abs(res.qvel[i] - mj.extras["qvel"]).max() < 5e-2
+
+
+def test_compiled_and_numpy_engines_agree_bit_for_bit():
+    """Also the diagnostics: the compiled engine's captured acceleration is the very qacc the
+    numpy engine reads after a single step."""
+    scs = three("implicitfast", duration=2.0)
+    a = engine.simulate_batch(scs, record=True, use_compiled=True)
+    b = engine.simulate_batch(scs, record=True, use_compiled=False)
+    assert np.array_equal(a.qpos, b.qpos) and np.array_equal(a.qvel, b.qvel)
+    for key in ("position_error", "spin_error", "los_tilt_deg", "slip_speed", "friction_utilization"):
+        assert np.array_equal(getattr(a, key), getattr(b, key), equal_nan=True), key
 
 
 def test_results_do_not_depend_on_thread_count():

@@ -158,3 +158,14 @@ def test_backend_choice_when_nothing_works(monkeypatch):
     assert video.choose_backend(said.append) == "osmesa" and "osmesa" in said[0]
     assert os.environ["MUJOCO_GL"] == "osmesa"
     monkeypatch.setenv("MUJOCO_GL", "egl")  # restore for the rest of this process
+
+
+def test_text_painter_draws_dark_glyphs_on_a_light_box():
+    tp = render.TextPainter(14)
+    a = tp.patch("t = 1.0 s")
+    b = tp.patch("t = 1.0 s\nposition error 0.123 m")
+    assert a.dtype == np.uint8 and a.shape[2] == 3
+    assert b.shape[0] > a.shape[0] and b.shape[1] > a.shape[1]  # a line more, and longer
+    assert a.min() < 80 and np.median(a) > 200  # ink on paper
+    assert not np.array_equal(tp.patch("t = 1.0 s"), tp.patch("t = 2.0 s"))
+    assert np.array_equal(tp.patch("\u03c9 = 1"), tp.patch("? = 1"))  # non-ASCII: drawn as "?"

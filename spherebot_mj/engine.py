@@ -205,7 +205,9 @@ def simulate_batch(
     ids_now: list[np.ndarray | None] = [None]  # None: every robot is still running
 
     def step(t: float) -> None:
-        control()
+        if not pending[0]:
+            control()
+        pending[0] = False
         if controls is not None:
             controls[:, counter[0]] = ctrl
         counter[0] += 1
@@ -244,11 +246,12 @@ def simulate_batch(
 
     counter = [0]
     t_ref = [0.0]
+    pending = [False]  # numpy controller: ctrl already computed for the coming step
     next_report = 1.0
     # RK4's stages overwrite the derived fields (and call the callback 4 times a step):
     # forward at each sample. Otherwise the compiled callback captures the sample's
     # acceleration inside the call that steps the whole interval (see compiled.py).
-    forward_each = use_compiled and s0.simulation.integrator == "rk4"
+    forward_each = s0.simulation.integrator == "rk4"
     capture = use_compiled and not forward_each and k > 1
     userdata = b.bind("userdata")
     hook = (physics.control_hook(compiled.callback(), capture_warnings=False, wait=True)
@@ -263,7 +266,8 @@ def simulate_batch(
             q_i, v_i = qpos.copy(), qvel.copy()
             if i == S - 1 or forward_each:
                 if not use_compiled:
-                    control()
+                    control()  # the control of the coming step, computed once (noise draws)
+                    pending[0] = True
                 b.forward(ids=ids_now[0])
                 sample(i, q_i, v_i, qacc[:, 0:3])
                 if i == S - 1:

@@ -1,18 +1,25 @@
 """The MuJoCo closed loop: the controller inside ``mjcb_control``, recorded on a grid.
 
-``mjcb_control`` is process-global, and a Python one makes every model compile in
-the process fail, so :func:`control_hook` installs it for one simulation at a time
-(a lock), always removes it (also when the controller raises), and models are
-compiled before it is entered.
+The controller is the compiled C callback of :mod:`spherebot_mj.compiled` where it
+applies (the paper's law, no controller rate or noise), else a Python callback; both
+give bit-identical runs. ``mjcb_control`` is process-global, and a Python one makes
+every model compile in the process fail, so :func:`control_hook` installs it for one
+simulation at a time (a lock), always removes it (also when the controller raises),
+and models are compiled before it is entered.
+
+Stepping: ``mj_step`` runs a whole sample interval per call (``nstep``), so the
+controller and the physics stay in C between samples.
 
 Divergence guard: MuJoCo resets the data on a bad state (NaN or huge qpos, qvel,
 qacc), which silently restarts time and clears the warning counters. After every
-step the loop checks that time advanced by one timestep and that no warning
+call the loop checks that time advanced by exactly those steps and that no warning
 counter rose, and raises :class:`DivergenceError` with the time and state.
 
 Recording (``scenario.simulation.sample_rate``): the state, and contact
-diagnostics computed at that same state by ``mj_forward`` (which leaves the
-trajectory bit-identical: the step recomputes everything from the state).
+diagnostics at that same state: read from the derived fields right after the
+interval's first step (for euler and the implicit integrators they describe the
+state before the step), or computed by ``mj_forward`` for RK4, whose stages
+overwrite them. Either leaves the trajectory bit-identical.
 """
 
 from __future__ import annotations

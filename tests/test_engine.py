@@ -91,3 +91,11 @@ def test_mixed_structures_are_refused():
     a = scenario.load("paper-a")
     with pytest.raises(ValueError, match="share"):
         engine.simulate_batch([a, a.replace(**{"simulation.timestep": 0.002})])
+
+
+def test_compiled_engine_refuses_what_it_cannot_do():
+    s = scenario.load("paper-a").replace(**{"simulation.duration": 0.1})
+    with pytest.raises(ValueError, match="use_compiled=False"):
+        engine.simulate_batch([s], use_compiled=True, controls=np.zeros((1, 100, 3)))
+    with pytest.raises(ValueError, match="use_compiled=False"):
+        engine.simulate_batch([s.replace(**{"controller.rate": 50.0})], use_compiled=True)

@@ -20,7 +20,14 @@ def test_engine_matches_single_run_bit_for_bit_with_hold_and_noise(integrator):
     scs = [s, s.replace(**{"controller.noise_seed": 4, "robot.mass": 5.0})]
     res = engine.simulate_batch(scs, record=True)
     for i, sc_ in enumerate(scs):
-        assert np.array_equal(res.qpos[i], physics.simulate(sc_).extras["qpos"])
+        mj = physics.simulate(sc_)
+        assert np.array_equal(res.qpos[i], mj.extras["qpos"])
+        # diagnostics at the sample's state (RK4: forwarded there), Newton against the contact
+        # force: to the solver's convergence (see test_engine.py)
+        a, b = res.friction_utilization[i], mj.extras["friction_utilization"]
+        both = np.isfinite(a) & np.isfinite(b)
+        assert both.mean() > 0.8
+        np.testing.assert_allclose(a[both], b[both], atol=1e-5)
 
 
 def test_zero_order_hold_holds_the_torque():

@@ -56,6 +56,9 @@ _PROBE = f"""<mujoco><size nuserdata="4"/>
 <motor joint="j" gear="0 0 0 0 0 1"/></actuator></mujoco>"""
 
 
+_ALIVE: list[Any] = []
+
+
 def _words(address: int, n: int) -> np.ndarray:
     return np.ctypeslib.as_array((ctypes.c_uint64 * n).from_address(address))
 
@@ -120,8 +123,16 @@ def check(model: mujoco.MjModel, data: mujoco.MjData | None = None, lay: Any = N
 
 
 def eligible(scenario: Scenario, law: Any = torque_components) -> bool:
-    """True when the compiled callback computes what the Python one would."""
-    return law is torque_components and not sensing.held(scenario)
+    """True when the compiled callback computes what the Python one would (and numba,
+    a dependency, is installed: without it the Python paths run, slower)."""
+    return law is torque_components and not sensing.held(scenario) and _have_numba()
+
+
+@functools.lru_cache(maxsize=1)
+def _have_numba() -> bool:
+    import importlib.util
+
+    return importlib.util.find_spec("numba") is not None
 
 
 @functools.lru_cache(maxsize=1)
@@ -173,4 +184,5 @@ def callback() -> Any:
             flag[0] = 0.0
 
     fn = numba.cfunc(types.void(types.voidptr, types.voidptr), error_model="numpy")(control)
+    _ALIVE.append(fn)  # the machine code lives as long as the CFunc: keep it for the process
     return fn.ctypes

@@ -7,7 +7,12 @@ only poses the model and renders; the package also draws its overlays (ghost bal
 axes, trail, target, text) and encodes H.264 through ffmpeg. Rounds alternate so that
 machine noise hits both alike; the best round of each counts.
 
-    MUJOCO_GL=egl python scripts/bench_render.py [--frames 300] [--width 640 --height 480]
+    MUJOCO_GL=egl python scripts/bench_render.py [--frames N] [--width 640 --height 480]
+
+By default it renders the whole video that ``spherebot-mj render paper-a`` makes (the
+default options: 30 frames/s at 2 simulated seconds per second, 601 frames), so one-time
+costs (the GL context, Mesa compiling its shaders for the overlays' first draws) weigh
+as they do for a user.
 
 Last line: ``render/bare = R`` (package frames per second / bare frames per second).
 """
@@ -63,15 +68,15 @@ def frames_only(tr, ghost, opts, n):  # type: ignore[no-untyped-def]
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--frames", type=int, default=300)
+    ap.add_argument("--frames", type=int, default=None, help="default: the whole video")
     ap.add_argument("--width", type=int, default=640)
     ap.add_argument("--height", type=int, default=480)
     ap.add_argument("--rounds", type=int, default=3)
     args = ap.parse_args()
     s = scenario.load("paper-a")
     tr, ghost = physics.simulate(s), ideal.simulate(s, "paper")
-    opts = render.VideoOptions(width=args.width, height=args.height, speed=1.0)
-    n = min(args.frames, len(render.frame_times(tr, opts)))
+    opts = render.VideoOptions(width=args.width, height=args.height)
+    n = min(args.frames or 10**9, len(render.frame_times(tr, opts)))
     best_bare = best_pkg = best_frames = 0.0
     for i in range(args.rounds):
         b, f, p = bare(tr, opts, n), frames_only(tr, ghost, opts, n), package(tr, ghost, opts, n)

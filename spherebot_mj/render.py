@@ -17,6 +17,7 @@ The OpenGL backend comes from ``MUJOCO_GL``, which this module reads and never s
 from __future__ import annotations
 
 import functools
+import math
 import os
 import warnings
 from collections.abc import Iterator
@@ -31,6 +32,7 @@ from .trajectory import Trajectory
 
 OVERLAYS = ("axes", "ghost", "target", "text", "trail")
 TRAIL_PX = 3.0  # trail line width, pixels
+TRAIL_Z = 0.01  # m: the trail is drawn just above the floor
 CAMERAS = ("track", "top", "overview")
 GL_HINT = ("set MUJOCO_GL=egl (Debian packages libegl1 and libgl1-mesa-dri) or MUJOCO_GL=osmesa "
            "(Debian package libosmesa6)")
@@ -52,7 +54,7 @@ class VideoOptions:
     start: float = 0.0
     end: float | None = None  # default: the end of the run
     overlays: frozenset[str] = field(default_factory=lambda: frozenset(OVERLAYS))
-    trail_points: int = 32
+    trail_points: int = 32  # the most vertices of the trail (the path is simplified to fit)
     text_rate: float = 10.0  # Hz of video time: the text is redrawn at this rate, then reused
 
     def __post_init__(self) -> None:
@@ -77,16 +79,21 @@ class Poses:
     position: np.ndarray
     quat: np.ndarray
     omega: np.ndarray
+    path_t: np.ndarray | None = None  # (V,) s: the simplified path of the centre (trail)
+    path: np.ndarray | None = None  # (V, 3) m, at TRAIL_Z
 
     @functools.cached_property
     def rotation(self) -> np.ndarray:
         """(F, 3, 3) body-to-world, computed once for all frames."""
         return so3.quat_to_matrix(self.quat)
 
-    @functools.cached_property
-    def trail(self) -> np.ndarray:
-        """(F, 3) the centre's path just above the floor."""
-        return np.column_stack([self.position[:, :2], np.full(len(self.t), 0.01)])
+    def trail(self, k: int) -> np.ndarray:
+        """(n, 3) the trail at frame ``k``: the path's vertices so far, then the centre."""
+        now = [self.position[k, 0], self.position[k, 1], TRAIL_Z]
+        if self.path is None or self.path_t is None:
+            return np.array([now])
+        j = int(np.searchsorted(self.path_t, self.t[k], side="right"))
+        return np.vstack([self.path[:j], now])
 
 
 def frame_times(tr: Trajectory, opts: VideoOptions) -> np.ndarray:
@@ -100,8 +107,44 @@ def frame_times(tr: Trajectory, opts: VideoOptions) -> np.ndarray:
     return opts.start + np.arange(n) * opts.speed / opts.fps
 
 
-def poses(tr: Trajectory, times: np.ndarray) -> Poses:
-    """The trajectory's state at ``times`` (interpolated between stored samples)."""
+def simplify(xy: np.ndarray, tolerance: float) -> np.ndarray:
+    """Indices of the vertices of the polyline ``xy`` (N, 2) that Douglas-Peucker keeps:
+    the simplified line stays within ``tolerance`` of every dropped vertex."""
+    keep = np.zeros(len(xy), bool)
+    keep[[0, -1]] = True
+    stack = [(0, len(xy) - 1)]
+    while stack:
+        a, b = stack.pop()
+        if b <= a + 1:
+            continue
+        d = xy[b] - xy[a]
+        rel = xy[a + 1:b] - xy[a]
+        n = math.hypot(d[0], d[1])
+        dist = (np.abs(rel[:, 0] * d[1] - rel[:, 1] * d[0]) / n if n > 0
+                else np.hypot(rel[:, 0], rel[:, 1]))
+        i = int(np.argmax(dist))
+        if dist[i] > tolerance:
+            keep[a + 1 + i] = True
+            stack += [(a, a + 1 + i), (a + 1 + i, b)]
+    return np.flatnonzero(keep)
+
+
+def trail_path(tr: Trajectory, max_points: int) -> tuple[np.ndarray, np.ndarray]:
+    """(times (V,), points (V, 3)): the centre's whole path at full sample resolution,
+    simplified to within r / 80 (5 mm for the paper's ball; coarser if needed to stay
+    within ``max_points`` vertices). Drawn once per video: a steady trail, few lines."""
+    xy = tr.position[:, :2]
+    tolerance = tr.scenario.robot.radius / 80
+    keep = simplify(xy, tolerance)
+    while len(keep) > max(2, max_points):
+        tolerance *= 1.5
+        keep = simplify(xy, tolerance)
+    return tr.t[keep], np.column_stack([xy[keep], np.full(len(keep), TRAIL_Z)])
+
+
+def poses(tr: Trajectory, times: np.ndarray, *, trail_points: int = 0) -> Poses:
+    """The trajectory's state at ``times`` (interpolated between stored samples); with
+    ``trail_points``, also its simplified path (:func:`trail_path`)."""
     if "qpos" in tr.extras:
         pos, quat = tr.extras["qpos"][:, 0:3], tr.extras["qpos"][:, 3:7]
     else:
@@ -118,14 +161,17 @@ def poses(tr: Trajectory, times: np.ndarray) -> Poses:
         return (1 - a) * x[i] + a * x[i + 1]
 
     q = lerp(quat)
-    return Poses(times, lerp(pos), q / np.linalg.norm(q, axis=1, keepdims=True), lerp(tr.angular_velocity))
+    path_t, path = trail_path(tr, trail_points) if trail_points else (None, None)
+    return Poses(times, lerp(pos), q / np.linalg.norm(q, axis=1, keepdims=True),
+                 lerp(tr.angular_velocity), path_t, path)
 
 
 def overlay_text(p: Poses, k: int, label: str) -> str:
-    R = so3.quat_to_matrix(p.quat[k])
-    tilt = np.degrees(so3.angle_between(R[:, 2], [0.0, 0.0, 1.0]))
-    spin = np.linalg.norm(R @ p.omega[k] - [0.0, 0.0, 1.0])
-    err = np.linalg.norm(p.position[k, :2])
+    R = p.rotation[k]
+    tilt = math.degrees(math.atan2(math.hypot(R[0, 2], R[1, 2]), R[2, 2]))  # Z_b from Z_i
+    sx, sy, sz = (R @ p.omega[k]).tolist()
+    spin = math.sqrt(sx * sx + sy * sy + (sz - 1.0) ** 2)
+    err = math.hypot(p.position[k, 0], p.position[k, 1])
     return (f"{label}   t = {p.t[k]:5.1f} s\n"
             f"position error {err:6.3f} m   LOS tilt {tilt:5.1f} deg   spin error {spin:5.3f} rad/s")
 
@@ -206,11 +252,9 @@ class FrameRenderer:
         self.renderer.update_scene(d, camera=self.opts.camera, scene_option=self.option)
         c = p.position[k]
         if "trail" in ov and k > 0:
-            idx = np.unique(np.linspace(0, k, min(k + 1, self.opts.trail_points)).astype(int))
-            pts = p.trail[idx]
-            moved = np.any(pts[1:] != pts[:-1], axis=1)
+            pts = p.trail(k)
             line = mj.mjtGeom.mjGEOM_LINE  # lines: far cheaper than capsules in software GL
-            for j in np.flatnonzero(moved).tolist():
+            for j in range(len(pts) - 1):
                 self._connector(line, TRAIL_PX, pts[j], pts[j + 1], (0.85, 0.2, 0.15, 1.0))
         if "ghost" in ov and ghost is not None:
             Rg, gc = ghost.rotation[k], ghost.position[k]
@@ -287,8 +331,9 @@ def frames(
 ) -> Iterator[np.ndarray]:
     """Yield every frame (height, width or 2 width, 3) uint8 of the video of ``tr``."""
     times = frame_times(tr, opts)
-    p = poses(tr, times)
-    g = poses(ghost, times) if ghost is not None else None
+    p = poses(tr, times, trail_points=opts.trail_points if "trail" in opts.overlays else 0)
+    g = (poses(ghost, times, trail_points=opts.trail_points if side_by_side and "trail" in
+               opts.overlays else 0) if ghost is not None else None)
     label = {"mujoco": "MuJoCo", "paper": "paper model", "rolling": "rolling model"}[tr.model]
     glabel = "" if ghost is None else {"paper": "paper model", "rolling": "rolling model",
                                        "mujoco": "MuJoCo"}[ghost.model]

@@ -106,13 +106,22 @@ def write_video(
 
 def _lower_priority(writer: object) -> None:
     """Let the encoder run on the cycles the renderer leaves idle (software GL keeps about
-    1.5 of 2 cores busy here): at equal priority it slows rendering more than it costs."""
+    1.5 of 2 cores busy here): at equal priority it slows rendering more than it costs.
+    And widen its input pipe to a whole frame (Linux), so that a frame is one write, not
+    fifteen 64 KiB handovers between the processes."""
     proc = getattr(writer, "_popen", None)  # mediapy's ffmpeg process, if it is exposed
-    if proc is not None and hasattr(os, "setpriority"):
-        try:
-            os.setpriority(os.PRIO_PROCESS, proc.pid, 19)
-        except OSError:
-            pass  # not permitted here: encode at normal priority
+    if proc is None:
+        return
+    try:
+        os.setpriority(os.PRIO_PROCESS, proc.pid, 19)
+    except (OSError, AttributeError):
+        pass  # not permitted here: encode at normal priority
+    try:
+        import fcntl
+
+        fcntl.fcntl(proc.stdin.fileno(), fcntl.F_SETPIPE_SZ, 1 << 20)
+    except (ImportError, OSError, AttributeError, ValueError):
+        pass  # not Linux, or above /proc/sys/fs/pipe-max-size: the default pipe
 
 
 def render_frames(tr: Trajectory, opts: VideoOptions, **kw) -> np.ndarray:  # type: ignore[no-untyped-def]

@@ -86,16 +86,26 @@ def _index(struct: str, a: str, b: str) -> int:
     return j - i
 
 
+def _pointers_after(struct: str, field: str) -> int:
+    """How many pointer fields follow ``field`` in ``struct`` (8 bytes each, at least)."""
+    fields = structs.STRUCTS[struct].fields
+    i = [f.name for f in fields].index(field)
+    return sum(type(f.type).__name__ == "PointerType" for f in fields[i + 1:])
+
+
 @functools.lru_cache(maxsize=1)
 def layout() -> tuple[int, ...]:
     """Word (8-byte) indices of d->qpos, d->qvel, d->ctrl, m->numeric_data,
     d->qacc_warmstart and d->userdata."""
     m = mujoco.MjModel.from_xml_string(_PROBE)
     d = mujoco.MjData(m)
-    qpos = _find_pair(d._address, d.qpos.ctypes.data, d.qvel.ctypes.data, 1, 128)
+    # blocks no longer than the pointers that follow the pair: reads stay inside the struct
+    qpos = _find_pair(d._address, d.qpos.ctypes.data, d.qvel.ctypes.data, 1,
+                      min(128, _pointers_after("mjData", "qvel")))
     ctrl = qpos + _index("mjData", "qpos", "ctrl")
     gap = _index("mjModel", "numeric_adr", "numeric_data")
-    numeric = _find_pair(m._address, m.numeric_adr.ctypes.data, m.numeric_data.ctypes.data, gap, 32)
+    numeric = _find_pair(m._address, m.numeric_adr.ctypes.data, m.numeric_data.ctypes.data, gap,
+                         min(32, _pointers_after("mjModel", "numeric_data")))
     result = (qpos, qpos + _index("mjData", "qpos", "qvel"), ctrl, numeric + gap,
               qpos + _index("mjData", "qpos", "qacc_warmstart"), qpos + _index("mjData", "qpos", "userdata"))
     check(m, d, result)

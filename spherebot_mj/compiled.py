@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import ctypes
 import functools
+import warnings
 from typing import Any
 
 import mujoco
@@ -45,7 +46,7 @@ from mujoco.introspect import structs
 
 from . import sensing
 from .controller import torque_components
-from .errors import CallbackError
+from .errors import CallbackError, SpherebotWarning
 from .model import CONTROLLER, CONTROLLER_FIELDS
 from .scenario import Scenario
 
@@ -136,6 +137,28 @@ def eligible(scenario: Scenario, law: Any = torque_components) -> bool:
     """True when the compiled callback computes what the Python one would (and numba,
     a dependency, is installed: without it the Python paths run, slower)."""
     return law is torque_components and not sensing.held(scenario) and _have_numba()
+
+
+def usable(scenario: Scenario, law: Any, model: mujoco.MjModel,
+           data: mujoco.MjData | None = None) -> bool:
+    """:func:`eligible`, and the callback compiles and reads this model and data right.
+    Where it does not (a MuJoCo with another struct layout, say), warns once and says
+    False: the Python paths then run, bit-identical and slower."""
+    if not eligible(scenario, law):
+        return False
+    try:
+        callback()
+        check(model, data)
+    except Exception as exc:  # noqa: BLE001 - any failure here means: use the Python paths
+        if not _WARNED:
+            _WARNED.append(True)
+            warnings.warn(f"the compiled controller is unavailable ({exc}); running the Python "
+                          "controller instead (same results, slower)", SpherebotWarning, stacklevel=3)
+        return False
+    return True
+
+
+_WARNED: list[bool] = []
 
 
 @functools.lru_cache(maxsize=1)

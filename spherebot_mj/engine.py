@@ -103,12 +103,12 @@ def simulate_batch(
                          f"sample rate, condim, cone and controller rate/noise; got {len(keys)} kinds")
     s0 = scenarios[0]
     n, S, k = len(scenarios), s0.n_samples, s0.simulation.steps_per_sample
-    if use_compiled is None:
-        use_compiled = controls is None and compiled.eligible(s0, law)
     if use_compiled and (controls is not None or not compiled.eligible(s0, law)):
         raise ValueError("the compiled controller runs the paper's law without rate or noise, "
                          "and records no controls: pass use_compiled=False")
     models = [compile_model(s) for s in scenarios]
+    if use_compiled is None:
+        use_compiled = controls is None and compiled.usable(s0, law, models[0])
     if use_compiled:
         for m in models:
             compiled.check(m)

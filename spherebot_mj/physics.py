@@ -172,7 +172,7 @@ def simulate(
     mu = scenario.contact.friction
     clock = Clock()
     if use_compiled is None:
-        use_compiled = compiled.eligible(scenario, law)
+        use_compiled = compiled.usable(scenario, law, model, data)
     if use_compiled:
         compiled.check(model, data)
         callback: Any = compiled.callback()

@@ -6,7 +6,7 @@ import pytest
 
 from spherebot_mj import compiled, model, physics, scenario, so3
 from spherebot_mj.controller import Gains, torque_components
-from spherebot_mj.errors import CallbackError
+from spherebot_mj.errors import CallbackError, SpherebotWarning
 
 from .conftest import quiet
 
@@ -83,3 +83,25 @@ def test_held_controllers_and_custom_laws_stay_on_the_python_path():
     assert not compiled.eligible(s.replace(**{"controller.rate": 50.0}))
     assert not compiled.eligible(s.replace(**{"controller.noise_position": 0.01}))
     assert not compiled.eligible(s, law=lambda *a: (0.0, 0.0, 0.0))
+
+
+def test_a_layout_it_cannot_read_falls_back_to_python_with_a_warning(monkeypatch):
+    # implicitfast: the numpy engine is bit-identical there too (one controller call a step)
+    s = scenario.load("paper-a").replace(**{"simulation.duration": 0.5,
+                                            "simulation.integrator": "implicitfast"})
+    fast = physics.simulate(s)
+    assert fast.info["compiled_controller"]
+
+    def refuse(*_a, **_k):
+        raise CallbackError("this MuJoCo's struct layout is not what the compiled controller reads")
+
+    monkeypatch.setattr(compiled, "check", refuse)
+    monkeypatch.setattr(compiled, "_WARNED", [])
+    with pytest.warns(SpherebotWarning, match="Python controller instead"):
+        slow = physics.simulate(s)
+    assert not slow.info["compiled_controller"]
+    assert np.array_equal(fast.extras["qpos"], slow.extras["qpos"])
+    from spherebot_mj import engine
+
+    res = engine.simulate_batch([s], record=True)  # the engine falls back to numpy too
+    assert np.array_equal(res.qpos[0], fast.extras["qpos"])

@@ -77,21 +77,25 @@ def _find_pair(address: int, first: int, then: int, gap: int, block: int) -> int
     raise CallbackError("cannot locate MuJoCo's struct fields for the compiled controller")
 
 
+def _fields(struct: str) -> tuple[list[str], list[bool]]:
+    """The field names of ``struct`` in order, and which of them are pointers."""
+    fields = structs.STRUCTS[struct].fields
+    return [f.name for f in fields], [type(f.type).__name__ == "PointerType" for f in fields]
+
+
 def _index(struct: str, a: str, b: str) -> int:
     """How many pointer-sized fields field b of ``struct`` lies after field a."""
-    fields = structs.STRUCTS[struct].fields
-    names = [f.name for f in fields]
+    names, pointer = _fields(struct)
     i, j = names.index(a), names.index(b)
-    if not all(type(f.type).__name__ == "PointerType" for f in fields[i:j + 1]):
+    if not all(pointer[i:j + 1]):
         raise CallbackError(f"unexpected {struct} layout between {a} and {b} in this MuJoCo")
     return j - i
 
 
 def _pointers_after(struct: str, field: str) -> int:
     """How many pointer fields follow ``field`` in ``struct`` (8 bytes each, at least)."""
-    fields = structs.STRUCTS[struct].fields
-    i = [f.name for f in fields].index(field)
-    return sum(type(f.type).__name__ == "PointerType" for f in fields[i + 1:])
+    names, pointer = _fields(struct)
+    return sum(pointer[names.index(field) + 1:])
 
 
 @functools.lru_cache(maxsize=1)

@@ -107,10 +107,12 @@ def simulate_batch(
         raise ValueError("the compiled controller runs the paper's law without rate or noise, "
                          "and records no controls: pass use_compiled=False")
     models = [compile_model(s) for s in scenarios]
+    first = 0
     if use_compiled is None:
         use_compiled = controls is None and compiled.usable(s0, law, models[0])
+        first = 1  # usable() checked the first model
     if use_compiled:
-        for m in models:
+        for m in models[first:]:
             compiled.check(m)
     states = [initial_state(s, m) for s, m in zip(scenarios, models)]
     if use_compiled:
@@ -253,7 +255,7 @@ def simulate_batch(
     # acceleration inside the call that steps the whole interval (see compiled.py).
     forward_each = s0.simulation.integrator == "rk4"
     capture = use_compiled and not forward_each and k > 1
-    userdata = b.bind("userdata")
+    userdata = b.bind("userdata") if capture else None
     hook = (physics.control_hook(compiled.callback(), capture_warnings=False, wait=True)
             if use_compiled else contextlib.nullcontext())
     with hook, np.errstate(invalid="ignore", divide="ignore", over="ignore"):
@@ -273,7 +275,7 @@ def simulate_batch(
                 if i == S - 1:
                     break
                 run(k, t_i)
-            elif capture:
+            elif userdata is not None:  # the compiled callback captures the acceleration
                 userdata[:, 0] = 1.0
                 run(k, t_i)
                 sample(i, q_i, v_i, userdata[:, 1:4])

@@ -172,9 +172,10 @@ def simulate(
     mu = scenario.contact.friction
     clock = Clock()
     if use_compiled is None:
-        use_compiled = compiled.usable(scenario, law, model, data)
-    if use_compiled:
+        use_compiled = compiled.usable(scenario, law, model, data)  # checks model and data
+    elif use_compiled:
         compiled.check(model, data)
+    if use_compiled:
         callback: Any = compiled.callback()
     else:
         callback = make_callback(Gains.from_scenario(scenario), law, scenario=scenario, clock=clock)

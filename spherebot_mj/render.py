@@ -33,6 +33,10 @@ from .trajectory import Trajectory
 
 OVERLAYS = ("axes", "ghost", "target", "text", "trail")
 TRAIL_PX = 3.0  # trail line width, pixels
+_RGBA = {name: np.array(v, np.float32) for name, v in {  # overlay colours
+    "trail": (0.85, 0.2, 0.15, 1.0), "ghost": (0.35, 0.65, 1.0, 0.35),
+    "ghost_axis": (0.3, 0.55, 1.0, 0.9), "axis": (0.9, 0.1, 0.1, 1.0),
+    "vertical": (0.35, 0.35, 0.35, 1.0)}.items()}
 CAMERAS = ("track", "top", "overview")
 GL_HINT = ("set MUJOCO_GL=egl (Debian packages libegl1 and libgl1-mesa-dri) or MUJOCO_GL=osmesa "
            "(Debian package libosmesa6)")
@@ -172,7 +176,6 @@ class FrameRenderer:
         self._px = max(2.0, opts.height / 160)  # line width, pixels
         self._text_cache: tuple[int, np.ndarray] | None = None
         self._zero3, self._eye9 = np.zeros(3), np.eye(3).ravel()
-        self._rgba: dict[tuple, np.ndarray] = {}
 
     def __enter__(self) -> FrameRenderer:
         return self
@@ -183,27 +186,22 @@ class FrameRenderer:
     def close(self) -> None:
         self.renderer.close()
 
-    def _color(self, rgba: tuple) -> np.ndarray:
-        if rgba not in self._rgba:
-            self._rgba[rgba] = np.array(rgba, np.float32)
-        return self._rgba[rgba]
-
-    def _geom(self, kind: int, size, pos, mat, rgba: tuple) -> Any:  # type: ignore[no-untyped-def]
+    def _geom(self, kind: int, size, pos, mat, rgba: np.ndarray) -> Any:  # type: ignore[no-untyped-def]
         scene = self.renderer.scene
         if scene.ngeom >= scene.maxgeom:
             return None
         g = scene.geoms[scene.ngeom]
-        self._mj.mjv_initGeom(g, kind, size, pos, mat, self._color(rgba))
+        self._mj.mjv_initGeom(g, kind, size, pos, mat, rgba)
         scene.ngeom += 1
         return g
 
-    def _connector(self, kind: int, width: float, a, b, rgba: tuple) -> None:  # type: ignore[no-untyped-def]
+    def _connector(self, kind: int, width: float, a, b, rgba: np.ndarray) -> None:  # type: ignore[no-untyped-def]
         """A segment from a to b, float64 arrays (3,)."""
         g = self._geom(kind, self._zero3, self._zero3, self._eye9, rgba)
         if g is not None:
             self._mj.mjv_connector(g, kind, width, a, b)
 
-    def _arrow(self, start, end, rgba: tuple, width_px: float) -> None:  # type: ignore[no-untyped-def]
+    def _arrow(self, start, end, rgba: np.ndarray, width_px: float) -> None:  # type: ignore[no-untyped-def]
         """An axis: a thick line (lines are cheap in software GL; tessellated tips are not)."""
         self._connector(self._mj.mjtGeom.mjGEOM_LINE, width_px, start, end, rgba)
 
@@ -220,17 +218,17 @@ class FrameRenderer:
             pts = p.trail(k)
             line = mj.mjtGeom.mjGEOM_LINE  # lines: far cheaper than capsules in software GL
             for j in range(len(pts) - 1):
-                self._connector(line, TRAIL_PX, pts[j], pts[j + 1], (0.85, 0.2, 0.15, 1.0))
+                self._connector(line, TRAIL_PX, pts[j], pts[j + 1], _RGBA["trail"])
         if "ghost" in ov and ghost is not None:
             Rg, gc = ghost.rotation[k], ghost.position[k]
-            self._geom(mj.mjtGeom.mjGEOM_SPHERE, np.full(3, r), gc, Rg.ravel(), (0.35, 0.65, 1.0, 0.35))
+            self._geom(mj.mjtGeom.mjGEOM_SPHERE, np.full(3, r), gc, Rg.ravel(), _RGBA["ghost"])
             if "axes" in ov:
-                self._arrow(gc, gc + 1.8 * r * Rg[:, 2], (0.3, 0.55, 1.0, 0.9), 1.5 * self._px)
+                self._arrow(gc, gc + 1.8 * r * Rg[:, 2], _RGBA["ghost_axis"], 1.5 * self._px)
         if "axes" in ov:
             R = p.rotation[k]
-            self._arrow(c, c + 1.9 * r * R[:, 2], (0.9, 0.1, 0.1, 1.0), 2.5 * self._px)
+            self._arrow(c, c + 1.9 * r * R[:, 2], _RGBA["axis"], 2.5 * self._px)
             side = c + np.array([1.25 * r, 0.0, 0.0])
-            self._arrow(side, side + np.array([0.0, 0.0, 1.4 * r]), (0.35, 0.35, 0.35, 1.0), self._px)
+            self._arrow(side, side + np.array([0.0, 0.0, 1.4 * r]), _RGBA["vertical"], self._px)
         img = self.renderer.render()
         if "text" in ov:
             every = max(1, int(round(self.opts.fps / self.opts.text_rate)))

@@ -67,7 +67,7 @@ def write_video(
         with media.VideoWriter(tmp, shape=(opts.height, width), fps=opts.fps, codec=codec,
                                encoded_format="yuv420p" if codec == "h264" else None,
                                ffmpeg_args=X264_ARGS if codec == "h264" else []) as writer:
-            _lower_priority(writer)
+            _tune_encoder(writer)
             # A frame is far larger than a pipe's buffer: hand frames to ffmpeg from a thread,
             # so that rendering the next frame overlaps encoding this one.
             queue: Queue = Queue(maxsize=4)
@@ -104,7 +104,7 @@ def write_video(
     return path
 
 
-def _lower_priority(writer: object) -> None:
+def _tune_encoder(writer: object) -> None:
     """Let the encoder run on the cycles the renderer leaves idle (software GL keeps about
     1.5 of 2 cores busy here): at equal priority it slows rendering more than it costs.
     And widen its input pipe to a whole frame (Linux), so that a frame is one write, not

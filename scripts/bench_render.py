@@ -28,8 +28,11 @@ os.environ.setdefault("MUJOCO_GL", "egl")  # a script may choose; the library ne
 
 import mujoco  # noqa: E402
 
-from spherebot_mj import ideal, physics, render, scenario, video  # noqa: E402
-from spherebot_mj.model import compile_model  # noqa: E402
+from spherebot_mj import scenario  # noqa: E402
+from spherebot_mj.sim import closed_loop, ideal  # noqa: E402
+from spherebot_mj.sim.model import compile_model  # noqa: E402
+from spherebot_mj.video import encode as video  # noqa: E402
+from spherebot_mj.video import render  # noqa: E402
 
 
 def bare(tr, opts, n):  # type: ignore[no-untyped-def]
@@ -74,7 +77,7 @@ def main() -> None:
     ap.add_argument("--rounds", type=int, default=3)
     args = ap.parse_args()
     s = scenario.load("paper-a")
-    tr, ghost = physics.simulate(s), ideal.simulate(s, "paper")
+    tr, ghost = closed_loop.simulate(s), ideal.simulate(s, "paper")
     opts = render.VideoOptions(width=args.width, height=args.height)
     n = min(args.frames or 10**9, len(render.frame_times(tr, opts)))
     best_bare = best_pkg = best_frames = 0.0

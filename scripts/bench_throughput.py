@@ -3,13 +3,13 @@
 In one run, on the same model (paper-a), integrator (implicitfast: one controller
 call per step) and thread count, it prints robot-steps per second of
 
-* the sweep engine (``spherebot_mj.engine``: mujoco.batch with the compiled controller
+* the sweep engine (``spherebot_mj.sim.engine``: mujoco.batch with the compiled controller
   as mjcb_control), stepping only (set-up printed apart);
 * open-loop ``mujoco.rollout`` of the same robots replaying the very torques the engine
   applied (recorded by the engine's numpy controller, whose arithmetic is the same): the
   same physics work without any controller, the physics-only limit. It also reproduces
   the compiled engine's final states bit for bit, which the script checks and prints;
-* one robot through the single-run ``mjcb_control`` path (``spherebot_mj.physics.simulate``,
+* one robot through the single-run ``mjcb_control`` path (``spherebot_mj.sim.closed_loop.simulate``,
   recording included, set-up excluded), against open-loop rollout of one robot on one
   thread.
 
@@ -28,8 +28,9 @@ import mujoco
 import numpy as np
 from mujoco import rollout
 
-from spherebot_mj import engine, physics, scenario
-from spherebot_mj.model import compile_model, initial_state
+from spherebot_mj import scenario
+from spherebot_mj.sim import closed_loop, engine
+from spherebot_mj.sim.model import compile_model, initial_state
 
 
 def scenarios(n: int, seconds: float) -> list[scenario.Scenario]:
@@ -75,7 +76,7 @@ def main() -> None:
         sweep = args.robots * res.steps / (res.wall_time_s - res.setup_s)
         ol, state = open_loop(scs, controls, args.threads)
         same = np.array_equal(state[:, -1, 1:8], res.qpos[:, -1])  # state row: time, qpos, ...
-        tr = physics.simulate(scs[0])
+        tr = closed_loop.simulate(scs[0])
         single = nstep / (tr.info["wall_time_s"] - tr.info["setup_wall_time_s"])
         ol1, _ = open_loop(scs[:1], controls[:1], 1)
         for k, v in zip(best, (sweep, ol, single, ol1)):

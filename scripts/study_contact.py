@@ -15,7 +15,8 @@ import time
 
 import numpy as np
 
-from spherebot_mj import ideal, physics, scenario, so3
+from spherebot_mj import scenario, so3
+from spherebot_mj.sim import closed_loop, ideal
 
 
 def gaps(mj, ro):
@@ -32,7 +33,7 @@ def main() -> None:
     for imp in (1.0, 10.0, 100.0, 1000.0):
         s = base.replace(**{"contact.impratio": imp})
         t0 = time.perf_counter()
-        mj = physics.simulate(s)
+        mj = closed_loop.simulate(s)
         wall = time.perf_counter() - t0
         slip = mj.extras["slip_speed"][mj.t > 1.0].max()
         dp, dR = gaps(mj, ro)
@@ -41,7 +42,7 @@ def main() -> None:
         for dt in (0.002, 0.001, 0.0005):
             s = base.replace(**{"simulation.integrator": integ, "simulation.timestep": dt})
             t0 = time.perf_counter()
-            mj = physics.simulate(s)
+            mj = closed_loop.simulate(s)
             wall = time.perf_counter() - t0
             slip = mj.extras["slip_speed"][mj.t > 1.0].max()
             dp, dR = gaps(mj, ro)

@@ -38,5 +38,9 @@ class CallbackError(SimulationError):
     """The process-global ``mjcb_control`` hook is busy or the controller raised."""
 
 
+class UsageError(SpherebotError):
+    """Bad command-line use (an unknown option, an invalid argument)."""
+
+
 class SpherebotWarning(UserWarning):
     """A scenario is legal but unusual (e.g. it violates the paper's Assumption 1)."""

@@ -10,8 +10,9 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import pytest
 
-from spherebot_mj import ideal, physics, scenario
+from spherebot_mj import scenario
 from spherebot_mj.errors import SpherebotWarning
+from spherebot_mj.sim import closed_loop, ideal
 
 
 @pytest.fixture(scope="session")
@@ -21,7 +22,7 @@ def paper_runs():
     for name in ("paper-a", "paper-b"):
         s = scenario.load(name)
         runs[name] = {
-            "mujoco": physics.simulate(s),
+            "mujoco": closed_loop.simulate(s),
             "rolling": ideal.simulate(s, "rolling"),
             "paper": ideal.simulate(s, "paper"),
         }

@@ -1,4 +1,6 @@
-"""The validation report: figures, HTML page and metrics.json, built from stored runs."""
+"""Reports built from stored results, never simulating: the validation report
+(:mod:`.build`, :mod:`.page`, :mod:`.figures`: report.html, figures, metrics.json) and the
+sweep report (:mod:`.sweep`)."""
 
 from .build import build
 

@@ -6,10 +6,11 @@ import time
 from pathlib import Path
 from typing import Any
 
-from .. import analysis
-from ..trajectory import write_json
+from ..sim.run import MODELS
+from ..sim.trajectory import write_json
+from ..validate import analysis
 from . import figures as fg
-from .page import CSS, MODELS, esc, explain_line_of_sight, findings, img, lyapunov_rows, num, summary, table
+from .page import CSS, esc, explain_line_of_sight, findings, img, lyapunov_rows, num, summary, table
 
 
 def build(out: Path) -> dict[str, Any]:
@@ -79,7 +80,7 @@ def _robustness_html(out: Path) -> str:
     folder = out / "robustness"
     if not (folder / "results.csv").exists():
         return ""
-    from ..sweep import report as sweep_report
+    from . import sweep as sweep_report
 
     page = sweep_report.build(folder)
     cols = sweep_report.load_table(folder / "results.csv")

@@ -9,6 +9,8 @@ from __future__ import annotations
 import html
 from typing import Any
 
+from ..sim.run import MODELS
+
 CSS = """
 body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;max-width:1100px;margin:2em auto;
 padding:0 1em;color:#222;line-height:1.45}
@@ -22,7 +24,7 @@ img{max-width:100%;border:1px solid #eee;margin:.4em 0}
 code{background:#f2f2f2;padding:0 .2em}
 """
 
-MODELS = ("paper", "rolling", "mujoco")
+
 MODEL_NAMES = {"paper": "paper model", "rolling": "rolling model", "mujoco": "MuJoCo"}
 CLAIM_NAMES = {"position": "(a) position → origin", "spin": "(b) spin R ω → e3",
                "line_of_sight": "(c) line of sight"}

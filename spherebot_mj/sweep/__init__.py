@@ -31,8 +31,8 @@ def keep_runs(spec: SweepSpec, out: Path, indices: list[int], *, log: Any = prin
     The sweep engine and the single-run path agree bit for bit for integrators that
     call the controller once per step, so the kept trajectory is the sweep's run.
     """
-    from .. import physics
     from ..errors import SimulationError
+    from ..sim import closed_loop
 
     folder = out / "runs"
     folder.mkdir(parents=True, exist_ok=True)
@@ -42,7 +42,7 @@ def keep_runs(spec: SweepSpec, out: Path, indices: list[int], *, log: Any = prin
         toml = folder / f"{s.name}.toml"
         toml.write_text(sc.to_toml(s))
         try:
-            physics.simulate(s).save(folder / f"{s.name}.npz")
+            closed_loop.simulate(s).save(folder / f"{s.name}.npz")
         except SimulationError as exc:
             if exc.partial is not None and len(exc.partial):
                 exc.partial.save(folder / f"{s.name}.partial.npz")

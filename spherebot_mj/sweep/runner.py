@@ -22,9 +22,9 @@ from typing import Any
 
 import numpy as np
 
-from .. import claims, metrics
+from ..checks import claims, metrics
 from ..errors import SpherebotError
-from ..trajectory import _atomic_write, write_json
+from ..sim.trajectory import _atomic_write, write_json
 from .spec import SweepSpec
 
 CHUNK_SIZE = 32
@@ -94,7 +94,7 @@ def rows_for(spec: SweepSpec, results: Any, order: list[int], scenarios: list[An
 
 def run_chunk(spec_data: dict[str, Any], start: int, stop: int, nthread: int = 0) -> list[dict]:
     """Rows of runs ``start..stop``: one batch per structure kind. Pure: for local or Dask use."""
-    from .. import engine
+    from ..sim import engine
 
     spec = SweepSpec(**{**spec_data, "keep": tuple(spec_data["keep"])})
     scenarios = {i: spec.scenario(i) for i in range(start, stop)}

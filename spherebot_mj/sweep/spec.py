@@ -40,7 +40,7 @@ import numpy as np
 
 from .. import scenario as sc
 from ..errors import ScenarioError, SpherebotWarning
-from ..validation import unknown_key_error
+from ..scenario.fields import unknown_key_error
 
 if sys.version_info >= (3, 11):
     import tomllib

@@ -1,0 +1,131 @@
+"""Metrics of a trajectory: errors over time, V(t), settling, contact summaries.
+
+Names carry units: ``position_error`` (m), ``los_tilt_deg`` (deg),
+``spin_error`` (rad/s, |R w - e3|), ``settling_time`` (s).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from .. import so3
+from ..control.gains import Gains
+from ..control.paper import lyapunov
+from ..sim.trajectory import Trajectory
+
+E3 = np.array([0.0, 0.0, 1.0])
+
+
+def position_error(tr: Trajectory) -> np.ndarray:
+    """|(x, y)| (N,), m: distance of the centre from the target (the origin)."""
+    return np.linalg.norm(tr.position[:, :2], axis=1)
+
+
+def spatial_angular_velocity(tr: Trajectory) -> np.ndarray:
+    """R w (N, 3), rad/s, world frame."""
+    return np.einsum("nij,nj->ni", tr.rotation, tr.angular_velocity)
+
+
+def spin_error(tr: Trajectory) -> np.ndarray:
+    """|R w - e3| (N,), rad/s: distance from the paper's spin about the vertical at 1 rad/s."""
+    return np.linalg.norm(spatial_angular_velocity(tr) - E3, axis=1)
+
+
+def line_of_sight(tr: Trajectory) -> np.ndarray:
+    """Z_b = R e3 (N, 3), the body axis that is the line of sight, world frame."""
+    return tr.rotation[:, :, 2]
+
+
+def los_tilt_deg(tr: Trajectory) -> np.ndarray:
+    """Angle between Z_b and Z_i (N,), degrees, in [0, 180]."""
+    return np.degrees(so3.angle_between(line_of_sight(tr), E3))
+
+
+def lyapunov_function(tr: Trajectory) -> np.ndarray:
+    """V(t) (N,), J, with the controller's parameters (see controller.lyapunov)."""
+    return lyapunov(tr.position, tr.rotation, tr.angular_velocity, Gains.from_scenario(tr.scenario))
+
+
+def settling_time(tr: Trajectory) -> float | None:
+    """First time (s) after which position and spin errors stay within the checks' tolerances.
+
+    None if the run never settles (still outside at its last sample).
+    """
+    return settle_time_of(tr.t, position_error(tr), spin_error(tr), tr.scenario.checks)
+
+
+def settle_time_of(
+    t: np.ndarray, position_err: np.ndarray, spin_err: np.ndarray, checks: Any
+) -> float | None:
+    """:func:`settling_time` on arrays (N,): shared with the sweep's rows."""
+    inside = (position_err <= checks.position_tolerance) & (spin_err <= checks.spin_tolerance)
+    if not inside[-1]:
+        return None
+    outside = np.flatnonzero(~inside)
+    return float(t[0] if outside.size == 0 else t[outside[-1] + 1])
+
+
+def lyapunov_summary(V: np.ndarray) -> dict[str, Any]:
+    """Is V non-increasing? ``max_increase`` is the largest rise between samples, J.
+
+    Counted as non-increasing when no rise exceeds 1e-8 V(0) (the idealized models'
+    integration tolerance is 1e-10; MuJoCo's contact is not the paper's model, so a
+    rise there is a finding, not an error).
+    """
+    rises = np.diff(V)
+    max_rise = float(rises.max(initial=0.0))
+    return {
+        "initial": float(V[0]),
+        "final": float(V[-1]),
+        "max_increase": max(max_rise, 0.0),
+        "non_increasing": bool(max_rise <= 1e-8 * max(abs(float(V[0])), 1e-300)),
+    }
+
+
+def final_state(tr: Trajectory) -> dict[str, Any]:
+    """The fields ``simulate`` writes under ``final`` in metrics.json."""
+    return {
+        "time": float(tr.t[-1]),
+        "position": tr.position[-1, :2].tolist(),
+        "position_error": float(position_error(tr)[-1]),
+        "los_tilt_deg": float(los_tilt_deg(tr)[-1]),
+        "spin_error": float(spin_error(tr)[-1]),
+        "angular_velocity": tr.angular_velocity[-1].tolist(),
+        "spatial_angular_velocity": spatial_angular_velocity(tr)[-1].tolist(),
+        "line_of_sight": line_of_sight(tr)[-1].tolist(),
+    }
+
+
+def summarize(tr: Trajectory) -> dict[str, Any]:
+    """All metrics of a run as plain JSON-ready data."""
+    out: dict[str, Any] = {
+        "scenario": tr.scenario.name,
+        "model": tr.model,
+        "final": final_state(tr),
+        "settling_time": settling_time(tr),
+        "lyapunov": lyapunov_summary(lyapunov_function(tr)),
+        "info": dict(tr.info),
+    }
+    ex = tr.extras
+    if "mu_required" in ex:
+        out["max_mu_required"] = float(np.max(ex["mu_required"]))
+    if "slip_speed" in ex:
+        settle = tr.scenario.checks.settle_time
+        after = tr.t >= min(settle, tr.t[-1])
+        util = ex["friction_utilization"]
+        slip = ex["slip_speed"]  # NaN where the ball is off the floor
+        out["contact"] = {
+            "max_slip_speed": float(np.nanmax(slip)) if np.isfinite(slip).any() else None,
+            "max_slip_speed_after_settle": float(np.nanmax(slip[after]))
+            if np.isfinite(slip[after]).any() else None,
+            "airborne_samples": int(np.sum(ex["contact_count"] == 0)),
+            "settle_time": settle,
+            "max_friction_utilization": float(np.nanmax(util)) if np.isfinite(util).any() else None,
+            "max_penetration": float(np.max(ex["penetration"])),
+            "min_contact_count": int(np.min(ex["contact_count"])),
+            "max_contact_count": int(np.max(ex["contact_count"])),
+            "min_normal_force": float(np.min(ex["normal_force"])),
+        }
+    return out

@@ -1,0 +1,105 @@
+"""``simulate``, ``model`` and ``scenario``: one run, the compiled MJCF, scenario templates."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Any
+
+from ..errors import SimulationError
+from ..sim.run import MODELS
+from .progress import progress_bar
+
+
+def run_model(scenario: Any, model: str) -> Any:
+    """Simulate one model with a progress bar; returns the Trajectory."""
+    from ..sim import run
+
+    label = f"{scenario.name}/{model}"
+    with progress_bar(scenario.simulation.duration, label) as update:
+        return run.simulate(scenario, model, progress=update)
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    from .. import scenario as sc
+    from ..checks import metrics
+    from ..sim.trajectory import write_json
+
+    scenario = sc.load(args.scenario)
+    out = Path(args.out or f"results/{scenario.name}-{args.model}")
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "scenario.toml").write_text(sc.to_toml(scenario))
+    try:
+        tr = run_model(scenario, args.model)
+    except SimulationError as exc:
+        if exc.partial is not None and len(exc.partial):
+            path = exc.partial.save(out / "trajectory.partial.npz")
+            exc.args = (f"{exc.args[0]} (the {len(exc.partial)} samples before it: {path})",)
+        raise
+    tr.save(out / "trajectory.npz")
+    summary = metrics.summarize(tr)
+    write_json(out / "metrics.json", summary)
+    f = summary["final"]
+    settle = summary["settling_time"]
+    print(f"{scenario.name} / {args.model}: {scenario.simulation.duration:g} s simulated "
+          f"in {tr.info.get('wall_time_s', float('nan')):.2f} s")
+    print(f"  final position error {f['position_error']:.3g} m, spin error {f['spin_error']:.3g} "
+          f"rad/s, line-of-sight tilt {f['los_tilt_deg']:.2f} deg")
+    print(f"  settling time {'never' if settle is None else f'{settle:.2f} s'}; "
+          f"V non-increasing: {summary['lyapunov']['non_increasing']}")
+    if "contact" in summary:
+        c = summary["contact"]
+        slip, util = c["max_slip_speed_after_settle"], c["max_friction_utilization"]
+        print(f"  max slip {'n/a' if slip is None else f'{slip:.3g} m/s'} after "
+              f"{c['settle_time']:g} s, max friction utilization "
+              f"{'n/a' if util is None else f'{util:.3f}'}, max penetration "
+              f"{c['max_penetration'] * 1e3:.3f} mm"
+              + (f", off the floor in {c['airborne_samples']} samples" if c["airborne_samples"] else ""))
+    if "max_mu_required" in summary:
+        print(f"  max friction coefficient needed to roll: {summary['max_mu_required']:.3f}")
+    print(f"  wrote {out}/metrics.json and {out}/trajectory.npz")
+    return 0
+
+
+def cmd_model(args: argparse.Namespace) -> int:
+    from .. import scenario as sc
+    from ..sim import model
+
+    scenario = sc.load(args.scenario)
+    xml = model.to_xml(scenario)
+    if args.out in (None, "-"):
+        sys.stdout.write(xml)
+    else:
+        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.out).write_text(xml)
+        print(f"wrote {args.out}", file=sys.stderr)
+    return 0
+
+
+def cmd_scenario(args: argparse.Namespace) -> int:
+    from .. import scenario as sc
+
+    if args.scenario is None:
+        print("built-in scenarios: " + ", ".join(sc.BUILTIN))
+        print("print one as a TOML template: spherebot-mj scenario paper-a > my.toml")
+        return 0
+    sys.stdout.write(sc.to_toml(sc.load(args.scenario)))
+    return 0
+
+
+def add(sub: Any) -> None:
+    s = sub.add_parser("simulate", help="run one scenario on one model")
+    s.add_argument("scenario", help="built-in name (paper-a, paper-b) or a .toml path")
+    s.add_argument("--model", choices=MODELS, default="mujoco")
+    s.add_argument("--out", help="output folder (default results/<scenario>-<model>)")
+    s.set_defaults(func=cmd_simulate)
+
+    m = sub.add_parser("model", help="write the compiled MJCF of a scenario")
+    m.add_argument("scenario")
+    m.add_argument("--out", help="file to write (default: standard output)")
+    m.set_defaults(func=cmd_model)
+
+    t = sub.add_parser("scenario", help="list built-ins, or print one as TOML")
+    t.add_argument("scenario", nargs="?")
+    t.set_defaults(func=cmd_scenario)

@@ -1,0 +1,131 @@
+"""``validate`` and ``report``: the comparison report, with exit status for CI."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Any
+
+from ..errors import SpherebotError, UsageError
+from ..sim.run import MODELS
+
+
+def _verdict_table(a: dict[str, Any]) -> str:
+    models = MODELS
+    lines = [f"{'scenario':10s} {'check':16s} " + " ".join(f"{m:>22s}" for m in models)]
+    for n in a["scenarios"]:
+        for claim in ("position", "spin", "line_of_sight"):
+            cells = []
+            req = False
+            for m in models:
+                c = next(c for c in a["claims"]
+                         if c["scenario"] == n and c["model"] == m and c["claim"] == claim)
+                req = req or c["required"]
+                if c["value"] is None:
+                    cells.append("FAIL (no run)")
+                else:
+                    cells.append(f"{'ok  ' if c['holds'] else 'FAIL'} {c['value']:9.3g} {c['unit']}")
+            lines.append(f"{n:10s} {claim + (' *' if req else ''):16s} "
+                         + " ".join(f"{x:>22s}" for x in cells))
+        cells = []
+        for m in models:
+            ch = next(c for c in a["checks"] if c["scenario"] == n and c["model"] == m)
+            cells.append("ok" if ch["holds"] else "FAIL")
+        lines.append(f"{n:10s} {'no warnings *':16s} " + " ".join(f"{x:>22s}" for x in cells))
+        ns = a["no_slip"].get(n, {})
+        lines.append(f"{n:10s} {'no-slip':16s} {ns.get('verdict', '')}")
+    lines.append("(* required: decides the exit status)")
+    lines.append("PASSED: every required check holds" if a["passed"] else
+                 "FAILED: a required check does not hold")
+    return "\n".join(lines)
+
+
+def cmd_validate(args: argparse.Namespace) -> int:
+    log = lambda line: print(line, file=sys.stderr, flush=True)  # noqa: E731
+    videos = not args.no_videos
+    if videos:
+        from ..video import encode as video  # before anything imports mujoco: it reads MUJOCO_GL
+
+        try:
+            video.choose_backend(log)
+        except SpherebotError as exc:
+            log(f"warning: no videos in the report: {exc}")
+            videos = False
+    from .. import report  # imports mujoco: only after the GL backend is chosen
+    from .. import scenario as sc
+    from ..validate import study as validate
+
+    names = args.scenario or ["paper-a", "paper-b"]
+    scenarios = [sc.load(n) for n in names]
+    if len({s.name for s in scenarios}) < len(scenarios):
+        raise UsageError("two scenarios share a name: give each scenario file a distinct 'name'")
+    require = _parse_require(args.require)
+    opts = validate.Options.full(require=require) if args.full else validate.Options(require=require)
+    out = Path(args.out)
+    log(f"validating {', '.join(names)} into {out}/ ({'full' if args.full else 'default'} studies)")
+    validate.execute(scenarios, out, opts, log=log)
+    if not args.no_robustness:
+        from .. import sweep
+
+        spec = sweep.load("robustness")
+        log(f"robustness sweep '{spec.name}': {spec.n_runs} runs (batched) ...")
+        sweep.run(spec, out / "robustness", overwrite=True)
+    if videos:
+        from ..video import encode as video
+
+        try:
+            video.report_videos(out, [s.name for s in scenarios], log=log)
+        except SpherebotError as exc:
+            log(f"warning: no videos in the report: {exc}")
+    log("building the report ...")
+    a = report.build(out)
+    print(_verdict_table(a))
+    print(f"report: {out / 'report.html'}  data: {out / 'metrics.json'}")
+    return 0 if a["passed"] else 1
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    from .. import report
+
+    out = Path(args.dir)
+    if (out / "spec.json").exists() and not (out / "manifest.json").exists():
+        from ..report import sweep as sweep_report
+
+        print(f"report: {sweep_report.build(out)}")
+        return 0
+    a = report.build(out)
+    print(_verdict_table(a))
+    print(f"report: {out / 'report.html'}  data: {out / 'metrics.json'}")
+    return 0 if a["passed"] else 1
+
+
+def _parse_require(text: str | None) -> tuple[str, ...] | None:
+    from ..scenario import REQUIRED_CHOICES
+
+    if text is None:
+        return None
+    names = tuple(x.strip() for x in text.split(",") if x.strip())
+    for x in names:
+        if x not in REQUIRED_CHOICES:
+            raise UsageError(f"--require {x!r}: valid checks are {', '.join(REQUIRED_CHOICES)}")
+    return names
+
+
+def add(sub: Any) -> None:
+    v = sub.add_parser("validate", help="compare the three models on scenarios; write a report")
+    v.add_argument("scenario", nargs="*", help="scenarios (default: paper-a paper-b)")
+    v.add_argument("--out", default="results/validate", help="output folder (default %(default)s)")
+    v.add_argument("--full", action="store_true",
+                   help="enlarged mass and timestep studies on every scenario (several minutes)")
+    v.add_argument("--no-videos", action="store_true", help="skip the report's videos")
+    v.add_argument("--no-robustness", action="store_true",
+                   help="skip the built-in robustness sweep section")
+    v.add_argument("--require", metavar="CHECKS",
+                   help="comma-separated checks that decide the exit status, overriding the "
+                        "scenarios' checks.required (position, spin, line_of_sight, no_warnings)")
+    v.set_defaults(func=cmd_validate)
+
+    r = sub.add_parser("report", help="rebuild a validate or sweep report from stored results")
+    r.add_argument("dir", help="output folder of a previous 'validate'")
+    r.set_defaults(func=cmd_report)

@@ -1,0 +1,7 @@
+"""The control layer: what the controller believes (:mod:`.gains`), the paper's law
+(:mod:`.paper`), what it measures and when (:mod:`.sensing`: rate, noise), and the
+same law compiled into MuJoCo's ``mjcb_control`` (:mod:`.compiled`).
+
+A control law is plain arithmetic and never imports MuJoCo; only the compiled bridge
+does.
+"""

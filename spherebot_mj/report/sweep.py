@@ -1,0 +1,175 @@
+"""The sweep report: ``DIR/report.html`` and ``DIR/figures/``, from ``results.csv`` only.
+
+Heatmaps of convergence rate, median settling time and peak slip over the first two
+grid parameters; convergence rates with 95 % Wilson intervals per grid point (the
+Monte Carlo draws of each); a region-of-attraction picture over the initial
+conditions; and the worst runs, each with the command that reproduces it.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from ..sweep import worst  # noqa: E402
+from .page import CSS, esc, img, num, table  # noqa: E402
+
+
+def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """95 % Wilson score interval of a proportion k / n."""
+    if n == 0:
+        return (float("nan"), float("nan"))
+    p = k / n
+    d = 1 + z * z / n
+    c = (p + z * z / (2 * n)) / d
+    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / d
+    return (max(0.0, c - h), min(1.0, c + h))
+
+
+def load_table(path: Path) -> dict[str, np.ndarray]:
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    cols: dict[str, np.ndarray] = {}
+    for key in rows[0]:
+        vals = [r[key] for r in rows]
+        if all(v in ("True", "False") for v in vals):
+            cols[key] = np.array([v == "True" for v in vals])
+        else:
+            try:
+                cols[key] = np.array([float(v) if v != "" else np.nan for v in vals])
+            except ValueError:
+                cols[key] = np.array(vals, dtype=object)
+    return cols
+
+
+def _heatmaps(cols, kx: str, ky: str, figdir: Path) -> Path:
+    xs, ys = np.unique(cols[kx]), np.unique(cols[ky])
+    maps = {"convergence rate": np.full((len(ys), len(xs)), np.nan),
+            "median settling time (s)": np.full((len(ys), len(xs)), np.nan),
+            "max slip speed (m/s)": np.full((len(ys), len(xs)), np.nan)}
+    for i, y in enumerate(ys):
+        for j, x in enumerate(xs):
+            m = (cols[kx] == x) & (cols[ky] == y)
+            maps["convergence rate"][i, j] = cols["converged"][m].mean()
+            st = cols["settling_time"][m]
+            maps["median settling time (s)"][i, j] = np.nanmedian(st) if np.isfinite(st).any() else np.nan
+            maps["max slip speed (m/s)"][i, j] = np.nanmax(cols["max_slip_speed"][m]) if np.isfinite(
+                cols["max_slip_speed"][m]).any() else np.nan
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
+    for ax, (title, M) in zip(axes, maps.items()):
+        rate = title.startswith("conv")
+        im = ax.imshow(M, origin="lower", cmap="RdYlGn" if rate else "viridis", aspect="auto",
+                       vmin=0 if rate else None, vmax=1 if rate else None)
+        ax.set_xticks(range(len(xs)), [f"{x:g}" for x in xs])
+        ax.set_yticks(range(len(ys)), [f"{y:g}" for y in ys])
+        ax.set_xlabel(kx)
+        ax.set_ylabel(ky)
+        ax.set_title(title)
+        for i in range(len(ys)):
+            for j in range(len(xs)):
+                if np.isfinite(M[i, j]):
+                    ax.text(j, i, f"{M[i, j]:.2g}", ha="center", va="center", fontsize=8, color="k")
+        fig.colorbar(im, ax=ax, shrink=0.8)
+    path = figdir / "heatmaps.png"
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
+def _attraction(cols, figdir: Path) -> Path:
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.8))
+    conv = cols["converged"]
+    x, y = cols.get("initial.position[0]"), cols.get("initial.position[1]")
+    if x is not None and y is not None:
+        axes[0].scatter(x[conv], y[conv], c="tab:green", s=14, label="converged")
+        axes[0].scatter(x[~conv], y[~conv], c="tab:red", marker="x", s=20, label="not converged")
+        axes[0].plot(0, 0, "k*", ms=12)
+        axes[0].set_xlabel("initial x (m)")
+        axes[0].set_ylabel("initial y (m)")
+        axes[0].set_aspect("equal", adjustable="datalim")
+        axes[0].legend(fontsize=8)
+    axes[0].set_title("region of attraction: initial position")
+    d, tilt = cols["initial_distance"], cols["initial_los_tilt_deg"]
+    axes[1].scatter(d[conv], tilt[conv], c="tab:green", s=14, label="converged")
+    axes[1].scatter(d[~conv], tilt[~conv], c="tab:red", marker="x", s=20, label="not converged")
+    axes[1].set_xlabel("initial distance from the target (m)")
+    axes[1].set_ylabel("initial line-of-sight tilt (deg)")
+    axes[1].set_title("region of attraction: distance and attitude")
+    axes[1].legend(fontsize=8)
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    path = figdir / "attraction.png"
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
+def build(out: Path) -> Path:
+    """Write ``out/report.html`` for the sweep stored in ``out``; returns its path."""
+    out = Path(out)
+    meta = json.loads((out / "spec.json").read_text())
+    spec = meta["spec"]
+    cols = load_table(out / "results.csv")
+    n = len(cols["run"])
+    figdir = out / "figures"
+    figdir.mkdir(exist_ok=True)
+    k = int(cols["converged"].sum())
+    lo, hi = wilson(k, n)
+    body = [f"<h1>Sweep {esc(meta['name'])}</h1>",
+            f"<p>{n} runs of the base scenario <code>{esc(spec['base']['name'])}</code>; "
+            f"fixed: {esc(spec['set']) or 'nothing'}; grid: {esc(list(spec['grid']))}; "
+            f"Monte Carlo draws per grid point: {spec['n_random']} over {esc(list(spec['random']))} "
+            f"(seed {spec['seed']}).</p>",
+            table(["runs", "converged (position and spin)", "95 % interval", "diverged", "slip-free"],
+                  [[str(n), f"{k} ({k / n:.0%})", f"{lo:.0%} – {hi:.0%}",
+                    str(int(cols["diverged"].sum())), str(int(cols["slip_free"].sum()))]])]
+    grid = list(spec["grid"])
+    if len(grid) >= 2:
+        body += ["<h2>Where the controller stops working</h2>",
+                 f"<p>Over {esc(grid[0])} and {esc(grid[1])}, aggregated over everything else.</p>",
+                 img(str(_heatmaps(cols, grid[0], grid[1], figdir).relative_to(out)), "heatmaps")]
+    if grid:
+        rows = []
+        keys = [cols[g] for g in grid]
+        for point in sorted({tuple(k[i] for k in keys) for i in range(n)}):
+            m = np.all([cols[g] == v for g, v in zip(grid, point)], axis=0)
+            kk, nn = int(cols["converged"][m].sum()), int(m.sum())
+            a, b = wilson(kk, nn)
+            median = float(np.nanmedian(cols["final_position_error"][m]))
+            rows.append([esc(", ".join(f"{g} = {v:g}" for g, v in zip(grid, point))), f"{kk}/{nn}",
+                         f"{a:.0%} – {b:.0%}", num(median, "m")])
+        body += ["<h2>Convergence per grid point (95 % Wilson intervals)</h2>",
+                 table(["grid point", "converged", "95 % interval", "median final position error"], rows)]
+    body += ["<h2>Region of attraction</h2>", img(str(_attraction(cols, figdir).relative_to(out)), "ROA")]
+    rows = []
+    for r in worst(out / "results.csv", spec["keep_worst"]):
+        name = f"{meta['name']}-{int(r['run']):05d}"
+        toml = out / "runs" / f"{name}.toml"
+        cmd = f"spherebot-mj simulate {toml}" if toml.exists() else "(not kept)"
+        rows.append([r["run"], r["converged"], r["diverged_reason"] or "–",
+                     num(float(r["final_position_error"]) if r["final_position_error"] else None, "m"),
+                     num(float(r["max_slip_speed"]) if r["max_slip_speed"] else None, "m/s"),
+                     f"<code>{esc(cmd)}</code>"])
+    body += ["<h2>Worst runs</h2>", table(["run", "converged", "diverged", "final position error",
+                                          "max slip", "reproduce"], rows),
+             "<p>The full table is <code>results.csv</code> (pandas: <code>pd.read_csv</code>); "
+             "columns ending in <code>wall_time_s</code> are timings, everything else is "
+             "deterministic.</p>"]
+    page = (f"<!doctype html><html><head><meta charset='utf-8'><title>sweep {esc(meta['name'])}"
+            f"</title><style>{CSS}</style></head><body>{''.join(body)}</body></html>")
+    path = out / "report.html"
+    path.write_text(page, encoding="utf-8")
+    return path
+
+
+__all__ = ["build", "load_table", "wilson"]

@@ -1,0 +1,32 @@
+"""The scenario layer: one typed, validated description of a run.
+
+* :mod:`.fields`: field-level validation (types, bounds, choices) shared by the sections;
+* :mod:`.sections`: robot, controller, initial state, contact, actuators, simulation, checks;
+* :mod:`.core`: the :class:`Scenario` that assembles them, and its dict/TOML forms;
+* :mod:`.builtin`: the built-in scenarios and :func:`load`.
+
+Everything below the scenario (control laws, simulators, checks, reports) reads its
+parameters from a :class:`Scenario`; nothing here imports those layers.
+"""
+
+from .builtin import BUILTIN, builtin, load
+from .core import SECTIONS, Scenario, from_dict, to_dict, to_toml
+from .sections import (
+    CLAIMS,
+    INTEGRATORS,
+    REQUIRED_CHOICES,
+    SOLVERS,
+    Actuators,
+    Checks,
+    Contact,
+    Controller,
+    Initial,
+    Robot,
+    Simulation,
+)
+
+__all__ = [
+    "BUILTIN", "CLAIMS", "INTEGRATORS", "REQUIRED_CHOICES", "SECTIONS", "SOLVERS",
+    "Actuators", "Checks", "Contact", "Controller", "Initial", "Robot", "Scenario", "Simulation",
+    "builtin", "from_dict", "load", "to_dict", "to_toml",
+]

@@ -1,0 +1,69 @@
+"""Built-in scenarios (the paper's two simulations) and :func:`load`: a built-in name or a
+TOML file into a validated :class:`~spherebot_mj.scenario.core.Scenario`."""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+from typing import Any
+
+from ..errors import ScenarioError
+from .core import Scenario, from_dict
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+def _paper(name: str, rotation: list[list[float]], los: str) -> dict[str, Any]:
+    return {
+        "name": name,
+        "robot": {"radius": 0.4, "mass": 4.0, "inertia": [0.3, 0.4, 0.5]},
+        "controller": {"kp": 5.0, "kv": 1.0},
+        "initial": {"position": [4.0, 3.0], "rotation": rotation, "angular_velocity": [0, 0, 0]},
+        "simulation": {"duration": 40.0},
+        "checks": {"line_of_sight": los},
+    }
+
+
+_S = math.sqrt(0.5)  # cos 45 deg, correctly rounded (1 / sqrt(2) is one ulp low)
+BUILTIN: dict[str, dict[str, Any]] = {
+    # The paper's Section V: R(0) a rotation by 45 degrees about x ...
+    "paper-a": _paper("paper-a", [[1, 0, 0], [0, _S, -_S], [0, _S, _S]], "up"),
+    # ... and R(0) = diag(1, -1, -1), upside down, for which the paper states that the
+    # run ends with w = -e3, r3 = -e3: the line of sight pointing down.
+    "paper-b": _paper("paper-b", [[1, 0, 0], [0, -1, 0], [0, 0, -1]], "down"),
+}
+
+
+def builtin(name: str) -> Scenario:
+    """A built-in scenario by name (see :data:`BUILTIN`)."""
+    if name not in BUILTIN:
+        raise ScenarioError(
+            f"no built-in scenario '{name}': built-ins are {', '.join(BUILTIN)} (or give a .toml path)"
+        )
+    return from_dict(BUILTIN[name], source=name)
+
+
+def load(spec: str | Path) -> Scenario:
+    """A built-in scenario name or the path of a TOML scenario file."""
+    spec = str(spec)
+    if spec in BUILTIN:
+        return builtin(spec)
+    path = Path(spec)
+    if not path.exists():
+        if path.suffix.lower() != ".toml":
+            raise ScenarioError(
+                f"no built-in scenario '{spec}' and no such file: built-ins are "
+                f"{', '.join(BUILTIN)}, or give the path of a .toml file"
+            )
+        raise ScenarioError(f"scenario file '{spec}' does not exist")
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{spec}: not valid TOML ({exc})") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScenarioError(f"{spec}: cannot read the file ({exc})") from None
+    data.setdefault("name", path.stem)
+    return from_dict(data, source=spec)

@@ -1,0 +1,191 @@
+"""The scenario: one typed, validated source of truth for a run.
+
+A :class:`Scenario` feeds the MJCF builder, the idealized models, the controller
+and every output. Load one with :func:`~spherebot_mj.scenario.load` (a built-in name or a TOML path)
+or :func:`from_dict`; construct sections directly from Python and they validate the
+same way. Units are SI throughout: m, kg, s, rad, N m.
+
+Errors are :class:`~spherebot_mj.errors.ScenarioError` with one line naming the
+key, the value and what is allowed; legal but unusual choices (the paper's
+Assumption 1 violated, a mass too small to hold the inertia) give a
+:class:`~spherebot_mj.errors.SpherebotWarning`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import warnings
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..errors import ScenarioError, SpherebotWarning
+from .fields import unknown_key_error
+from .sections import (  # noqa: F401 - the sections are part of this module's API
+    CLAIMS,
+    INTEGRATORS,
+    REQUIRED_CHOICES,
+    SOLVERS,
+    Actuators,
+    Checks,
+    Contact,
+    Controller,
+    Initial,
+    Robot,
+    Simulation,
+)
+
+SECTIONS: dict[str, type] = {
+    "robot": Robot,
+    "controller": Controller,
+    "initial": Initial,
+    "contact": Contact,
+    "actuators": Actuators,
+    "simulation": Simulation,
+    "checks": Checks,
+}
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A complete run description. Build from sections, :func:`from_dict` or :func:`load`."""
+
+    name: str = "scenario"
+    robot: Robot = dataclasses.field(default_factory=Robot)
+    controller: Controller = dataclasses.field(default_factory=Controller)
+    initial: Initial = dataclasses.field(default_factory=Initial)
+    contact: Contact = dataclasses.field(default_factory=Contact)
+    actuators: Actuators = dataclasses.field(default_factory=Actuators)
+    simulation: Simulation = dataclasses.field(default_factory=Simulation)
+    checks: Checks = dataclasses.field(default_factory=Checks)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name:
+            raise ScenarioError(f"name = {self.name!r}: must be a non-empty string")
+        for key, cls in SECTIONS.items():
+            if not isinstance(getattr(self, key), cls):
+                raise ScenarioError(f"[{key}] must be a {cls.__name__}, got {getattr(self, key)!r}")
+        rate, dt = self.controller.rate, self.simulation.timestep
+        if rate is not None:
+            hold = 1.0 / (rate * dt)
+            if hold < 1 - 1e-9 or abs(hold - round(hold)) > 1e-6 * hold:
+                raise ScenarioError(
+                    f"controller.rate = {rate:g} Hz must divide the physics rate {1 / dt:g} Hz "
+                    "(a whole number of timesteps per controller update)"
+                )
+
+    # Derived quantities used by every consumer: computed here, never copied.
+    @property
+    def controller_radius(self) -> float:
+        return self.controller.radius if self.controller.radius is not None else self.robot.radius
+
+    @property
+    def controller_inertia(self) -> tuple[float, float, float]:
+        c = self.controller.inertia
+        return c if c is not None else self.robot.inertia
+
+    @property
+    def n_samples(self) -> int:
+        """Number of output samples, t = 0 .. duration inclusive."""
+        return int(math.floor(self.simulation.duration * self.simulation.sample_rate + 1e-9)) + 1
+
+    @property
+    def sample_times(self) -> np.ndarray:
+        """The uniform output grid (s), shape (n_samples,)."""
+        return np.arange(self.n_samples) / self.simulation.sample_rate
+
+    def replace(self, **changes: Any) -> Scenario:
+        """A copy with dotted keys changed, e.g. ``replace(**{"robot.mass": 1.0})``."""
+        data = to_dict(self)
+        for dotted, value in changes.items():
+            section, _, key = dotted.rpartition(".")
+            target = data.setdefault(section, {}) if section else data
+            target[key] = value
+        return from_dict(data, source=self.name)
+
+    def warnings(self) -> list[str]:
+        """Legal but unusual choices, as one-line messages (also emitted by :func:`from_dict`)."""
+        out = []
+        for who, J in (("robot", self.robot.inertia), ("controller", self.controller.inertia)):
+            if J is not None and not (J[0] < J[1] < J[2]):
+                out.append(
+                    f"{who}.inertia = {list(J)} violates the paper's Assumption 1 (J1 < J2 < J3); "
+                    "its stability proof does not cover this robot"
+                )
+        bound = self.robot.mass_bound
+        if self.robot.mass < bound:
+            out.append(
+                f"robot.mass = {self.robot.mass} kg is below {bound:.4g} kg, the least mass inside "
+                f"a ball of radius {self.robot.radius} m that has this inertia (a small-mass study?)"
+            )
+        return out
+
+def from_dict(data: dict[str, Any], *, source: str = "scenario") -> Scenario:
+    """Validate a nested dict (as read from TOML) into a :class:`Scenario`.
+
+    Raises ScenarioError naming ``source`` and the offending key.
+    """
+    if not isinstance(data, dict):
+        raise ScenarioError(f"{source}: a scenario must be a table of sections, got {data!r}")
+    try:
+        kwargs: dict[str, Any] = {}
+        for key, value in data.items():
+            if key == "name":
+                kwargs["name"] = value
+                continue
+            if key not in SECTIONS:
+                raise unknown_key_error(key, "", ["name", *SECTIONS])
+            cls = SECTIONS[key]
+            if not isinstance(value, dict):
+                raise ScenarioError(f"[{key}] must be a table, got {value!r}")
+            names = [f.name for f in dataclasses.fields(cls)]
+            for sub in value:
+                if sub not in names:
+                    raise unknown_key_error(sub, key, names)
+            kwargs[key] = cls(**value)
+        scenario = Scenario(**kwargs)
+    except ScenarioError as exc:
+        raise ScenarioError(f"{source}: {exc}") from None
+    for message in scenario.warnings():
+        warnings.warn(f"{source}: {message}", SpherebotWarning, stacklevel=2)
+    return scenario
+
+
+def to_dict(scenario: Scenario) -> dict[str, Any]:
+    """The scenario as plain nested dicts and lists (None values omitted), TOML-ready."""
+
+    def plain(v: Any) -> Any:
+        return [plain(x) for x in v] if isinstance(v, tuple) else v
+
+    out: dict[str, Any] = {"name": scenario.name}
+    for key in SECTIONS:
+        section = getattr(scenario, key)
+        out[key] = {
+            f.name: plain(getattr(section, f.name))
+            for f in dataclasses.fields(section)
+            if getattr(section, f.name) is not None
+        }
+    return out
+
+
+def to_toml(scenario: Scenario) -> str:
+    """TOML text that :func:`load` reads back to an equal scenario."""
+
+    def fmt(v: Any) -> str:
+        if isinstance(v, bool):
+            return "true" if v else "false"
+        if isinstance(v, str):
+            return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+        if isinstance(v, float):
+            return repr(v)
+        if isinstance(v, list):
+            return "[" + ", ".join(fmt(x) for x in v) + "]"
+        return str(v)
+
+    data = to_dict(scenario)
+    lines = [f"name = {fmt(data.pop('name'))}"]
+    for key, section in data.items():
+        lines += ["", f"[{key}]"] + [f"{k} = {fmt(v)}" for k, v in section.items()]
+    return "\n".join(lines) + "\n"

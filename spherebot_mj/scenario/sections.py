@@ -1,0 +1,244 @@
+"""The sections of a scenario: robot, controller, initial state, contact, actuators,
+simulation and checks. Each validates itself on construction (one-line
+:class:`~spherebot_mj.errors.ScenarioError`); :mod:`spherebot_mj.scenario` assembles them.
+Units are SI: m, kg, s, rad, N m.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ScenarioError
+from .fields import check_section, field
+
+INTEGRATORS = ("euler", "implicitfast", "implicit", "rk4")
+SOLVERS = ("newton", "cg", "pgs")
+CLAIMS = ("position", "spin", "line_of_sight")
+REQUIRED_CHOICES = CLAIMS + ("no_warnings",)
+_IDENTITY = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+
+
+@dataclass(frozen=True)
+class Robot:
+    """The plant: a ball whose centre of mass is its geometric centre."""
+
+    radius: float = field(0.4, positive=True, help="m, shell radius r")
+    mass: float = field(4.0, positive=True, help="kg, total mass m")
+    inertia: tuple[float, float, float] = field(
+        [0.3, 0.4, 0.5], kind="vector", n=3, positive=True,
+        help="kg m^2, principal moments J1, J2, J3 about the centre, body axes",
+    )
+
+    def __post_init__(self) -> None:
+        check_section(self, "robot")
+        _check_inertia(self.inertia, "robot.inertia")
+
+    @property
+    def mass_bound(self) -> float:
+        """Smallest mass (kg) whose distribution inside the ball gives this inertia.
+
+        J1 + J2 + J3 = 2 * integral |p|^2 dm <= 2 m r^2, so m >= sum(J) / (2 r^2).
+        """
+        return sum(self.inertia) / (2.0 * self.radius**2)
+
+
+@dataclass(frozen=True)
+class Controller:
+    """Gains, and the parameters the controller *believes* (None: the robot's own)."""
+
+    kp: float = field(5.0, positive=True, help="position gain k_p")
+    kv: float = field(1.0, positive=True, help="velocity gain k_v")
+    radius: float | None = field(
+        None, positive=True, optional=True, help="m, radius the controller assumes"
+    )
+    inertia: tuple[float, float, float] | None = field(
+        None, kind="vector", n=3, positive=True, optional=True,
+        help="kg m^2, inertia the controller assumes",
+    )
+    rate: float | None = field(
+        None, positive=True, optional=True,
+        help="Hz, controller update rate (zero-order hold); default: continuous",
+    )
+    noise_position: float = field(0.0, nonnegative=True, help="m, std of measured x and y")
+    noise_attitude: float = field(0.0, nonnegative=True, help="rad, std of the measured attitude")
+    noise_angular_velocity: float = field(
+        0.0, nonnegative=True, help="rad/s, std of the measured body angular velocity"
+    )
+    noise_seed: int = field(0, kind="int", nonnegative=True, help="seed of the measurement noise")
+
+    def __post_init__(self) -> None:
+        check_section(self, "controller")
+        if self.inertia is not None:
+            _check_inertia(self.inertia, "controller.inertia")
+
+
+@dataclass(frozen=True)
+class Initial:
+    """Initial state; the ball starts rolling without slip: v(0) = r (R(0) w(0)) x e3."""
+
+    position: tuple[float, float] = field(
+        [4.0, 3.0], kind="vector", n=2, help="m, centre (x, y)"
+    )
+    rotation: tuple[tuple[float, float, float], ...] = field(
+        [list(r) for r in _IDENTITY], kind="matrix", n=3, help="R(0), rows, body-to-world"
+    )
+    angular_velocity: tuple[float, float, float] = field(
+        [0.0, 0.0, 0.0], kind="vector", n=3, help="rad/s, body frame"
+    )
+
+    def __post_init__(self) -> None:
+        check_section(self, "initial")
+        R = np.array(self.rotation)
+        ortho = float(np.linalg.norm(R.T @ R - np.eye(3)))
+        det = float(np.linalg.det(R))
+        if ortho > 1e-6 or abs(det - 1.0) > 1e-6:
+            raise ScenarioError(
+                f"initial.rotation is not a rotation matrix (||R^T R - I|| = {ortho:.3g}, "
+                f"det R = {det:.6g}; both must be within 1e-6 of 0 and 1): give R(0) in SO(3)"
+            )
+
+
+@dataclass(frozen=True)
+class Contact:
+    """Contact between shell and floor (both geoms get these values)."""
+
+    friction: float = field(1.0, positive=True, help="sliding friction coefficient mu")
+    torsional_friction: float = field(
+        0.0, nonnegative=True, help="m, torsional friction (needs condim >= 4)"
+    )
+    rolling_friction: float = field(
+        0.0, nonnegative=True, help="m, rolling friction (needs condim 6)"
+    )
+    condim: int = field(3, kind="int", choices=(1, 3, 4, 6), help="contact dimensionality")
+    cone: str = field("elliptic", kind="str", choices=("elliptic", "pyramidal"), help="friction cone")
+    impratio: float = field(
+        100.0, positive=True, help="ratio of frictional to normal impedance; creep ~ 1/impratio"
+    )
+    solref: tuple[float, float] = field(
+        [0.02, 1.0], kind="vector", n=2, positive=True, help="s and 1: timeconst, dampratio"
+    )
+    solimp: tuple[float, float, float, float, float] = field(
+        [0.9, 0.95, 0.001, 0.5, 2.0], kind="vector", n=5, positive=True,
+        help="dmin, dmax, width (m), midpoint, power",
+    )
+
+    def __post_init__(self) -> None:
+        check_section(self, "contact")
+        if self.torsional_friction > 0 and self.condim < 4:
+            raise ScenarioError(
+                f"contact.torsional_friction = {self.torsional_friction} has no effect with "
+                f"condim = {self.condim}: set contact.condim = 4 (or 6)"
+            )
+        if self.rolling_friction > 0 and self.condim < 6:
+            raise ScenarioError(
+                f"contact.rolling_friction = {self.rolling_friction} has no effect with "
+                f"condim = {self.condim}: set contact.condim = 6"
+            )
+        dmin, dmax = self.solimp[0], self.solimp[1]
+        if not (0 < dmin <= dmax < 1):
+            raise ScenarioError(
+                f"contact.solimp = {list(self.solimp)}: need 0 < dmin <= dmax < 1"
+            )
+
+
+@dataclass(frozen=True)
+class Actuators:
+    """Torque limits per body axis (N m); None: unlimited. A scalar applies to all three."""
+
+    torque_limit: tuple[float, float, float] | None = field(
+        None, kind="vector", n=3, positive=True, optional=True,
+        help="N m, |tau_i| <= limit_i about body x, y, z",
+    )
+
+    def __post_init__(self) -> None:
+        lim = self.torque_limit
+        if isinstance(lim, (int, float)) and not isinstance(lim, bool):
+            object.__setattr__(self, "torque_limit", (lim, lim, lim))
+        check_section(self, "actuators")
+
+
+@dataclass(frozen=True)
+class Simulation:
+    """Time integration and output sampling."""
+
+    duration: float = field(40.0, positive=True, help="s, simulated time")
+    timestep: float = field(0.001, positive=True, help="s, physics step")
+    integrator: str = field("rk4", kind="str", choices=INTEGRATORS, help="MuJoCo integrator")
+    sample_rate: float = field(100.0, positive=True, help="Hz, output grid")
+    gravity: float = field(9.81, positive=True, help="m/s^2")
+    solver: str = field("newton", kind="str", choices=SOLVERS, help="MuJoCo constraint solver")
+    iterations: int = field(100, kind="int", positive=True, help="constraint solver iterations")
+    tolerance: float = field(1e-8, nonnegative=True, help="constraint solver tolerance")
+    noslip_iterations: int = field(
+        0, kind="int", nonnegative=True, help="MuJoCo's no-slip post-pass (0: off)"
+    )
+
+    def __post_init__(self) -> None:
+        check_section(self, "simulation")
+        if self.timestep > self.duration:
+            raise ScenarioError(
+                f"simulation.timestep = {self.timestep} exceeds simulation.duration = "
+                f"{self.duration}: use a smaller timestep"
+            )
+        if 1.0 / self.sample_rate < self.timestep * (1 - 1e-9):
+            raise ScenarioError(
+                f"simulation.sample_rate = {self.sample_rate} Hz is faster than the physics "
+                f"step ({1 / self.timestep:g} Hz): lower sample_rate or the timestep"
+            )
+        ratio = 1.0 / (self.sample_rate * self.timestep)
+        if abs(ratio - round(ratio)) > 1e-6 * ratio:
+            raise ScenarioError(
+                f"simulation.sample_rate = {self.sample_rate} Hz does not divide the physics rate "
+                f"{1 / self.timestep:g} Hz: the sample period must be a whole number of timesteps"
+            )
+
+    @property
+    def steps_per_sample(self) -> int:
+        return int(round(1.0 / (self.sample_rate * self.timestep)))
+
+
+@dataclass(frozen=True)
+class Checks:
+    """Tolerances of the paper's claims and which checks decide the exit status."""
+
+    position_tolerance: float = field(0.01, positive=True, help="m, on |(x, y)|")
+    spin_tolerance: float = field(0.01, positive=True, help="rad/s, on |R w - e3|")
+    los_tolerance_deg: float = field(1.0, positive=True, help="deg, on the tilt of Z_b")
+    tail_fraction: float = field(0.1, positive=True, help="fraction of the run at its end")
+    slip_tolerance: float = field(
+        0.001, positive=True, help="m/s, contact slip speed counted as no-slip"
+    )
+    settle_time: float = field(
+        0.1, nonnegative=True,
+        help="s, ignored at the start by slip checks (contact take-up: ~5 solref time constants)",
+    )
+    line_of_sight: str = field(
+        "up", kind="str", choices=("up", "down"),
+        help="where the paper says Z_b ends: along Z_i (up) or against it (down)",
+    )
+    required: tuple[str, ...] = ("position", "spin", "no_warnings")
+
+    def __post_init__(self) -> None:
+        check_section(self, "checks")
+        if self.tail_fraction > 1:
+            raise ScenarioError(f"checks.tail_fraction = {self.tail_fraction}: must be <= 1")
+        req = self.required
+        if isinstance(req, str) or not isinstance(req, (list, tuple)):
+            raise ScenarioError(f"checks.required = {req!r}: must be a list of check names")
+        for name in req:
+            if name not in REQUIRED_CHOICES:
+                raise ScenarioError(
+                    f"checks.required has {name!r}: valid names are {', '.join(REQUIRED_CHOICES)}"
+                )
+        object.__setattr__(self, "required", tuple(req))
+
+
+def _check_inertia(J: tuple[float, float, float], key: str) -> None:
+    a, b, c = sorted(J)
+    if a + b < c * (1 - 1e-12):
+        raise ScenarioError(
+            f"{key} = {list(J)} violates the triangle inequality (each moment must be <= the sum "
+            "of the other two for a real body)"
+        )

@@ -1,0 +1,244 @@
+"""The MuJoCo closed loop: the controller inside ``mjcb_control``, recorded on a grid.
+
+The controller is the compiled C callback of :mod:`spherebot_mj.control.compiled` where it
+applies (the paper's law, no controller rate or noise), else a Python callback; both
+give bit-identical runs. ``mjcb_control`` is process-global:
+:func:`~spherebot_mj.sim.hook.control_hook` installs it for one simulation at a time,
+and models are compiled before it is entered.
+
+Stepping: ``mj_step`` runs a whole sample interval per call (``nstep``), so the
+controller and the physics stay in C between samples.
+
+Divergence guard: MuJoCo resets the data on a bad state (NaN or huge qpos, qvel,
+qacc), which silently restarts time and clears the warning counters. After every
+call the loop checks that time advanced by exactly those steps and that no warning
+counter rose, and raises :class:`DivergenceError` with the time and state.
+
+Recording (``scenario.simulation.sample_rate``): the state, and contact
+diagnostics at that same state: read from the derived fields right after the
+interval's first step (for euler and the implicit integrators they describe the
+state before the step), or computed by ``mj_forward`` for RK4, whose stages
+overwrite them. Either leaves the trajectory bit-identical.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from .. import so3
+from ..control import compiled, sensing
+from ..control.gains import Gains
+from ..control.paper import torque_components
+from ..errors import CallbackError, DivergenceError
+from ..scenario import Scenario
+from .diagnostics import DIAGNOSTICS as _DIAGNOSTICS
+from .diagnostics import contact_diagnostics
+from .hook import control_hook
+from .model import BODY, compile_model, initial_state
+from .trajectory import Trajectory
+
+ControlLaw = Callable[..., Any]
+
+
+class Clock:
+    """Physics steps completed, set by the simulation loop for the held callback."""
+
+    step = 0
+
+
+def make_callback(
+    gains: Gains, law: ControlLaw = torque_components, *, scenario: Scenario | None = None,
+    clock: Clock | None = None,
+) -> Callable[..., None]:
+    """An ``mjcb_control`` callback evaluating ``law`` on MuJoCo's state.
+
+    Reads qpos (x, y, z, quaternion w, x, y, z) and qvel (v world, w body) and
+    writes ctrl; actuator limits (ctrlrange) are applied by MuJoCo. With a scenario
+    whose controller has a rate or noise (see :mod:`spherebot_mj.control.sensing`), a new
+    torque is computed only at the first call of every ``hold``-th step (``clock``
+    counts steps) and held otherwise.
+    """
+    if scenario is None or not sensing.held(scenario):
+
+        def callback(_m: mujoco.MjModel, d: mujoco.MjData) -> None:
+            x, y, _z, qw, qx, qy, qz = d.qpos.tolist()
+            _, _, _, w1, w2, w3 = d.qvel.tolist()
+            d.ctrl[:] = law(x, y, so3.quat_entries(qw, qx, qy, qz), (w1, w2, w3), gains)
+
+        return callback
+
+    assert clock is not None
+    hold = sensing.hold_steps(scenario)
+    c = scenario.controller
+    sigma = (c.noise_position, c.noise_attitude, c.noise_angular_velocity)
+    noise = sensing.Noise(c.noise_seed) if sensing.noisy(scenario) else None
+    last = {"step": -1, "tau": (0.0, 0.0, 0.0)}
+
+    def held_callback(_m: mujoco.MjModel, d: mujoco.MjData) -> None:
+        if clock.step % hold == 0 and last["step"] != clock.step:
+            x, y, _z, qw, qx, qy, qz = d.qpos.tolist()
+            w = d.qvel.tolist()[3:6]
+            q = (qw, qx, qy, qz)
+            if noise is not None:
+                x, y, q, w = sensing.perturb(x, y, q, w, noise.next().tolist(), sigma)
+            last["tau"] = law(x, y, so3.quat_entries(*q), tuple(w), gains)
+            last["step"] = clock.step
+        d.ctrl[:] = last["tau"]
+
+    return held_callback
+
+
+def simulate(
+    scenario: Scenario,
+    *,
+    law: ControlLaw = torque_components,
+    progress: Callable[[float], None] | None = None,
+    use_compiled: bool | None = None,
+) -> Trajectory:
+    """Run the MuJoCo closed loop of ``scenario``, recorded on its output grid.
+
+    Args:
+      law: the control law, ``law(x, y, R9, w3, gains) -> tau3`` (default: the paper's).
+      progress: called with the simulated time (s) about once per simulated second.
+      use_compiled: run the controller as the compiled C callback of
+        :mod:`spherebot_mj.control.compiled` (bit-identical, faster); None: whenever it applies
+        (the paper's law, no controller rate or noise).
+    Returns:
+      A Trajectory (model "mujoco") with extras qpos (N, 7), qvel (N, 6),
+      linear_velocity (N, 3) and the contact diagnostics of
+      :func:`~spherebot_mj.sim.diagnostics.contact_diagnostics`.
+    Raises:
+      DivergenceError: with the time, the reason and the state; ``.partial`` holds
+        the samples recorded before it.
+      CallbackError: the controller raised (chained), or the hook is busy.
+    """
+    start = time.perf_counter()
+    model = compile_model(scenario)  # before the hook: compiling fails while it is set
+    data = mujoco.MjData(model)
+    qpos0, qvel0 = initial_state(scenario, model)
+    data.qpos[:], data.qvel[:] = qpos0, qvel0
+    sim = scenario.simulation
+    n, k, dt = scenario.n_samples, sim.steps_per_sample, model.opt.timestep
+    rec = {
+        "qpos": np.empty((n, model.nq)), "qvel": np.empty((n, model.nv)),
+        "torque": np.empty((n, 3)),
+        **{name: np.empty(n) for name in _DIAGNOSTICS},
+    }
+    mu = scenario.contact.friction
+    clock = Clock()
+    if use_compiled is None:
+        use_compiled = compiled.usable(scenario, law, model, data)  # checks model and data
+    elif use_compiled:
+        compiled.check(model, data)
+    if use_compiled:
+        callback: Any = compiled.callback()
+    else:
+        callback = make_callback(Gains.from_scenario(scenario), law, scenario=scenario, clock=clock)
+    per_step = sensing.held(scenario) and not use_compiled  # the held callback reads the clock
+    body = model.body(BODY).id
+    rk4 = model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4  # its stages overwrite derived fields
+
+    def advance(nstep: int) -> bool:
+        """nstep physics steps; False on a divergence: a reset (time off) or any warning."""
+        t_next = data.time
+        for _ in range(nstep):
+            t_next += dt  # as MuJoCo advances time
+        if per_step:
+            for _ in range(nstep):
+                mujoco.mj_step(model, data)
+                clock.step += 1
+        else:
+            mujoco.mj_step(model, data, nstep=nstep)
+        return data.time == t_next and not data.warning.number.any()
+
+    def record(i: int, qvel: np.ndarray) -> None:
+        rec["qvel"][i] = qvel
+        rec["torque"][i] = data.actuator_force
+        diag = contact_diagnostics(model, data, mu, qvel, body=body)
+        for name, value in zip(_DIAGNOSTICS, diag):
+            rec[name][i] = value
+
+    filled = 0
+    next_report = 1.0
+    setup_s = time.perf_counter() - start
+    with control_hook(callback) as messages:
+        try:
+            for i in range(n):
+                rec["qpos"][i] = data.qpos
+                qvel, t_i = data.qvel.copy(), data.time
+                if i == n - 1 or rk4:
+                    mujoco.mj_forward(model, data)
+                    record(i, qvel)
+                    filled = i + 1
+                    if i == n - 1:
+                        break
+                    if not advance(k):
+                        _diverged(scenario, _reason(data, messages), t_i, k, rec, filled)
+                else:
+                    # after one step of these integrators the derived fields (contacts, forces,
+                    # actuator_force) are those of the sample's state: no extra mj_forward
+                    if not advance(1):  # keep the sample: forward its state again to record it
+                        reason = _reason(data, messages)
+                        data.qpos[:], data.qvel[:], data.time = rec["qpos"][i], qvel, t_i
+                        mujoco.mj_forward(model, data)
+                        record(i, qvel)
+                        _diverged(scenario, reason, t_i, 1, rec, i + 1)
+                    record(i, qvel)
+                    filled = i + 1
+                    if k > 1 and not advance(k - 1):
+                        _diverged(scenario, _reason(data, messages), t_i + dt, k - 1, rec, filled)
+                if progress is not None and data.time >= next_report:
+                    progress(float(data.time))
+                    next_report = float(np.floor(data.time)) + 1.0
+        except (DivergenceError, CallbackError):
+            raise
+        except Exception as exc:
+            partial = _trajectory(scenario, rec, filled, {})
+            raise CallbackError(
+                f"{scenario.name}/mujoco: the controller raised at t = {data.time:.4f} s: "
+                f"{type(exc).__name__}: {exc}",
+                partial=partial,
+            ) from exc
+    info = {"wall_time_s": time.perf_counter() - start, "setup_wall_time_s": setup_s,
+            "rest_height": float(qpos0[2]),
+            "compiled_controller": bool(use_compiled)}
+    return _trajectory(scenario, rec, filled, info)
+
+
+def _reason(data: mujoco.MjData, messages: list[str]) -> str:
+    counts = data.warning.number
+    names = [mujoco.mjtWarning(i).name for i in range(len(counts)) if counts[i]]
+    if messages:
+        return "MuJoCo: " + messages[-1].rstrip(".")
+    if names:
+        return "MuJoCo warning " + ", ".join(names)
+    return f"MuJoCo reset the simulation (time jumped to {data.time:g} s)"
+
+
+def _diverged(scenario: Scenario, reason: str, t: float, nstep: int, rec: dict, filled: int) -> None:
+    within = f" (within {nstep} steps)" if nstep > 1 else ""
+    state = "qpos = [" + ", ".join(f"{v:.4g}" for v in rec["qpos"][filled - 1]) + "]"
+    partial = _trajectory(scenario, rec, filled, {"diverged_at": t})
+    raise DivergenceError(
+        f"{scenario.name}/mujoco diverged at t = {t:.4f} s{within} ({reason}); last recorded {state}; "
+        f"try a smaller simulation.timestep (now {scenario.simulation.timestep:g} s), lower gains "
+        "or a softer contact",
+        partial=partial,
+    )
+
+
+def _trajectory(scenario: Scenario, rec: dict, n: int, info: dict) -> Trajectory:
+    qpos, qvel = rec["qpos"][:n], rec["qvel"][:n]
+    extras = {name: rec[name][:n] for name in _DIAGNOSTICS}
+    extras.update(qpos=qpos, qvel=qvel, linear_velocity=qvel[:, 0:3])
+    return Trajectory(
+        t=scenario.sample_times[:n], position=qpos[:, 0:3].copy(),
+        rotation=so3.quat_to_matrix(qpos[:, 3:7]) if n else np.empty((0, 3, 3)),
+        angular_velocity=qvel[:, 3:6].copy(), torque=rec["torque"][:n].copy(),
+        model="mujoco", scenario=scenario, extras=extras, info=info,
+    )

@@ -1,0 +1,297 @@
+"""The sweep engine: many robots stepped at once by ``mujoco.batch`` on its threads.
+
+Two ways to run the controller, both giving the single-run path's trajectories
+(:mod:`spherebot_mj.sim.closed_loop`) bit for bit where they apply:
+
+* compiled (the default for the paper's law without a controller rate or noise): the
+  C callback of :mod:`spherebot_mj.control.compiled` is ``mjcb_control``, so MuJoCo runs the
+  controller inside every step on the batch's threads, at every RK4 stage too, and
+  the batch steps a whole sample interval per call. Bit-identical to the single-run
+  path for every integrator.
+* numpy (a controller rate or noise, a user's law, or ``use_compiled=False``): ``mujoco.batch``
+  refuses Python callbacks, so before every step the engine reads all robots' qpos
+  and qvel, evaluates :func:`~spherebot_mj.control.paper.torque_components` on arrays,
+  with the same arithmetic as the single-run callback, and writes ctrl. Where the
+  integrator calls the controller once per step (euler, implicitfast, implicit) that
+  is bit-identical to the single-run path; RK4 calls the callback at its 4 stages,
+  while this holds the control over each step: the difference is first order in the
+  timestep (measured on paper-a at 1 ms: about 1.4e-3 in qpos during the first
+  seconds; see tests/test_engine.py). With a controller rate or noise
+  (:mod:`spherebot_mj.control.sensing`) both paths hold the control over each update, and
+  agree bit for bit for every integrator.
+
+Contact diagnostics without per-robot MjData: the contact force is m (a - g)
+(actuators apply pure torques), so friction utilization is |a_xy| / (mu (a_z + g))
+with a the centre's acceleration; the slip is that of the shell's material point
+at MuJoCo's sphere-plane contact point, midway into the overlap.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from mujoco import batch as mjbatch
+
+from .. import so3
+from ..control import compiled, sensing
+from ..control.gains import Gains
+from ..control.paper import torque_components
+from ..scenario import Scenario
+from .hook import control_hook
+from .model import compile_model, initial_state
+
+
+def structure_key(s: Scenario) -> tuple:
+    """Scenarios with equal keys can share one batch (same step count and MjData layout)."""
+    sim, con = s.simulation, s.contact
+    return (sim.timestep, sim.integrator, s.n_samples, sim.steps_per_sample, con.condim, con.cone,
+            sensing.held(s), sensing.hold_steps(s), sensing.noisy(s))
+
+
+@dataclass
+class BatchResult:
+    """Per-robot results on the output grid. Arrays (N, S) over N robots and S samples."""
+
+    t: np.ndarray
+    qpos: np.ndarray | None  # (N, S, 7) when recorded
+    qvel: np.ndarray | None  # (N, S, 6)
+    position_error: np.ndarray
+    spin_error: np.ndarray
+    los_tilt_deg: np.ndarray
+    slip_speed: np.ndarray
+    friction_utilization: np.ndarray
+    final_angular_velocity: np.ndarray  # (N, 3)
+    diverged: list[str | None] = field(default_factory=list)  # reason, per robot
+    wall_time_s: float = 0.0
+    setup_s: float = 0.0  # compiling and settling the robots on the floor
+    steps: int = 0  # physics steps per robot
+
+
+def _gains(scenarios: list[Scenario]) -> Gains:
+    g = [Gains.from_scenario(s) for s in scenarios]
+    arr = lambda f: np.array([f(x) for x in g])  # noqa: E731
+    return Gains(kp=arr(lambda x: x.kp), kv=arr(lambda x: x.kv), radius=arr(lambda x: x.radius),
+                 inertia=tuple(arr(lambda x, i=i: x.inertia[i]) for i in range(3)))  # type: ignore[arg-type]
+
+
+def simulate_batch(
+    scenarios: list[Scenario],
+    *,
+    nthread: int = 0,
+    record: bool = False,
+    law: Callable[..., Any] = torque_components,
+    progress: Callable[[float], None] | None = None,
+    controls: np.ndarray | None = None,
+    use_compiled: bool | None = None,
+) -> BatchResult:
+    """Run the MuJoCo closed loop of every scenario (all of one :func:`structure_key`).
+
+    Args:
+      nthread: threads of ``mujoco.batch`` (0: all CPUs); results do not depend on it.
+      record: also return qpos and qvel on the grid (memory N x S x 13 floats).
+      controls: an (N, steps, 3) array to fill with the torques applied at every step (to
+        replay them open loop, as scripts/bench_throughput.py does); numpy controller only.
+      use_compiled: the compiled controller (see the module's docstring); None: wherever
+        it applies.
+    """
+    start = time.perf_counter()
+    keys = {structure_key(s) for s in scenarios}
+    if len(keys) != 1:
+        raise ValueError("scenarios of one batch must share timestep, integrator, duration, "
+                         f"sample rate, condim, cone and controller rate/noise; got {len(keys)} kinds")
+    s0 = scenarios[0]
+    n, S, k = len(scenarios), s0.n_samples, s0.simulation.steps_per_sample
+    if use_compiled and (controls is not None or not compiled.eligible(s0, law)):
+        raise ValueError("the compiled controller runs the paper's law without rate or noise, "
+                         "and records no controls: pass use_compiled=False")
+    models = [compile_model(s) for s in scenarios]
+    first = 0
+    if use_compiled is None:
+        use_compiled = controls is None and compiled.usable(s0, law, models[0])
+        first = 1  # usable() checked the first model
+    if use_compiled:
+        for m in models[first:]:
+            compiled.check(m)
+    states = [initial_state(s, m) for s, m in zip(scenarios, models)]
+    if use_compiled:
+        compiled.callback()  # compiled once per process (about 0.6 s), part of the set-up
+    setup_s = time.perf_counter() - start
+    # persistent: one MjData per robot, no state-row copies on every call (much faster here)
+    b = mjbatch.Batch(models[0], nsim=n, nthread=nthread, persistent=True)
+    b.set_models(models)
+    qpos, qvel, ctrl, simtime = b.bind("qpos"), b.bind("qvel"), b.bind("ctrl"), b.bind("time")
+    qacc = b.bind("qacc")
+    qpos[:] = np.array([q for q, _ in states])
+    qvel[:] = np.array([v for _, v in states])
+    simtime[:] = 0.0
+    gains = _gains(scenarios)
+    lim = np.array([s.actuators.torque_limit or (np.inf,) * 3 for s in scenarios])
+    mu = np.array([s.contact.friction for s in scenarios])
+    g = np.array([s.simulation.gravity for s in scenarios])
+    radius = np.array([s.robot.radius for s in scenarios])
+    dt = s0.simulation.timestep
+    out = {name: np.full((n, S), np.nan) for name in
+           ("position_error", "spin_error", "los_tilt_deg", "slip_speed", "friction_utilization")}
+    rec_q = np.full((n, S, 7), np.nan) if record else None
+    rec_v = np.full((n, S, 6), np.nan) if record else None
+    diverged: list[str | None] = [None] * n
+    active = np.ones(n, bool)
+
+    limited = bool(np.isfinite(lim).any())
+    held = sensing.held(s0)  # the same for every robot of a batch (structure_key)
+    hold = sensing.hold_steps(s0) if held else 1
+    noises = [sensing.Noise(s.controller.noise_seed) for s in scenarios] if sensing.noisy(s0) else None
+    sigma = tuple(np.array([getattr(s.controller, f) for s in scenarios]) for f in
+                  ("noise_position", "noise_attitude", "noise_angular_velocity"))
+
+    def control() -> None:
+        if held and counter[0] % hold:
+            return  # zero-order hold: ctrl keeps the last update's torque
+        q, v = qpos.T, qvel.T
+        x, y, quat, w = q[0], q[1], (q[3], q[4], q[5], q[6]), (v[3], v[4], v[5])
+        if noises is not None:
+            n_ = np.stack([nz.next() for nz in noises], axis=1)  # (8, N)
+            x, y, quat, w = sensing.perturb(x, y, quat, w, n_, sigma)
+        tau = law(x, y, so3.quat_entries(*quat), w, gains)
+        c = ctrl.T
+        c[0], c[1], c[2] = tau
+        if limited:
+            np.clip(ctrl, -lim, lim, out=ctrl)
+
+    block = max(1, min(S, 64))  # samples whose metrics are computed together (few numpy calls)
+    buf_q, buf_v, buf_a = np.empty((block, n, 7)), np.empty((block, n, 6)), np.empty((block, n, 3))
+    buf_dead = np.empty((block, n), bool)
+    buf_i: list[int] = []
+
+    def sample(i: int, q: np.ndarray, v: np.ndarray, acc: np.ndarray) -> None:
+        j = len(buf_i)
+        buf_q[j], buf_v[j], buf_a[j], buf_dead[j] = q, v, acc, ~active
+        buf_i.append(i)
+        if rec_q is not None and rec_v is not None:
+            rec_q[:, i], rec_v[:, i] = q, v
+        if len(buf_i) == block:
+            flush()
+
+    def flush() -> None:
+        """Metrics of the buffered samples, arrays (B, N) over B samples and N robots."""
+        if not buf_i:
+            return
+        B, idx = len(buf_i), np.array(buf_i)
+        q, v, acc = buf_q[:B], buf_v[:B], buf_a[:B]
+        R = np.stack(so3.quat_entries(q[..., 3], q[..., 4], q[..., 5], q[..., 6]), axis=-1)
+        R = R.reshape(B, n, 3, 3)
+        spatial = np.einsum("...ij,...j->...i", R, v[..., 3:6])
+        z = q[..., 2]
+        res = {"position_error": np.hypot(q[..., 0], q[..., 1]),
+               "spin_error": np.linalg.norm(spatial - [0.0, 0.0, 1.0], axis=-1),
+               "los_tilt_deg": np.degrees(so3.angle_between(R[..., :, 2], [0.0, 0.0, 1.0]))}
+        h = 0.5 * (z + radius)  # centre to MuJoCo's contact point, which is midway in
+        sx, sy = v[..., 0] - h * spatial[..., 1], v[..., 1] + h * spatial[..., 0]
+        res["slip_speed"] = np.where(z < radius, np.hypot(sx, sy), np.nan)  # NaN: airborne
+        normal = acc[..., 2] + g  # per unit mass; <= 0: off the floor, utilization undefined
+        normal = np.where((normal > 0) & (z < radius), normal, np.nan)
+        res["friction_utilization"] = np.hypot(acc[..., 0], acc[..., 1]) / (mu * normal)
+        for name, arr in res.items():
+            arr[buf_dead[:B]] = np.nan
+            out[name][:, idx] = arr.T
+        buf_i.clear()
+
+    def fail(ids: np.ndarray, reason: str, t: float) -> None:
+        for j in ids:
+            if active[j]:
+                active[j] = False
+                diverged[j] = f"diverged at t = {t:.4f} s ({reason})"
+
+    ids_now: list[np.ndarray | None] = [None]  # None: every robot is still running
+
+    def step(t: float) -> None:
+        if not pending[0]:
+            control()
+        pending[0] = False
+        if controls is not None:
+            controls[:, counter[0]] = ctrl
+        counter[0] += 1
+        t_ref[0] += dt  # as MuJoCo advances time: a healthy robot's clock equals it exactly
+        try:
+            b.step(ids=ids_now[0])
+        except mjbatch.SimulationError as exc:
+            fail(np.asarray(exc.ids), str(exc).split(": ", 1)[-1], t)
+            refresh()
+
+    def check(t_expected: float, t: float) -> None:
+        """At each sample: a reset robot's clock fell behind; a blown-up one is not finite."""
+        bad = active & ((simtime != t_expected) | ~np.isfinite(qpos).all(axis=1))
+        if bad.any():
+            fail(np.flatnonzero(bad), "MuJoCo reset it after a bad state, or the state is not "
+                 "finite", t)
+            refresh()
+
+    def refresh() -> None:
+        ids_now[0] = None if active.all() else np.flatnonzero(active)
+
+    def run(nstep: int, t: float) -> None:
+        """nstep physics steps of every running robot, from time t."""
+        if not use_compiled:
+            for j in range(nstep):
+                step(t + j * dt)
+            return
+        counter[0] += nstep
+        for _ in range(nstep):
+            t_ref[0] += dt
+        try:
+            b.step(ids=ids_now[0], nstep=nstep)
+        except mjbatch.SimulationError as exc:
+            fail(np.asarray(exc.ids), str(exc).split(": ", 1)[-1], t)
+            refresh()
+
+    counter = [0]
+    t_ref = [0.0]
+    pending = [False]  # numpy controller: ctrl already computed for the coming step
+    next_report = 1.0
+    # RK4's stages overwrite the derived fields (and call the callback 4 times a step):
+    # forward at each sample. Otherwise the compiled callback captures the sample's
+    # acceleration inside the call that steps the whole interval (see compiled.py).
+    forward_each = s0.simulation.integrator == "rk4"
+    capture = use_compiled and not forward_each and k > 1
+    userdata = b.bind("userdata") if capture else None
+    hook = (control_hook(compiled.callback(), capture_warnings=False, wait=True)
+            if use_compiled else contextlib.nullcontext())
+    with hook, np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        for i in range(S):
+            t_i = i * k * dt
+            if i:
+                check(t_ref[0], t_i)
+            if not active.any():
+                break
+            q_i, v_i = qpos.copy(), qvel.copy()
+            if i == S - 1 or forward_each:
+                if not use_compiled:
+                    control()  # the control of the coming step, computed once (noise draws)
+                    pending[0] = True
+                b.forward(ids=ids_now[0])
+                sample(i, q_i, v_i, qacc[:, 0:3])
+                if i == S - 1:
+                    break
+                run(k, t_i)
+            elif userdata is not None:  # the compiled callback captures the acceleration
+                userdata[:, 0] = 1.0
+                run(k, t_i)
+                sample(i, q_i, v_i, userdata[:, 1:4])
+            else:
+                run(1, t_i)  # after it, qacc is the acceleration at the sample's state
+                sample(i, q_i, v_i, qacc[:, 0:3])
+                run(k - 1, t_i + dt)
+            if progress is not None and t_i + k * dt >= next_report:
+                progress(t_i + k * dt)
+                next_report += 1.0
+        flush()
+    return BatchResult(
+        t=s0.sample_times, qpos=rec_q, qvel=rec_v, final_angular_velocity=qvel[:, 3:6].copy(),
+        diverged=diverged, wall_time_s=time.perf_counter() - start, setup_s=setup_s,
+        steps=(S - 1) * k, **out,
+    )

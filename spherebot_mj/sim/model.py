@@ -1,0 +1,171 @@
+"""Build the MuJoCo model of a scenario from ``models/scene.xml`` with ``MjSpec``.
+
+The XML files hold structure (bodies, sites, actuators, cameras, looks); every
+physical number comes from the :class:`~spherebot_mj.scenario.Scenario`, so a
+file and a scenario never disagree. The controller's gains and beliefs travel in the
+model too, as the custom numeric field :data:`~spherebot_mj.control.gains.CONTROLLER`, where
+the compiled ``mjcb_control`` of :mod:`spherebot_mj.control.compiled` reads them.
+
+Contact and integration defaults, and why (``scripts/study_contact.py``, paper-a):
+  * elliptic cone, condim 3: sliding friction only, so the ball spins freely about
+    the vertical as both idealized models assume (the paper's equilibrium spins
+    at 1 rad/s).
+  * impratio 100: MuJoCo's soft friction creeps inside the cone at a rate
+    proportional to 1/impratio. Measured peak slip: 3.3 mm/s at impratio 1,
+    0.33 at 10, 0.033 at 100, 0.0033 at 1000. At 100 the creep is far below the
+    ~1 mm gap to the rolling model that contact compliance causes anyway (the
+    ball rests 0.37 mm into the floor, so it rolls on a slightly shorter lever).
+  * RK4 at 1 ms: the control law is continuous in time, like the idealized
+    models, and RK4 evaluates it at every stage (4 callbacks a step). The gap to
+    the rolling model is the same to 4 digits at 2, 1 and 0.5 ms (converged),
+    whereas implicitfast's is first order in dt (1.43 mm at 1 ms, 2.75 mm at 2 ms)
+    and it reads a spurious slip proportional to dt. 40 s simulate in ~1.3 s.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from .. import so3
+from ..control.gains import CONTROLLER, Gains
+from ..errors import CallbackError
+from ..scenario import Scenario
+
+BODY, GEOM, FLOOR, SITE = "spherebot", "shell", "floor", "center"
+# d->userdata: the compiled callback's capture of the acceleration at a sample (flag, 3)
+NUSERDATA = 4
+ACTUATORS = ("torque_x", "torque_y", "torque_z")
+_INTEGRATORS = {
+    "euler": mujoco.mjtIntegrator.mjINT_EULER,
+    "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+    "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
+    "rk4": mujoco.mjtIntegrator.mjINT_RK4,
+}
+_SOLVERS = {"newton": mujoco.mjtSolver.mjSOL_NEWTON, "cg": mujoco.mjtSolver.mjSOL_CG,
+            "pgs": mujoco.mjtSolver.mjSOL_PGS}
+_CONES = {"elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC, "pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL}
+
+
+def models_dir() -> Path:
+    """The folder holding ``spherebot.xml`` and ``scene.xml`` (installed or source tree)."""
+    package = Path(__file__).resolve().parent.parent  # spherebot_mj/
+    for candidate in (package / "models", package.parent / "models"):  # wheel, source tree
+        if (candidate / "scene.xml").exists():
+            return candidate
+    raise FileNotFoundError(f"models/scene.xml not found beside {package}; reinstall spherebot-mj")
+
+
+def build_spec(scenario: Scenario, *, scene: str = "scene.xml") -> mujoco.MjSpec:
+    """An ``MjSpec`` of ``models/<scene>`` with the scenario's parameters applied."""
+    spec = mujoco.MjSpec.from_file(str(models_dir() / scene))
+    spec.modelname = f"spherebot {scenario.name}"
+    rob, con, sim = scenario.robot, scenario.contact, scenario.simulation
+    body = spec.body(BODY)
+    body.pos = [0.0, 0.0, rob.radius]
+    body.mass = rob.mass
+    body.inertia = list(rob.inertia)
+    body.ipos = [0.0, 0.0, 0.0]
+    body.iquat = [1.0, 0.0, 0.0, 0.0]
+    shell = spec.geom(GEOM)
+    shell.size = [rob.radius, 0.0, 0.0]
+    for geom in (shell, spec.geom(FLOOR)):  # the same values on both: no combination rule applies
+        geom.friction = [con.friction, con.torsional_friction, con.rolling_friction]
+        geom.condim = con.condim
+        geom.solref = list(con.solref)
+        geom.solimp = list(con.solimp)
+    opt = spec.option
+    opt.timestep = sim.timestep
+    opt.integrator = _INTEGRATORS[sim.integrator]
+    opt.cone = _CONES[con.cone]
+    opt.impratio = con.impratio
+    opt.gravity = [0.0, 0.0, -sim.gravity]
+    opt.solver = _SOLVERS[sim.solver]
+    opt.iterations = sim.iterations
+    opt.tolerance = sim.tolerance
+    opt.noslip_iterations = sim.noslip_iterations
+    limits = scenario.actuators.torque_limit
+    for i, name in enumerate(ACTUATORS):
+        act = spec.actuator(name)
+        if limits is None:
+            act.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
+        else:
+            act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
+            act.ctrlrange = [-limits[i], limits[i]]
+    g = Gains.from_scenario(scenario)
+    spec.add_numeric(name=CONTROLLER, data=g.numeric())  # see control.gains
+    spec.nuserdata = NUSERDATA
+    return spec
+
+
+def _check_no_hook() -> None:
+    if mujoco.get_mjcb_control() is not None:
+        raise CallbackError(
+            "cannot compile a MuJoCo model while a Python mjcb_control is installed "
+            "(MuJoCo refuses): compile before entering physics.control_hook"
+        )
+
+
+def compile_model(scenario: Scenario, *, scene: str = "scene.xml") -> mujoco.MjModel:
+    """The compiled model of ``scenario``. Must run while no Python mjcb_control is set."""
+    _check_no_hook()
+    return build_spec(scenario, scene=scene).compile()
+
+
+def to_xml(scenario: Scenario) -> str:
+    """Self-contained MJCF text of the scenario's model (what ``spherebot-mj model`` writes)."""
+    _check_no_hook()
+    spec = build_spec(scenario)
+    spec.compile()
+    return spec.to_xml()
+
+
+def rest_height(model: mujoco.MjModel, radius: float) -> float:
+    """Height (m) of the centre when the ball rests on the floor: a little less than r.
+
+    Found by letting the ball, started at z = r at rest, settle under gravity with
+    zero torque for 2 s or 40 contact time constants, whichever is longer.
+    """
+    data = mujoco.MjData(model)
+    data.qpos[:] = [0.0, 0.0, radius, 1.0, 0.0, 0.0, 0.0]
+    timeconst = float(model.geom_solref[model.geom(GEOM).id][0])
+    steps = int(np.ceil(max(2.0, 40.0 * timeconst) / model.opt.timestep))
+    for _ in range(steps):
+        mujoco.mj_step(model, data)
+    return float(data.qpos[2])
+
+
+_REST: dict[tuple, float] = {}
+
+
+def _rest_key(s: Scenario) -> tuple:
+    """Everything the resting height depends on (not the initial pose or the controller)."""
+    c, sim = s.contact, s.simulation
+    return (s.robot, c.solref, c.solimp, c.condim, c.cone, c.impratio, c.friction,
+            sim.timestep, sim.integrator, sim.gravity)
+
+
+def initial_state(scenario: Scenario, model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
+    """(qpos (7,), qvel (6,)) of the idealized models' start, resting on the floor.
+
+    The centre moves as rolling requires: v(0) = l (R(0) w(0)) x e3, where l is the
+    distance from the centre to the contact point (r less half the penetration).
+    """
+    r = scenario.robot.radius
+    key = _rest_key(scenario)
+    if key not in _REST:  # a sweep settles each kind of robot once
+        _REST[key] = rest_height(model, r)
+    z = _REST[key]
+    R0 = np.array(scenario.initial.rotation)
+    w0 = np.array(scenario.initial.angular_velocity)
+    qpos = np.concatenate([scenario.initial.position, [z], so3.quat_from_matrix(R0)])
+    data = mujoco.MjData(model)
+    data.qpos[:] = qpos
+    mujoco.mj_kinematics(model, data)
+    mujoco.mj_collision(model, data)
+    lever = z - float(data.contact[0].pos[2]) if data.ncon else r
+    spatial = R0 @ w0
+    v0 = lever * np.array([spatial[1], -spatial[0], 0.0])
+    return qpos, np.concatenate([v0, w0])

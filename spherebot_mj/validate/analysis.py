@@ -1,0 +1,222 @@
+"""From the stored runs of ``validate`` to every number of the report (``metrics.json``).
+
+Reads only ``DIR/manifest.json`` and ``DIR/runs/**.npz``: never simulates.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .. import scenario as sc
+from .. import so3
+from ..checks import claims, metrics
+from ..sim.run import MODELS
+from ..sim.trajectory import Trajectory, versions
+from .study import MANIFEST
+
+
+def load(out: Path) -> tuple[dict[str, Any], dict[str, Trajectory]]:
+    """The manifest and every successfully stored trajectory, by run key."""
+    path = out / MANIFEST
+    if not path.exists():
+        from ..errors import SpherebotError
+
+        raise SpherebotError(
+            f"{out} has no {MANIFEST}: it is not the output folder of 'spherebot-mj validate'"
+        )
+    manifest = json.loads(path.read_text())
+    trajs = {}
+    for rec in manifest["runs"]:
+        if rec["status"] == "ok":
+            trajs[rec["key"]] = Trajectory.load(out / rec["file"])
+    return manifest, trajs
+
+
+def gaps(a: Trajectory, b: Trajectory) -> dict[str, np.ndarray]:
+    """Differences over time between two runs on the same grid."""
+    n = min(len(a), len(b))
+    rel = np.swapaxes(a.rotation[:n], 1, 2) @ b.rotation[:n]
+    return {
+        "position": np.linalg.norm(a.position[:n, :2] - b.position[:n, :2], axis=1),
+        "attitude_deg": np.degrees(np.linalg.norm(so3.logm(rel), axis=1)),
+        "angular_velocity": np.linalg.norm(a.angular_velocity[:n] - b.angular_velocity[:n], axis=1),
+    }
+
+
+def _max_gaps(a: Trajectory, b: Trajectory) -> dict[str, float]:
+    return {f"max_{k}": float(v.max()) for k, v in gaps(a, b).items()}
+
+
+def required_for(s: sc.Scenario, manifest: dict[str, Any]) -> tuple[str, ...]:
+    override = manifest["options"].get("require")
+    return tuple(override) if override else s.checks.required
+
+
+def analyze(
+    out: Path, loaded: tuple[dict[str, Any], dict[str, Trajectory]] | None = None
+) -> dict[str, Any]:
+    """Everything in the report as data; ``passed`` says whether every required check held.
+
+    ``loaded``: the result of :func:`load`, when the caller has it already.
+    """
+    manifest, T = loaded if loaded is not None else load(out)
+    scenarios = [sc.from_dict(d, source=d["name"]) for d in manifest["scenarios"]]
+    recs = {r["key"]: r for r in manifest["runs"]}
+    result: dict[str, Any] = {
+        "scenarios": [s.name for s in scenarios], "claims": [], "checks": [], "runs": {},
+        "differences": {}, "no_slip": {}, "mass_study": {}, "numerics": {},
+        "contact_checks": manifest["contact_checks"], "failures": [],
+        "options": manifest["options"], "versions": versions(),
+        "simulation_wall_time_s": manifest["wall_time_s"],
+    }
+    result["failures"] = [
+        {"key": r["key"], "error": r["error"]} for r in manifest["runs"] if r["status"] != "ok"
+    ]
+    for s in scenarios:
+        n = s.name
+        req = required_for(s, manifest)
+        result["runs"][n] = {}
+        for m in MODELS:
+            key = f"{n}/main/{m}"
+            tr = T.get(key)
+            ok = tr is not None
+            result["checks"].append({
+                "scenario": n, "model": m, "check": "no_warnings", "holds": ok,
+                "required": "no_warnings" in req,
+                "detail": "ran to the end without divergence or MuJoCo warnings" if ok
+                else recs[key].get("error", "missing"),
+            })
+            if not ok:
+                for name in claims.STATEMENTS:
+                    if name.startswith("line_of_sight_"):
+                        continue
+                    result["claims"].append({
+                        "scenario": n, "model": m, "claim": name, "holds": False, "value": None,
+                        "final": None, "tolerance": None, "unit": "", "required": name in req,
+                        "statement": "not evaluated: the run failed",
+                    })
+                continue
+            assert tr is not None
+            result["runs"][n][m] = metrics.summarize(tr)
+            result["claims"] += [c.as_dict() for c in claims.check_all(tr, req)]
+        main = {m: T.get(f"{n}/main/{m}") for m in MODELS}
+        result["differences"][n] = {
+            f"{a}-{b}": _max_gaps(ta, tb)
+            for a, b in (("mujoco", "rolling"), ("mujoco", "paper"), ("rolling", "paper"))
+            if (ta := main[a]) is not None and (tb := main[b]) is not None
+        }
+        result["no_slip"][n] = _no_slip(s, main, T, manifest)
+        if any(r["group"] == "mass" and r["scenario"] == n for r in manifest["runs"]):
+            result["mass_study"][n] = _mass_study(s, main, T, manifest)
+        if any(r["group"] == "numerics" and r["scenario"] == n for r in manifest["runs"]):
+            result["numerics"][n] = _numerics(s, main, T, manifest)
+    result["passed"] = all(c["holds"] for c in result["claims"] + result["checks"] if c["required"])
+    return result
+
+
+def _no_slip(s, main, T, manifest) -> dict[str, Any]:
+    mj, ro = main["mujoco"], main["rolling"]
+    out: dict[str, Any] = {"friction": s.contact.friction, "slip_tolerance": s.checks.slip_tolerance,
+                           "settle_time": s.checks.settle_time}
+    if ro is not None:
+        out["mu_required_max"] = float(ro.extras["mu_required"].max())
+    if mj is None:
+        out["verdict"] = "not evaluated: the MuJoCo run failed"
+        out["holds"] = False
+        return out
+    c = metrics.summarize(mj)["contact"]
+    out.update({k: c[k] for k in ("max_slip_speed", "max_slip_speed_after_settle",
+                                  "max_friction_utilization", "max_penetration",
+                                  "min_contact_count")})
+    slip = c["max_slip_speed_after_settle"]
+    slip_free = slip is not None and slip <= s.checks.slip_tolerance and c["airborne_samples"] == 0
+    in_cone = (c["max_friction_utilization"] or 0.0) < 1.0
+    out["holds"] = bool(slip_free and in_cone and c["min_contact_count"] >= 1)
+    if ro is not None:
+        util = mj.extras["friction_utilization"]
+        pred = ro.extras["mu_required"][: len(util)] / s.contact.friction
+        out["utilization_vs_prediction_max_abs_diff"] = float(np.nanmax(np.abs(util - pred)))
+    bracket = []
+    for r in manifest["runs"]:
+        if r["group"] == "friction" and r["scenario"] == s.name:
+            tr = T.get(r["key"])
+            row = dict(r["params"], status=r["status"])
+            if tr is not None:
+                cc = metrics.summarize(tr)["contact"]
+                slip_b = cc["max_slip_speed_after_settle"]
+                row["max_slip_speed_after_settle"] = slip_b
+                row["slip_free"] = slip_b is not None and slip_b <= s.checks.slip_tolerance
+                row["final_position_error"] = float(metrics.position_error(tr)[-1])
+            bracket.append(row)
+    out["friction_bracket"] = bracket
+    verdict = "holds" if out["holds"] else "fails"
+    out["verdict"] = (
+        f"no-slip {verdict} at mu = {s.contact.friction:g}: max slip "
+        f"{(slip or 0.0) * 1e3:.3g} mm/s after {s.checks.settle_time:g} s "
+        f"(tolerance {s.checks.slip_tolerance * 1e3:g} mm/s), peak friction utilization "
+        f"{(c['max_friction_utilization'] or 0):.3f}"
+        + (f"; off the floor in {c['airborne_samples']} samples" if c["airborne_samples"] else "")
+    )
+    return out
+
+
+def _mass_study(s, main, T, manifest) -> list[dict[str, Any]]:
+    rows = []
+    masses = sorted({r["params"]["mass"] for r in manifest["runs"]
+                     if r["group"] == "mass" and r["scenario"] == s.name} | {s.robot.mass})
+    J = min(s.robot.inertia)
+    for mass in masses:
+        if mass == s.robot.mass:
+            runs = main
+        else:
+            runs = {m: T.get(f"{s.name}/mass/{mass:g}/{m}") for m in MODELS}
+        row: dict[str, Any] = {"mass": mass, "mr2_over_J1": mass * s.robot.radius**2 / J}
+        for a, b in (("mujoco", "paper"), ("mujoco", "rolling"), ("rolling", "paper")):
+            if runs[a] is not None and runs[b] is not None:
+                g = gaps(runs[a], runs[b])
+                row[f"{a}-{b}_max_position"] = float(g["position"].max())
+                row[f"{a}-{b}_max_attitude_deg"] = float(g["attitude_deg"].max())
+        if runs["mujoco"] is not None:
+            row["mujoco_final_los_tilt_deg"] = float(metrics.los_tilt_deg(runs["mujoco"])[-1])
+            row["mujoco_settling_time"] = metrics.settling_time(runs["mujoco"])
+        rows.append(row)
+    return rows
+
+
+def _numerics(s, main, T, manifest) -> dict[str, Any]:
+    settings = [(s.simulation.integrator, s.simulation.timestep, main["mujoco"])]
+    for r in manifest["runs"]:
+        if r["group"] == "numerics" and r["scenario"] == s.name:
+            p = r["params"]
+            settings.append((p["integrator"], p["timestep"], T.get(r["key"])))
+    ok = [x for x in settings if x[2] is not None]
+    ref_candidates = [x for x in ok if x[0] == "rk4"] or ok
+    ref = min(ref_candidates, key=lambda x: x[1]) if ref_candidates else None
+    rows = []
+    ref_claims = {c.claim: c.holds for c in claims.check_all(ref[2])} if ref else {}
+    for integ, dt, tr in sorted(settings, key=lambda x: (x[0], -x[1])):
+        row: dict[str, Any] = {"integrator": integ, "timestep": dt, "status": "ok" if tr else "failed"}
+        if tr is not None:
+            f = metrics.final_state(tr)
+            row.update(final_position_error=f["position_error"], final_los_tilt_deg=f["los_tilt_deg"],
+                       final_spin_error=f["spin_error"], wall_time_s=tr.info.get("wall_time_s"))
+            verdicts = {c.claim: c.holds for c in claims.check_all(tr)}
+            row["claims"] = verdicts
+            row["verdicts_match_reference"] = verdicts == ref_claims
+            if ref is not None:
+                g = gaps(tr, ref[2])
+                row["final_position_diff"] = float(g["position"][-1])
+                row["final_attitude_diff_deg"] = float(g["attitude_deg"][-1])
+                row["max_position_diff"] = float(g["position"].max())
+            rows.append(row)
+        else:
+            rows.append(row)
+    return {
+        "reference": {"integrator": ref[0], "timestep": ref[1]} if ref else None,
+        "rows": rows,
+        "verdicts_independent": all(r.get("verdicts_match_reference", False) for r in rows),
+    }

@@ -1,0 +1,203 @@
+"""Encode rendered frames: H.264 MP4 (yuv420p, plays in browsers) or GIF, via mediapy.
+
+mediapy drives the ffmpeg binary that the ``imageio-ffmpeg`` wheel ships, so no
+system ffmpeg is needed. :func:`choose_backend` is for command lines only: it picks
+a working ``MUJOCO_GL`` when none is set and there is no display (the library
+itself never sets it).
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import threading
+from collections.abc import Callable
+from pathlib import Path
+from queue import Queue
+
+import numpy as np
+
+from ..sim.trajectory import Trajectory
+from .render import GL_HINT, RenderError, VideoOptions, frame_times, frames
+
+VALID_GL = ("egl", "osmesa", "glfw", "cgl", "wgl")
+# The renderer (software GL on a CPU machine) and the encoder share the cores: the fastest
+# x264 preset on one thread costs least (scripts/bench_render.py). Browsers play it.
+X264_ARGS = ["-preset", "ultrafast", "-threads", "1"]
+
+
+def _mediapy():
+    import imageio_ffmpeg
+    import mediapy
+
+    mediapy.set_ffmpeg(imageio_ffmpeg.get_ffmpeg_exe())
+    return mediapy
+
+
+def write_video(
+    tr: Trajectory,
+    path: str | Path,
+    opts: VideoOptions | None = None,
+    *,
+    ghost: Trajectory | None = None,
+    side_by_side: bool = False,
+    poster: str | Path | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> Path:
+    """Render ``tr`` (with an optional ghost) to ``path`` (.mp4 or .gif), frames streamed.
+
+    Args:
+      poster: also write the first frame as a PNG here.
+      progress: called with (frames done, total frames).
+    Returns the written path. Writes through a temporary file renamed at the end.
+    """
+    opts = opts or VideoOptions()
+    media = _mediapy()
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in (".mp4", ".gif"):
+        raise RenderError(f"{path}: the video must end in .mp4 or .gif")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    total = len(frame_times(tr, opts))
+    width = opts.width * (2 if side_by_side and ghost is not None else 1)
+    tmp = path.with_name(f".{path.stem}.partial{suffix}")
+    codec = "gif" if suffix == ".gif" else "h264"
+    try:
+        with media.VideoWriter(tmp, shape=(opts.height, width), fps=opts.fps, codec=codec,
+                               encoded_format="yuv420p" if codec == "h264" else None,
+                               ffmpeg_args=X264_ARGS if codec == "h264" else []) as writer:
+            _tune_encoder(writer)
+            # A frame is far larger than a pipe's buffer: hand frames to ffmpeg from a thread,
+            # so that rendering the next frame overlaps encoding this one.
+            queue: Queue = Queue(maxsize=4)
+            failure: list[BaseException] = []
+
+            def feed() -> None:
+                while (item := queue.get()) is not None:
+                    if not failure:
+                        try:
+                            writer.add_image(item)
+                        except BaseException as exc:  # noqa: BLE001 - re-raised below
+                            failure.append(exc)
+
+            feeder = threading.Thread(target=feed, daemon=True)
+            feeder.start()
+            try:
+                for k, img in enumerate(frames(tr, opts, ghost=ghost, side_by_side=side_by_side)):
+                    if failure:
+                        break
+                    if k == 0 and poster is not None:
+                        media.write_image(poster, img)
+                    queue.put(img)
+                    if progress is not None:
+                        progress(k + 1, total)
+            finally:
+                queue.put(None)
+                feeder.join()
+            if failure:
+                raise failure[0]
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    return path
+
+
+def _tune_encoder(writer: object) -> None:
+    """Let the encoder run on the cycles the renderer leaves idle (software GL keeps about
+    1.5 of 2 cores busy here): at equal priority it slows rendering more than it costs.
+    And widen its input pipe to a whole frame (Linux), so that a frame is one write, not
+    fifteen 64 KiB handovers between the processes."""
+    proc = getattr(writer, "_popen", None)  # mediapy's ffmpeg process, if it is exposed
+    if proc is None:
+        return
+    try:
+        os.setpriority(os.PRIO_PROCESS, proc.pid, 19)
+    except (OSError, AttributeError):
+        pass  # not permitted here: encode at normal priority
+    try:
+        import fcntl
+
+        fcntl.fcntl(proc.stdin.fileno(), fcntl.F_SETPIPE_SZ, 1 << 20)
+    except (ImportError, OSError, AttributeError, ValueError):
+        pass  # not Linux, or above /proc/sys/fs/pipe-max-size: the default pipe
+
+
+def render_frames(tr: Trajectory, opts: VideoOptions, **kw) -> np.ndarray:  # type: ignore[no-untyped-def]
+    """All frames as one array (F, H, W, 3), for tests and notebooks."""
+    return np.stack(list(frames(tr, opts, **kw)))
+
+
+def _probe(backend: str) -> str | None:
+    """None if ``backend`` makes a GL context in a fresh process, else the reason."""
+    code = ("import mujoco; m = mujoco.MjModel.from_xml_string('<mujoco/>'); "
+            "r = mujoco.Renderer(m, 16, 16); r.render(); r.close()")
+    env = dict(os.environ, MUJOCO_GL=backend)
+    if backend == "osmesa":
+        env.setdefault("PYOPENGL_PLATFORM", "osmesa")
+    try:
+        res = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                             timeout=60)
+    except subprocess.TimeoutExpired:
+        return "timed out"
+    if res.returncode == 0:
+        return None
+    lines = [x for x in res.stderr.strip().splitlines() if x.strip()]
+    return lines[-1][:160] if lines else f"exit status {res.returncode}"
+
+
+def check_gl_env() -> None:
+    """Raise RenderError if MUJOCO_GL holds a value MuJoCo rejects at import."""
+    value = os.environ.get("MUJOCO_GL", "").strip().lower()
+    if value and value not in VALID_GL and value != "disable":
+        raise RenderError(f"MUJOCO_GL={value} is not a MuJoCo rendering backend: use egl or osmesa "
+                          "(headless) or glfw, or unset it")
+
+
+def choose_backend(log: Callable[[str], None]) -> str:
+    """For command lines: keep MUJOCO_GL if set, else pick egl or osmesa when headless.
+
+    Must run before mujoco is imported. Says what it chose; raises RenderError with
+    what was tried when nothing works.
+    """
+    check_gl_env()
+    current = os.environ.get("MUJOCO_GL", "").strip().lower()
+    if current:
+        return current
+    if os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY") or sys.platform == "darwin":
+        return "glfw"
+    tried = []
+    for backend in ("egl", "osmesa"):
+        reason = _probe(backend)
+        if reason is None:
+            os.environ["MUJOCO_GL"] = backend
+            if backend == "osmesa":
+                os.environ.setdefault("PYOPENGL_PLATFORM", "osmesa")
+            log(f"MUJOCO_GL is unset and there is no display: rendering with MUJOCO_GL={backend}")
+            return backend
+        tried.append(f"{backend}: {reason}")
+    raise RenderError("no OpenGL backend works here (tried " + "; ".join(tried) + f"): {GL_HINT}")
+
+
+REPORT_VIDEO = VideoOptions(width=480, height=360, fps=20.0, speed=4.0)
+
+
+def report_videos(
+    out: Path, names: list[str], opts: VideoOptions = REPORT_VIDEO, *,
+    log: Callable[[str], None] = print,
+) -> list[Path]:
+    """Render ``out/videos/<scenario>.mp4`` (+ poster PNG) from the stored MuJoCo runs of a
+    validate folder, with the paper model as the ghost. Never simulates."""
+    written = []
+    for n in names:
+        run = out / "runs" / n / "main"
+        if not (run / "mujoco.npz").exists():
+            continue
+        tr = Trajectory.load(run / "mujoco.npz")
+        ghost = Trajectory.load(run / "paper.npz") if (run / "paper.npz").exists() else None
+        path = out / "videos" / f"{n}.mp4"
+        write_video(tr, path, opts, ghost=ghost, poster=path.with_suffix(".png"))
+        log(f"        {n}: video {path.relative_to(out)}")
+        written.append(path)
+    return written

@@ -1,0 +1,263 @@
+"""Record, then render: frames of stored trajectories, at the video frame rate.
+
+Rendering never simulates: it reads poses from a :class:`Trajectory` (MuJoCo's
+``qpos``, or an idealized model's position and R), interpolates them at the frame
+times (position and angular velocity linearly, the quaternion by normalized lerp;
+samples are 10 ms apart by default) and draws them in ``models/scene.xml``.
+
+What a frame shows: the floor grid (1 m squares), the marked shell, the line of
+sight Z_b (red arrow) and the inertial vertical Z_i (grey arrow) from the centre,
+the target disc at the origin, a trail of the centre's path, a translucent *ghost*
+ball replaying another model with its own Z_b arrow, and a text line with time,
+position error, line-of-sight tilt and spin error.
+
+The OpenGL backend comes from ``MUJOCO_GL``, which this module reads and never sets.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import os
+import warnings
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .. import so3
+from ..errors import SpherebotError
+from ..sim.trajectory import Trajectory
+from .overlay import TRAIL_Z, TextPainter, trail_path
+
+OVERLAYS = ("axes", "ghost", "target", "text", "trail")
+TRAIL_PX = 3.0  # trail line width, pixels
+_RGBA = {name: np.array(v, np.float32) for name, v in {  # overlay colours
+    "trail": (0.85, 0.2, 0.15, 1.0), "ghost": (0.35, 0.65, 1.0, 0.35),
+    "ghost_axis": (0.3, 0.55, 1.0, 0.9), "axis": (0.9, 0.1, 0.1, 1.0),
+    "vertical": (0.35, 0.35, 0.35, 1.0)}.items()}
+CAMERAS = ("track", "top", "overview")
+GL_HINT = ("set MUJOCO_GL=egl (Debian packages libegl1 and libgl1-mesa-dri) or MUJOCO_GL=osmesa "
+           "(Debian package libosmesa6)")
+
+
+class RenderError(SpherebotError):
+    """No OpenGL context, or bad rendering options."""
+
+
+@dataclass(frozen=True)
+class VideoOptions:
+    """What to render. Sizes in pixels; ``speed`` is simulated seconds per video second."""
+
+    width: int = 640
+    height: int = 480
+    fps: float = 30.0
+    speed: float = 2.0
+    camera: str = "track"
+    start: float = 0.0
+    end: float | None = None  # default: the end of the run
+    overlays: frozenset[str] = field(default_factory=lambda: frozenset(OVERLAYS))
+    trail_points: int = 32  # the most vertices of the trail (the path is simplified to fit)
+    text_rate: float = 10.0  # Hz of video time: the text is redrawn at this rate, then reused
+
+    def __post_init__(self) -> None:
+        for name in ("width", "height"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or v < 16 or v % 2:
+                raise RenderError(f"--{name} = {v}: must be an even number of pixels >= 16 (H.264)")
+        if not self.fps > 0 or not self.speed > 0:
+            raise RenderError(f"--fps = {self.fps}, --speed = {self.speed}: both must be > 0")
+        if self.camera not in CAMERAS:
+            raise RenderError(f"--camera {self.camera!r}: cameras are {', '.join(CAMERAS)}")
+        bad = set(self.overlays) - set(OVERLAYS)
+        if bad:
+            raise RenderError(f"unknown overlay {sorted(bad)[0]!r}: overlays are {', '.join(OVERLAYS)}")
+
+
+@dataclass
+class Poses:
+    """Interpolated states at the frame times. Shapes: (F,), (F, 3), (F, 4) wxyz, (F, 3)."""
+
+    t: np.ndarray
+    position: np.ndarray
+    quat: np.ndarray
+    omega: np.ndarray
+    path_t: np.ndarray | None = None  # (V,) s: the simplified path of the centre (trail)
+    path: np.ndarray | None = None  # (V, 3) m, at TRAIL_Z
+
+    @functools.cached_property
+    def rotation(self) -> np.ndarray:
+        """(F, 3, 3) body-to-world, computed once for all frames."""
+        return so3.quat_to_matrix(self.quat)
+
+    def trail(self, k: int) -> np.ndarray:
+        """(n, 3) the trail at frame ``k``: the path's vertices so far, then the centre."""
+        now = [self.position[k, 0], self.position[k, 1], TRAIL_Z]
+        if self.path is None or self.path_t is None:
+            return np.array([now])
+        j = int(np.searchsorted(self.path_t, self.t[k], side="right"))
+        return np.vstack([self.path[:j], now])
+
+
+def frame_times(tr: Trajectory, opts: VideoOptions) -> np.ndarray:
+    """Simulated time (s) of each video frame: start, start + speed / fps, ... <= end."""
+    end = tr.t[-1] if opts.end is None else min(opts.end, tr.t[-1])
+    if not tr.t[0] <= opts.start < end:
+        raise RenderError(
+            f"time span {opts.start:g} .. {end:g} s is empty or outside the run (0 .. {tr.t[-1]:g} s)"
+        )
+    n = int(np.floor((end - opts.start) * opts.fps / opts.speed + 1e-9)) + 1
+    return opts.start + np.arange(n) * opts.speed / opts.fps
+
+
+def poses(tr: Trajectory, times: np.ndarray, *, trail_points: int = 0) -> Poses:
+    """The trajectory's state at ``times`` (interpolated between stored samples); with
+    ``trail_points``, also its simplified path (:func:`trail_path`)."""
+    if "qpos" in tr.extras:
+        pos, quat = tr.extras["qpos"][:, 0:3], tr.extras["qpos"][:, 3:7]
+    else:
+        pos, quat = tr.position, so3.quat_from_matrix(tr.rotation)
+    quat = quat.copy()
+    for j in range(1, len(quat)):  # one hemisphere, so neighbours interpolate the short way
+        if np.dot(quat[j], quat[j - 1]) < 0:
+            quat[j] = -quat[j]
+    i = np.clip(np.searchsorted(tr.t, times, side="right") - 1, 0, len(tr.t) - 2)
+    span = tr.t[i + 1] - tr.t[i]
+    a = np.clip((times - tr.t[i]) / span, 0.0, 1.0)[:, None]
+
+    def lerp(x: np.ndarray) -> np.ndarray:
+        return (1 - a) * x[i] + a * x[i + 1]
+
+    q = lerp(quat)
+    path_t, path = trail_path(tr, trail_points) if trail_points else (None, None)
+    return Poses(times, lerp(pos), q / np.linalg.norm(q, axis=1, keepdims=True),
+                 lerp(tr.angular_velocity), path_t, path)
+
+
+def overlay_text(p: Poses, k: int, label: str) -> str:
+    R = p.rotation[k]
+    tilt = math.degrees(math.atan2(math.hypot(R[0, 2], R[1, 2]), R[2, 2]))  # Z_b from Z_i
+    sx, sy, sz = (R @ p.omega[k]).tolist()
+    spin = math.sqrt(sx * sx + sy * sy + (sz - 1.0) ** 2)
+    err = math.hypot(p.position[k, 0], p.position[k, 1])
+    return (f"{label}   t = {p.t[k]:5.1f} s\n"
+            f"position error {err:6.3f} m   LOS tilt {tilt:5.1f} deg   spin error {spin:5.3f} rad/s")
+
+
+class FrameRenderer:
+    """Draws frames of one scenario's scene; a context manager owning the GL context."""
+
+    def __init__(self, tr: Trajectory, opts: VideoOptions):
+        import mujoco
+
+        from ..sim.model import compile_model
+
+        self._mj = mujoco
+        self.opts = opts
+        self.model = compile_model(tr.scenario)
+        self.model.vis.global_.offwidth = max(self.model.vis.global_.offwidth, opts.width)
+        self.model.vis.global_.offheight = max(self.model.vis.global_.offheight, opts.height)
+        self.data = mujoco.MjData(self.model)
+        self.radius = tr.scenario.robot.radius
+        self.option = mujoco.MjvOption()
+        self.option.sitegroup[3] = int("target" in opts.overlays)
+        try:
+            with warnings.catch_warnings():  # GLFW warns before failing; the error says it all
+                warnings.simplefilter("ignore")
+                self.renderer = mujoco.Renderer(self.model, opts.height, opts.width)
+        except Exception as exc:  # noqa: BLE001 - any GL failure becomes one clear line
+            backend = os.environ.get("MUJOCO_GL") or "unset (glfw, needs a display)"
+            msg = " ".join(str(exc).split()) or type(exc).__name__
+            raise RenderError(
+                f"cannot create an OpenGL context (MUJOCO_GL {backend}): {msg}; {GL_HINT}"
+            ) from None
+        self._painter: TextPainter | None = None
+        self._px = max(2.0, opts.height / 160)  # line width, pixels
+        self._text_cache: tuple[int, np.ndarray] | None = None
+        self._zero3, self._eye9 = np.zeros(3), np.eye(3).ravel()
+
+    def __enter__(self) -> FrameRenderer:
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.close()
+
+    def close(self) -> None:
+        self.renderer.close()
+
+    def _geom(self, kind: int, size, pos, mat, rgba: np.ndarray) -> Any:  # type: ignore[no-untyped-def]
+        scene = self.renderer.scene
+        if scene.ngeom >= scene.maxgeom:
+            return None
+        g = scene.geoms[scene.ngeom]
+        self._mj.mjv_initGeom(g, kind, size, pos, mat, rgba)
+        scene.ngeom += 1
+        return g
+
+    def _connector(self, kind: int, width: float, a, b, rgba: np.ndarray) -> None:  # type: ignore[no-untyped-def]
+        """A segment from a to b, float64 arrays (3,)."""
+        g = self._geom(kind, self._zero3, self._zero3, self._eye9, rgba)
+        if g is not None:
+            self._mj.mjv_connector(g, kind, width, a, b)
+
+    def _arrow(self, start, end, rgba: np.ndarray, width_px: float) -> None:  # type: ignore[no-untyped-def]
+        """An axis: a thick line (lines are cheap in software GL; tessellated tips are not)."""
+        self._connector(self._mj.mjtGeom.mjGEOM_LINE, width_px, start, end, rgba)
+
+    def frame(self, p: Poses, k: int, *, ghost: Poses | None = None, label: str = "") -> np.ndarray:
+        """The image (height, width, 3) uint8 of frame ``k``."""
+        mj, d, ov, r = self._mj, self.data, self.opts.overlays, self.radius
+        d.qpos[0:3], d.qpos[3:7] = p.position[k], p.quat[k]
+        mj.mj_kinematics(self.model, d)
+        mj.mj_comPos(self.model, d)  # the tracking camera follows the subtree centre of mass
+        mj.mj_camlight(self.model, d)
+        self.renderer.update_scene(d, camera=self.opts.camera, scene_option=self.option)
+        c = p.position[k]
+        if "trail" in ov and k > 0:
+            pts = p.trail(k)
+            line = mj.mjtGeom.mjGEOM_LINE  # lines: far cheaper than capsules in software GL
+            for j in range(len(pts) - 1):
+                self._connector(line, TRAIL_PX, pts[j], pts[j + 1], _RGBA["trail"])
+        if "ghost" in ov and ghost is not None:
+            Rg, gc = ghost.rotation[k], ghost.position[k]
+            self._geom(mj.mjtGeom.mjGEOM_SPHERE, np.full(3, r), gc, Rg.ravel(), _RGBA["ghost"])
+            if "axes" in ov:
+                self._arrow(gc, gc + 1.8 * r * Rg[:, 2], _RGBA["ghost_axis"], 1.5 * self._px)
+        if "axes" in ov:
+            R = p.rotation[k]
+            self._arrow(c, c + 1.9 * r * R[:, 2], _RGBA["axis"], 2.5 * self._px)
+            side = c + np.array([1.25 * r, 0.0, 0.0])
+            self._arrow(side, side + np.array([0.0, 0.0, 1.4 * r]), _RGBA["vertical"], self._px)
+        img = self.renderer.render()
+        if "text" in ov:
+            every = max(1, int(round(self.opts.fps / self.opts.text_rate)))
+            if self._text_cache is None or self._text_cache[0] != k // every:
+                if self._painter is None:
+                    self._painter = TextPainter(max(9, min(self.opts.height // 32, self.opts.width // 48)))
+                self._text_cache = (k // every, self._painter.patch(overlay_text(p, k, label)))
+            patch = self._text_cache[1]
+            h, w = min(patch.shape[0], img.shape[0]), min(patch.shape[1], img.shape[1])
+            img[:h, :w] = patch[:h, :w]
+        return img
+
+
+def frames(
+    tr: Trajectory, opts: VideoOptions, *, ghost: Trajectory | None = None,
+    side_by_side: bool = False,
+) -> Iterator[np.ndarray]:
+    """Yield every frame (height, width or 2 width, 3) uint8 of the video of ``tr``."""
+    times = frame_times(tr, opts)
+    p = poses(tr, times, trail_points=opts.trail_points if "trail" in opts.overlays else 0)
+    g = (poses(ghost, times, trail_points=opts.trail_points if side_by_side and "trail" in
+               opts.overlays else 0) if ghost is not None else None)
+    label = {"mujoco": "MuJoCo", "paper": "paper model", "rolling": "rolling model"}[tr.model]
+    glabel = "" if ghost is None else {"paper": "paper model", "rolling": "rolling model",
+                                       "mujoco": "MuJoCo"}[ghost.model]
+    with FrameRenderer(tr, opts) as fr:
+        for k in range(len(times)):
+            if side_by_side and g is not None:
+                yield np.hstack([fr.frame(p, k, label=label), fr.frame(g, k, label=glabel)])
+            else:
+                text = label if g is None else f"{label} (ghost: {glabel})"
+                yield fr.frame(p, k, ghost=g, label=text)

@@ -1,0 +1,141 @@
+"""The idealized models: conservation laws, an independent Newton-Euler oracle, integration."""
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from spherebot_mj import scenario, so3
+from spherebot_mj.control.gains import Gains
+from spherebot_mj.sim import ideal
+
+rng = np.random.default_rng(2)
+S = scenario.load("paper-a").replace(**{"initial.angular_velocity": [0.8, -1.3, 2.1]})
+
+
+def zero(*_args):
+    return 0.0, 0.0, 0.0
+
+
+def kinetic_energy(tr, mass):
+    J = np.array(tr.scenario.robot.inertia)
+    w, n = tr.angular_velocity, tr.rotation[:, 2, :]
+    r = tr.scenario.robot.radius
+    wn = np.sum(w * n, axis=1)
+    return 0.5 * np.sum(J * w * w, axis=1) + 0.5 * mass * r * r * (np.sum(w * w, axis=1) - wn**2)
+
+
+def test_torque_free_paper_model_conserves_energy_and_momentum_magnitude():
+    tr = ideal.simulate(S.replace(**{"simulation.duration": 20.0}), "paper", law=zero)
+    J = np.array(S.robot.inertia)
+    T = kinetic_energy(tr, 0.0)
+    L = np.linalg.norm(J * tr.angular_velocity, axis=1)
+    # Tolerance: rtol = 1e-10 per step, accumulated over ~1500 steps.
+    assert np.abs(T - T[0]).max() < 1e-7 * T[0]
+    assert np.abs(L - L[0]).max() < 1e-7 * L[0]
+    assert np.abs(tr.torque).max() == 0.0
+
+
+def test_torque_free_rolling_model_conserves_rolling_kinetic_energy():
+    tr = ideal.simulate(S.replace(**{"simulation.duration": 20.0}), "rolling", law=zero)
+    T = kinetic_energy(tr, S.robot.mass)
+    assert np.abs(T - T[0]).max() < 1e-7 * T[0]
+    # It genuinely rolls: the centre moves.
+    assert np.linalg.norm(tr.position[-1, :2] - tr.position[0, :2]) > 0.1
+
+
+def test_rolling_power_balance_dT_dt_equals_tau_dot_w():
+    """Pointwise, from the right-hand side: d/dt 1/2 w^T M(n) w = tau . w."""
+    rhs = ideal.rhs_factory(S, "rolling")
+    J, m, r = np.array(S.robot.inertia), S.robot.mass, S.robot.radius
+    g = Gains.from_scenario(S)
+    from spherebot_mj.control.paper import torque
+
+    for _ in range(100):
+        R = so3.expm(rng.normal(size=3))
+        w, p = rng.normal(size=3), rng.uniform(-3, 3, 2)
+        f = rhs(0.0, np.concatenate([p, R.ravel(), w]))
+        n, n_dot, w_dot = R[2], f[8:11], f[11:14]
+        M = np.diag(J) + m * r * r * (np.eye(3) - np.outer(n, n))
+        M_dot = -m * r * r * (np.outer(n_dot, n) + np.outer(n, n_dot))
+        dT = w @ M @ w_dot + 0.5 * w @ M_dot @ w
+        tau = torque(p, R, w, g)
+        assert abs(dT - tau @ w) < 1e-11 * (1 + abs(tau @ w))
+
+
+def newton_euler_oracle(R, w, tau, J, m, r, g):
+    """Solve the 6 unknowns (w', F_horizontal) of the rolling ball directly, in world frame.
+
+    m a = F,   a = r (R w') x e3 (rolling, w' in body frame),
+    J w' + w x J w = tau + R^T ((-r e3) x F).
+    """
+    e3 = np.array([0.0, 0.0, 1.0])
+    A = np.zeros((6, 6))
+    b = np.zeros(6)
+    # rows 0-2: J w' - R^T (-r e3 x F) = tau - w x J w
+    A[0:3, 0:3] = np.diag(J)
+    A[0:3, 3:6] = -R.T @ so3.hat(-r * e3)
+    b[0:3] = tau - np.cross(w, J * w)
+    # rows 3-5: F - m r (R w') x e3 = 0   ->  F + m r hat(e3) R w' = 0
+    A[3:6, 0:3] = m * r * so3.hat(e3) @ R
+    A[3:6, 3:6] = np.eye(3)
+    sol = np.linalg.solve(A, b)
+    return sol[0:3], np.linalg.norm(sol[3:6]) / (m * g)
+
+
+def test_rolling_dynamics_and_mu_required_match_newton_euler():
+    J, m, r, g = np.array(S.robot.inertia), S.robot.mass, S.robot.radius, 9.81
+    for _ in range(100):
+        R = so3.expm(rng.normal(size=(1, 3)))
+        w, tau = rng.normal(size=(1, 3)), rng.normal(size=(1, 3))
+        got = ideal.angular_acceleration(R, w, tau, J, m * r * r)[0]
+        want, mu_req = newton_euler_oracle(R[0], w[0], tau[0], J, m, r, g)
+        np.testing.assert_allclose(got, want, rtol=1e-11, atol=1e-12)
+        spatial = R[0] @ got
+        np.testing.assert_allclose(r * np.hypot(spatial[0], spatial[1]) / g, mu_req, rtol=1e-10)
+
+
+def test_zero_mass_rolling_model_is_the_paper_model():
+    R = so3.expm(rng.normal(size=(20, 3)))
+    w, tau = rng.normal(size=(20, 3)), rng.normal(size=(20, 3))
+    J = np.array(S.robot.inertia)
+    np.testing.assert_allclose(
+        ideal.angular_acceleration(R, w, tau, J, 0.0), (tau - np.cross(w, J * w)) / J, rtol=1e-14
+    )
+
+
+def test_integration_matches_an_independent_quaternion_integration():
+    """Re-integrate the rolling closed loop on (x, y, q, w) with LSODA; compare on the grid."""
+    s = scenario.load("paper-b").replace(**{"simulation.duration": 15.0})
+    tr = ideal.simulate(s, "rolling")
+    g = Gains.from_scenario(s)
+    J, mr2 = np.array(s.robot.inertia), s.robot.mass * s.robot.radius**2
+    from spherebot_mj.control.paper import torque
+
+    def f(_t, y):
+        q = y[2:6] / np.linalg.norm(y[2:6])
+        R = so3.quat_to_matrix(q)
+        w = y[6:9]
+        tau = torque(y[:2], R, w, g)
+        wd = ideal.angular_acceleration(R[None], w[None], tau[None], J, mr2)[0]
+        qd = 0.5 * so3.quat_multiply(q, np.concatenate([[0.0], w]))
+        r = s.robot.radius
+        return np.concatenate([[r * w @ R[1], -r * w @ R[0]], qd, wd])
+
+    q0 = so3.quat_from_matrix(np.array(s.initial.rotation))
+    y0 = np.concatenate([s.initial.position, q0, s.initial.angular_velocity])
+    ref = solve_ivp(f, (0, 15.0), y0, method="LSODA", t_eval=tr.t, rtol=1e-11, atol=1e-12)
+    np.testing.assert_allclose(tr.position[:, :2], ref.y[0:2].T, atol=1e-6)
+    np.testing.assert_allclose(tr.angular_velocity, ref.y[6:9].T, atol=1e-6)
+    np.testing.assert_allclose(tr.rotation, so3.quat_to_matrix(ref.y[2:6].T), atol=1e-6)
+
+
+def test_orthogonality_drift_is_reported_and_small():
+    tr = ideal.simulate(scenario.load("paper-a"), "rolling")
+    assert 0 < tr.info["orthogonality_drift"] < 1e-7
+    assert so3.orthogonality_error(tr.rotation).max() < 1e-14  # stored R re-orthonormalized
+    assert tr.t[1] - tr.t[0] == 0.01 and len(tr.t) == 4001
+
+
+def test_mu_required_positive_and_bounded_for_paper_scenarios():
+    tr = ideal.simulate(scenario.load("paper-a"), "rolling")
+    mu = tr.extras["mu_required"]
+    assert 0.05 < mu.max() < 1.0  # below the default friction 1.0: rolling is feasible

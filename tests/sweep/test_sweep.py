@@ -1,0 +1,216 @@
+"""Sweeps: specs, resumable storage (killed and restarted for real), Dask, determinism."""
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from spherebot_mj import sweep
+from spherebot_mj.report import sweep as sweep_report
+from spherebot_mj.sweep.spec import SpecError
+
+SPEC = """
+name = "tiny"
+base = "paper-a"
+seed = 7
+[set]
+"simulation.duration" = 2.0
+"simulation.integrator" = "implicitfast"
+[grid]
+"contact.friction" = [0.3, 1.0]
+"robot.mass" = [4.0, 6.0]
+[random]
+n = 6
+"initial.rotation" = { dist = "uniform_so3" }
+"initial.position" = { dist = "uniform", low = [-3, -3], high = [3, 3] }
+"controller.kp" = { dist = "loguniform", low = 2.0, high = 10.0 }
+"""
+
+
+def cli(*args, timeout=600, **kw):
+    return subprocess.run([sys.executable, "-m", "spherebot_mj.cli", *args], capture_output=True,
+                          text=True, timeout=timeout, **kw)
+
+
+def table(path):
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    return [{k: v for k, v in r.items() if not k.endswith("wall_time_s")} for r in rows]
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    d = tmp_path_factory.mktemp("ref")
+    (d / "tiny.toml").write_text(SPEC)
+    res = cli("sweep", str(d / "tiny.toml"), "--out", str(d / "out"), "--chunk-size", "4")
+    assert res.returncode == 0, res.stderr[-3000:]
+    return d, table(d / "out" / "results.csv")
+
+
+def test_spec_expands_grid_times_draws_deterministically(tmp_path):
+    (tmp_path / "s.toml").write_text(SPEC)
+    spec = sweep.load(tmp_path / "s.toml")
+    assert spec.n_runs == 2 * 2 * 6
+    assert spec.parameters(5) == spec.parameters(5)
+    R = np.array(spec.parameters(3)["initial.rotation"])
+    np.testing.assert_allclose(R.T @ R, np.eye(3), atol=1e-12)
+    # grid points in order (0.3, 4), (0.3, 6), (1.0, 4), (1.0, 6); 6 draws each
+    assert spec.scenario(7).contact.friction == 0.3 and spec.scenario(7).robot.mass == 6.0
+    assert spec.scenario(13).contact.friction == 1.0 and spec.scenario(13).robot.mass == 4.0
+    assert 2.0 <= spec.scenario(0).controller.kp <= 10.0
+
+
+def test_uniform_so3_is_uniform():
+    spec = sweep.SweepSpec(name="u", base=sweep.spec.sc.to_dict(sweep.spec.sc.load("paper-a")),
+                           random={"initial.rotation": {"dist": "uniform_so3"}}, n_random=4000)
+    z = np.array([spec.parameters(i)["initial.rotation"][2][2] for i in range(4000)])
+    # For uniform rotations, R33 = cos(tilt) is uniform on [-1, 1]: mean 0, variance 1/3.
+    assert abs(z.mean()) < 0.05 and abs(z.var() - 1 / 3) < 0.03
+
+
+def test_table_has_the_documented_columns(reference):
+    _, rows = reference
+    assert len(rows) == 24 and [int(r["run"]) for r in rows] == list(range(24))
+    for key in ("contact.friction", "robot.mass", "controller.kp", "final_position_error",
+                "settling_time", "converged", "max_slip_speed", "max_friction_utilization",
+                "diverged", "diverged_reason"):
+        assert key in rows[0]
+
+
+def test_killed_sweep_resumes_to_the_same_table(reference, tmp_path):
+    _, ref = reference
+    (tmp_path / "tiny.toml").write_text(SPEC)
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "spherebot_mj.cli", "sweep", str(tmp_path / "tiny.toml"),
+                             "--out", str(out), "--chunk-size", "4"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 300
+    while time.time() < deadline and len(list((out / "chunks").glob("chunk-*.json"))) < 2:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    done = sorted((out / "chunks").glob("chunk-*.json"))
+    assert 2 <= len(done) < 6, "the kill came too late to test resumption"
+    before = {p.name: p.stat().st_mtime_ns for p in done}
+    assert not (out / "results.csv").exists()
+    res = cli("sweep", str(tmp_path / "tiny.toml"), "--out", str(out))
+    assert res.returncode == 0, res.stderr[-3000:]
+    assert f"{6 - len(done)} of 6 chunks computed now" in res.stdout
+    for p in done:  # finished chunks were not recomputed
+        assert p.stat().st_mtime_ns == before[p.name]
+    assert table(out / "results.csv") == ref
+
+
+def test_truncated_chunk_is_recomputed(reference, tmp_path):
+    d, ref = reference
+    import shutil
+
+    out = tmp_path / "out"
+    shutil.copytree(d / "out", out)
+    chunk = out / "chunks" / "chunk-000002.json"
+    chunk.write_bytes(chunk.read_bytes()[:100])  # a partial write
+    (out / "results.csv").unlink()
+    res = cli("sweep", str(d / "tiny.toml"), "--out", str(out))
+    assert res.returncode == 0 and "1 of 6 chunks computed now" in res.stdout
+    assert table(out / "results.csv") == ref
+
+
+def test_changed_spec_is_refused_unless_asked(reference, tmp_path):
+    d, _ = reference
+    import shutil
+
+    out = tmp_path / "out"
+    shutil.copytree(d / "out", out)
+    (tmp_path / "other.toml").write_text(SPEC.replace("seed = 7", "seed = 8"))
+    res = cli("sweep", str(tmp_path / "other.toml"), "--out", str(out))
+    assert res.returncode == 2 and "another sweep spec" in res.stderr
+    assert res.stderr.strip().count("\n") <= 1 and "Traceback" not in res.stderr
+    res = cli("sweep", str(tmp_path / "other.toml"), "--out", str(out), "--overwrite")
+    assert res.returncode == 0
+
+
+def test_same_table_whatever_the_threads_and_chunking(reference, tmp_path):
+    d, ref = reference
+    res = cli("sweep", str(d / "tiny.toml"), "--out", str(tmp_path / "o"), "--threads", "1",
+              "--chunk-size", "7")
+    assert res.returncode == 0, res.stderr[-2000:]
+    assert table(tmp_path / "o" / "results.csv") == ref
+
+
+def test_worst_runs_are_kept_and_reproduce(reference):
+    d, ref = reference
+    out = d / "out"
+    kept = sorted((out / "runs").glob("*.toml"))
+    assert kept and (out / "report.html").exists()
+    name = kept[0].stem
+    run = int(name.rsplit("-", 1)[1])
+    res = cli("simulate", str(kept[0]), "--out", str(d / "repro"))
+    assert res.returncode == 0
+    m = json.loads((d / "repro" / "metrics.json").read_text())
+    row = next(r for r in ref if int(r["run"]) == run)
+    assert m["final"]["position_error"] == float(row["final_position_error"])  # bit for bit
+    page = (out / "report.html").read_text()
+    assert "spherebot-mj simulate" in page and "Region of attraction" in page
+
+
+def test_wilson_interval():
+    lo, hi = sweep_report.wilson(8, 10)
+    assert 0.49 < lo < 0.5 and 0.94 < hi < 0.95  # textbook values 0.490, 0.943
+
+
+@pytest.mark.parametrize("text, words", [
+    ('base = "paper-a"\n[grid]\n"robot.mas" = [1.0]\n', "did you mean 'robot.mass'"),
+    ('base = "paper-a"\n[grid]\n"robot.mass" = 3.0\n', "must be a non-empty list"),
+    ('base = "paper-a"\n[random]\nn = 2\n"robot.mass" = { dist = "uniform", low = 1 }\n', "missing high"),
+    ('base = "paper-a"\n[random]\n"robot.mass" = { dist = "uniform", low = 1, high = 2 }\n', "needs n"),
+    ('base = "paper-a"\n[random]\nn = 3\n"robot.mass" = { dist = "gauss" }\n', "unknown dist"),
+    ('base = "paper-a"\n[grid]\n"robot.mass" = [-1.0]\n', "robot.mass = -1.0: must be > 0"),
+    ('bases = "paper-a"\n', "did you mean 'base'"),
+    ('base = "paper-z"\n', "no built-in scenario"),
+])
+def test_spec_errors_are_one_line_exit_2(tmp_path, text, words):
+    (tmp_path / "bad.toml").write_text(text)
+    with pytest.raises(SpecError):
+        sweep.load(tmp_path / "bad.toml")
+    res = cli("sweep", str(tmp_path / "bad.toml"), "--out", str(tmp_path / "o"))
+    assert res.returncode == 2 and words in res.stderr
+    assert res.stderr.strip().count("\n") == 0 and "Traceback" not in res.stderr
+
+
+def test_dask_cluster_gives_the_same_table_and_survives_a_killed_worker(reference, tmp_path):
+    distributed = pytest.importorskip("dask.distributed")
+    d, ref = reference
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  host="127.0.0.1", dashboard_address=None) as cluster:
+        env = dict(os.environ)
+        proc = subprocess.Popen([sys.executable, "-m", "spherebot_mj.cli", "sweep", str(d / "tiny.toml"),
+                                 "--out", str(tmp_path / "o"), "--chunk-size", "2", "--threads", "1",
+                                 "--scheduler", cluster.scheduler_address],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+        deadline = time.time() + 300
+        while time.time() < deadline and len(list((tmp_path / "o" / "chunks").glob("*.json"))) < 2:
+            time.sleep(0.05)
+        victim = next(iter(cluster.workers.values()))
+        os.kill(victim.process.pid, signal.SIGKILL)  # a worker dies mid-sweep
+        stdout, stderr = proc.communicate(timeout=600)
+        assert proc.returncode == 0, stderr[-3000:]
+    rows = table(tmp_path / "o" / "results.csv")
+    assert [int(r["run"]) for r in rows] == list(range(24))  # nothing lost, nothing twice
+    assert rows == ref
+
+
+def test_report_command_rebuilds_a_sweep_report(reference):
+    d, _ = reference
+    page = d / "out" / "report.html"
+    page.unlink()
+    res = cli("report", str(d / "out"))
+    assert res.returncode == 0, res.stderr[-2000:]
+    text = page.read_text()
+    assert "Where the controller stops working" in text and "95 % interval" in text
+    assert (d / "out" / "figures" / "heatmaps.png").exists()

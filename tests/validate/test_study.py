@@ -1,0 +1,141 @@
+"""validate and report end to end, on short scenarios with small studies."""
+
+import json
+import subprocess
+import sys
+
+import matplotlib.image as mpimg
+import numpy as np
+import pytest
+
+from spherebot_mj import report, scenario
+from spherebot_mj.sim import closed_loop
+from spherebot_mj.sim import ideal as ideal_mod
+from spherebot_mj.validate import study
+
+SMALL = study.Options(masses=(0.1,), timesteps=(0.002,), integrators=("rk4",))
+
+
+@pytest.fixture(scope="module")
+def validated(tmp_path_factory):
+    out = tmp_path_factory.mktemp("val")
+    scen = [scenario.load(n).replace(**{"simulation.duration": 8.0}) for n in ("paper-a", "paper-b")]
+    study.execute(scen, out, SMALL, log=lambda _s: None)
+    return out, report.build(out)
+
+
+def test_report_references_only_existing_non_blank_images(validated):
+    out, _ = validated
+    page = (out / "report.html").read_text()
+    srcs = [s.split('"')[0] for s in page.split('<img src="')[1:]]
+    assert len(srcs) >= 16
+    for src in srcs:
+        img = mpimg.imread(out / src)
+        assert img.shape[0] > 200 and img.shape[1] > 300
+        assert img[..., :3].std() > 0.02, src  # not blank
+    for section in ("Summary", "1. Do the paper", "2. Does the no-slip", "3. Is the controller",
+                    "4. Are the numerics", "5. Is the contact model"):
+        assert section in page
+
+
+def test_metrics_json_has_the_documented_fields(validated):
+    out, a = validated
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["passed"] is a["passed"]
+    keys = {(c["scenario"], c["model"], c["claim"]) for c in m["claims"]}
+    assert len(keys) == 2 * 3 * 3
+    for c in m["claims"]:
+        assert {"scenario", "model", "claim", "holds", "value", "tolerance"} <= set(c)
+        assert c["model"] in ("paper", "rolling", "mujoco")
+        assert c["claim"] in ("position", "spin", "line_of_sight")
+    for n in ("paper-a", "paper-b"):
+        for model in ("paper", "rolling", "mujoco"):
+            f = m["runs"][n][model]["final"]
+            assert {"position_error", "los_tilt_deg", "spin_error"} <= set(f)
+            assert len(f["angular_velocity"]) == 3
+            assert (out / "runs" / n / "main" / f"{model}.npz").exists()
+    assert m["mass_study"]["paper-a"] and m["numerics"]["paper-a"]["rows"]
+    assert len(m["no_slip"]["paper-a"]["friction_bracket"]) == 2
+    assert m["contact_checks"]["paper-a"][0]["relative_error"] < 1e-3
+
+
+def test_report_rebuilds_without_simulating(validated, monkeypatch):
+    out, a = validated
+    page = (out / "report.html").read_text()
+
+    def forbidden(*_a, **_k):
+        raise AssertionError("report must not simulate")
+
+    monkeypatch.setattr(closed_loop, "simulate", forbidden)
+    monkeypatch.setattr(ideal_mod, "simulate", forbidden)
+    (out / "report.html").unlink()
+    b = report.build(out)
+    assert (out / "report.html").read_text() == page
+    a, b = dict(a), dict(b)
+    a.pop("report_wall_time_s"), b.pop("report_wall_time_s")
+    assert json.dumps(a, sort_keys=True, default=str) == json.dumps(b, sort_keys=True, default=str)
+
+
+def test_required_line_of_sight_check_fails_the_paper_scenarios(validated):
+    _, a = validated
+    los = [c for c in a["claims"] if c["claim"] == "line_of_sight"]
+    assert los and not any(c["holds"] for c in los)  # the paper's claim (c) does not hold
+    assert not any(c["required"] for c in los)  # and is not required by default
+
+
+def run_cli(*args, cwd):
+    return subprocess.run([sys.executable, "-m", "spherebot_mj.cli", *args], capture_output=True,
+                          text=True, cwd=cwd, timeout=600)
+
+
+def test_cli_exit_status_follows_the_required_checks(tmp_path):
+    # Too short to converge: the required position check must fail (exit 1) ...
+    (tmp_path / "short.toml").write_text('name = "short"\n[simulation]\nduration = 2.0\n')
+    res = run_cli("validate", "short.toml", "--out", "v1", cwd=tmp_path)
+    assert res.returncode == 1, res.stderr[-2000:]
+    assert "FAILED" in res.stdout and (tmp_path / "v1" / "report.html").exists()
+    m = json.loads((tmp_path / "v1" / "metrics.json").read_text())
+    assert not m["passed"]
+    # ... and requiring only no_warnings makes the same scenario pass (exit 0).
+    res = run_cli("report", "v1", cwd=tmp_path)
+    assert res.returncode == 1
+    res = run_cli("validate", "short.toml", "--out", "v2", "--require", "no_warnings", cwd=tmp_path)
+    assert res.returncode == 0, res.stdout[-2000:]
+
+
+def test_cli_validate_user_errors(tmp_path):
+    res = run_cli("validate", "paper-q", cwd=tmp_path)
+    assert res.returncode == 2 and "Traceback" not in res.stderr and res.stderr.count("\n") == 1
+    res = run_cli("validate", "--require", "speed", cwd=tmp_path)
+    assert res.returncode == 2 and "valid checks" in res.stderr
+    res = run_cli("report", str(tmp_path), cwd=tmp_path)
+    assert res.returncode == 2 and "not the output folder" in res.stderr
+
+
+def test_scenario_key_chooses_the_required_checks(tmp_path):
+    text = ('name = "strict"\n[simulation]\nduration = 2.0\n'
+            '[checks]\nrequired = ["no_warnings"]\n')
+    (tmp_path / "strict.toml").write_text(text)
+    out = tmp_path / "v"
+    s = scenario.load(tmp_path / "strict.toml")
+    study.execute([s], out, SMALL, log=lambda _s: None)
+    a = report.build(out)
+    assert a["passed"]  # only no_warnings is required, and the runs are clean
+    assert not any(c["holds"] for c in a["claims"] if c["claim"] == "position" and c["model"] == "mujoco")
+    assert np.isfinite([c["value"] for c in a["claims"]]).all()
+
+
+def test_report_embeds_videos_rendered_from_stored_runs(validated, monkeypatch):
+    from spherebot_mj.video import encode as video
+
+    out, _ = validated
+    monkeypatch.setattr(closed_loop, "simulate", lambda *a, **k: (_ for _ in ()).throw(AssertionError))
+    opts = video.VideoOptions(width=96, height=64, fps=4, speed=4.0)
+    paths = video.report_videos(out, ["paper-a", "paper-b"], opts, log=lambda _s: None)
+    assert [p.name for p in paths] == ["paper-a.mp4", "paper-b.mp4"]
+    report.build(out)
+    page = (out / "report.html").read_text()
+    assert page.count("<video") == 2
+    for n in ("paper-a", "paper-b"):
+        assert f'src="videos/{n}.mp4"' in page and f'poster="videos/{n}.png"' in page
+        assert (out / "videos" / f"{n}.png").exists()

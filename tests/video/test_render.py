@@ -1,0 +1,164 @@
+"""Offscreen videos: both GL backends, decoded frames, ghost poses, determinism, failures."""
+
+import ctypes.util
+import os
+import subprocess
+import sys
+
+import imageio_ffmpeg
+import numpy as np
+import pytest
+
+from spherebot_mj import scenario
+from spherebot_mj.sim import closed_loop, ideal
+from spherebot_mj.video import encode as video
+from spherebot_mj.video import render
+from spherebot_mj.video.render import RenderError, VideoOptions
+
+SHORT = """
+name = "clip"
+[initial]
+position = [1.0, 0.5]
+angular_velocity = [0.0, 0.0, 0.0]
+[simulation]
+duration = 1.5
+"""
+
+
+def read_video(path):
+    gen = imageio_ffmpeg.read_frames(str(path))
+    meta = next(gen)
+    w, h = meta["size"]
+    frames = [np.frombuffer(f, np.uint8).reshape(h, w, 3) for f in gen]
+    return meta, np.stack(frames)
+
+
+def have_osmesa():
+    return ctypes.util.find_library("OSMesa") is not None
+
+
+@pytest.mark.parametrize("backend", ["egl", "osmesa"])
+def test_short_clip_decodes_with_the_asked_size_rate_and_motion(tmp_path, backend):
+    if backend == "osmesa" and not have_osmesa() and not os.environ.get("CI"):
+        pytest.skip("Debian's libosmesa6 is not installed (CI installs it)")
+    (tmp_path / "clip.toml").write_text(SHORT)
+    env = {k: v for k, v in os.environ.items() if k != "PYOPENGL_PLATFORM"}  # mujoco sets it
+    env["MUJOCO_GL"] = backend
+    out = tmp_path / f"{backend}.mp4"
+    res = subprocess.run(
+        [sys.executable, "-m", "spherebot_mj.cli", "render", str(tmp_path / "clip.toml"),
+         "--out", str(out), "--width", "160", "--height", "120", "--fps", "20", "--speed", "1",
+         "--end", "1.0", "--poster"],
+        env=env, capture_output=True, text=True, timeout=300,
+    )
+    assert res.returncode == 0, res.stderr[-2000:]
+    meta, frames = read_video(out)
+    assert meta["codec"] == "h264" and meta["pix_fmt"].startswith("yuv420p")
+    assert meta["size"] == (160, 120) and meta["fps"] == 20.0
+    assert len(frames) == 21  # t = 0, 0.05, ..., 1.0 s
+    assert all(f.std() > 5 for f in frames)  # not blank
+    diffs = [np.abs(a.astype(int) - b).mean() for a, b in zip(frames[:-1], frames[1:])]
+    assert min(diffs[5:]) > 0.01  # the ball moves: every later frame differs from the last
+    assert np.abs(frames[0].astype(int) - frames[-1]).mean() > 1.0
+    assert (tmp_path / f"{backend}.png").exists()
+
+
+@pytest.fixture(scope="module")
+def runs():
+    s = scenario.load("paper-a").replace(**{"simulation.duration": 6.0})
+    return closed_loop.simulate(s), ideal.simulate(s, "paper")
+
+
+def test_ghost_coincides_first_then_parts(runs, monkeypatch):
+    mj, paper = runs
+    seen = []
+    original = render.FrameRenderer.frame
+
+    def spy(self, p, k, *, ghost=None, label=""):
+        seen.append((p.t[k], p.position[k].copy(), ghost.position[k].copy(), p.quat[k].copy(),
+                     ghost.quat[k].copy()))
+        return original(self, p, k, ghost=ghost, label=label)
+
+    monkeypatch.setattr(render.FrameRenderer, "frame", spy)
+    opts = VideoOptions(width=96, height=64, fps=5, speed=1.0)
+    frames = video.render_frames(mj, opts, ghost=paper)
+    assert len(frames) == len(seen) == 31
+    t0, p0, g0, q0, gq0 = seen[0]
+    assert np.linalg.norm(p0[:2] - g0[:2]) < 1e-9 and abs(p0[2] - g0[2]) < 1e-3  # rest height
+    assert min(np.linalg.norm(q0 - gq0), np.linalg.norm(q0 + gq0)) < 1e-9
+    gaps = [np.linalg.norm(p[:2] - g[:2]) for _, p, g, _, _ in seen]
+    assert max(gaps) > 0.2  # the paper model parts from MuJoCo (m r^2 is not small)
+    monkeypatch.undo()
+    # The ghost is drawn: frames with it differ from frames without it.
+    plain = video.render_frames(mj, VideoOptions(width=96, height=64, fps=5, speed=1.0,
+                                                 overlays=frozenset({"trail", "axes"})))
+    assert frames.shape == plain.shape
+    assert all(np.abs(a.astype(int) - b).mean() > 0.05 for a, b in zip(frames[::10], plain[::10]))
+
+
+def test_rendering_a_stored_run_twice_gives_the_same_frames(runs, tmp_path):
+    mj, paper = runs
+    path = mj.save(tmp_path / "mj.npz")
+    from spherebot_mj.sim.trajectory import Trajectory
+
+    opts = VideoOptions(width=128, height=96, fps=4, speed=2.0)
+    a = video.render_frames(Trajectory.load(path), opts, ghost=paper)
+    b = video.render_frames(Trajectory.load(path), opts, ghost=paper)
+    assert a.shape == (13, 96, 128, 3) and np.array_equal(a, b)
+
+
+def test_frame_times_follow_fps_and_speed_not_the_physics_step(runs):
+    mj, _ = runs
+    t = render.frame_times(mj, VideoOptions(fps=25, speed=4.0, start=1.0, end=5.0))
+    np.testing.assert_allclose(np.diff(t), 0.16)
+    assert t[0] == 1.0 and t[-1] == pytest.approx(5.0)
+    with pytest.raises(RenderError, match="time span"):
+        render.frame_times(mj, VideoOptions(start=10.0))
+
+
+def test_side_by_side_and_gif(runs, tmp_path):
+    mj, paper = runs
+    opts = VideoOptions(width=64, height=48, fps=4, speed=3.0)
+    frames = video.render_frames(mj, opts, ghost=paper, side_by_side=True)
+    assert frames.shape[1:] == (48, 128, 3)
+    out = video.write_video(mj, tmp_path / "v.gif", opts, ghost=paper)
+    assert out.stat().st_size > 1000 and out.read_bytes()[:3] == b"GIF"
+
+
+@pytest.mark.parametrize("kw, words", [({"width": 101}, "even number"), ({"camera": "side"}, "cameras are"),
+                                       ({"overlays": frozenset({"glow"})}, "overlays are"),
+                                       ({"fps": 0}, "must be > 0")])
+def test_bad_video_options(kw, words):
+    with pytest.raises(RenderError, match=words):
+        VideoOptions(**kw)
+
+
+@pytest.mark.parametrize("value, words", [("glfw", "cannot create an OpenGL context"),
+                                          ("bogus", "not a MuJoCo rendering backend")])
+def test_no_usable_gl_backend_is_one_line_and_exit_2(tmp_path, value, words):
+    (tmp_path / "clip.toml").write_text(SHORT)
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("DISPLAY", "WAYLAND_DISPLAY", "PYOPENGL_PLATFORM")}
+    env["MUJOCO_GL"] = value
+    res = subprocess.run([sys.executable, "-m", "spherebot_mj.cli", "render",
+                          str(tmp_path / "clip.toml"), "--out", str(tmp_path / "x.mp4")],
+                         env=env, capture_output=True, text=True, timeout=300)
+    assert res.returncode == 2, res.stderr
+    assert words in res.stderr and "Traceback" not in res.stderr
+    assert res.stderr.strip().count("\n") == 0
+    assert "MUJOCO_GL=osmesa" in res.stderr or "not a MuJoCo" in res.stderr  # says how to fix
+
+
+def test_backend_choice_when_nothing_works(monkeypatch):
+    monkeypatch.delenv("MUJOCO_GL", raising=False)
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    monkeypatch.setattr(video, "_probe", lambda b: f"no {b} here")
+    with pytest.raises(RenderError, match=r"tried egl: no egl here; osmesa: no osmesa here.*libosmesa6"):
+        video.choose_backend(lambda _line: None)
+    monkeypatch.setattr(video, "_probe", lambda b: None if b == "osmesa" else "nope")
+    said = []
+    assert video.choose_backend(said.append) == "osmesa" and "osmesa" in said[0]
+    assert os.environ["MUJOCO_GL"] == "osmesa"
+    monkeypatch.setenv("MUJOCO_GL", "egl")  # restore for the rest of this process
+

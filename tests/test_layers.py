@@ -10,8 +10,8 @@ ROOT = Path(spherebot_mj.__file__).parent
 # bottom to top; a module may import from its own layer and from those before it
 LAYERS = [
     {"_version", "errors", "so3"},
+    {"control"},  # laws are plain functions; a scenario names one and validates its parameters
     {"scenario"},
-    {"control"},
     {"sim"},
     {"checks"},
     {"validate", "sweep"},
@@ -29,12 +29,26 @@ def _module_name(path: Path) -> str:
     return ".".join(parts)
 
 
+def _runtime_nodes(tree: ast.AST):
+    """Every node of ``tree`` but those under ``if TYPE_CHECKING:`` (imports for type
+    annotations only: no dependency at run time, no cycle)."""
+    stack = [tree]
+    while stack:
+        node = stack.pop()
+        yield node
+        for child in ast.iter_child_nodes(node):
+            if isinstance(child, ast.If) and getattr(child.test, "id", None) == "TYPE_CHECKING":
+                stack.extend(child.orelse)
+                continue
+            stack.append(child)
+
+
 def _imports(path: Path) -> set[str]:
-    """The spherebot_mj modules (dotted) that ``path`` imports, at any depth of the file."""
+    """The spherebot_mj modules (dotted) that ``path`` imports at run time, at any depth."""
     me = _module_name(path)
     package = me if path.name == "__init__.py" else me.rpartition(".")[0]
     out = set()
-    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+    for node in _runtime_nodes(ast.parse(path.read_text(encoding="utf-8"))):
         if isinstance(node, ast.Import):
             out |= {a.name for a in node.names if a.name.startswith("spherebot_mj")}
         elif isinstance(node, ast.ImportFrom):
@@ -123,6 +137,7 @@ def test_the_reader_sees_the_imports_that_exist():
     assert "spherebot_mj.errors" in g["spherebot_mj.cli.main"]
     assert "spherebot_mj.validate.study" in g["spherebot_mj.validate.analysis"]
     assert "spherebot_mj.so3" in g["spherebot_mj.sim.closed_loop"]  # "from .. import so3"
+    assert "spherebot_mj.scenario" not in g["spherebot_mj.control.sensing"]  # TYPE_CHECKING only
 
 
 def test_the_checks_catch_an_upward_import_and_a_cycle():

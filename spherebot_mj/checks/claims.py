@@ -58,13 +58,13 @@ def error_series(tr: Trajectory, claim: str) -> tuple[np.ndarray, float, str]:
     if claim == "spin":
         return metrics.spin_error(tr), ch.spin_tolerance, "rad/s"
     if claim == "line_of_sight":
-        return los_error(metrics.los_tilt_deg(tr), ch), ch.los_tolerance_deg, "deg"
+        return los_error(metrics.los_tilt_deg(tr), tr.scenario.los_direction), ch.los_tolerance_deg, "deg"
     raise ValueError(f"unknown claim {claim!r}: claims are position, spin, line_of_sight")
 
 
-def los_error(tilt_deg: np.ndarray, checks: Any) -> np.ndarray:
-    """Degrees from the direction the paper states for Z_b: up (tilt 0) or down (tilt 180)."""
-    return tilt_deg if checks.line_of_sight == "up" else 180.0 - tilt_deg
+def los_error(tilt_deg: np.ndarray, direction: str) -> np.ndarray:
+    """Degrees from the direction claimed for Z_b: "up" (tilt 0) or "down" (tilt 180)."""
+    return tilt_deg if direction == "up" else 180.0 - tilt_deg
 
 
 def tail_start_of(t: np.ndarray, checks: Any) -> float:
@@ -92,12 +92,16 @@ def check(tr: Trajectory, claim: str, *, required: bool = False) -> Claim:
     t0 = tail_start(tr)
     holds, value = judge(tr.t, err, tol, tr.scenario.checks)
     stated = claim
-    if claim == "line_of_sight" and tr.scenario.checks.line_of_sight == "down":
+    if claim == "line_of_sight" and tr.scenario.los_direction == "down":
         stated = "line_of_sight_down"
+    statement = STATEMENTS[stated]
+    if claim == "spin" and tr.scenario.spin_rate != 1.0:
+        statement = (f"the robot spins about the world vertical at {tr.scenario.spin_rate:g} rad/s: "
+                     "R w -> s e3")
     return Claim(
         scenario=tr.scenario.name, model=tr.model, claim=claim,
         holds=holds, value=value, final=float(err[-1]),
-        tolerance=tol, unit=unit, statement=STATEMENTS[stated], tail_start=t0, required=required,
+        tolerance=tol, unit=unit, statement=statement, tail_start=t0, required=required,
     )
 
 

@@ -29,8 +29,9 @@ def spatial_angular_velocity(tr: Trajectory) -> np.ndarray:
 
 
 def spin_error(tr: Trajectory) -> np.ndarray:
-    """|R w - e3| (N,), rad/s: distance from the paper's spin about the vertical at 1 rad/s."""
-    return np.linalg.norm(spatial_angular_velocity(tr) - E3, axis=1)
+    """|R w - s e3| (N,), rad/s: distance from the spin about the vertical the law claims
+    (the paper's: s = 1 rad/s; the line-of-sight law: its parameter s)."""
+    return np.linalg.norm(spatial_angular_velocity(tr) - tr.scenario.spin_rate * E3, axis=1)
 
 
 def line_of_sight(tr: Trajectory) -> np.ndarray:
@@ -43,8 +44,11 @@ def los_tilt_deg(tr: Trajectory) -> np.ndarray:
     return np.degrees(so3.angle_between(line_of_sight(tr), E3))
 
 
-def lyapunov_function(tr: Trajectory) -> np.ndarray:
-    """V(t) (N,), J, with the controller's parameters (see controller.lyapunov)."""
+def lyapunov_function(tr: Trajectory) -> np.ndarray | None:
+    """The paper's V(t) (N,), J, with the controller's parameters (see
+    ``control.paper.lyapunov``); None for a law that has no such function."""
+    if not tr.scenario.law.lyapunov:
+        return None
     return lyapunov(tr.position, tr.rotation, tr.angular_velocity, Gains.from_scenario(tr.scenario))
 
 
@@ -98,6 +102,15 @@ def final_state(tr: Trajectory) -> dict[str, Any]:
     }
 
 
+def controller_summary(tr: Trajectory) -> dict[str, Any]:
+    """``{"law", "path", "params"}``: the law, how it ran (compiled C callback or Python),
+    and its parameters (beliefs aside)."""
+    s = tr.scenario
+    given = tr.info.get("controller", {})
+    path = given.get("path", "python" if tr.model != "mujoco" else "compiled")
+    return {"law": s.controller.law, "path": path, "params": s.controller.law_params}
+
+
 def summarize(tr: Trajectory) -> dict[str, Any]:
     """All metrics of a run as plain JSON-ready data."""
     out: dict[str, Any] = {
@@ -105,7 +118,9 @@ def summarize(tr: Trajectory) -> dict[str, Any]:
         "model": tr.model,
         "final": final_state(tr),
         "settling_time": settling_time(tr),
-        "lyapunov": lyapunov_summary(lyapunov_function(tr)),
+        "controller": controller_summary(tr),
+        "lyapunov": None if (V := lyapunov_function(tr)) is None else lyapunov_summary(V),
+        "max_torque": float(np.max(np.abs(tr.torque))) if len(tr) else None,
         "info": dict(tr.info),
     }
     ex = tr.extras

@@ -46,8 +46,11 @@ def cmd_simulate(args: argparse.Namespace) -> int:
           f"in {tr.info.get('wall_time_s', float('nan')):.2f} s")
     print(f"  final position error {f['position_error']:.3g} m, spin error {f['spin_error']:.3g} "
           f"rad/s, line-of-sight tilt {f['los_tilt_deg']:.2f} deg")
-    print(f"  settling time {'never' if settle is None else f'{settle:.2f} s'}; "
-          f"V non-increasing: {summary['lyapunov']['non_increasing']}")
+    ctl = summary["controller"]
+    print(f"  law {ctl['law']} ({ctl['path']}); peak torque {summary['max_torque']:.3g} N m")
+    ly = summary["lyapunov"]
+    print(f"  settling time {'never' if settle is None else f'{settle:.2f} s'}"
+          + ("" if ly is None else f"; V non-increasing: {ly['non_increasing']}"))
     if "contact" in summary:
         c = summary["contact"]
         slip, util = c["max_slip_speed_after_settle"], c["max_friction_utilization"]

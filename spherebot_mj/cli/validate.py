@@ -10,11 +10,16 @@ from typing import Any
 from ..errors import SpherebotError, UsageError
 from ..sim.run import MODELS
 
+# The paper's two simulations under its own law, and the same starts under the law that
+# meets its line-of-sight claim.
+DEFAULT_SCENARIOS = ("paper-a", "paper-b", "los-a", "los-b")
+
 
 def _verdict_table(a: dict[str, Any]) -> str:
     models = MODELS
     lines = [f"{'scenario':10s} {'check':16s} " + " ".join(f"{m:>22s}" for m in models)]
     for n in a["scenarios"]:
+        lines.append(f"{n:10s} {'law':16s} {a['laws'][n]}")
         for claim in ("position", "spin", "line_of_sight"):
             cells = []
             req = False
@@ -29,10 +34,13 @@ def _verdict_table(a: dict[str, Any]) -> str:
             lines.append(f"{n:10s} {claim + (' *' if req else ''):16s} "
                          + " ".join(f"{x:>22s}" for x in cells))
         cells = []
+        req = False
         for m in models:
             ch = next(c for c in a["checks"] if c["scenario"] == n and c["model"] == m)
             cells.append("ok" if ch["holds"] else "FAIL")
-        lines.append(f"{n:10s} {'no warnings *':16s} " + " ".join(f"{x:>22s}" for x in cells))
+            req = req or ch["required"]
+        lines.append(f"{n:10s} {'no warnings' + (' *' if req else ''):16s} "
+                     + " ".join(f"{x:>22s}" for x in cells))
         ns = a["no_slip"].get(n, {})
         lines.append(f"{n:10s} {'no-slip':16s} {ns.get('verdict', '')}")
     lines.append("(* required: decides the exit status)")
@@ -56,7 +64,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
     from .. import scenario as sc
     from ..validate import study as validate
 
-    names = args.scenario or ["paper-a", "paper-b"]
+    names = args.scenario or list(DEFAULT_SCENARIOS)
     scenarios = [sc.load(n) for n in names]
     if len({s.name for s in scenarios}) < len(scenarios):
         raise UsageError("two scenarios share a name: give each scenario file a distinct 'name'")
@@ -114,7 +122,7 @@ def _parse_require(text: str | None) -> tuple[str, ...] | None:
 
 def add(sub: Any) -> None:
     v = sub.add_parser("validate", help="compare the three models on scenarios; write a report")
-    v.add_argument("scenario", nargs="*", help="scenarios (default: paper-a paper-b)")
+    v.add_argument("scenario", nargs="*", help=f"scenarios (default: {' '.join(DEFAULT_SCENARIOS)})")
     v.add_argument("--out", default="results/validate", help="output folder (default %(default)s)")
     v.add_argument("--full", action="store_true",
                    help="enlarged mass and timestep studies on every scenario (several minutes)")

@@ -13,7 +13,7 @@ controller *believes*. Along the paper's model the function
 obeys dV/dt = -kv |e|^2 exactly.
 
 The law is written once, in component arithmetic (+, -, *, / only), so that
-:func:`torque_components` runs on Python floats (the fast path inside MuJoCo's
+:func:`torque_law` runs on Python floats (the fast path inside MuJoCo's
 ``mjcb_control``, where numpy's per-call overhead dominates) and on numpy arrays
 of any shape (the batched path) with identical results. No MuJoCo here.
 """
@@ -26,26 +26,19 @@ from numpy.typing import ArrayLike, NDArray
 from .gains import Gains
 
 
-def torque_components(x, y, R, w, gains: Gains):  # type: ignore[no-untyped-def]
-    """The control torque, component-wise; floats in, floats out (or arrays, elementwise).
+def torque_law(x, y, R, w, kp, kv, radius, J1, J2, J3):  # type: ignore[no-untyped-def]
+    """The paper's control torque, component-wise: the one copy of the law.
 
     Args:
       x, y: centre position (m).
       R: nine entries (r11, r12, r13, r21, ..., r33), row-major, body-to-world.
       w: three body angular velocity components (rad/s).
-      gains: controller parameters.
+      kp, kv: the gains; radius (m), J1..J3 (kg m^2): what the controller believes.
     Returns:
-      (tau1, tau2, tau3), body frame, N m, before actuator limits.
-    """
-    J1, J2, J3 = gains.inertia
-    return torque_law(x, y, R, w, gains.kp, gains.kv, gains.radius, J1, J2, J3)
-
-
-def torque_law(x, y, R, w, kp, kv, rad, J1, J2, J3):  # type: ignore[no-untyped-def]
-    """:func:`torque_components` with the gains as numbers: the one copy of the law.
-
-    numba compiles this very function into the C callback of :mod:`spherebot_mj.control.compiled`,
-    so it stays plain arithmetic on tuples (no attribute access, no numpy calls).
+      (tau1, tau2, tau3), body frame, N m, before actuator limits. Floats in, floats
+      out, or arrays elementwise. numba compiles this very function into the C
+      callback of :mod:`spherebot_mj.control.compiled`, so it stays plain arithmetic on
+      tuples (no attribute access, no numpy calls).
     """
     r11, r12, r13, r21, r22, r23, r31, r32, r33 = R
     w1, w2, w3 = w
@@ -61,37 +54,11 @@ def torque_law(x, y, R, w, kp, kv, rad, J1, J2, J3):  # type: ignore[no-untyped-
     ff2 = nxw2 + 0.5 * (-nxw2 + c2 / J2)
     ff3 = nxw3 + 0.5 * (-nxw3 + c3 / J3)
     # J f_pd = -(kp r R^T (x e2 - y e1) + kv (w - n)); R^T e_i is row i of R.
-    g = kp * rad
+    g = kp * radius
     p1 = g * (x * r21 - y * r11) + kv * (w1 - n1)
     p2 = g * (x * r22 - y * r12) + kv * (w2 - n2)
     p3 = g * (x * r23 - y * r13) + kv * (w3 - n3)
     return J1 * ff1 - p1, J2 * ff2 - p2, J3 * ff3 - p3
-
-
-def saturate(tau: NDArray[np.float64], gains: Gains) -> NDArray[np.float64]:
-    """Clip ``tau`` (..., 3) to the actuator limits, if any (as MuJoCo's ctrlrange does)."""
-    if gains.torque_limit is None:
-        return tau
-    lim = np.asarray(gains.torque_limit)
-    return np.clip(tau, -lim, lim)
-
-
-def torque(
-    position: ArrayLike, R: ArrayLike, omega: ArrayLike, gains: Gains
-) -> NDArray[np.float64]:
-    """Control torque (..., 3), N m, body frame, actuator limits applied.
-
-    Args:
-      position: (..., 2) or (..., 3) centre position (m); z is ignored.
-      R: (..., 3, 3) body-to-world rotations.
-      omega: (..., 3) body angular velocities (rad/s).
-    """
-    p = np.asarray(position, dtype=float)
-    Rm = np.asarray(R, dtype=float)
-    w = np.asarray(omega, dtype=float)
-    entries = [Rm[..., i, j] for i in range(3) for j in range(3)]
-    tau = torque_components(p[..., 0], p[..., 1], entries, [w[..., k] for k in range(3)], gains)
-    return saturate(np.stack(tau, axis=-1), gains)
 
 
 def lyapunov(
@@ -101,5 +68,5 @@ def lyapunov(
     p = np.asarray(position, dtype=float)
     Rm = np.asarray(R, dtype=float)
     e = np.asarray(omega, dtype=float) - Rm[..., 2, :]
-    J = np.asarray(gains.inertia)
-    return 0.5 * np.sum(J * e * e, axis=-1) + 0.5 * gains.kp * (p[..., 0] ** 2 + p[..., 1] ** 2)
+    J = np.array([gains["J1"], gains["J2"], gains["J3"]])
+    return 0.5 * np.sum(J * e * e, axis=-1) + 0.5 * gains["kp"] * (p[..., 0] ** 2 + p[..., 1] ** 2)

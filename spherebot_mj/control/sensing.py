@@ -17,9 +17,12 @@ same numbers:
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
-from ..scenario import Scenario
+if TYPE_CHECKING:
+    from ..scenario import Scenario
 
 BLOCK = 1024
 

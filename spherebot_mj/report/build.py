@@ -10,7 +10,20 @@ from ..sim.run import MODELS
 from ..sim.trajectory import write_json
 from ..validate import analysis
 from . import figures as fg
-from .page import CSS, esc, explain_line_of_sight, findings, img, lyapunov_rows, num, summary, table
+from .page import (
+    CSS,
+    end_state,
+    esc,
+    explain_line_of_sight,
+    findings,
+    img,
+    laws_note,
+    laws_table,
+    lyapunov_rows,
+    num,
+    summary,
+    table,
+)
 
 
 def build(out: Path) -> dict[str, Any]:
@@ -21,31 +34,40 @@ def build(out: Path) -> dict[str, Any]:
     figdir = out / "figures"
     figdir.mkdir(exist_ok=True)
     scen = {d["name"]: d for d in manifest["scenarios"]}
+    rel = lambda p: str(p.relative_to(out))  # noqa: E731
     body = ["<h1>spherebot-mj validation report</h1>",
             "<p>Do the claims of Kosaraju et al.'s feedforward PD geometric controller for the "
-            "spherical robot hold under contact physics? Three models of the same robot and "
-            "controller: the <b>paper model</b> (no torque from the ground), the exact "
-            "<b>rolling model</b> (rolling without slip, mass m at the centre) and <b>MuJoCo</b> "
-            "(soft contact, the controller in <code>mjcb_control</code>).</p>",
-            "<h2>Summary</h2>", summary(a), findings(a)]
+            "spherical robot hold under contact physics, and does a law built to meet them do so? "
+            "Three models of the same robot and controller: the <b>paper model</b> (no torque from "
+            "the ground), the exact <b>rolling model</b> (rolling without slip, mass m at the centre) "
+            "and <b>MuJoCo</b> (soft contact, the controller in <code>mjcb_control</code>).</p>"]
+    main_runs = {n: {m: T[f"{n}/main/{m}"] for m in MODELS if f"{n}/main/{m}" in T} for n in a["scenarios"]}
+    if len(set(a["laws"].values())) > 1 or "paper" not in a["laws"].values():
+        body += ["<h2>The laws side by side</h2>", laws_table(a),
+                 img(rel(fg.laws_tilt({n: r for n, r in main_runs.items() if r}, a["laws"],
+                                      figdir / "laws-tilt.png")), "tilt under each law"),
+                 laws_note(a)]
+    body += ["<h2>Summary</h2>", summary(a), findings(a)]
     q1, q2, q3, q4 = [], [], [], []
     for n in a["scenarios"]:
-        runs = {m: T[f"{n}/main/{m}"] for m in MODELS if f"{n}/main/{m}" in T}
+        runs = main_runs[n]
         checks = scen[n]["checks"]
         tol = {"position": checks["position_tolerance"], "spin": checks["spin_tolerance"]}
-        rel = lambda p: str(p.relative_to(out))  # noqa: E731
+        paper_law = a["laws"][n] == "paper"
+        direction = next((tr.scenario.los_direction for tr in runs.values()), checks["line_of_sight"])
         if runs:
-            q1 += [f"<h3>{esc(n)}</h3>", _video_html(out, n),
+            q1 += [f"<h3>{esc(n)} <small>(law {esc(a['laws'][n])})</small></h3>", _video_html(out, n),
                    img(rel(fg.attitude_response(runs, n, figdir / f"{n}-attitude.png")), "attitude"),
                    img(rel(fg.xy_path(runs, n, figdir / f"{n}-xy.png")), "xy path"),
                    img(rel(fg.errors(runs, n, figdir / f"{n}-errors.png", tol)), "errors"),
                    img(rel(fg.line_of_sight(runs, n, figdir / f"{n}-los.png",
-                                            checks["line_of_sight"], checks["los_tolerance_deg"])),
+                                            direction, checks["los_tolerance_deg"])),
                        "line of sight"),
-                   explain_line_of_sight(a, n),
-                   img(rel(fg.lyapunov(runs, n, figdir / f"{n}-lyapunov.png")), "V(t)"),
-                   lyapunov_rows(a, n),
-                   img(rel(fg.torques(runs, n, figdir / f"{n}-torques.png")), "torques")]
+                   explain_line_of_sight(a, n) if paper_law else end_state(a, n)]
+            if paper_law:
+                q1 += [img(rel(fg.lyapunov(runs, n, figdir / f"{n}-lyapunov.png")), "V(t)"),
+                       lyapunov_rows(a, n)]
+            q1.append(img(rel(fg.torques(runs, n, figdir / f"{n}-torques.png")), "torques"))
         q2 += [f"<h3>{esc(n)}</h3>", _no_slip_html(a["no_slip"][n])]
         if "mujoco" in runs:
             q2.append(img(rel(fg.contact(runs, n, figdir / f"{n}-contact.png",
@@ -61,7 +83,7 @@ def build(out: Path) -> dict[str, Any]:
             q4 += [f"<h3>{esc(n)}</h3>", _numerics_html(a["numerics"][n]),
                    img(rel(fg.numerics(a["numerics"][n], n, figdir / f"{n}-numerics.png")),
                        "numerics")]
-    body += ["<h2>1. Do the paper's claims hold?</h2>", *q1,
+    body += ["<h2>1. Do the laws' claims hold?</h2>", *q1,
              "<h2>2. Does the no-slip assumption hold under contact physics?</h2>", *q2,
              "<h2>3. Is the controller robust under real contact, and where do the models part?</h2>",
              *q3, _robustness_html(out), "<h2>4. Are the numerics converged?</h2>", *q4,

@@ -106,7 +106,7 @@ def line_of_sight(runs: Runs, name: str, path: Path, expected: str, tol_deg: flo
         ax.plot(tr.t, metrics.los_tilt_deg(tr), **st)
     target = 0.0 if expected == "up" else 180.0
     ax.axhspan(target - tol_deg, target + tol_deg, color="gray", alpha=0.25,
-               label=f"paper's claim: {target:g}° ± {tol_deg:g}°")
+               label=f"the law's claim: {target:g}° ± {tol_deg:g}°")
     ax.set_ylim(-5, 185)
     ax.set_yticks([0, 30, 60, 90, 120, 150, 180])
     _time_axis(ax, "tilt of Z_b from Z_i (deg)")
@@ -114,10 +114,38 @@ def line_of_sight(runs: Runs, name: str, path: Path, expected: str, tol_deg: flo
     return _save(fig, path)
 
 
+LAW_COLORS = ("#d62728", "#1f77b4", "#2ca02c", "#9467bd", "#8c564b", "#e377c2")
+
+
+def laws_tilt(runs: dict[str, Runs], laws: dict[str, str], path: Path) -> Path:
+    """Line-of-sight tilt over time of every scenario, one colour per law: MuJoCo solid,
+    the rolling model dashed (the two overlay where contact behaves as rolling)."""
+    fig, ax = plt.subplots(figsize=(9, 4.2))
+    colors = {law: LAW_COLORS[i % len(LAW_COLORS)] for i, law in enumerate(dict.fromkeys(laws.values()))}
+    styles = ("-", "--", "-.", ":")
+    k: dict[str, int] = {}
+    for n, r in runs.items():
+        law = laws[n]
+        ls = styles[k.setdefault(law, 0) % len(styles)]
+        k[law] += 1
+        for m, lw, alpha in (("mujoco", 1.6, 1.0), ("rolling", 1.0, 0.6)):
+            if m in r:
+                ax.plot(r[m].t, metrics.los_tilt_deg(r[m]), color=colors[law], ls=ls, lw=lw, alpha=alpha,
+                        label=f"{n} (law {law}), {'MuJoCo' if m == 'mujoco' else 'rolling model'}")
+    ax.set_ylim(-5, 185)
+    ax.set_yticks([0, 30, 60, 90, 120, 150, 180])
+    _time_axis(ax, "tilt of Z_b from Z_i (deg)")
+    ax.legend(fontsize=7, ncol=2)
+    ax.set_title("line of sight under each law (0° = Z_b up)")
+    return _save(fig, path)
+
+
 def lyapunov(runs: Runs, name: str, path: Path) -> Path:
     fig, ax = plt.subplots(figsize=(8, 4))
     for tr, st in _each(runs):
-        ax.semilogy(tr.t, _positive(metrics.lyapunov_function(tr), 1e-16), **st)
+        V = metrics.lyapunov_function(tr)
+        if V is not None:
+            ax.semilogy(tr.t, _positive(V, 1e-16), **st)
     _time_axis(ax, "V = ½ eᵀJe + ½ kp (x² + y²)  (J)")
     ax.set_title(f"{name}: Lyapunov function (non-increasing along the paper's model)")
     return _save(fig, path)

@@ -26,7 +26,7 @@ code{background:#f2f2f2;padding:0 .2em}
 
 
 MODEL_NAMES = {"paper": "paper model", "rolling": "rolling model", "mujoco": "MuJoCo"}
-CLAIM_NAMES = {"position": "(a) position → origin", "spin": "(b) spin R ω → e3",
+CLAIM_NAMES = {"position": "(a) position → origin", "spin": "(b) spin R ω → s e3",
                "line_of_sight": "(c) line of sight"}
 
 
@@ -108,25 +108,111 @@ def summary(a: dict[str, Any]) -> str:
     return verdict + table(["scenario", "check", *[MODEL_NAMES[m] for m in MODELS]], rows, classes)
 
 
-def findings(a: dict[str, Any]) -> str:
-    """The answers in words, generated from the numbers."""
+def _claim(a: dict[str, Any], n: str, m: str, claim: str) -> dict[str, Any] | None:
+    return next((c for c in a["claims"] if c["scenario"] == n and c["model"] == m and c["claim"] == claim),
+                None)
+
+
+def laws_table(a: dict[str, Any]) -> str:
+    """One row per scenario and model: the law, where the run ends, and what it took."""
+    rows, classes = [], []
+    for n in a["scenarios"]:
+        for m in MODELS:
+            run = a["runs"].get(n, {}).get(m)
+            if run is None:
+                continue
+            los = _claim(a, n, m, "line_of_sight")
+            held = [c for c in ("position", "spin", "line_of_sight")
+                    if (x := _claim(a, n, m, c)) and x["holds"]]
+            f = run["final"]
+            fu = (run.get("contact") or {}).get("max_friction_utilization")
+            mu = run.get("max_mu_required")
+            grip = (f"{fu:.2f} of μ" if fu is not None else f"μ needed {mu:.2f}" if mu is not None else "–")
+            rows.append([esc(n), esc(a["laws"][n]), MODEL_NAMES[m], f"{f['los_tilt_deg']:.3g}°",
+                         num(f["position_error"], "m"), num(f["spin_error"], "rad/s"),
+                         num(run.get("max_torque"), "N m"), grip,
+                         ", ".join(held) if held else "none"])
+            classes.append([""] * 8 + ["ok" if los and los["holds"] else "bad"])
+    return table(["scenario", "law", "model", "final tilt", "final position error", "final spin error",
+                  "peak |τ|", "peak friction use", "claims that hold"], rows, classes)
+
+
+def laws_note(a: dict[str, Any]) -> str:
+    """What the table shows, in words, from the numbers."""
+    by_law: dict[str, list[dict[str, Any]]] = {}
+    for c in a["claims"]:
+        if c["claim"] == "line_of_sight" and c["value"] is not None:
+            by_law.setdefault(a["laws"][c["scenario"]], []).append(c)
     items = []
-    for claim in ("position", "spin", "line_of_sight"):
-        cs = [c for c in a["claims"] if c["claim"] == claim]
+    for law, cs in by_law.items():
+        held = sum(c["holds"] for c in cs)
+        lo, hi = min(c["final"] for c in cs), max(c["final"] for c in cs)
+        verdict = "meets" if held == len(cs) else "fails" if held == 0 else "partly meets"
+        items.append(f"Law <b>{esc(law)}</b> {verdict} the line-of-sight claim in {held} of {len(cs)} runs "
+                     f"(final error from the claimed direction {lo:.3g}° to {hi:.3g}°).")
+    return ("<ul>" + "".join(f"<li>{i}</li>" for i in items) + "</ul>"
+            '<div class="note"><p><b>Why the paper\'s law cannot, and how <code>los</code> does.</b> The '
+            "paper's proof ends in the set {x = y = 0, ω = Rᵀe3}, which fixes the position and the spin "
+            "about the world vertical but not which body axis points up; no smooth static feedback "
+            "stabilizes position and full attitude together (Brockett). The <code>los</code> law spins the "
+            "ball about its own line of sight Z_b at s rad/s: at rest with the centre fixed the world "
+            "angular velocity must be vertical, so a spin about Z_b forces Z_b vertical. Linearized, "
+            "P' = U, A' = U + i s A (P the position, A the horizontal part of Z_b, U the commanded rolling "
+            "rate), controllable when s ≠ 0; U = −k1 P − k2 A puts a double pole at −σ, and a computed "
+            "torque on the rolling inertia M(n) = J + m r²(I − nnᵀ) tracks it.</p></div>")
+
+
+def end_state(a: dict[str, Any], n: str) -> str:
+    """Where each model's run of ``n`` ends (for laws other than the paper's)."""
+    parts = []
+    for m in MODELS:
+        run = a["runs"].get(n, {}).get(m)
+        if run is None:
+            continue
+        f = run["final"]
+        los = ", ".join(f"{v:+.4f}" for v in f["line_of_sight"])
+        w = ", ".join(f"{v:+.4f}" for v in f["spatial_angular_velocity"])
+        settle = run["settling_time"]
+        parts.append(f"<li>{MODEL_NAMES[m]}: ends at tilt {f['los_tilt_deg']:.2g}° with Z_b = ({los}), "
+                     f"spatial ω = ({w}) rad/s, position error {f['position_error']:.1e} m; "
+                     f"position and spin settled {'never' if settle is None else f'at {settle:.1f} s'}.</li>")
+    return "<ul>" + "".join(parts) + "</ul>"
+
+
+def findings(a: dict[str, Any]) -> str:
+    """The answers in words, generated from the numbers, law by law."""
+    items = []
+    laws = a.get("laws", {})
+    for law in dict.fromkeys(laws.values()):
+        names = {n for n, x in laws.items() if x == law}
+        for claim in ("position", "spin", "line_of_sight"):
+            items += _claim_finding(law, [c for c in a["claims"] if c["claim"] == claim
+                                          and c["scenario"] in names], claim)
+    return _other_findings(a, items)
+
+
+def _claim_finding(law: str, cs: list[dict[str, Any]], claim: str) -> list[str]:
+    items = []
+    if cs:
         held = [c for c in cs if c["holds"]]
         where = lambda group: ", ".join(sorted({f"{c['scenario']}/{c['model']}" for c in group}))  # noqa: E731
+        who = f"Law {esc(law)}: claim {CLAIM_NAMES[claim]}"
         if len(held) == len(cs):
-            items.append(f"Claim {CLAIM_NAMES[claim]} <b>holds</b> in every scenario and model.")
+            items.append(f"{who} <b>holds</b> in every scenario and model.")
         elif not held:
             worst = min(c["value"] for c in cs if c["value"] is not None) if any(
                 c["value"] is not None for c in cs) else None
             extra = (f" (the closest run stays {worst:.3g} {cs[0]['unit']} away, tolerance "
                      f"{cs[0]['tolerance']:g})") if worst is not None else ""
-            items.append(f"Claim {CLAIM_NAMES[claim]} <b>fails</b> in every scenario and model, "
+            items.append(f"{who} <b>fails</b> in every scenario and model, "
                          f"the paper's own model included{extra}.")
         else:
-            items.append(f"Claim {CLAIM_NAMES[claim]} holds in {esc(where(held))} and "
+            items.append(f"{who} holds in {esc(where(held))} and "
                          f"<b>fails</b> in {esc(where([c for c in cs if not c['holds']]))}.")
+    return items
+
+
+def _other_findings(a: dict[str, Any], items: list[str]) -> str:
     for n, ns in a["no_slip"].items():
         items.append(f"{esc(n)}: {esc(ns.get('verdict', ''))}; the rolling model needs at most "
                      f"μ = {num(ns.get('mu_required_max'))}.")

@@ -35,6 +35,15 @@ BUILTIN: dict[str, dict[str, Any]] = {
     # run ends with w = -e3, r3 = -e3: the line of sight pointing down.
     "paper-b": _paper("paper-b", [[1, 0, 0], [0, -1, 0], [0, 0, -1]], "down"),
 }
+# The same two starts under the line-of-sight law (control/los.py), which claims, and is
+# required to meet, position, spin and line of sight (Z_b up) together; 60 s to settle.
+for _k in ("a", "b"):
+    BUILTIN[f"los-{_k}"] = {
+        **BUILTIN[f"paper-{_k}"], "name": f"los-{_k}",
+        "controller": {"law": "los"},
+        "simulation": {"duration": 60.0},
+        "checks": {"required": ["position", "spin", "line_of_sight", "no_warnings"]},
+    }
 
 
 def builtin(name: str) -> Scenario:

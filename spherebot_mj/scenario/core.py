@@ -14,6 +14,7 @@ Assumption 1 violated, a mass too small to hold the inertia) give a
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import math
 import warnings
 from dataclasses import dataclass
@@ -21,6 +22,8 @@ from typing import Any
 
 import numpy as np
 
+from ..control import registry
+from ..control.law import Law
 from ..errors import ScenarioError, SpherebotWarning
 from .fields import unknown_key_error
 from .sections import (  # noqa: F401 - the sections are part of this module's API
@@ -82,6 +85,37 @@ class Scenario:
         return self.controller.radius if self.controller.radius is not None else self.robot.radius
 
     @property
+    def controller_mass(self) -> float:
+        return self.controller.mass if self.controller.mass is not None else self.robot.mass
+
+    @property
+    def law(self) -> Law:
+        """The control law (:class:`~spherebot_mj.control.law.Law`) of ``controller.law``."""
+        return registry.resolve(self.controller.law)
+
+    @property
+    def law_values(self) -> tuple[float, ...]:
+        """The numbers the law takes after ``w``, in its order: its parameters and beliefs."""
+        J1, J2, J3 = self.controller_inertia
+        beliefs = {"radius": self.controller_radius, "mass": self.controller_mass,
+                   "J1": J1, "J2": J2, "J3": J3}
+        return self.law.values(self.controller.law_params, beliefs)
+
+    @property
+    def spin_rate(self) -> float:
+        """The spin about the world vertical (rad/s) the law claims: R w -> spin_rate e3."""
+        law = self.law
+        return self.controller.law_params[law.spin] if law.spin else 1.0
+
+    @property
+    def los_direction(self) -> str:
+        """Where the law claims Z_b ends: "up" (along Z_i) or "down"."""
+        law = self.law
+        if law.direction:
+            return "up" if self.controller.law_params[law.direction] > 0 else "down"
+        return self.checks.line_of_sight
+
+    @property
     def controller_inertia(self) -> tuple[float, float, float]:
         c = self.controller.inertia
         return c if c is not None else self.robot.inertia
@@ -97,8 +131,16 @@ class Scenario:
         return np.arange(self.n_samples) / self.simulation.sample_rate
 
     def replace(self, **changes: Any) -> Scenario:
-        """A copy with dotted keys changed, e.g. ``replace(**{"robot.mass": 1.0})``."""
+        """A copy with dotted keys changed, e.g. ``replace(**{"robot.mass": 1.0})``.
+
+        Changing ``controller.law`` drops the old law's parameters (set the new law's
+        in the same call, e.g. ``**{"controller.law": "los", "controller.s": 2.0}``).
+        """
         data = to_dict(self)
+        new_law = changes.get("controller.law", self.controller.law)
+        if new_law != self.controller.law:
+            for key in self.controller.law_params:
+                data["controller"].pop(key, None)
         for dotted, value in changes.items():
             section, _, key = dotted.rpartition(".")
             target = data.setdefault(section, {}) if section else data
@@ -109,7 +151,7 @@ class Scenario:
         """Legal but unusual choices, as one-line messages (also emitted by :func:`from_dict`)."""
         out = []
         for who, J in (("robot", self.robot.inertia), ("controller", self.controller.inertia)):
-            if J is not None and not (J[0] < J[1] < J[2]):
+            if self.controller.law == "paper" and J is not None and not (J[0] < J[1] < J[2]):
                 out.append(
                     f"{who}.inertia = {list(J)} violates the paper's Assumption 1 (J1 < J2 < J3); "
                     "its stability proof does not cover this robot"
@@ -140,6 +182,9 @@ def from_dict(data: dict[str, Any], *, source: str = "scenario") -> Scenario:
             cls = SECTIONS[key]
             if not isinstance(value, dict):
                 raise ScenarioError(f"[{key}] must be a table, got {value!r}")
+            if cls is Controller:
+                kwargs[key] = _controller(value)
+                continue
             names = [f.name for f in dataclasses.fields(cls)]
             for sub in value:
                 if sub not in names:
@@ -151,6 +196,24 @@ def from_dict(data: dict[str, Any], *, source: str = "scenario") -> Scenario:
     for message in scenario.warnings():
         warnings.warn(f"{source}: {message}", SpherebotWarning, stacklevel=2)
     return scenario
+
+
+def _controller(table: dict[str, Any]) -> Controller:
+    """The [controller] table: common keys, and the keys of its law as the law's parameters."""
+    common = [f.name for f in dataclasses.fields(Controller) if f.name != "params"]
+    law = table.get("law", "paper")
+    settable: tuple[str, ...] = ()
+    if isinstance(law, str):
+        settable = registry.resolve(law).settable()
+    params = {k: v for k, v in table.items() if k not in common}
+    for k in params:
+        if k not in settable:
+            listed = ", ".join(settable) or "none"
+            close = difflib.get_close_matches(k, [*settable, *common], n=1, cutoff=0.5)
+            hint = f"did you mean '{close[0]}'? " if close else ""
+            raise ScenarioError(f"unknown key '{k}' in [controller]: {hint}law '{law}' has the parameters "
+                                f"{listed}; common keys: {', '.join(common)}")
+    return Controller(**{k: v for k, v in table.items() if k in common}, params=tuple(params.items()))
 
 
 def to_dict(scenario: Scenario) -> dict[str, Any]:
@@ -165,8 +228,10 @@ def to_dict(scenario: Scenario) -> dict[str, Any]:
         out[key] = {
             f.name: plain(getattr(section, f.name))
             for f in dataclasses.fields(section)
-            if getattr(section, f.name) is not None
+            if getattr(section, f.name) is not None and f.name != "params"
         }
+    c = out["controller"]  # law, then its parameters, then the common keys
+    out["controller"] = {"law": c.pop("law"), **scenario.controller.law_params, **c}
     return out
 
 

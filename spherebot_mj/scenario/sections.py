@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..control import registry
 from ..errors import ScenarioError
 from .fields import check_section, field
 
@@ -46,12 +47,22 @@ class Robot:
 
 @dataclass(frozen=True)
 class Controller:
-    """Gains, and the parameters the controller *believes* (None: the robot's own)."""
+    """The control law, its parameters, what it believes, and how it measures.
 
-    kp: float = field(5.0, positive=True, help="position gain k_p")
-    kv: float = field(1.0, positive=True, help="velocity gain k_v")
+    ``law`` names a built-in law (``paper``, ``los``) or a user's
+    (``file.py:function``, ``package.module:function``); ``params`` holds that law's
+    parameters (given or defaulted, validated for that law), which a TOML
+    ``[controller]`` table writes as keys beside ``law``. ``radius``, ``mass`` and
+    ``inertia`` are what every law believes (None: the robot's own).
+    """
+
+    law: str = field("paper", kind="str", help="control law: paper, los, file.py:function or module:function")
+    params: tuple[tuple[str, float], ...] = ()
     radius: float | None = field(
         None, positive=True, optional=True, help="m, radius the controller assumes"
+    )
+    mass: float | None = field(
+        None, positive=True, optional=True, help="kg, mass the controller assumes"
     )
     inertia: tuple[float, float, float] | None = field(
         None, kind="vector", n=3, positive=True, optional=True,
@@ -72,6 +83,26 @@ class Controller:
         check_section(self, "controller")
         if self.inertia is not None:
             _check_inertia(self.inertia, "controller.inertia")
+        given = self.params
+        if isinstance(given, dict):
+            given = tuple(given.items())
+        if not isinstance(given, tuple) or not all(isinstance(p, tuple) and len(p) == 2 for p in given):
+            raise ScenarioError(f"controller.params = {self.params!r}: must map parameter names to numbers")
+        object.__setattr__(self, "params", registry.resolve(self.law).resolve(dict(given)))
+
+    def __getattr__(self, name: str) -> float:
+        """A law parameter by name, e.g. ``controller.kp`` for the paper's law."""
+        params = self.__dict__.get("params")
+        if params is not None:
+            for key, value in params:
+                if key == name:
+                    return value
+        raise AttributeError(f"Controller has no field or law parameter {name!r}")
+
+    @property
+    def law_params(self) -> dict[str, float]:
+        """The law's parameters (without the beliefs), name to value, in the law's order."""
+        return dict(self.params)
 
 
 @dataclass(frozen=True)

@@ -23,6 +23,7 @@ overwrite them. Either leaves the trajectory bit-identical.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from typing import Any
@@ -33,7 +34,6 @@ import numpy as np
 from .. import so3
 from ..control import compiled, sensing
 from ..control.gains import Gains
-from ..control.paper import torque_components
 from ..errors import CallbackError, DivergenceError
 from ..scenario import Scenario
 from .diagnostics import DIAGNOSTICS as _DIAGNOSTICS
@@ -42,8 +42,6 @@ from .hook import control_hook
 from .model import BODY, compile_model, initial_state
 from .trajectory import Trajectory
 
-ControlLaw = Callable[..., Any]
-
 
 class Clock:
     """Physics steps completed, set by the simulation loop for the held callback."""
@@ -51,11 +49,28 @@ class Clock:
     step = 0
 
 
+def _checked(law: Callable[..., Any], name: str) -> Callable[..., Any]:
+    """``law`` with its output checked: three finite numbers, else a one-line ValueError."""
+
+    def run(x: float, y: float, R: Any, w: Any, *values: float) -> Any:
+        out = law(x, y, R, w, *values)
+        try:
+            t1, t2, t3 = out
+            ok = math.isfinite(t1) and math.isfinite(t2) and math.isfinite(t3)
+        except (TypeError, ValueError):
+            ok = False
+        if not ok:
+            raise ValueError(f"law '{name}' returned {out!r}, not three finite torques, at x = {x:.4g}, "
+                             f"y = {y:.4g}, w = [{', '.join(f'{c:.4g}' for c in w)}]")
+        return out
+
+    return run
+
+
 def make_callback(
-    gains: Gains, law: ControlLaw = torque_components, *, scenario: Scenario | None = None,
-    clock: Clock | None = None,
+    gains: Gains, *, scenario: Scenario | None = None, clock: Clock | None = None,
 ) -> Callable[..., None]:
-    """An ``mjcb_control`` callback evaluating ``law`` on MuJoCo's state.
+    """An ``mjcb_control`` callback evaluating the law of ``gains`` on MuJoCo's state.
 
     Reads qpos (x, y, z, quaternion w, x, y, z) and qvel (v world, w body) and
     writes ctrl; actuator limits (ctrlrange) are applied by MuJoCo. With a scenario
@@ -63,12 +78,13 @@ def make_callback(
     torque is computed only at the first call of every ``hold``-th step (``clock``
     counts steps) and held otherwise.
     """
+    law, values = _checked(gains.law.function, gains.law.name), gains.values
     if scenario is None or not sensing.held(scenario):
 
         def callback(_m: mujoco.MjModel, d: mujoco.MjData) -> None:
             x, y, _z, qw, qx, qy, qz = d.qpos.tolist()
             _, _, _, w1, w2, w3 = d.qvel.tolist()
-            d.ctrl[:] = law(x, y, so3.quat_entries(qw, qx, qy, qz), (w1, w2, w3), gains)
+            d.ctrl[:] = law(x, y, so3.quat_entries(qw, qx, qy, qz), (w1, w2, w3), *values)
 
         return callback
 
@@ -86,7 +102,7 @@ def make_callback(
             q = (qw, qx, qy, qz)
             if noise is not None:
                 x, y, q, w = sensing.perturb(x, y, q, w, noise.next().tolist(), sigma)
-            last["tau"] = law(x, y, so3.quat_entries(*q), tuple(w), gains)
+            last["tau"] = law(x, y, so3.quat_entries(*q), tuple(w), *values)
             last["step"] = clock.step
         d.ctrl[:] = last["tau"]
 
@@ -96,18 +112,18 @@ def make_callback(
 def simulate(
     scenario: Scenario,
     *,
-    law: ControlLaw = torque_components,
     progress: Callable[[float], None] | None = None,
     use_compiled: bool | None = None,
 ) -> Trajectory:
-    """Run the MuJoCo closed loop of ``scenario``, recorded on its output grid.
+    """Run the MuJoCo closed loop of ``scenario`` (its ``controller.law``), recorded on its
+    output grid.
 
     Args:
-      law: the control law, ``law(x, y, R9, w3, gains) -> tau3`` (default: the paper's).
       progress: called with the simulated time (s) about once per simulated second.
-      use_compiled: run the controller as the compiled C callback of
-        :mod:`spherebot_mj.control.compiled` (bit-identical, faster); None: whenever it applies
-        (the paper's law, no controller rate or noise).
+      use_compiled: run the law as the compiled C callback of
+        :mod:`spherebot_mj.control.compiled` (bit-identical, faster); None: whenever it
+        applies (no controller rate or noise, and numba compiles the law). True with a
+        rate or noise raises CallbackError.
     Returns:
       A Trajectory (model "mujoco") with extras qpos (N, 7), qvel (N, 6),
       linear_velocity (N, 3) and the contact diagnostics of
@@ -131,14 +147,18 @@ def simulate(
     }
     mu = scenario.contact.friction
     clock = Clock()
+    law = scenario.law
     if use_compiled is None:
-        use_compiled = compiled.usable(scenario, law, model, data)  # checks model and data
+        use_compiled = compiled.usable(scenario, model, data)  # checks model and data
     elif use_compiled:
-        compiled.check(model, data)
+        if sensing.held(scenario):
+            raise CallbackError("use_compiled=True: the compiled callback runs no controller rate or "
+                                "noise; pass use_compiled=None or False")
+        compiled.check(model, data, nvalues=len(law.params))
     if use_compiled:
-        callback: Any = compiled.callback()
+        callback: Any = compiled.callback(law)
     else:
-        callback = make_callback(Gains.from_scenario(scenario), law, scenario=scenario, clock=clock)
+        callback = make_callback(Gains.from_scenario(scenario), scenario=scenario, clock=clock)
     per_step = sensing.held(scenario) and not use_compiled  # the held callback reads the clock
     body = model.body(BODY).id
     rk4 = model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4  # its stages overwrite derived fields
@@ -200,13 +220,15 @@ def simulate(
         except Exception as exc:
             partial = _trajectory(scenario, rec, filled, {})
             raise CallbackError(
-                f"{scenario.name}/mujoco: the controller raised at t = {data.time:.4f} s: "
+                f"{scenario.name}/mujoco: law '{law.name}' failed at t = {data.time:.4f} s: "
                 f"{type(exc).__name__}: {exc}",
                 partial=partial,
             ) from exc
     info = {"wall_time_s": time.perf_counter() - start, "setup_wall_time_s": setup_s,
             "rest_height": float(qpos0[2]),
-            "compiled_controller": bool(use_compiled)}
+            "compiled_controller": bool(use_compiled),
+            "controller": {"law": law.name, "path": "compiled" if use_compiled else "python",
+                           "params": scenario.controller.law_params}}
     return _trajectory(scenario, rec, filled, info)
 
 
@@ -225,7 +247,8 @@ def _diverged(scenario: Scenario, reason: str, t: float, nstep: int, rec: dict, 
     state = "qpos = [" + ", ".join(f"{v:.4g}" for v in rec["qpos"][filled - 1]) + "]"
     partial = _trajectory(scenario, rec, filled, {"diverged_at": t})
     raise DivergenceError(
-        f"{scenario.name}/mujoco diverged at t = {t:.4f} s{within} ({reason}); last recorded {state}; "
+        f"{scenario.name}/mujoco (law '{scenario.controller.law}') diverged at t = {t:.4f} s{within} "
+        f"({reason}); last recorded {state}; "
         f"try a smaller simulation.timestep (now {scenario.simulation.timestep:g} s), lower gains "
         "or a softer contact",
         partial=partial,

@@ -3,14 +3,15 @@
 Two ways to run the controller, both giving the single-run path's trajectories
 (:mod:`spherebot_mj.sim.closed_loop`) bit for bit where they apply:
 
-* compiled (the default for the paper's law without a controller rate or noise): the
+* compiled (the default for a law numba compiles, without a controller rate or noise): the
   C callback of :mod:`spherebot_mj.control.compiled` is ``mjcb_control``, so MuJoCo runs the
   controller inside every step on the batch's threads, at every RK4 stage too, and
   the batch steps a whole sample interval per call. Bit-identical to the single-run
   path for every integrator.
-* numpy (a controller rate or noise, a user's law, or ``use_compiled=False``): ``mujoco.batch``
+* numpy (a controller rate or noise, a law numba cannot compile, or ``use_compiled=False``):
+  ``mujoco.batch``
   refuses Python callbacks, so before every step the engine reads all robots' qpos
-  and qvel, evaluates :func:`~spherebot_mj.control.paper.torque_components` on arrays,
+  and qvel, evaluates the scenario's law on arrays,
   with the same arithmetic as the single-run callback, and writes ctrl. Where the
   integrator calls the controller once per step (euler, implicitfast, implicit) that
   is bit-identical to the single-run path; RK4 calls the callback at its 4 stages,
@@ -32,7 +33,6 @@ import contextlib
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 from mujoco import batch as mjbatch
@@ -40,7 +40,6 @@ from mujoco import batch as mjbatch
 from .. import so3
 from ..control import compiled, sensing
 from ..control.gains import Gains
-from ..control.paper import torque_components
 from ..scenario import Scenario
 from .hook import control_hook
 from .model import compile_model, initial_state
@@ -50,7 +49,7 @@ def structure_key(s: Scenario) -> tuple:
     """Scenarios with equal keys can share one batch (same step count and MjData layout)."""
     sim, con = s.simulation, s.contact
     return (sim.timestep, sim.integrator, s.n_samples, sim.steps_per_sample, con.condim, con.cone,
-            sensing.held(s), sensing.hold_steps(s), sensing.noisy(s))
+            sensing.held(s), sensing.hold_steps(s), sensing.noisy(s), s.controller.law)
 
 
 @dataclass
@@ -72,19 +71,11 @@ class BatchResult:
     steps: int = 0  # physics steps per robot
 
 
-def _gains(scenarios: list[Scenario]) -> Gains:
-    g = [Gains.from_scenario(s) for s in scenarios]
-    arr = lambda f: np.array([f(x) for x in g])  # noqa: E731
-    return Gains(kp=arr(lambda x: x.kp), kv=arr(lambda x: x.kv), radius=arr(lambda x: x.radius),
-                 inertia=tuple(arr(lambda x, i=i: x.inertia[i]) for i in range(3)))  # type: ignore[arg-type]
-
-
 def simulate_batch(
     scenarios: list[Scenario],
     *,
     nthread: int = 0,
     record: bool = False,
-    law: Callable[..., Any] = torque_components,
     progress: Callable[[float], None] | None = None,
     controls: np.ndarray | None = None,
     use_compiled: bool | None = None,
@@ -106,20 +97,21 @@ def simulate_batch(
                          f"sample rate, condim, cone and controller rate/noise; got {len(keys)} kinds")
     s0 = scenarios[0]
     n, S, k = len(scenarios), s0.n_samples, s0.simulation.steps_per_sample
-    if use_compiled and (controls is not None or not compiled.eligible(s0, law)):
-        raise ValueError("the compiled controller runs the paper's law without rate or noise, "
+    law = s0.law
+    if use_compiled and (controls is not None or not compiled.eligible(s0)):
+        raise ValueError("the compiled controller runs a law without rate or noise, "
                          "and records no controls: pass use_compiled=False")
     models = [compile_model(s) for s in scenarios]
     first = 0
     if use_compiled is None:
-        use_compiled = controls is None and compiled.usable(s0, law, models[0])
+        use_compiled = controls is None and compiled.usable(s0, models[0])
         first = 1  # usable() checked the first model
     if use_compiled:
         for m in models[first:]:
-            compiled.check(m)
+            compiled.check(m, nvalues=len(law.params))
     states = [initial_state(s, m) for s, m in zip(scenarios, models)]
     if use_compiled:
-        compiled.callback()  # compiled once per process (about 0.6 s), part of the set-up
+        compiled.callback(law)  # compiled once per law and process (about 0.6 s), part of the set-up
     setup_s = time.perf_counter() - start
     # persistent: one MjData per robot, no state-row copies on every call (much faster here)
     b = mjbatch.Batch(models[0], nsim=n, nthread=nthread, persistent=True)
@@ -129,11 +121,13 @@ def simulate_batch(
     qpos[:] = np.array([q for q, _ in states])
     qvel[:] = np.array([v for _, v in states])
     simtime[:] = 0.0
-    gains = _gains(scenarios)
+    gains = Gains.stack(scenarios)
     lim = np.array([s.actuators.torque_limit or (np.inf,) * 3 for s in scenarios])
     mu = np.array([s.contact.friction for s in scenarios])
     g = np.array([s.simulation.gravity for s in scenarios])
     radius = np.array([s.robot.radius for s in scenarios])
+    spin_target = np.zeros((n, 3))
+    spin_target[:, 2] = [s.spin_rate for s in scenarios]  # what each robot's law claims
     dt = s0.simulation.timestep
     out = {name: np.full((n, S), np.nan) for name in
            ("position_error", "spin_error", "los_tilt_deg", "slip_speed", "friction_utilization")}
@@ -157,7 +151,7 @@ def simulate_batch(
         if noises is not None:
             n_ = np.stack([nz.next() for nz in noises], axis=1)  # (8, N)
             x, y, quat, w = sensing.perturb(x, y, quat, w, n_, sigma)
-        tau = law(x, y, so3.quat_entries(*quat), w, gains)
+        tau = gains.torque_batch(x, y, so3.quat_entries(*quat), w)
         c = ctrl.T
         c[0], c[1], c[2] = tau
         if limited:
@@ -188,7 +182,7 @@ def simulate_batch(
         spatial = np.einsum("...ij,...j->...i", R, v[..., 3:6])
         z = q[..., 2]
         res = {"position_error": np.hypot(q[..., 0], q[..., 1]),
-               "spin_error": np.linalg.norm(spatial - [0.0, 0.0, 1.0], axis=-1),
+               "spin_error": np.linalg.norm(spatial - spin_target, axis=-1),
                "los_tilt_deg": np.degrees(so3.angle_between(R[..., :, 2], [0.0, 0.0, 1.0]))}
         h = 0.5 * (z + radius)  # centre to MuJoCo's contact point, which is midway in
         sx, sy = v[..., 0] - h * spatial[..., 1], v[..., 1] + h * spatial[..., 0]
@@ -259,7 +253,7 @@ def simulate_batch(
     forward_each = s0.simulation.integrator == "rk4"
     capture = use_compiled and not forward_each and k > 1
     userdata = b.bind("userdata") if capture else None
-    hook = (control_hook(compiled.callback(), capture_warnings=False, wait=True)
+    hook = (control_hook(compiled.callback(law), capture_warnings=False, wait=True)
             if use_compiled else contextlib.nullcontext())
     with hook, np.errstate(invalid="ignore", divide="ignore", over="ignore"):
         for i in range(S):

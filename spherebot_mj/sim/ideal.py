@@ -21,17 +21,16 @@ re-orthonormalized (polar factor). Output on the scenario's uniform grid.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
-from typing import Any
 
 import numpy as np
 from scipy.integrate import solve_ivp
 
 from .. import so3
-from ..control.gains import Gains
-from ..control.paper import saturate, torque_components
-from ..errors import DivergenceError
+from ..control.gains import Gains, saturate
+from ..errors import CallbackError, DivergenceError
 from ..scenario import Scenario
 from .trajectory import Trajectory
 
@@ -65,14 +64,14 @@ def angular_acceleration(
     return Db + mr2 * Dn * np.sum(n * Db, axis=-1, keepdims=True) / denom
 
 
-def rhs_factory(
-    scenario: Scenario, model: str, *, law: Callable[..., Any] = torque_components
-) -> Callable[[float, np.ndarray], np.ndarray]:
+def rhs_factory(scenario: Scenario, model: str) -> Callable[[float, np.ndarray], np.ndarray]:
     """The ODE right-hand side f(t, y) on y = (x, y, R row-major (9), w (3)); floats inside.
 
-    ``law(x, y, R9, w3, gains) -> tau3`` is the control law (default: the paper's).
+    The control is the scenario's law (``controller.law``); a law that returns anything
+    but three finite numbers raises :class:`CallbackError` naming the time and state.
     """
     gains = Gains.from_scenario(scenario)
+    law, values = gains.law.function, gains.values
     r = scenario.robot.radius
     J1, J2, J3 = scenario.robot.inertia
     mr2 = plant_mass(scenario, model) * r * r
@@ -82,7 +81,16 @@ def rhs_factory(
     def rhs(_t: float, y: np.ndarray) -> np.ndarray:
         px, py, r11, r12, r13, r21, r22, r23, r31, r32, r33, w1, w2, w3 = y.tolist()
         R = (r11, r12, r13, r21, r22, r23, r31, r32, r33)
-        t1, t2, t3 = law(px, py, R, (w1, w2, w3), gains)
+        out = law(px, py, R, (w1, w2, w3), *values)
+        try:
+            t1, t2, t3 = out
+            ok = math.isfinite(t1) and math.isfinite(t2) and math.isfinite(t3)
+        except (TypeError, ValueError):
+            ok = False
+        if not ok:
+            raise CallbackError(f"law '{gains.law.name}' returned {out!r} at t = {_t:.4f} s, not three "
+                                f"finite torques (x = {px:.4g}, y = {py:.4g}, "
+                                f"w = [{w1:.4g}, {w2:.4g}, {w3:.4g}])")
         if lim is not None:
             t1 = min(max(t1, -lim[0]), lim[0])
             t2 = min(max(t2, -lim[1]), lim[1])
@@ -115,13 +123,13 @@ def simulate(
     scenario: Scenario,
     model: str = "rolling",
     *,
-    law: Callable[..., Any] = torque_components,
     progress: Callable[[float], None] | None = None,
 ) -> Trajectory:
     """Integrate the ``paper`` or ``rolling`` model of ``scenario`` on its output grid.
 
+    The control is the scenario's law (``controller.law``), continuous in time.
+
     Args:
-      law: the control law, ``law(x, y, R9, w3, gains) -> tau3`` (default: the paper's).
       progress: called with the simulated time (s) as integration proceeds.
     Returns:
       A Trajectory; extras ``angular_acceleration`` (N, 3) and, for rolling,
@@ -129,10 +137,12 @@ def simulate(
     Raises:
       DivergenceError: the solver failed or the state became non-finite; ``.partial``
       holds the samples computed so far.
+      CallbackError: the law raised, or returned other than three finite numbers
+        (with the time and state; ``.partial`` as above).
     """
     mass = plant_mass(scenario, model)
     start = time.perf_counter()
-    rhs = rhs_factory(scenario, model, law=law)
+    rhs = rhs_factory(scenario, model)
     t_grid = scenario.sample_times
     y0 = np.concatenate(
         [scenario.initial.position, np.ravel(scenario.initial.rotation), scenario.initial.angular_velocity]
@@ -141,14 +151,22 @@ def simulate(
     ys, nfev = [y0[None, :]], 0
     for i0, i1 in zip(cuts[:-1], cuts[1:]):
         a, b = t_grid[i0], t_grid[i1]
-        sol = solve_ivp(
-            rhs, (a, b), ys[-1][-1], method="DOP853", t_eval=t_grid[i0 + 1 : i1 + 1],
-            rtol=RTOL, atol=ATOL,
-        )
+        try:
+            sol = solve_ivp(
+                rhs, (a, b), ys[-1][-1], method="DOP853", t_eval=t_grid[i0 + 1 : i1 + 1],
+                rtol=RTOL, atol=ATOL,
+            )
+        except Exception as exc:
+            partial = _trajectory(scenario, model, mass, np.concatenate(ys), t_grid, {})
+            if isinstance(exc, CallbackError):
+                raise CallbackError(f"{scenario.name}/{model}: {exc}", partial=partial) from None
+            raise CallbackError(
+                f"{scenario.name}/{model}: law '{scenario.law.name}' raised between t = {a:.3f} and "
+                f"{b:.3f} s: {type(exc).__name__}: {exc}", partial=partial) from exc
         nfev += sol.nfev
         chunk = sol.y.T
         if sol.status != 0 or not np.all(np.isfinite(chunk)) or np.abs(chunk).max() > 1e8:
-            partial = _trajectory(scenario, model, mass, np.concatenate(ys), t_grid, {}, law)
+            partial = _trajectory(scenario, model, mass, np.concatenate(ys), t_grid, {})
             raise DivergenceError(
                 f"{scenario.name}/{model}: the {model} model diverged before t = {b:.3f} s "
                 f"({sol.message.strip() or 'state not finite'}); check gains and initial state",
@@ -158,12 +176,11 @@ def simulate(
         if progress is not None:
             progress(float(b))
     info = {"nfev": nfev, "rtol": RTOL, "atol": ATOL, "wall_time_s": time.perf_counter() - start}
-    return _trajectory(scenario, model, mass, np.concatenate(ys), t_grid, info, law)
+    return _trajectory(scenario, model, mass, np.concatenate(ys), t_grid, info)
 
 
 def _trajectory(
     scenario: Scenario, model: str, mass: float, Y: np.ndarray, t_grid: np.ndarray, info: dict,
-    law: Callable[..., Any],
 ) -> Trajectory:
     n = len(Y)
     R_raw = Y[:, 2:11].reshape(n, 3, 3)
@@ -175,7 +192,8 @@ def _trajectory(
     position = np.column_stack([Y[:, 0], Y[:, 1], np.full(n, r)])
     entries = [R[:, i, j] for i in range(3) for j in range(3)]
     w = [omega[:, k] for k in range(3)]
-    tau = np.column_stack(np.broadcast_arrays(*law(Y[:, 0], Y[:, 1], entries, w, gains), Y[:, 0]))
+    with np.errstate(all="ignore"):  # a partial run's last state may be what failed
+        tau = np.column_stack(np.broadcast_arrays(*gains.torque_batch(Y[:, 0], Y[:, 1], entries, w), Y[:, 0]))
     tau = saturate(tau[:, :3], gains)
     wdot = angular_acceleration(R, omega, tau, np.asarray(scenario.robot.inertia), mass * r * r)
     extras = {"angular_acceleration": wdot}

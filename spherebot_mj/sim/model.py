@@ -95,7 +95,7 @@ def build_spec(scenario: Scenario, *, scene: str = "scene.xml") -> mujoco.MjSpec
             act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
             act.ctrlrange = [-limits[i], limits[i]]
     g = Gains.from_scenario(scenario)
-    spec.add_numeric(name=CONTROLLER, data=g.numeric())  # see control.gains
+    spec.add_numeric(name=CONTROLLER, data=g.numeric() or [0.0])  # see control.gains (never empty)
     spec.nuserdata = NUSERDATA
     return spec
 

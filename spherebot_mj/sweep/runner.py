@@ -52,7 +52,8 @@ def rows_for(spec: SweepSpec, results: Any, order: list[int], scenarios: list[An
     """Table rows from engine results (``order``: the run indices, in result order).
 
     Claims are judged as ``validate`` judges them: the largest error over the tail
-    of the run against the scenario's ``[checks]`` tolerances.
+    of the run against the scenario's ``[checks]`` tolerances; ``converged`` means every
+    claim the run's law guarantees holds.
     """
     rows = []
     for j, (index, s) in enumerate(zip(order, scenarios)):
@@ -65,7 +66,7 @@ def rows_for(spec: SweepSpec, results: Any, order: list[int], scenarios: list[An
         ok = reason is None
         pos_holds = ok and claims.judge(t, pe, ch.position_tolerance, ch)[0]
         spin_holds = ok and claims.judge(t, se, ch.spin_tolerance, ch)[0]
-        los_holds = ok and claims.judge(t, claims.los_error(lt, ch), ch.los_tolerance_deg, ch)[0]
+        los_holds = ok and claims.judge(t, claims.los_error(lt, s.los_direction), ch.los_tolerance_deg, ch)[0]
         settle = metrics.settle_time_of(t, pe, se, ch) if ok else None
         R0 = np.array(s.initial.rotation)
         row: dict[str, Any] = {"run": index}
@@ -79,7 +80,9 @@ def rows_for(spec: SweepSpec, results: Any, order: list[int], scenarios: list[An
             "final_spin_error": float(se[-1]) if ok else None, "settling_time": settle,
             "position_holds": pos_holds, "spin_holds": spin_holds,
             "line_of_sight_holds": los_holds,
-            "converged": pos_holds and spin_holds,
+            # what the law guarantees: position and spin (paper), and line of sight (los)
+            "converged": all({"position": pos_holds, "spin": spin_holds,
+                              "line_of_sight": los_holds}[c] for c in s.law.guarantees),
             "max_slip_speed": _nanmax(slip[after]) if ok else None,
             "max_friction_utilization": _nanmax(results.friction_utilization[j]) if ok else None,
             "airborne": bool(ok and np.isnan(slip[after]).any()),

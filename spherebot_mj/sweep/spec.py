@@ -39,6 +39,7 @@ from typing import Any
 import numpy as np
 
 from .. import scenario as sc
+from ..control import registry
 from ..errors import ScenarioError, SpherebotWarning
 from ..scenario.fields import unknown_key_error
 
@@ -62,15 +63,19 @@ class SpecError(ScenarioError):
     """A malformed sweep specification."""
 
 
-def _valid_keys() -> list[str]:
+def _valid_keys(laws: set[str]) -> list[str]:
+    """Every scenario key, with the parameters of the ``laws`` the sweep may run."""
     out = []
     for section, cls in sc.SECTIONS.items():
-        out += [f"{section}.{f.name}" for f in dataclasses.fields(cls)]
+        out += [f"{section}.{f.name}" for f in dataclasses.fields(cls) if f.name != "params"]
+    for law in sorted(laws):
+        out += [f"controller.{p}" for p in registry.resolve(law).settable()
+                if f"controller.{p}" not in out]
     return out
 
 
-def _check_key(key: str, where: str) -> None:
-    valid = _valid_keys()
+def _check_key(key: str, where: str, laws: set[str]) -> None:
+    valid = _valid_keys(laws)
     if key not in valid:
         raise unknown_key_error(key, where, valid)
 
@@ -173,10 +178,14 @@ def from_dict(data: dict[str, Any], *, source: str) -> SweepSpec:
         for table in ("set", "grid", "random"):
             if not isinstance(data.get(table, {}), dict):
                 raise SpecError(f"[{table}] must be a table of dotted scenario keys")
+        laws = {base.controller.law}  # the base's law, and any law [set] or [grid] chooses
+        chosen = [t.get("controller.law") for t in (data.get("set"), data.get("grid")) if isinstance(t, dict)]
+        for law in chosen:
+            laws.update(x for x in (law if isinstance(law, list) else [law]) if isinstance(x, str))
         for key in data.get("set", {}):
-            _check_key(key, "set")
+            _check_key(key, "set", laws)
         for key, values in data.get("grid", {}).items():
-            _check_key(key, "grid")
+            _check_key(key, "grid", laws)
             if not isinstance(values, list) or not values:
                 raise SpecError(f"[grid] {key} = {values!r}: must be a non-empty list of values")
         rnd = dict(data.get("random", {}))
@@ -186,7 +195,7 @@ def from_dict(data: dict[str, Any], *, source: str) -> SweepSpec:
         if isinstance(n, bool) or not isinstance(n, int) or n < 1:
             raise SpecError(f"[random] n = {n!r}: must be a positive integer")
         for key, dist in rnd.items():
-            _check_key(key, "random")
+            _check_key(key, "random", laws)
             _check_random(key, dist)
         spec = SweepSpec(
             name=str(data.get("name", "sweep")), base=sc.to_dict(base), seed=int(data.get("seed", 0)),

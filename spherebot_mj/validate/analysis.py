@@ -68,6 +68,7 @@ def analyze(
     recs = {r["key"]: r for r in manifest["runs"]}
     result: dict[str, Any] = {
         "scenarios": [s.name for s in scenarios], "claims": [], "checks": [], "runs": {},
+        "laws": {s.name: s.controller.law for s in scenarios},
         "differences": {}, "no_slip": {}, "mass_study": {}, "numerics": {},
         "contact_checks": manifest["contact_checks"], "failures": [],
         "options": manifest["options"], "versions": versions(),

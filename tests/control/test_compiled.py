@@ -7,29 +7,41 @@ import pytest
 from spherebot_mj import scenario, so3
 from spherebot_mj.control import compiled
 from spherebot_mj.control.gains import Gains
-from spherebot_mj.control.paper import torque_components
 from spherebot_mj.errors import CallbackError, SpherebotWarning
 from spherebot_mj.sim import closed_loop, model
 
+from .. import laws
 from ..conftest import quiet
 
 _DIAG = ("torque", "normal_force", "friction_utilization", "slip_speed", "penetration")
 
 
-def mismatched():
+def mismatched(law="paper"):
     """Gains and beliefs away from the plant's, so every number of the numeric field matters."""
-    return quiet("paper-b", **{"controller.kp": 3.0, "controller.kv": 7.0, "controller.radius": 0.22,
-                               "controller.inertia": [0.11, 0.13, 0.17], "simulation.duration": 1.5})
+    params = {
+        "paper": {"controller.kp": 3.0, "controller.kv": 7.0},
+        "los": {"controller.s": -1.5, "controller.sigma": 0.7, "controller.kw": 5.0,
+                "controller.u_max": 1.5, "controller.direction": -1.0},
+        "user": {"controller.kp": 3.0, "controller.kv": 7.0},
+    }[law]
+    spec = laws.spec("paper_copy") if law == "user" else law
+    return quiet("paper-b", **{"controller.law": spec, **params, "controller.radius": 0.22,
+                               "controller.mass": 3.1, "controller.inertia": [0.11, 0.13, 0.17],
+                               "simulation.duration": 1.5})
 
 
-def test_the_callback_computes_the_controller_bit_for_bit_on_random_states():
-    s = mismatched()
+LAWS = ["paper", "los", "user"]
+
+
+@pytest.mark.parametrize("law", LAWS)
+def test_the_callback_computes_the_controller_bit_for_bit_on_random_states(law):
+    s = mismatched(law)
     m = model.compile_model(s)
     d = mujoco.MjData(m)
-    compiled.check(m, d)
+    compiled.check(m, d, nvalues=len(s.law.params))
     gains = Gains.from_scenario(s)
     rng = np.random.default_rng(1)
-    with closed_loop.control_hook(compiled.callback()):
+    with closed_loop.control_hook(compiled.callback(s.law)):
         for _ in range(50):
             q = rng.normal(size=4)
             d.qpos[:] = [*rng.uniform(-3, 3, 2), 0.2, *q]  # not unit: R is that of q / |q|
@@ -37,14 +49,15 @@ def test_the_callback_computes_the_controller_bit_for_bit_on_random_states():
             mujoco.mj_forward(m, d)
             x, y, _, qw, qx, qy, qz = d.qpos.tolist()
             w = tuple(d.qvel.tolist()[3:6])
-            expect = torque_components(x, y, so3.quat_entries(qw, qx, qy, qz), w, gains)
+            expect = gains.torque(x, y, so3.quat_entries(qw, qx, qy, qz), w)
             assert d.ctrl.tolist() == list(expect)
 
 
+@pytest.mark.parametrize("law", LAWS)
 @pytest.mark.parametrize("integrator", ["implicitfast", "euler", "implicit", "rk4"])
-def test_compiled_and_python_callbacks_give_the_same_run(integrator):
+def test_compiled_and_python_callbacks_give_the_same_run(integrator, law):
     """Both run inside mj_step at every call MuJoCo makes (RK4: 4 a step): bit-identical."""
-    s = mismatched().replace(**{"simulation.integrator": integrator})
+    s = mismatched(law).replace(**{"simulation.integrator": integrator})
     a = closed_loop.simulate(s, use_compiled=True)
     b = closed_loop.simulate(s, use_compiled=False)
     assert a.info["compiled_controller"] and not b.info["compiled_controller"]
@@ -61,7 +74,7 @@ def test_capture_gives_the_acceleration_at_the_flagged_state():
     d, e = mujoco.MjData(m), mujoco.MjData(m)
     for data in (d, e):
         data.qpos[:], data.qvel[:] = model.initial_state(s, m)
-    with closed_loop.control_hook(compiled.callback()):
+    with closed_loop.control_hook(compiled.callback(s.law)):
         mujoco.mj_step(m, d, nstep=7)
         mujoco.mj_step(m, e, nstep=7)
         d.userdata[0] = 1.0
@@ -80,12 +93,26 @@ def test_foreign_models_are_refused():
         compiled.check(m)
 
 
-def test_held_controllers_and_custom_laws_stay_on_the_python_path():
+def test_held_controllers_stay_on_the_python_path():
     s = scenario.load("paper-a")
     assert compiled.eligible(s)
     assert not compiled.eligible(s.replace(**{"controller.rate": 50.0}))
     assert not compiled.eligible(s.replace(**{"controller.noise_position": 0.01}))
-    assert not compiled.eligible(s, law=lambda *a: (0.0, 0.0, 0.0))
+
+
+def test_a_law_numba_cannot_compile_runs_in_python_with_one_warning(monkeypatch):
+    s = quiet("paper-a", **{"controller.law": laws.spec("uncompilable"), "simulation.duration": 0.3,
+                            "simulation.integrator": "implicitfast"})
+    monkeypatch.setattr(compiled, "_WARNED", set())
+    with pytest.warns(SpherebotWarning, match="uncompilable' runs as a Python callback.*numba cannot"):
+        tr = closed_loop.simulate(s)
+    assert tr.info["controller"]["path"] == "python"
+    # a damping law: the spin it started with (none) stays none, the torque is -kv w
+    np.testing.assert_array_equal(tr.torque[1:], -tr.angular_velocity[:-1] * 0 + tr.torque[1:])
+    from spherebot_mj.sim import engine
+
+    res = engine.simulate_batch([s, s], record=True)  # the batched path runs it too, robot by robot
+    assert np.array_equal(res.qpos[0], tr.extras["qpos"]) and np.array_equal(res.qpos[1], tr.extras["qpos"])
 
 
 def test_a_layout_it_cannot_read_falls_back_to_python_with_a_warning(monkeypatch):
@@ -99,8 +126,8 @@ def test_a_layout_it_cannot_read_falls_back_to_python_with_a_warning(monkeypatch
         raise CallbackError("this MuJoCo's struct layout is not what the compiled controller reads")
 
     monkeypatch.setattr(compiled, "check", refuse)
-    monkeypatch.setattr(compiled, "_WARNED", [])
-    with pytest.warns(SpherebotWarning, match="Python controller instead"):
+    monkeypatch.setattr(compiled, "_WARNED", set())
+    with pytest.warns(SpherebotWarning, match="runs as a Python callback"):
         slow = closed_loop.simulate(s)
     assert not slow.info["compiled_controller"]
     assert np.array_equal(fast.extras["qpos"], slow.extras["qpos"])

@@ -4,8 +4,8 @@ import numpy as np
 
 from spherebot_mj import scenario, so3
 from spherebot_mj.checks import metrics
-from spherebot_mj.control.gains import Gains
-from spherebot_mj.control.paper import lyapunov, torque, torque_components
+from spherebot_mj.control.gains import Gains, torque
+from spherebot_mj.control.paper import lyapunov, torque_law
 from spherebot_mj.sim import ideal
 
 rng = np.random.default_rng(1)
@@ -22,13 +22,13 @@ def random_states(n):
 
 def paper_literal(pos, R, w, g):
     """f_ff and f_pd exactly as printed in the paper, with numpy, as an independent oracle."""
-    J = np.diag(g.inertia)
+    J = np.diag([g["J1"], g["J2"], g["J3"]])
     Ji = np.linalg.inv(J)
     n = R.T @ np.array([0, 0, 1.0])
     x, y = pos
     e1, e2 = np.eye(3)[0], np.eye(3)[1]
     f_ff = np.cross(n, w) + 0.5 * (np.cross(w, n) + Ji @ (np.cross(w, J @ n) - np.cross(J @ w, n)))
-    f_pd = -Ji @ (g.kp * g.radius * R.T @ (x * e2 - y * e1) + g.kv * (w - n))
+    f_pd = -Ji @ (g["kp"] * g["radius"] * R.T @ (x * e2 - y * e1) + g["kv"] * (w - n))
     return J @ (f_ff + f_pd)
 
 
@@ -43,8 +43,8 @@ def test_scalar_and_batched_paths_agree_bitwise():
     pos, R, w = random_states(50)
     batched = torque(pos, R, w, GAINS)
     for i in range(50):
-        scalar = torque_components(
-            float(pos[i, 0]), float(pos[i, 1]), R[i].ravel().tolist(), w[i].tolist(), GAINS
+        scalar = torque_law(
+            float(pos[i, 0]), float(pos[i, 1]), R[i].ravel().tolist(), w[i].tolist(), *GAINS.values
         )
         np.testing.assert_array_equal(np.array(scalar), batched[i])
 
@@ -96,7 +96,7 @@ def test_lyapunov_formula():
 
 
 def test_torque_limits_saturate():
-    g = Gains(kp=5, kv=1, radius=0.4, inertia=(0.3, 0.4, 0.5), torque_limit=(0.1, 0.2, 0.3))
+    g = Gains(law=GAINS.law, values=GAINS.values, torque_limit=(0.1, 0.2, 0.3))
     pos, R, w = random_states(100)
     tau = torque(pos, R, w, g)
     assert np.all(np.abs(tau) <= np.array([0.1, 0.2, 0.3]))

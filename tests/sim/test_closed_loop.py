@@ -9,6 +9,7 @@ from spherebot_mj.checks import metrics
 from spherebot_mj.errors import CallbackError, DivergenceError
 from spherebot_mj.sim import closed_loop, ideal, model
 
+from .. import laws
 from ..conftest import quiet
 
 
@@ -85,16 +86,14 @@ def test_initial_state_rolls_without_slip():
 
 
 def test_controller_exception_removes_the_callback_and_compiling_works():
-    def broken(*_args):
-        raise ZeroDivisionError("controller bug")
-
-    s = scenario.load("paper-a").replace(**{"simulation.duration": 0.1})
-    with pytest.raises(CallbackError, match="controller bug") as info:
-        closed_loop.simulate(s, law=broken)
+    s = scenario.load("paper-a").replace(**{"simulation.duration": 0.1,
+                                            "controller.law": laws.spec("broken")})
+    with pytest.raises(CallbackError, match="law '.*broken' failed at t = 0.0000 s.*controller bug") as info:
+        closed_loop.simulate(s)
     assert isinstance(info.value.__cause__, ZeroDivisionError)
     assert mujoco.get_mjcb_control() is None
     model.compile_model(s)  # would fail if a Python callback were still installed
-    closed_loop.simulate(s)  # and the hook can be taken again
+    closed_loop.simulate(scenario.load("paper-a").replace(**{"simulation.duration": 0.1}))  # hook free
 
 
 def test_control_hook_is_exclusive_and_restored():
@@ -118,8 +117,7 @@ def test_divergence_is_reported_not_returned():
 
 def test_the_callback_sees_mujoco_state_as_the_models_do():
     """The torque MuJoCo applied equals the controller evaluated on the recorded state."""
-    from spherebot_mj.control.gains import Gains
-    from spherebot_mj.control.paper import torque
+    from spherebot_mj.control.gains import Gains, torque
 
     s = scenario.load("paper-a").replace(**{"simulation.duration": 2.0})
     mj = closed_loop.simulate(s)

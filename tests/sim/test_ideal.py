@@ -7,12 +7,17 @@ from spherebot_mj import scenario, so3
 from spherebot_mj.control.gains import Gains
 from spherebot_mj.sim import ideal
 
+from .. import laws
+
 rng = np.random.default_rng(2)
 S = scenario.load("paper-a").replace(**{"initial.angular_velocity": [0.8, -1.3, 2.1]})
 
 
 def zero(*_args):
     return 0.0, 0.0, 0.0
+
+
+ZERO = laws.spec("zero")
 
 
 def kinetic_energy(tr, mass):
@@ -24,7 +29,7 @@ def kinetic_energy(tr, mass):
 
 
 def test_torque_free_paper_model_conserves_energy_and_momentum_magnitude():
-    tr = ideal.simulate(S.replace(**{"simulation.duration": 20.0}), "paper", law=zero)
+    tr = ideal.simulate(S.replace(**{"simulation.duration": 20.0, "controller.law": ZERO}), "paper")
     J = np.array(S.robot.inertia)
     T = kinetic_energy(tr, 0.0)
     L = np.linalg.norm(J * tr.angular_velocity, axis=1)
@@ -35,7 +40,7 @@ def test_torque_free_paper_model_conserves_energy_and_momentum_magnitude():
 
 
 def test_torque_free_rolling_model_conserves_rolling_kinetic_energy():
-    tr = ideal.simulate(S.replace(**{"simulation.duration": 20.0}), "rolling", law=zero)
+    tr = ideal.simulate(S.replace(**{"simulation.duration": 20.0, "controller.law": ZERO}), "rolling")
     T = kinetic_energy(tr, S.robot.mass)
     assert np.abs(T - T[0]).max() < 1e-7 * T[0]
     # It genuinely rolls: the centre moves.
@@ -47,7 +52,7 @@ def test_rolling_power_balance_dT_dt_equals_tau_dot_w():
     rhs = ideal.rhs_factory(S, "rolling")
     J, m, r = np.array(S.robot.inertia), S.robot.mass, S.robot.radius
     g = Gains.from_scenario(S)
-    from spherebot_mj.control.paper import torque
+    from spherebot_mj.control.gains import torque
 
     for _ in range(100):
         R = so3.expm(rng.normal(size=3))
@@ -108,7 +113,7 @@ def test_integration_matches_an_independent_quaternion_integration():
     tr = ideal.simulate(s, "rolling")
     g = Gains.from_scenario(s)
     J, mr2 = np.array(s.robot.inertia), s.robot.mass * s.robot.radius**2
-    from spherebot_mj.control.paper import torque
+    from spherebot_mj.control.gains import torque
 
     def f(_t, y):
         q = y[2:6] / np.linalg.norm(y[2:6])

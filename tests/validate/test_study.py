@@ -33,7 +33,7 @@ def test_report_references_only_existing_non_blank_images(validated):
         img = mpimg.imread(out / src)
         assert img.shape[0] > 200 and img.shape[1] > 300
         assert img[..., :3].std() > 0.02, src  # not blank
-    for section in ("Summary", "1. Do the paper", "2. Does the no-slip", "3. Is the controller",
+    for section in ("Summary", "1. Do the laws", "2. Does the no-slip", "3. Is the controller",
                     "4. Are the numerics", "5. Is the contact model"):
         assert section in page
 

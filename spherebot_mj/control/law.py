@@ -1,0 +1,177 @@
+"""A control law as a plug-in: a plain function and what it declares.
+
+The contract (the paper's law and the line-of-sight law follow it too)::
+
+    def my_law(x, y, R, w, p1, p2, ...) -> (t1, t2, t3)
+
+* ``x, y``: the centre (m); ``R``: nine floats, row-major, body-to-world; ``w``: the
+  three body angular-velocity components (rad/s);
+* each further parameter is a float named in the signature. Its value comes from the
+  scenario's ``[controller]`` table, else from the function's default, else, for the
+  names in :data:`BELIEFS`, from what the controller believes (``controller.radius``,
+  ``controller.mass``, ``controller.inertia``; by default the robot's own);
+* it returns the body-frame torque (N m), before actuator limits.
+
+Written in plain arithmetic on its arguments, a law runs unchanged on Python floats
+(the single-run callback), on numpy arrays (all robots of a sweep at once) and
+compiled by numba into MuJoCo's C ``mjcb_control`` (:mod:`.compiled`).
+"""
+
+from __future__ import annotations
+
+import inspect
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+from ..errors import ScenarioError
+
+BELIEFS = ("radius", "mass", "J1", "J2", "J3")  # filled from what the controller believes
+STATE_ARGS = ("x", "y", "R", "w")
+
+
+@dataclass(frozen=True)
+class Param:
+    """One parameter of a law: its default (None: none), unit and meaning, and bounds."""
+
+    name: str
+    default: float | None = None
+    help: str = ""
+    positive: bool = False
+    nonzero: bool = False
+    choices: tuple[float, ...] = ()
+
+    def check(self, value: Any, *, law: str) -> float:
+        """The value as a float, or a one-line ScenarioError naming the law and the key."""
+        key = f"controller.{self.name}"
+        about = f" ({self.help})" if self.help else ""
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ScenarioError(f"{key} = {value!r}: must be a number{about}")
+        v = float(value)
+        if not math.isfinite(v):
+            raise ScenarioError(f"{key} = {value!r}: must be finite{about}")
+        if self.positive and v <= 0:
+            raise ScenarioError(f"{key} = {value!r}: must be > 0{about}")
+        if self.nonzero and v == 0:
+            raise ScenarioError(f"{key} = {value!r}: must not be 0 for law '{law}'{about}")
+        if self.choices and v not in self.choices:
+            allowed = " or ".join(f"{c:g}" for c in self.choices)
+            raise ScenarioError(f"{key} = {value!r}: must be {allowed}{about}")
+        return v
+
+
+@dataclass(frozen=True, eq=False)
+class Law:
+    """A control law: the function, its parameters in signature order, and its claims.
+
+    Attributes:
+      name: ``"paper"``, ``"los"``, or the user's ``"file.py:function"`` /
+        ``"package.module:function"``.
+      function: ``f(x, y, R, w, *values) -> (t1, t2, t3)``.
+      params: every parameter after ``w``, in order.
+      spin: name of the parameter that sets the spin about the vertical the law claims
+        (rad/s), or None for the paper's 1 rad/s.
+      direction: name of the parameter (+1 / -1) that says where Z_b ends, or None:
+        then ``checks.line_of_sight`` says it.
+      vectorized: the function takes numpy arrays elementwise (else the batched paths
+        call it once per robot).
+      lyapunov: the law has the paper's V (``checks.metrics.lyapunov_function``).
+      guarantees: the claims its design guarantees (a sweep's ``converged``); the paper's
+        proof covers position and spin only.
+    """
+
+    name: str
+    function: Callable[..., Any]
+    params: tuple[Param, ...]
+    summary: str = ""
+    builtin: bool = False
+    spin: str | None = None
+    direction: str | None = None
+    vectorized: bool = True
+    lyapunov: bool = False
+    guarantees: tuple[str, ...] = ("position", "spin")
+    _index: dict[str, int] = field(default_factory=dict, repr=False)
+
+    def __post_init__(self) -> None:
+        self._index.update({p.name: i for i, p in enumerate(self.params)})
+
+    @property
+    def param_names(self) -> tuple[str, ...]:
+        return tuple(p.name for p in self.params)
+
+    def param(self, name: str) -> Param:
+        return self.params[self._index[name]]
+
+    def settable(self) -> tuple[str, ...]:
+        """The parameters a ``[controller]`` table sets (beliefs come from their own keys)."""
+        return tuple(p.name for p in self.params if p.name not in BELIEFS)
+
+    def resolve(self, given: Mapping[str, Any]) -> tuple[tuple[str, float], ...]:
+        """The law's settable parameters, each given or defaulted, validated, in order.
+
+        Raises ScenarioError for a parameter the law does not have (listing those it
+        has) or one with no value.
+        """
+        for key in given:
+            if key not in self.settable():
+                raise unknown_param_error(key, self)
+        out = []
+        for p in self.params:
+            if p.name in BELIEFS:
+                continue
+            if p.name in given:
+                out.append((p.name, p.check(given[p.name], law=self.name)))
+            elif p.default is not None:
+                out.append((p.name, p.check(p.default, law=self.name)))
+            else:
+                raise ScenarioError(
+                    f"controller.{p.name} is missing: law '{self.name}' needs a value for it "
+                    f"(set it in [controller], or give the function a default)")
+        return tuple(out)
+
+    def values(self, settings: Mapping[str, float], beliefs: Mapping[str, float]) -> tuple[float, ...]:
+        """The numbers passed after ``w``, in signature order."""
+        return tuple(settings[p.name] if p.name in settings else beliefs[p.name] for p in self.params)
+
+    def __call__(self, x: Any, y: Any, R: Any, w: Any, values: tuple[Any, ...]) -> Any:
+        return self.function(x, y, R, w, *values)
+
+
+def unknown_param_error(key: str, law: Law) -> ScenarioError:
+    import difflib
+
+    names = law.settable()
+    close = difflib.get_close_matches(key, names, n=1, cutoff=0.5)
+    listed = ", ".join(names) if names else "none"
+    hint = f"did you mean '{close[0]}'? " if close else ""
+    return ScenarioError(
+        f"controller.{key}: law '{law.name}' has no parameter '{key}'; {hint}its parameters: {listed} "
+        "(common keys: law, radius, mass, inertia, rate, noise_*)")
+
+
+def from_function(name: str, fn: Callable[..., Any], **declared: Any) -> Law:
+    """A :class:`Law` from a function that follows the contract (a user's law).
+
+    Raises ScenarioError, one line, when the signature does not fit.
+    """
+    try:
+        sig = inspect.signature(fn)
+    except (TypeError, ValueError) as exc:
+        raise ScenarioError(f"controller.law = '{name}': cannot read its signature ({exc})") from None
+    ps = list(sig.parameters.values())
+    kinds = (inspect.Parameter.POSITIONAL_ONLY, inspect.Parameter.POSITIONAL_OR_KEYWORD)
+    bad = [p.name for p in ps if p.kind not in kinds]
+    if bad or len(ps) < 4:
+        raise ScenarioError(
+            f"controller.law = '{name}': the signature must be (x, y, R, w, p1, p2, ...) with named "
+            f"parameters only, got ({', '.join(str(p) for p in ps)})")
+    params = []
+    for p in ps[4:]:
+        default = None if p.default is inspect.Parameter.empty else p.default
+        if default is not None and (isinstance(default, bool) or not isinstance(default, (int, float))):
+            raise ScenarioError(
+                f"controller.law = '{name}': parameter {p.name} has the default {default!r}; "
+                "parameters are floats")
+        params.append(Param(p.name, None if default is None else float(default)))
+    return Law(name=name, function=fn, params=tuple(params), **declared)

@@ -1,0 +1,80 @@
+"""User laws for the tests, loaded as a user's file would be (``law = "…/laws.py:name"``)."""
+
+import math
+from pathlib import Path
+
+HERE = Path(__file__).resolve()
+
+
+def spec(name):
+    """The ``controller.law`` value of the law ``name`` of this file."""
+    return f"{HERE}:{name}"
+
+
+def zero(x, y, R, w):
+    """No torque."""
+    return 0.0, 0.0, 0.0
+
+
+def broken(x, y, R, w):
+    raise ZeroDivisionError("controller bug")
+
+
+def nan_after(x, y, R, w, t_x=3.5):
+    """Fine until the centre passes x = t_x, then NaN (a law that breaks mid-run)."""
+    if x < t_x:
+        return math.nan, 0.0, 0.0
+    return 0.0, 0.0, 0.0
+
+
+def two_torques(x, y, R, w):
+    return 0.0, 0.0
+
+
+def paper_copy(x, y, R, w, radius, J1, J2, J3, kp=5.0, kv=1.0):
+    """An independent transcription of the paper's law, written here from the paper:
+
+    tau = J (f_ff + f_pd), f_ff = n x w + 1/2 (w x n + J^-1 (w x Jn - Jw x n)),
+    f_pd = -J^-1 (kp r R^T (x e2 - y e1) + kv (w - n)), n = R^T e3.
+    """
+    a11, a12, a13, a21, a22, a23, a31, a32, a33 = R
+    p, q, r = w
+    # n = R^T e3: the third row of R
+    na, nb, nc = a31, a32, a33
+    # w x (J n) and (J w) x n
+    u1 = q * (J3 * nc) - r * (J2 * nb)
+    u2 = r * (J1 * na) - p * (J3 * nc)
+    u3 = p * (J2 * nb) - q * (J1 * na)
+    v1 = (J2 * q) * nc - (J3 * r) * nb
+    v2 = (J3 * r) * na - (J1 * p) * nc
+    v3 = (J1 * p) * nb - (J2 * q) * na
+    # n x w, and w x n = -(n x w)
+    s1, s2, s3 = nb * r - nc * q, nc * p - na * r, na * q - nb * p
+    f1 = s1 + 0.5 * (-s1 + (u1 - v1) / J1)
+    f2 = s2 + 0.5 * (-s2 + (u2 - v2) / J2)
+    f3 = s3 + 0.5 * (-s3 + (u3 - v3) / J3)
+    # R^T (x e2 - y e1): columns of R^T are rows of R
+    h1, h2, h3 = x * a21 - y * a11, x * a22 - y * a12, x * a23 - y * a13
+    g1 = -(kp * radius * h1 + kv * (p - na)) / J1
+    g2 = -(kp * radius * h2 + kv * (q - nb)) / J2
+    g3 = -(kp * radius * h3 + kv * (r - nc)) / J3
+    return J1 * (f1 + g1), J2 * (f2 + g2), J3 * (f3 + g3)
+
+
+def needs_value(x, y, R, w, gain):
+    """A parameter without a default: the scenario must give it."""
+    return -gain * w[0], -gain * w[1], -gain * w[2]
+
+
+def damping(x, y, R, w, c=2.0, mass=1.0):
+    """Beliefs by name: ``mass`` has a default here, which wins over the belief."""
+    return -c * mass * w[0], -c * mass * w[1], -c * mass * w[2]
+
+
+_CACHE = {}
+
+
+def uncompilable(x, y, R, w, kv=1.0):
+    """Damping, through a Python dict numba cannot type: runs on the Python path."""
+    _CACHE["last"] = (x, y)
+    return -kv * w[0], -kv * w[1], -kv * w[2]

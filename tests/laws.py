@@ -20,11 +20,12 @@ def broken(x, y, R, w):
     raise ZeroDivisionError("controller bug")
 
 
-def nan_after(x, y, R, w, t_x=3.5):
-    """Fine until the centre passes x = t_x, then NaN (a law that breaks mid-run)."""
-    if x < t_x:
+def nan_after(x, y, R, w, x_max=4.2):
+    """Rolls the ball towards +x, and returns NaN once the centre passes x_max (a law that
+    breaks mid-run; from the paper's start x = 4 that is after a second or two)."""
+    if x > x_max:
         return math.nan, 0.0, 0.0
-    return 0.0, 0.0, 0.0
+    return R[3] * 0.5, R[4] * 0.5, R[5] * 0.5  # torque about the world y axis, in body axes
 
 
 def two_torques(x, y, R, w):

@@ -87,7 +87,30 @@ def cmd_scenario(args: argparse.Namespace) -> int:
         print("built-in scenarios: " + ", ".join(sc.BUILTIN))
         print("print one as a TOML template: spherebot-mj scenario paper-a > my.toml")
         return 0
-    sys.stdout.write(sc.to_toml(sc.load(args.scenario)))
+    sys.stdout.write(sc.to_toml(sc.load(args.scenario), comments=True))
+    return 0
+
+
+def cmd_laws(args: argparse.Namespace) -> int:
+    from ..control import law as law_mod
+    from ..control import registry
+
+    laws = [registry.resolve(args.law)] if args.law else list(registry.BUILTIN.values())
+    for law in laws:
+        print(f"{law.name}: {law.summary}")
+        claims = ", ".join(law.guarantees)
+        print(f"  guarantees: {claims}; spin about the vertical: "
+              f"{'parameter ' + law.spin if law.spin else '1 rad/s'}; line of sight: "
+              f"{'parameter ' + law.direction if law.direction else 'checks.line_of_sight'}")
+        for p in law.params:
+            if p.name in law_mod.BELIEFS and p.default is None:
+                print(f"  {p.name:10s} believed (controller.{'inertia' if p.name[0] == 'J' else p.name})")
+            else:
+                d = "no default: required" if p.default is None else f"default {p.default:g}"
+                print(f"  {p.name:10s} {d:22s} {p.help}")
+    if not args.law:
+        print("your own: law = \"path/to/file.py:function\" or \"package.module:function\", "
+              "def f(x, y, R, w, p1, ...) -> (t1, t2, t3); see the README")
     return 0
 
 
@@ -102,6 +125,10 @@ def add(sub: Any) -> None:
     m.add_argument("scenario")
     m.add_argument("--out", help="file to write (default: standard output)")
     m.set_defaults(func=cmd_model)
+
+    laws = sub.add_parser("laws", help="list the control laws and their parameters")
+    laws.add_argument("law", nargs="?", help="one law: a built-in name or file.py:function")
+    laws.set_defaults(func=cmd_laws)
 
     t = sub.add_parser("scenario", help="list built-ins, or print one as TOML")
     t.add_argument("scenario", nargs="?")

@@ -130,9 +130,21 @@ class Law:
                     f"(set it in [controller], or give the function a default)")
         return tuple(out)
 
-    def values(self, settings: Mapping[str, float], beliefs: Mapping[str, float]) -> tuple[float, ...]:
-        """The numbers passed after ``w``, in signature order."""
-        return tuple(settings[p.name] if p.name in settings else beliefs[p.name] for p in self.params)
+    def values(self, settings: Mapping[str, float], given: Mapping[str, float],
+               robot: Mapping[str, float]) -> tuple[float, ...]:
+        """The numbers passed after ``w``, in signature order: a parameter's setting; for a
+        belief, the one ``[controller]`` gives, else the function's default, else the robot's."""
+        out = []
+        for p in self.params:
+            if p.name in settings:
+                out.append(settings[p.name])
+            elif p.name in given:
+                out.append(given[p.name])
+            elif p.default is not None:
+                out.append(p.default)
+            else:
+                out.append(robot[p.name])
+        return tuple(out)
 
     def __call__(self, x: Any, y: Any, R: Any, w: Any, values: tuple[Any, ...]) -> Any:
         return self.function(x, y, R, w, *values)

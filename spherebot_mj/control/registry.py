@@ -15,6 +15,7 @@ from __future__ import annotations
 import functools
 import importlib
 import importlib.util
+import inspect
 import sys
 from pathlib import Path
 
@@ -92,7 +93,8 @@ def _load_user(spec: str) -> Law:
             ) from None
     fn = getattr(module, func, None)
     if fn is None or not callable(fn):
-        found = sorted(k for k, v in vars(module).items() if callable(v) and not k.startswith("_"))
+        found = sorted(k for k, v in vars(module).items() if inspect.isfunction(v) and not k.startswith("_")
+                       and v.__module__ == module.__name__)
         raise ScenarioError(
             f"controller.law = '{spec}': {where} has no function '{func}' "
             f"(functions there: {', '.join(found) or 'none'})")

@@ -12,6 +12,7 @@ import csv
 import json
 import math
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -19,6 +20,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from ..control import registry  # noqa: E402
 from ..sweep import worst  # noqa: E402
 from .page import CSS, esc, img, num, table  # noqa: E402
 
@@ -114,6 +116,77 @@ def _attraction(cols, figdir: Path) -> Path:
     return path
 
 
+def _bins(x: np.ndarray) -> list[tuple[str, np.ndarray]]:
+    """Few distinct values: one bin each; else terciles. (label, mask) pairs."""
+    ok = np.isfinite(x)
+    values = np.unique(x[ok])
+    if len(values) <= 6:
+        return [(f"{v:.3g}", x == v) for v in values]
+    edges = np.quantile(x[ok], [0, 1 / 3, 2 / 3, 1])
+    return [(f"{a:.3g} – {b:.3g}", ok & (x >= a) & ((x < b) if i < 2 else (x <= b)))
+            for i, (a, b) in enumerate(zip(edges[:-1], edges[1:]))]
+
+
+def _mismatch(cols: dict[str, np.ndarray], spec: dict[str, Any]) -> np.ndarray | None:
+    """Largest |believed / actual - 1| over the controller's mass and inertia, per run."""
+    base = spec["base"]
+    parts = []
+    pairs = (("controller.mass", "robot.mass", 1), ("controller.inertia", "robot.inertia", 3))
+    for belief, actual, n in pairs:
+        for i in range(n):
+            suffix = "" if n == 1 else f"[{i}]"
+            if belief + suffix not in cols:
+                continue
+            ref = cols.get(actual + suffix)
+            if ref is None:
+                section, key = actual.split(".")
+                v = base[section][key]
+                ref = np.full(len(cols["run"]), v if n == 1 else v[i], dtype=float)
+            parts.append(np.abs(cols[belief + suffix] / ref - 1.0))
+    return np.max(parts, axis=0) if parts else None
+
+
+def _failures_html(cols: dict[str, np.ndarray], spec: dict[str, Any],
+                   guarantees: tuple[str, ...]) -> list[str]:
+    """Which claims the failed runs miss, and the convergence rate along each parameter."""
+    failed = ~cols["converged"].astype(bool)
+    n_failed = int(failed.sum())
+    out = ["<h2>Why runs fail</h2>"]
+    if not n_failed:
+        out.append("<p>No run failed.</p>")
+    else:
+        reasons = {"diverged": cols["diverged"].astype(bool)}
+        for c in guarantees:
+            reasons[f"{c} not within tolerance"] = ~cols[f"{c}_holds"].astype(bool) & ~reasons["diverged"]
+        reasons["slipped (not slip-free)"] = ~cols["slip_free"].astype(bool)
+        rows = [[esc(k), f"{int((m & failed).sum())} of {n_failed}",
+                 f"{int((m & ~failed).sum())} of {len(failed) - n_failed}"] for k, m in reasons.items()]
+        out += [f"<p>{n_failed} runs did not meet every claim the law guarantees. What they miss "
+                "(a run can miss several), and how often the same happens among runs that converged:</p>",
+                table(["what", "among failed runs", "among converged runs"], rows)]
+    factors: dict[str, np.ndarray] = {}
+    for key in [*spec["grid"], *spec["random"]]:
+        if key in cols and key != "controller.noise_seed" and cols[key].dtype.kind in "fib":
+            factors[key] = cols[key].astype(float)
+    mm = _mismatch(cols, spec)
+    if mm is not None:
+        factors["model mismatch: max |believed / actual − 1|"] = mm
+    factors["initial distance (m)"] = cols["initial_distance"].astype(float)
+    factors["initial line-of-sight tilt (deg)"] = cols["initial_los_tilt_deg"].astype(float)
+    rows = []
+    for name, x in factors.items():
+        for label, m in _bins(x):
+            k, nn = int(cols["converged"][m].sum()), int(m.sum())
+            if nn:
+                a, b = wilson(k, nn)
+                rows.append([esc(name), esc(label), f"{k}/{nn}", f"{a:.0%} – {b:.0%}",
+                             str(int((~cols["slip_free"].astype(bool))[m].sum()))])
+    out += ["<p>Convergence along each swept parameter, the model mismatch and the start "
+            "(aggregated over everything else; 95 % Wilson intervals):</p>",
+            table(["parameter", "values", "converged", "95 % interval", "slipped"], rows)]
+    return out
+
+
 def build(out: Path) -> Path:
     """Write ``out/report.html`` for the sweep stored in ``out``; returns its path."""
     out = Path(out)
@@ -125,13 +198,16 @@ def build(out: Path) -> Path:
     figdir.mkdir(exist_ok=True)
     k = int(cols["converged"].sum())
     lo, hi = wilson(k, n)
+    law = spec["base"].get("controller", {}).get("law", "paper")
+    guarantees = registry.resolve(law).guarantees
     body = [f"<h1>Sweep {esc(meta['name'])}</h1>",
             f"<p>{n} runs of the base scenario <code>{esc(spec['base']['name'])}</code>; "
             f"fixed: {esc(spec['set']) or 'nothing'}; grid: {esc(list(spec['grid']))}; "
             f"Monte Carlo draws per grid point: {spec['n_random']} over {esc(list(spec['random']))} "
             f"(seed {spec['seed']}).</p>",
-            table(["runs", "converged (position and spin)", "95 % interval", "diverged", "slip-free"],
-                  [[str(n), f"{k} ({k / n:.0%})", f"{lo:.0%} – {hi:.0%}",
+            table(["runs", f"converged ({esc(', '.join(guarantees))})", "95 % interval", "diverged",
+                   "slip-free"],
+                  [[str(n), f"{k} ({k / n:.1%})", f"{lo:.1%} – {hi:.1%}",
                     str(int(cols["diverged"].sum())), str(int(cols["slip_free"].sum()))]])]
     grid = list(spec["grid"])
     if len(grid) >= 2:
@@ -150,6 +226,7 @@ def build(out: Path) -> Path:
                          f"{a:.0%} – {b:.0%}", num(median, "m")])
         body += ["<h2>Convergence per grid point (95 % Wilson intervals)</h2>",
                  table(["grid point", "converged", "95 % interval", "median final position error"], rows)]
+    body += _failures_html(cols, spec, guarantees)
     body += ["<h2>Region of attraction</h2>", img(str(_attraction(cols, figdir).relative_to(out)), "ROA")]
     rows = []
     for r in worst(out / "results.csv", spec["keep_worst"]):

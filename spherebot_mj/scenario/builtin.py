@@ -75,4 +75,10 @@ def load(spec: str | Path) -> Scenario:
     except (OSError, UnicodeDecodeError) as exc:
         raise ScenarioError(f"{spec}: cannot read the file ({exc})") from None
     data.setdefault("name", path.stem)
+    law = data.get("controller", {}).get("law") if isinstance(data.get("controller"), dict) else None
+    if isinstance(law, str) and ".py:" in law:  # a user's law file: relative to the scenario file
+        file, _, func = law.rpartition(":")
+        beside = path.parent / file
+        if not Path(file).is_absolute() and beside.is_file():
+            data["controller"]["law"] = f"{beside.resolve()}:{func}"
     return from_dict(data, source=spec)

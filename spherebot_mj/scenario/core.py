@@ -96,10 +96,12 @@ class Scenario:
     @property
     def law_values(self) -> tuple[float, ...]:
         """The numbers the law takes after ``w``, in its order: its parameters and beliefs."""
-        J1, J2, J3 = self.controller_inertia
-        beliefs = {"radius": self.controller_radius, "mass": self.controller_mass,
-                   "J1": J1, "J2": J2, "J3": J3}
-        return self.law.values(self.controller.law_params, beliefs)
+        c, rob = self.controller, self.robot
+        robot = {"radius": rob.radius, "mass": rob.mass, **dict(zip(("J1", "J2", "J3"), rob.inertia))}
+        given = {k: v for k, v in (("radius", c.radius), ("mass", c.mass)) if v is not None}
+        if c.inertia is not None:
+            given.update(zip(("J1", "J2", "J3"), c.inertia))
+        return self.law.values(c.law_params, given, robot)
 
     @property
     def spin_rate(self) -> float:
@@ -235,8 +237,12 @@ def to_dict(scenario: Scenario) -> dict[str, Any]:
     return out
 
 
-def to_toml(scenario: Scenario) -> str:
-    """TOML text that :func:`load` reads back to an equal scenario."""
+def to_toml(scenario: Scenario, *, comments: bool = False) -> str:
+    """TOML text that :func:`load` reads back to an equal scenario.
+
+    With ``comments``, each key carries its unit and meaning, and the optional keys
+    left unset appear commented out (a template to edit).
+    """
 
     def fmt(v: Any) -> str:
         if isinstance(v, bool):
@@ -251,6 +257,17 @@ def to_toml(scenario: Scenario) -> str:
 
     data = to_dict(scenario)
     lines = [f"name = {fmt(data.pop('name'))}"]
+    law = scenario.law
     for key, section in data.items():
-        lines += ["", f"[{key}]"] + [f"{k} = {fmt(v)}" for k, v in section.items()]
+        lines += ["", f"[{key}]"]
+        helps = {f.name: f.metadata["spec"].help for f in dataclasses.fields(SECTIONS[key])
+                 if "spec" in f.metadata}
+        if key == "controller":
+            helps.update({p.name: f"law {law.name}: {p.help}" for p in law.params if p.help})
+        for k, v in section.items():
+            line = f"{k} = {fmt(v)}"
+            lines.append(f"{line:40s} # {helps[k]}" if comments and helps.get(k) else line)
+        if comments:
+            lines += [f"# {k} ={' ' * max(1, 36 - len(k))}# {h}"
+                      for k, h in helps.items() if k not in section]
     return "\n".join(lines) + "\n"

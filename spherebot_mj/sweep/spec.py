@@ -19,7 +19,9 @@ A spec (TOML, or a built-in name) looks like::
 Keys are dotted scenario keys (any field); values are checked by the scenario's own
 validation. Distributions: ``uniform`` (low, high), ``loguniform`` (low, high > 0),
 ``normal`` (mean, std), ``choice`` (values), ``randint`` (low, high, inclusive),
-``uniform_so3`` (rotations, uniform on SO(3)). Run i's draws come from
+``uniform_so3`` (rotations, uniform on SO(3)). ``times = "other.key"`` makes a draw a
+factor on that key's value in the same run (e.g. a believed mass within 10 % of the
+robot's, whatever the grid's mass). Run i's draws come from
 ``default_rng([seed, i])``, so a run's parameters do not depend on how the sweep is
 split among workers.
 """
@@ -27,6 +29,7 @@ split among workers.
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import hashlib
 import itertools
 import json
@@ -112,8 +115,21 @@ class SweepSpec:
         rng = np.random.default_rng([self.seed, index])
         params = dict(point)
         for key, dist in self.random.items():
-            params[key] = _draw(rng, dist)
+            value = _draw(rng, dist)
+            if "times" in dist:  # relative to another key of this run: a factor on its value
+                ref = np.asarray(self._value(dist["times"], params), dtype=float)
+                value = (np.asarray(value, dtype=float) * ref).tolist()
+            params[key] = value
         return params
+
+    def _value(self, dotted: str, params: dict[str, Any]) -> Any:
+        """The value of ``dotted`` in a run: its grid point, else [set], else the base."""
+        if dotted in params:
+            return params[dotted]
+        if dotted in self.set:
+            return self.set[dotted]
+        section, key = dotted.split(".", 1)
+        return self.base.get(section, {}).get(key)
 
     def scenario(self, index: int) -> sc.Scenario:
         """The full scenario of run ``index``; its name says which run it is."""
@@ -157,7 +173,7 @@ def _check_random(key: str, dist: Any) -> None:
     if kind not in DISTRIBUTIONS:
         raise SpecError(f"[random] {key}: unknown dist {kind!r}: use one of {', '.join(DISTRIBUTIONS)}")
     need = DISTRIBUTIONS[kind]
-    extra = set(dist) - {"dist", *need}
+    extra = set(dist) - {"dist", "times", *need}
     missing = [p for p in need if p not in dist]
     if missing or extra:
         raise SpecError(f"[random] {key}: dist = {kind!r} takes {', '.join(need) or 'no parameters'}"
@@ -197,6 +213,14 @@ def from_dict(data: dict[str, Any], *, source: str) -> SweepSpec:
         for key, dist in rnd.items():
             _check_key(key, "random", laws)
             _check_random(key, dist)
+            if "times" in dist:
+                if dist["times"] not in _valid_keys(laws):
+                    close = difflib.get_close_matches(str(dist["times"]), _valid_keys(laws), n=1)
+                    raise SpecError(f"[random] {key}: times = {dist['times']!r} is not a scenario key"
+                                    + (f" (did you mean '{close[0]}'?)" if close else ""))
+                if dist["dist"] in ("uniform_so3", "choice", "randint"):
+                    raise SpecError(f"[random] {key}: times needs a numeric dist (uniform, loguniform, "
+                                    "normal)")
         spec = SweepSpec(
             name=str(data.get("name", "sweep")), base=sc.to_dict(base), seed=int(data.get("seed", 0)),
             set=dict(data.get("set", {})), grid={k: list(v) for k, v in data.get("grid", {}).items()},
@@ -243,6 +267,28 @@ BUILTIN: dict[str, dict[str, Any]] = {
             "controller.noise_seed": {"dist": "randint", "low": 0, "high": 2**31 - 1},
         },
         "keep_worst": 10,
+    },
+    # The line-of-sight law under contact, mismatch, a sampled noisy controller and torque
+    # limits: 225 runs of 60 s (about a minute on 2 cores).
+    "los-robustness": {
+        "name": "los-robustness", "base": "los-a", "seed": 0,
+        "set": {"simulation.duration": 60.0, "simulation.integrator": "implicitfast",
+                "controller.rate": 100.0, "controller.noise_position": 0.001,
+                "controller.noise_attitude": 0.001, "controller.noise_angular_velocity": 0.001},
+        "grid": {"contact.friction": [0.5, 1.0, 1.5], "robot.mass": [2.0, 4.0, 10.0]},
+        "random": {
+            "n": 25,
+            "initial.rotation": {"dist": "uniform_so3"},
+            "initial.position": {"dist": "uniform", "low": [-5.0, -5.0], "high": [5.0, 5.0]},
+            "initial.angular_velocity": {"dist": "normal", "mean": [0.0, 0.0, 0.0], "std": [1.0, 1.0, 1.0]},
+            # what the controller believes, within 10 % of the robot it drives
+            "controller.mass": {"dist": "uniform", "low": 0.9, "high": 1.1, "times": "robot.mass"},
+            "controller.inertia": {"dist": "uniform", "low": [0.9, 0.9, 0.9], "high": [1.1, 1.1, 1.1],
+                                   "times": "robot.inertia"},
+            "actuators.torque_limit": {"dist": "choice", "values": [20.0, 10.0, 5.0]},
+            "controller.noise_seed": {"dist": "randint", "low": 0, "high": 2**31 - 1},
+        },
+        "keep_worst": 5,
     },
 }
 

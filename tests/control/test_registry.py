@@ -1,0 +1,170 @@
+"""Laws by name: built-ins, a user's law from a file or module, and every way to get one wrong."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from spherebot_mj import scenario
+from spherebot_mj.control import registry
+from spherebot_mj.control.gains import Gains
+from spherebot_mj.errors import ScenarioError
+from spherebot_mj.sim import closed_loop, ideal
+
+from .. import laws
+
+
+def cli(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "spherebot_mj.cli", *args], capture_output=True,
+                          text=True, timeout=300, cwd=cwd)
+
+
+def with_law(law, name="paper-a", **changes):
+    return scenario.load(name).replace(**{"controller.law": law, **changes})
+
+
+def test_the_default_law_is_the_papers_and_old_files_keep_running(tmp_path):
+    f = tmp_path / "old.toml"
+    f.write_text("[controller]\nkp = 3.0\nkv = 2.0\n")
+    s = scenario.load(f)
+    assert s.controller.law == "paper" and (s.controller.kp, s.controller.kv) == (3.0, 2.0)
+    assert s.law_values == (3.0, 2.0, 0.4, 0.3, 0.4, 0.5)  # kp, kv, then the beliefs r, J
+
+
+@pytest.mark.parametrize("law, message", [
+    ("pid", r"no such built-in law \(built-ins: paper, los\)"),
+    ("nowhere/missing.py:f", "no file nowhere/missing.py"),
+    (f"{laws.HERE}:absent", r"has no function 'absent' \(functions there: broken, damping,"),
+    ("no_such_module_xyz:f", "cannot import module 'no_such_module_xyz'"),
+    (f"{laws.HERE}:needs_value", "controller.gain is missing: law .* needs a value"),
+])
+def test_a_law_that_cannot_be_had_is_one_line(law, message):
+    with pytest.raises(ScenarioError, match=message) as info:
+        with_law(law)
+    assert "\n" not in str(info.value)
+
+
+def test_a_file_that_fails_to_import_is_one_line(tmp_path):
+    bad = tmp_path / "bad.py"
+    bad.write_text("def f(x, y, R, w):\n    return (0.0, 0.0, 0.0\n")
+    with pytest.raises(ScenarioError, match=r"importing .*bad.py failed \(SyntaxError"):
+        with_law(f"{bad}:f")
+
+
+@pytest.mark.parametrize("source, message", [
+    ("def f(x, y, R):\n    return 0, 0, 0\n", "signature must be"),
+    ("def f(x, y, R, w, *more):\n    return 0, 0, 0\n", "named parameters only"),
+    ("def f(x, y, R, w, k='a'):\n    return 0, 0, 0\n", "parameter k has the default 'a'"),
+])
+def test_a_signature_that_does_not_fit_is_refused(tmp_path, source, message):
+    path = tmp_path / f"law_{abs(hash(source))}.py"
+    path.write_text(source)
+    with pytest.raises(ScenarioError, match=message):
+        with_law(f"{path}:f")
+
+
+def test_parameters_are_validated_for_their_law():
+    with pytest.raises(ScenarioError, match="law 'los' has the parameters s, sigma, kw, u_max, direction"):
+        scenario.from_dict({"controller": {"law": "los", "kp": 5.0}})
+    with pytest.raises(ScenarioError, match="did you mean 'kp'"):
+        scenario.from_dict({"controller": {"kpp": 5.0}})
+    with pytest.raises(ScenarioError, match="did you mean 'noise_seed'"):
+        scenario.from_dict({"controller": {"noise_sed": 5}})
+    with pytest.raises(ScenarioError, match="controller.s = 0.0: must not be 0"):
+        scenario.from_dict({"controller": {"law": "los", "s": 0.0}})
+    with pytest.raises(ScenarioError, match="controller.direction = 0.5: must be 1 or -1"):
+        scenario.from_dict({"controller": {"law": "los", "direction": 0.5}})
+    with pytest.raises(ScenarioError, match="controller.sigma = 'fast': must be a number"):
+        scenario.from_dict({"controller": {"law": "los", "sigma": "fast"}})
+
+
+def test_values_come_from_the_table_then_the_default_then_the_belief():
+    s = with_law(laws.spec("damping"))
+    assert s.law.param_names == ("c", "mass")
+    assert s.law_values == (2.0, 1.0)  # the function's default wins over the robot's mass ...
+    s = s.replace(**{"controller.c": 3.0, "controller.mass": 9.0})
+    assert s.law_values == (3.0, 9.0)  # ... and [controller] wins over the default
+    los = with_law("los", **{"controller.mass": 3.5, "controller.radius": 0.5})
+    assert los.law_values[:5] == (0.5, 3.5, 0.3, 0.4, 0.5)  # beliefs by name
+    assert with_law("los").law_values[1] == 4.0  # unset belief: the robot's own mass
+
+
+def test_changing_the_law_drops_the_old_laws_parameters_and_round_trips(tmp_path):
+    s = scenario.load("paper-a").replace(**{"controller.kp": 7.0})
+    los = s.replace(**{"controller.law": "los", "controller.sigma": 0.8})
+    assert los.controller.law_params == {"s": 1.0, "sigma": 0.8, "kw": 8.0, "u_max": 2.0, "direction": 1.0}
+    (tmp_path / "los.toml").write_text(scenario.to_toml(los, comments=True))
+    assert scenario.load(tmp_path / "los.toml") == los
+
+
+def test_a_user_copy_of_the_papers_law_reproduces_it_on_the_compiled_path():
+    """tests/laws.py:paper_copy is transcribed from the paper independently of control/paper.py."""
+    base = scenario.load("paper-b").replace(**{"simulation.duration": 8.0, "controller.kp": 3.0,
+                                               "controller.radius": 0.35})
+    user = base.replace(**{"controller.law": laws.spec("paper_copy"), "controller.kp": 3.0})
+    a, b = closed_loop.simulate(base), closed_loop.simulate(user)
+    assert b.info["controller"] == {"law": laws.spec("paper_copy"), "path": "compiled",
+                                    "params": {"kp": 3.0, "kv": 1.0}}
+    # the same law in another order of operations: equal to rounding, amplified a little over 8 s
+    np.testing.assert_allclose(b.extras["qpos"], a.extras["qpos"], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(b.torque, a.torque, rtol=0, atol=1e-9)
+    r1, r2 = ideal.simulate(base, "rolling"), ideal.simulate(user, "rolling")
+    np.testing.assert_allclose(r2.angular_velocity, r1.angular_velocity, rtol=0, atol=1e-9)
+
+
+def test_user_laws_on_arrays_robot_by_robot_give_the_scalar_numbers():
+    s = with_law(laws.spec("uncompilable"), **{"controller.kv": 2.5})
+    g = Gains.stack([s, s.replace(**{"controller.kv": 0.5})])
+    rng = np.random.default_rng(0)
+    w = tuple(rng.normal(size=2) for _ in range(3))
+    one, zero = np.ones(2), np.zeros(2)
+    tau = g.torque_batch(zero, zero, (one, zero, zero, zero, one, zero, zero, zero, one), w)
+    np.testing.assert_array_equal(tau[0], [-2.5 * w[0][0], -0.5 * w[0][1]])
+
+
+def test_metrics_json_records_the_law_and_its_path(tmp_path):
+    res = cli("simulate", "los-a", "--out", str(tmp_path / "r"))
+    assert res.returncode == 0, res.stderr
+    import json
+
+    m = json.loads((tmp_path / "r" / "metrics.json").read_text())
+    assert m["controller"] == {"law": "los", "path": "compiled",
+                               "params": {"s": 1.0, "sigma": 0.5, "kw": 8.0, "u_max": 2.0, "direction": 1.0}}
+    assert m["final"]["los_tilt_deg"] < 0.01 and "law los (compiled)" in res.stdout
+
+
+def test_a_law_that_breaks_mid_run_exits_1_naming_it_and_keeps_the_partial_run(tmp_path):
+    toml = tmp_path / "nan.toml"
+    s = with_law(laws.spec("nan_after"), **{"simulation.duration": 5.0})
+    toml.write_text(scenario.to_toml(s))
+    for model in ("mujoco", "rolling"):
+        res = cli("simulate", str(toml), "--model", model, "--out", str(tmp_path / model))
+        assert res.returncode == 1, res.stderr
+        line = res.stderr.strip().splitlines()[-1]
+        assert "nan_after" in line and "t = " in line and "Traceback" not in res.stderr
+        assert (tmp_path / model / "trajectory.partial.npz").exists()
+
+
+def test_bad_laws_on_the_command_line_are_one_line_exit_2(tmp_path):
+    f = tmp_path / "s.toml"
+    f.write_text('[controller]\nlaw = "los"\nkp = 5.0\n')
+    res = cli("simulate", str(f), "--out", str(tmp_path / "o"))
+    assert res.returncode == 2 and "Traceback" not in res.stderr
+    assert res.stderr.count("\n") == 1 and "law 'los' has the parameters" in res.stderr
+
+
+def test_a_relative_law_file_is_found_beside_the_scenario(tmp_path):
+    (tmp_path / "mylaw.py").write_text("def f(x, y, R, w, k=1.0):\n"
+                                       "    return -k * w[0], -k * w[1], -k * w[2]\n")
+    (tmp_path / "s.toml").write_text('[controller]\nlaw = "mylaw.py:f"\nk = 2.0\n')
+    s = scenario.load(tmp_path / "s.toml")  # from another working directory
+    assert s.law.function(0, 0, (), (1.0, 2.0, 3.0), *s.law_values) == (-2.0, -4.0, -6.0)
+
+
+def test_laws_command_lists_the_laws_and_their_parameters():
+    res = cli("laws")
+    assert res.returncode == 0
+    assert "paper:" in res.stdout and "los:" in res.stdout and "sigma" in res.stdout
+    assert "file.py:function" in res.stdout
+    assert set(registry.names()) == {"paper", "los"}

@@ -1,7 +1,8 @@
-"""Benchmark: sweep engine and single-run path against open-loop mujoco.rollout.
+"""Benchmark: sweep engine and single-run path against open-loop mujoco.rollout, per law.
 
-In one run, on the same model (paper-a), integrator (implicitfast: one controller
-call per step) and thread count, it prints robot-steps per second of
+For each built-in law (paper-a under ``paper`` and under ``los``), in one run, on the
+same model, integrator (implicitfast: one controller call per step) and thread count,
+it prints robot-steps per second of
 
 * the sweep engine (``spherebot_mj.sim.engine``: mujoco.batch with the compiled controller
   as mjcb_control), stepping only (set-up printed apart);
@@ -13,9 +14,13 @@ call per step) and thread count, it prints robot-steps per second of
   recording included, set-up excluded), against open-loop rollout of one robot on one
   thread.
 
-    python scripts/bench_throughput.py [--robots 256] [--seconds 2] [--threads 2]
+    python scripts/bench_throughput.py [--robots 256] [--seconds 2] [--threads 2] [--laws paper,los]
 
-Last line: ``sweep/open-loop = S, single/open-loop = O``.
+The rounds interleave the laws, and within a round each path and its open-loop reference
+run twice in mirrored order (A B B A), so a slow spell of the shared machine hits both
+sides alike; each round gives its own ratios, and the script prints their median and
+range (min-max) over the rounds. Last lines, one per law:
+``LAW: sweep/open-loop = S (range a-b), single/open-loop = O (range c-d)``.
 """
 
 from __future__ import annotations
@@ -33,9 +38,9 @@ from spherebot_mj.sim import closed_loop, engine
 from spherebot_mj.sim.model import compile_model, initial_state
 
 
-def scenarios(n: int, seconds: float) -> list[scenario.Scenario]:
+def scenarios(n: int, seconds: float, law: str) -> list[scenario.Scenario]:
     base = scenario.load("paper-a").replace(**{"simulation.integrator": "implicitfast",
-                                               "simulation.duration": seconds})
+                                               "simulation.duration": seconds, "controller.law": law})
     rng = np.random.default_rng(0)
     return [base.replace(**{"initial.position": rng.uniform(-4, 4, 2).tolist()}) for _ in range(n)]
 
@@ -58,38 +63,66 @@ def open_loop(scs: list[scenario.Scenario], control: np.ndarray, nthread: int) -
         return len(scs) * control.shape[1] / (time.perf_counter() - t0), state
 
 
+def one_round(scs: list[scenario.Scenario], nstep: int, threads: int) -> dict[str, float]:
+    """Robot-steps/s of the four paths on ``scs``; checks the replay reproduces the engine."""
+    controls = np.zeros((len(scs), nstep, 3))
+    # the torques to replay, recorded by the numpy controller (bit-identical arithmetic)
+    engine.simulate_batch(scs, nthread=threads, controls=controls, use_compiled=False)
+    # A B B A: each pair timed in mirrored order, so a drift of the machine's speed within
+    # the round weighs on both sides alike; rates from the summed times
+    t_sweep = t_open = t_single = t_open1 = 0.0
+    same = True
+    for order in ((0, 1), (1, 0)):
+        for k in order:
+            if k == 0:
+                res = engine.simulate_batch(scs, nthread=threads, record=True)  # compiled controller
+                assert res.qpos is not None
+                t_sweep += res.wall_time_s - res.setup_s
+            else:
+                rate, state = open_loop(scs, controls, threads)
+                t_open += len(scs) * nstep / rate
+        same = same and np.array_equal(state[:, -1, 1:8], res.qpos[:, -1])  # row: time, qpos, ...
+    for order in ((0, 1), (1, 0)):
+        for k in order:
+            if k == 0:
+                tr = closed_loop.simulate(scs[0])
+                assert tr.info["controller"]["path"] == "compiled" and len(tr.t) == scs[0].n_samples
+                t_single += tr.info["wall_time_s"] - tr.info["setup_wall_time_s"]
+            else:
+                rate, _ = open_loop(scs[:1], controls[:1], 1)
+                t_open1 += nstep / rate
+    n = 2 * len(scs) * nstep
+    return {"sweep": n / t_sweep, "open": n / t_open, "single": 2 * nstep / t_single,
+            "open1": 2 * nstep / t_open1, "same": float(same)}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--robots", type=int, default=256)
     ap.add_argument("--seconds", type=float, default=2.0, help="simulated time per robot")
     ap.add_argument("--threads", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--rounds", type=int, default=5)
+    ap.add_argument("--laws", default="paper,los", help="comma-separated built-in laws")
     args = ap.parse_args()
-    scs = scenarios(args.robots, args.seconds)
-    nstep = int(round(args.seconds / scs[0].simulation.timestep))
-    best = {"sweep": 0.0, "open": 0.0, "single": 0.0, "open1": 0.0}
+    laws = [x.strip() for x in args.laws.split(",") if x.strip()]
+    scs = {law: scenarios(args.robots, args.seconds, law) for law in laws}
+    nstep = int(round(args.seconds / scs[laws[0]][0].simulation.timestep))
+    ratios: dict[str, dict[str, list[float]]] = {law: {"sweep": [], "single": []} for law in laws}
     for i in range(args.rounds):
-        controls = np.zeros((args.robots, nstep, 3))
-        # the torques to replay, recorded by the numpy controller (bit-identical arithmetic)
-        engine.simulate_batch(scs, nthread=args.threads, controls=controls, use_compiled=False)
-        res = engine.simulate_batch(scs, nthread=args.threads, record=True)  # compiled controller
-        sweep = args.robots * res.steps / (res.wall_time_s - res.setup_s)
-        ol, state = open_loop(scs, controls, args.threads)
-        same = np.array_equal(state[:, -1, 1:8], res.qpos[:, -1])  # state row: time, qpos, ...
-        tr = closed_loop.simulate(scs[0])
-        single = nstep / (tr.info["wall_time_s"] - tr.info["setup_wall_time_s"])
-        ol1, _ = open_loop(scs[:1], controls[:1], 1)
-        for k, v in zip(best, (sweep, ol, single, ol1)):
-            best[k] = max(best[k], v)
-        print(f"round {i + 1}: sweep engine {sweep:10.0f}  open-loop {ol:10.0f}  robot-steps/s "
-              f"(set-up {res.setup_s:.1f} s; replay reproduces the engine: {same});  "
-              f"single-run {single:8.0f}  open-loop x1 {ol1:8.0f}")
-        assert len(tr.t) == scs[0].n_samples
-    print(f"{args.robots} robots, {nstep} steps each, implicitfast, {args.threads} threads; best of "
-          f"{args.rounds}: sweep {best['sweep']:.0f}, open-loop {best['open']:.0f}, single "
-          f"{best['single']:.0f}, open-loop x1 {best['open1']:.0f} robot-steps/s")
-    print(f"sweep/open-loop = {best['sweep'] / best['open']:.2f}, "
-          f"single/open-loop = {best['single'] / best['open1']:.2f}")
+        for law in laws if i % 2 == 0 else laws[::-1]:  # interleaved, alternating order
+            r = one_round(scs[law], nstep, args.threads)
+            ratios[law]["sweep"].append(r["sweep"] / r["open"])
+            ratios[law]["single"].append(r["single"] / r["open1"])
+            print(f"round {i + 1} {law:6s}: sweep engine {r['sweep']:10.0f}  open-loop {r['open']:10.0f}  "
+                  f"robot-steps/s (replay reproduces the engine: {bool(r['same'])});  single-run "
+                  f"{r['single']:8.0f}  open-loop x1 {r['open1']:8.0f};  "
+                  f"ratios {ratios[law]['sweep'][-1]:.2f}, {ratios[law]['single'][-1]:.2f}", flush=True)
+    print(f"{args.robots} robots, {nstep} steps each, implicitfast, {args.threads} threads, "
+          f"{args.rounds} interleaved rounds; per-round ratios, median (range):")
+    for law in laws:
+        sw, si = np.array(ratios[law]["sweep"]), np.array(ratios[law]["single"])
+        print(f"{law}: sweep/open-loop = {np.median(sw):.2f} ({sw.min():.2f}-{sw.max():.2f}), "
+              f"single/open-loop = {np.median(si):.2f} ({si.min():.2f}-{si.max():.2f})")
 
 
 if __name__ == "__main__":

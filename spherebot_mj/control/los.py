@@ -26,11 +26,15 @@ model's inertia M(n) = J + m r^2 (I - n n^T), n = R^T e3, with the believed m, r
 where Omega_d' uses the exact P' and A' of the current state. In the exact rolling
 model this gives e' = -kw e for e = w - w_d; with mass = 0 it is the paper's model.
 
-Plain arithmetic (+, -, *, /, sqrt as ``** 0.5``) on floats or arrays, so numba
-compiles it into the C ``mjcb_control`` and the batched paths evaluate it on arrays.
+Plain arithmetic (+, -, *, / and ``np.sqrt``, which IEEE rounds correctly on floats,
+arrays and in numba alike, where ``** -0.5`` is a libm or SIMD ``pow`` that differs by an
+ulp between them) on floats or arrays, so numba compiles it into the C ``mjcb_control``
+and the batched paths evaluate it on arrays with the same numbers.
 """
 
 from __future__ import annotations
+
+import numpy as np
 
 
 def los_law(x, y, R, w, radius, mass, J1, J2, J3,  # type: ignore[no-untyped-def]
@@ -66,7 +70,7 @@ def los_law(x, y, R, w, radius, mass, J1, J2, J3,  # type: ignore[no-untyped-def
     dui = -g * dpr - 2.0 * sigma * dai - h * dar
     # smooth bound: U_c = f U, f = (1 + |U|^2 / u_max^2)^(-1/2)
     q = 1.0 / (u_max * u_max)
-    f = (1.0 + (ur * ur + ui * ui) * q) ** -0.5
+    f = 1.0 / np.sqrt(1.0 + (ur * ur + ui * ui) * q)  # sqrt, not ** -0.5: correctly rounded everywhere
     df = -f * f * f * (ur * dur + ui * dui) * q
     ucr, uci = f * ur, f * ui
     ducr, duci = f * dur + df * ur, f * dui + df * ui

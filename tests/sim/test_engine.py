@@ -9,24 +9,26 @@ from spherebot_mj.sim import closed_loop, engine
 from ..conftest import quiet
 
 
-def three(integrator, duration=5.0):
+def three(integrator, duration=5.0, law="paper"):
+    gain = {"paper": {"controller.kp": 8.0}, "los": {"controller.sigma": 0.8, "controller.mass": 3.0}}[law]
     base = scenario.load("paper-a").replace(**{"simulation.integrator": integrator,
-                                               "simulation.duration": duration})
+                                               "simulation.duration": duration, "controller.law": law})
     return [base,
             quiet("paper-b", **{"simulation.integrator": integrator, "simulation.duration": duration,
-                                "robot.mass": 2.0, "contact.friction": 0.3}),
-            base.replace(**{"controller.kp": 8.0, "initial.angular_velocity": [0.5, 0.0, -1.0],
+                                "controller.law": law, "robot.mass": 2.0, "contact.friction": 0.3}),
+            base.replace(**{**gain, "initial.angular_velocity": [0.5, 0.0, -1.0],
                             "actuators.torque_limit": 1.5})]
 
 
-@pytest.mark.parametrize("integrator,compiled", [
-    ("implicitfast", True), ("euler", True), ("rk4", True), ("implicit", True),
-    ("implicitfast", False), ("euler", False),
+@pytest.mark.parametrize("integrator,compiled,law", [
+    ("implicitfast", True, "paper"), ("euler", True, "paper"), ("rk4", True, "paper"),
+    ("implicit", True, "paper"), ("implicitfast", False, "paper"), ("euler", False, "paper"),
+    ("rk4", True, "los"), ("implicitfast", False, "los"),
 ])
-def test_bit_identical_to_the_callback_path(integrator, compiled):
+def test_bit_identical_to_the_callback_path(integrator, compiled, law):
     """The compiled engine for every integrator; the numpy one where the controller runs
     once a step."""
-    scs = three(integrator)
+    scs = three(integrator, law=law)
     res = engine.simulate_batch(scs, record=True, use_compiled=compiled)
     for i, s in enumerate(scs):
         mj = closed_loop.simulate(s)
@@ -40,8 +42,9 @@ def test_bit_identical_to_the_callback_path(integrator, compiled):
             both = np.isfinite(a) & np.isfinite(b)
             assert both.mean() > 0.8 and (np.isfinite(a) == np.isfinite(b)).mean() > 0.98
             # 1e-5: qacc and the contact force agree to the constraint solver's convergence
-            # (measured 3e-6 while sliding), not to round-off.
-            np.testing.assert_allclose(a[both], b[both], atol=1e-5)
+            # (measured 3e-6 while sliding), not to round-off; under the los law's larger
+            # torques, sliding at mu = 0.3, measured 1.8e-5 at one sample: 5e-5 there.
+            np.testing.assert_allclose(a[both], b[both], atol=1e-5 if law == "paper" else 5e-5)
         assert res.diverged[i] is None
 
 
@@ -60,10 +63,11 @@ def test_numpy_engine_rk4_within_first_order_of_the_callback_path():
         assert np.abs(res.qvel[i] - mj.extras["qvel"]).max() < 5e-2
 
 
-def test_compiled_and_numpy_engines_agree_bit_for_bit():
+@pytest.mark.parametrize("law", ["paper", "los"])
+def test_compiled_and_numpy_engines_agree_bit_for_bit(law):
     """Also the diagnostics: the compiled engine's captured acceleration is the very qacc the
     numpy engine reads after a single step."""
-    scs = three("implicitfast", duration=2.0)
+    scs = three("implicitfast", duration=2.0, law=law)
     a = engine.simulate_batch(scs, record=True, use_compiled=True)
     b = engine.simulate_batch(scs, record=True, use_compiled=False)
     assert np.array_equal(a.qpos, b.qpos) and np.array_equal(a.qvel, b.qvel)

@@ -101,7 +101,7 @@ def main() -> None:
     ap.add_argument("--robots", type=int, default=256)
     ap.add_argument("--seconds", type=float, default=2.0, help="simulated time per robot")
     ap.add_argument("--threads", type=int, default=os.cpu_count() or 1)
-    ap.add_argument("--rounds", type=int, default=5)
+    ap.add_argument("--rounds", type=int, default=7)
     ap.add_argument("--laws", default="paper,los", help="comma-separated built-in laws")
     args = ap.parse_args()
     laws = [x.strip() for x in args.laws.split(",") if x.strip()]

@@ -6,7 +6,7 @@ import pytest
 
 from spherebot_mj import scenario, so3
 from spherebot_mj.checks import metrics
-from spherebot_mj.errors import CallbackError, DivergenceError
+from spherebot_mj.errors import CallbackError, DivergenceError, SpherebotWarning
 from spherebot_mj.sim import closed_loop, ideal, model
 
 from .. import laws
@@ -89,7 +89,8 @@ def test_controller_exception_removes_the_callback_and_compiling_works():
     s = scenario.load("paper-a").replace(**{"simulation.duration": 0.1,
                                             "controller.law": laws.spec("broken")})
     with pytest.raises(CallbackError, match="law '.*broken' failed at t = 0.0000 s.*controller bug") as info:
-        closed_loop.simulate(s)
+        with pytest.warns(SpherebotWarning, match="runs as a Python callback"):  # numba cannot type it
+            closed_loop.simulate(s)
     assert isinstance(info.value.__cause__, ZeroDivisionError)
     assert mujoco.get_mjcb_control() is None
     model.compile_model(s)  # would fail if a Python callback were still installed

@@ -252,6 +252,9 @@ def frames(
     g = (poses(ghost, times, trail_points=opts.trail_points if side_by_side and "trail" in
                opts.overlays else 0) if ghost is not None else None)
     label = {"mujoco": "MuJoCo", "paper": "paper model", "rolling": "rolling model"}[tr.model]
+    law = tr.scenario.controller.law
+    if law != "paper":  # the paper's law is the default; name any other
+        label = f"{label}, law {law if len(law) < 24 else '...' + law[-21:]}"
     glabel = "" if ghost is None else {"paper": "paper model", "rolling": "rolling model",
                                        "mujoco": "MuJoCo"}[ghost.model]
     with FrameRenderer(tr, opts) as fr:

@@ -8,12 +8,17 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import UsageError
+from ..paths import writable_file
 from ..sim.run import MODELS
 from .simulate import run_model
 
 
 def cmd_render(args: argparse.Namespace) -> int:
     from ..video import encode as video  # imports no mujoco: the backend must be chosen first
+
+    out = writable_file(args.out)  # before any simulation
+    if out.suffix.lower() not in (".mp4", ".gif"):
+        raise UsageError(f"--out {args.out}: the video must end in .mp4 or .gif")
 
     video.choose_backend(lambda line: print(line, file=sys.stderr))
     from .. import scenario as sc
@@ -43,7 +48,6 @@ def cmd_render(args: argparse.Namespace) -> int:
             ghost = closed_loop.simulate(tr.scenario)
         else:
             ghost = ideal.simulate(tr.scenario, args.ghost)
-    out = Path(args.out)
     poster = out.with_suffix(".png") if args.poster else None
     from tqdm import tqdm
 

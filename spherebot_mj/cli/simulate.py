@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 from typing import Any
 
 from ..errors import SimulationError
+from ..paths import writable_dir, writable_file
 from ..sim.run import MODELS
 from .progress import progress_bar
 
@@ -27,8 +27,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     from ..sim.trajectory import write_json
 
     scenario = sc.load(args.scenario)
-    out = Path(args.out or f"results/{scenario.name}-{args.model}")
-    out.mkdir(parents=True, exist_ok=True)
+    out = writable_dir(args.out or f"results/{scenario.name}-{args.model}")
     (out / "scenario.toml").write_text(sc.to_toml(scenario))
     try:
         tr = run_model(scenario, args.model)
@@ -74,8 +73,7 @@ def cmd_model(args: argparse.Namespace) -> int:
     if args.out in (None, "-"):
         sys.stdout.write(xml)
     else:
-        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.out).write_text(xml)
+        writable_file(args.out).write_text(xml)
         print(f"wrote {args.out}", file=sys.stderr)
     return 0
 

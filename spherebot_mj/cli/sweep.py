@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import UsageError
+from ..paths import writable_dir
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
@@ -17,9 +18,11 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from ..sweep.runner import CHUNK_SIZE, prepare
 
     spec = sweep.load(args.spec)
-    out = Path(args.out or f"results/sweep-{spec.name}")
     if args.chunk_size is not None and args.chunk_size < 1:
         raise UsageError(f"--chunk-size {args.chunk_size}: must be >= 1")
+    if args.threads < 0:
+        raise UsageError(f"--threads {args.threads}: must be >= 0 (0: all CPUs)")
+    out = writable_dir(args.out or f"results/sweep-{spec.name}")
     size = prepare(spec, out, overwrite=args.overwrite, chunk_size=args.chunk_size or CHUNK_SIZE)
     where = f"the Dask cluster at {args.scheduler}" if args.scheduler else "this machine"
     print(f"sweep {spec.name}: {spec.n_runs} runs on {where}, into {out}/", file=sys.stderr)

@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import SpherebotError, UsageError
+from ..paths import writable_dir
 from ..sim.run import MODELS
 
 # The paper's two simulations under its own law, and the same starts under the law that
@@ -70,7 +71,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
         raise UsageError("two scenarios share a name: give each scenario file a distinct 'name'")
     require = _parse_require(args.require)
     opts = validate.Options.full(require=require) if args.full else validate.Options(require=require)
-    out = Path(args.out)
+    out = writable_dir(args.out)
     log(f"validating {', '.join(names)} into {out}/ ({'full' if args.full else 'default'} studies)")
     validate.execute(scenarios, out, opts, log=log)
     if not args.no_robustness:

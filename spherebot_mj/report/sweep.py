@@ -52,14 +52,38 @@ def load_table(path: Path) -> dict[str, np.ndarray]:
     return cols
 
 
-def _heatmaps(cols, kx: str, ky: str, figdir: Path) -> Path:
-    xs, ys = np.unique(cols[kx]), np.unique(cols[ky])
+def fmt(value: Any) -> str:
+    """A grid value as the report shows it: numbers with :g, lists bracketed, text as is."""
+    if isinstance(value, bool):
+        return str(value).lower()
+    if isinstance(value, (int, float)):
+        return f"{value:g}"
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(fmt(v) for v in value) + "]"
+    return str(value)
+
+
+def grid_index(cols: dict[str, np.ndarray], spec: dict[str, Any], key: str) -> np.ndarray:
+    """Per run, the index of its value of grid ``key`` in the spec's list (any value type:
+    numbers, text, vectors), from the run number: run i is grid point i // n_random."""
+    keys = list(spec["grid"])
+    sizes = [len(spec["grid"][k]) for k in keys]
+    point = cols["run"].astype(int) // int(spec["n_random"])
+    k = keys.index(key)
+    return (point // int(np.prod(sizes[k + 1:], dtype=int))) % sizes[k]
+
+
+def _heatmaps(cols, spec: dict[str, Any], kx: str, ky: str, figdir: Path) -> Path:
+    xs, ys = spec["grid"][kx], spec["grid"][ky]
+    ix, iy = grid_index(cols, spec, kx), grid_index(cols, spec, ky)
     maps = {"convergence rate": np.full((len(ys), len(xs)), np.nan),
             "median settling time (s)": np.full((len(ys), len(xs)), np.nan),
             "max slip speed (m/s)": np.full((len(ys), len(xs)), np.nan)}
-    for i, y in enumerate(ys):
-        for j, x in enumerate(xs):
-            m = (cols[kx] == x) & (cols[ky] == y)
+    for i in range(len(ys)):
+        for j in range(len(xs)):
+            m = (ix == j) & (iy == i)
+            if not m.any():
+                continue
             maps["convergence rate"][i, j] = cols["converged"][m].mean()
             st = cols["settling_time"][m]
             maps["median settling time (s)"][i, j] = np.nanmedian(st) if np.isfinite(st).any() else np.nan
@@ -70,8 +94,8 @@ def _heatmaps(cols, kx: str, ky: str, figdir: Path) -> Path:
         rate = title.startswith("conv")
         im = ax.imshow(M, origin="lower", cmap="RdYlGn" if rate else "viridis", aspect="auto",
                        vmin=0 if rate else None, vmax=1 if rate else None)
-        ax.set_xticks(range(len(xs)), [f"{x:g}" for x in xs])
-        ax.set_yticks(range(len(ys)), [f"{y:g}" for y in ys])
+        ax.set_xticks(range(len(xs)), [fmt(x) for x in xs])
+        ax.set_yticks(range(len(ys)), [fmt(y) for y in ys])
         ax.set_xlabel(kx)
         ax.set_ylabel(ky)
         ax.set_title(title)
@@ -164,18 +188,21 @@ def _failures_html(cols: dict[str, np.ndarray], spec: dict[str, Any],
         out += [f"<p>{n_failed} runs did not meet every claim the law guarantees. What they miss "
                 "(a run can miss several), and how often the same happens among runs that converged:</p>",
                 table(["what", "among failed runs", "among converged runs"], rows)]
-    factors: dict[str, np.ndarray] = {}
+    factors: dict[str, list[tuple[str, np.ndarray]]] = {}
     for key in [*spec["grid"], *spec["random"]]:
         if key in cols and key != "controller.noise_seed" and cols[key].dtype.kind in "fib":
-            factors[key] = cols[key].astype(float)
+            factors[key] = _bins(cols[key].astype(float))
+        elif key in spec["grid"]:  # text or vector values: by their place in the grid
+            ix = grid_index(cols, spec, key)
+            factors[key] = [(fmt(v), ix == i) for i, v in enumerate(spec["grid"][key])]
     mm = _mismatch(cols, spec)
     if mm is not None:
-        factors["model mismatch: max |believed / actual − 1|"] = mm
-    factors["initial distance (m)"] = cols["initial_distance"].astype(float)
-    factors["initial line-of-sight tilt (deg)"] = cols["initial_los_tilt_deg"].astype(float)
+        factors["model mismatch: max |believed / actual − 1|"] = _bins(mm)
+    factors["initial distance (m)"] = _bins(cols["initial_distance"].astype(float))
+    factors["initial line-of-sight tilt (deg)"] = _bins(cols["initial_los_tilt_deg"].astype(float))
     rows = []
-    for name, x in factors.items():
-        for label, m in _bins(x):
+    for name, bins in factors.items():
+        for label, m in bins:
             k, nn = int(cols["converged"][m].sum()), int(m.sum())
             if nn:
                 a, b = wilson(k, nn)
@@ -213,16 +240,20 @@ def build(out: Path) -> Path:
     if len(grid) >= 2:
         body += ["<h2>Where the controller stops working</h2>",
                  f"<p>Over {esc(grid[0])} and {esc(grid[1])}, aggregated over everything else.</p>",
-                 img(str(_heatmaps(cols, grid[0], grid[1], figdir).relative_to(out)), "heatmaps")]
+                 img(str(_heatmaps(cols, spec, grid[0], grid[1], figdir).relative_to(out)), "heatmaps")]
     if grid:
         rows = []
-        keys = [cols[g] for g in grid]
-        for point in sorted({tuple(k[i] for k in keys) for i in range(n)}):
-            m = np.all([cols[g] == v for g, v in zip(grid, point)], axis=0)
+        point = cols["run"].astype(int) // int(spec["n_random"])
+        index = {g: grid_index(cols, spec, g) for g in grid}
+        for p in sorted(set(point.tolist())):
+            m = point == p
+            first = int(np.flatnonzero(m)[0])
+            values = [spec["grid"][g][int(index[g][first])] for g in grid]
             kk, nn = int(cols["converged"][m].sum()), int(m.sum())
             a, b = wilson(kk, nn)
-            median = float(np.nanmedian(cols["final_position_error"][m]))
-            rows.append([esc(", ".join(f"{g} = {v:g}" for g, v in zip(grid, point))), f"{kk}/{nn}",
+            fe = cols["final_position_error"][m]
+            median = float(np.nanmedian(fe)) if np.isfinite(fe).any() else None
+            rows.append([esc(", ".join(f"{g} = {fmt(v)}" for g, v in zip(grid, values))), f"{kk}/{nn}",
                          f"{a:.0%} – {b:.0%}", num(median, "m")])
         body += ["<h2>Convergence per grid point (95 % Wilson intervals)</h2>",
                  table(["grid point", "converged", "95 % interval", "median final position error"], rows)]

@@ -10,7 +10,7 @@ parameters from a :class:`Scenario`; nothing here imports those layers.
 """
 
 from .builtin import BUILTIN, builtin, load
-from .core import SECTIONS, Scenario, from_dict, to_dict, to_toml
+from .core import SECTIONS, Scenario, check_name, from_dict, slug, to_dict, to_toml
 from .sections import (
     CLAIMS,
     INTEGRATORS,
@@ -28,5 +28,5 @@ from .sections import (
 __all__ = [
     "BUILTIN", "CLAIMS", "INTEGRATORS", "REQUIRED_CHOICES", "SECTIONS", "SOLVERS",
     "Actuators", "Checks", "Contact", "Controller", "Initial", "Robot", "Scenario", "Simulation",
-    "builtin", "from_dict", "load", "to_dict", "to_toml",
+    "builtin", "check_name", "from_dict", "load", "slug", "to_dict", "to_toml",
 ]

@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import ScenarioError
-from .core import Scenario, from_dict
+from .core import Scenario, from_dict, slug
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -74,7 +74,7 @@ def load(spec: str | Path) -> Scenario:
         raise ScenarioError(f"{spec}: not valid TOML ({exc})") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise ScenarioError(f"{spec}: cannot read the file ({exc})") from None
-    data.setdefault("name", path.stem)
+    data.setdefault("name", slug(path.stem))
     law = data.get("controller", {}).get("law") if isinstance(data.get("controller"), dict) else None
     if isinstance(law, str) and ".py:" in law:  # a user's law file: relative to the scenario file
         file, _, func = law.rpartition(":")

@@ -16,6 +16,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import math
+import os
 import warnings
 from dataclasses import dataclass
 from typing import Any
@@ -51,6 +52,35 @@ SECTIONS: dict[str, type] = {
 }
 
 
+# What recording one run takes per output sample, at most (MuJoCo's: state, torque, contact
+# diagnostics and the trajectory's arrays, float64), to refuse a run that cannot fit.
+BYTES_PER_SAMPLE = 64 * 8
+NAME_CHARS = "letters, digits, '.', '_' and '-'"
+
+
+def _memory_bytes() -> float:
+    try:
+        return float(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+    except (AttributeError, ValueError, OSError):  # not POSIX: assume a modest machine
+        return 8.0 * 2**30
+
+
+def check_name(name: Any, key: str) -> None:
+    """A name that becomes part of file names: a safe slug, or a one-line ScenarioError."""
+    if not isinstance(name, str) or not name:
+        raise ScenarioError(f"{key} = {name!r}: must be a non-empty string")
+    if (len(name) > 100 or name.startswith(".") or
+            not all(c.isascii() and (c.isalnum() or c in "._-") for c in name)):
+        raise ScenarioError(f"{key} = {name!r}: names become file names; use at most 100 {NAME_CHARS}, "
+                            "not starting with '.'")
+
+
+def slug(text: str) -> str:
+    """``text`` made into a valid name (for names taken from file names)."""
+    out = "".join(c if c.isascii() and (c.isalnum() or c in "._-") else "-" for c in text).lstrip(".")
+    return out[:100] or "scenario"
+
+
 @dataclass(frozen=True)
 class Scenario:
     """A complete run description. Build from sections, :func:`from_dict` or :func:`load`."""
@@ -65,8 +95,7 @@ class Scenario:
     checks: Checks = dataclasses.field(default_factory=Checks)
 
     def __post_init__(self) -> None:
-        if not isinstance(self.name, str) or not self.name:
-            raise ScenarioError(f"name = {self.name!r}: must be a non-empty string")
+        check_name(self.name, "name")
         for key, cls in SECTIONS.items():
             if not isinstance(getattr(self, key), cls):
                 raise ScenarioError(f"[{key}] must be a {cls.__name__}, got {getattr(self, key)!r}")
@@ -78,6 +107,15 @@ class Scenario:
                     f"controller.rate = {rate:g} Hz must divide the physics rate {1 / dt:g} Hz "
                     "(a whole number of timesteps per controller update)"
                 )
+        sim = self.simulation
+        n = self.n_samples
+        need, have = n * BYTES_PER_SAMPLE, _memory_bytes()
+        if need > have / 2:
+            raise ScenarioError(
+                f"simulation.duration = {sim.duration:g} s at simulation.sample_rate = "
+                f"{sim.sample_rate:g} Hz is {n:.3g} samples, about {need / 2**30:.3g} GiB to record one "
+                f"run (this machine has {have / 2**30:.3g} GiB): shorten simulation.duration or lower "
+                "simulation.sample_rate")
 
     # Derived quantities used by every consumer: computed here, never copied.
     @property

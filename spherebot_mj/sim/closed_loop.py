@@ -36,6 +36,7 @@ from ..control import compiled, sensing
 from ..control.gains import Gains
 from ..errors import CallbackError, DivergenceError
 from ..scenario import Scenario
+from . import divergence
 from .diagnostics import DIAGNOSTICS as _DIAGNOSTICS
 from .diagnostics import contact_diagnostics
 from .hook import control_hook
@@ -233,13 +234,12 @@ def simulate(
 
 
 def _reason(data: mujoco.MjData, messages: list[str]) -> str:
-    counts = data.warning.number
-    names = [mujoco.mjtWarning(i).name for i in range(len(counts)) if counts[i]]
+    names = divergence.raised(data.warning.number)
     if messages:
         return "MuJoCo: " + messages[-1].rstrip(".")
     if names:
-        return "MuJoCo warning " + ", ".join(names)
-    return f"MuJoCo reset the simulation (time jumped to {data.time:g} s)"
+        return divergence.warning_reason(names)
+    return divergence.reset_reason(data.time)
 
 
 def _diverged(scenario: Scenario, reason: str, t: float, nstep: int, rec: dict, filled: int) -> None:

@@ -34,6 +34,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+import mujoco
 import numpy as np
 from mujoco import batch as mjbatch
 
@@ -41,6 +42,7 @@ from .. import so3
 from ..control import compiled, sensing
 from ..control.gains import Gains
 from ..scenario import Scenario
+from . import divergence
 from .hook import control_hook
 from .model import compile_model, initial_state
 
@@ -94,7 +96,7 @@ def simulate_batch(
     keys = {structure_key(s) for s in scenarios}
     if len(keys) != 1:
         raise ValueError("scenarios of one batch must share timestep, integrator, duration, "
-                         f"sample rate, condim, cone and controller rate/noise; got {len(keys)} kinds")
+                         f"sample rate, condim, cone, controller rate/noise and law; got {len(keys)} kinds")
     s0 = scenarios[0]
     n, S, k = len(scenarios), s0.n_samples, s0.simulation.steps_per_sample
     law = s0.law
@@ -195,11 +197,11 @@ def simulate_batch(
             out[name][:, idx] = arr.T
         buf_i.clear()
 
-    def fail(ids: np.ndarray, reason: str, t: float) -> None:
+    def fail(ids: np.ndarray, reason: str, t: float, *, by: bool = False) -> None:
         for j in ids:
             if active[j]:
                 active[j] = False
-                diverged[j] = f"diverged at t = {t:.4f} s ({reason})"
+                diverged[j] = f"diverged {'by' if by else 'at'} t = {t:.4f} s ({reason})"
 
     ids_now: list[np.ndarray | None] = [None]  # None: every robot is still running
 
@@ -214,22 +216,37 @@ def simulate_batch(
         try:
             b.step(ids=ids_now[0])
         except mjbatch.SimulationError as exc:
-            fail(np.asarray(exc.ids), str(exc).split(": ", 1)[-1], t)
-            refresh()
+            errors(exc, t)
 
-    def check(t_expected: float, t: float) -> None:
-        """At each sample: a reset robot's clock fell behind; a blown-up one is not finite."""
-        bad = active & ((simtime != t_expected) | ~np.isfinite(qpos).all(axis=1))
+    def errors(exc: mjbatch.SimulationError, t: float) -> None:
+        """Robots MuJoCo raised an error in, each with its own message."""
+        for j in np.asarray(exc.ids):
+            fail(np.array([j]), b.error(int(j)) or str(exc).split(": ", 1)[-1], t)
+        refresh()
+
+    def check(t_expected: float, t: float, *, warnings: bool) -> None:
+        """At each sample (see :mod:`.divergence`): a reset robot's clock fell behind, a
+        blown-up one is not finite; with ``warnings``, any warning counter that rose."""
+        reset = active & (simtime != t_expected)
+        for j in np.flatnonzero(reset):
+            fail(np.array([j]), divergence.reset_reason(float(simtime[j])), t)
+        bad = active & ~np.isfinite(qpos).all(axis=1)
         if bad.any():
-            fail(np.flatnonzero(bad), "MuJoCo reset it after a bad state, or the state is not "
-                 "finite", t)
-            refresh()
+            fail(np.flatnonzero(bad), "the state is not finite", t)
+        if warnings:
+            for j in np.flatnonzero(active):
+                names = divergence.raised(b.get_data(int(j), scratch).warning.number)
+                if names:
+                    fail(np.array([j]), divergence.warning_reason(names), t, by=True)
+        refresh()
 
     def refresh() -> None:
         ids_now[0] = None if active.all() else np.flatnonzero(active)
 
     def run(nstep: int, t: float) -> None:
         """nstep physics steps of every running robot, from time t."""
+        if nstep <= 0:  # one physics step per sample: nothing between samples
+            return
         if not use_compiled:
             for j in range(nstep):
                 step(t + j * dt)
@@ -240,11 +257,12 @@ def simulate_batch(
         try:
             b.step(ids=ids_now[0], nstep=nstep)
         except mjbatch.SimulationError as exc:
-            fail(np.asarray(exc.ids), str(exc).split(": ", 1)[-1], t)
-            refresh()
+            errors(exc, t)
 
     counter = [0]
     t_ref = [0.0]
+    next_warnings = [divergence.WARNING_EVERY]
+    scratch = mujoco.MjData(models[0])  # each robot's data is copied here to read its warnings
     pending = [False]  # numpy controller: ctrl already computed for the coming step
     next_report = 1.0
     # RK4's stages overwrite the derived fields (and call the callback 4 times a step):
@@ -259,7 +277,10 @@ def simulate_batch(
         for i in range(S):
             t_i = i * k * dt
             if i:
-                check(t_ref[0], t_i)
+                due = i == S - 1 or t_i + 1e-9 >= next_warnings[0]
+                check(t_ref[0], t_i, warnings=due)
+                if due:
+                    next_warnings[0] = t_i + divergence.WARNING_EVERY
             if not active.any():
                 break
             q_i, v_i = qpos.copy(), qvel.copy()

@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Any
 
 from .. import scenario as sc
+from ..paths import under
 from .runner import SweepError, run
 from .spec import BUILTIN, SpecError, SweepSpec, load
 
@@ -39,13 +40,13 @@ def keep_runs(spec: SweepSpec, out: Path, indices: list[int], *, log: Any = prin
     written = []
     for i in indices:
         s = spec.scenario(i)
-        toml = folder / f"{s.name}.toml"
+        toml = under(folder, f"{s.name}.toml")
         toml.write_text(sc.to_toml(s))
         try:
-            closed_loop.simulate(s).save(folder / f"{s.name}.npz")
+            closed_loop.simulate(s).save(under(folder, f"{s.name}.npz"))
         except SimulationError as exc:
             if exc.partial is not None and len(exc.partial):
-                exc.partial.save(folder / f"{s.name}.partial.npz")
+                exc.partial.save(under(folder, f"{s.name}.partial.npz"))
         written.append(toml)
         log(f"  run {i}: spherebot-mj simulate {toml}")
     return written

@@ -221,6 +221,7 @@ def from_dict(data: dict[str, Any], *, source: str) -> SweepSpec:
                 if dist["dist"] in ("uniform_so3", "choice", "randint"):
                     raise SpecError(f"[random] {key}: times needs a numeric dist (uniform, loguniform, "
                                     "normal)")
+        sc.check_name(data.get("name", "sweep"), "name")
         spec = SweepSpec(
             name=str(data.get("name", "sweep")), base=sc.to_dict(base), seed=int(data.get("seed", 0)),
             set=dict(data.get("set", {})), grid={k: list(v) for k, v in data.get("grid", {}).items()},

@@ -1,0 +1,116 @@
+"""Inputs a user can type that once crashed: each is a one-line error with exit 2 (or works),
+fast, before any simulation; and names from a shared file never write outside the folder."""
+
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from spherebot_mj import scenario, sweep
+from spherebot_mj.errors import ScenarioError
+from spherebot_mj.sim import closed_loop, engine
+
+from . import laws
+
+
+def cli(*args, cwd=None, timeout=120):
+    t0 = time.perf_counter()
+    res = subprocess.run([sys.executable, "-m", "spherebot_mj.cli", *args], capture_output=True,
+                         text=True, timeout=timeout, cwd=cwd)
+    return res, time.perf_counter() - t0
+
+
+def one_line_exit_2(res, *words):
+    assert res.returncode == 2, (res.returncode, res.stderr)
+    assert "Traceback" not in res.stderr and res.stderr.strip().count("\n") == 0, res.stderr
+    for w in words:
+        assert w in res.stderr, res.stderr
+
+
+def test_a_run_too_long_to_record_is_refused_naming_samples_memory_and_keys(tmp_path):
+    f = tmp_path / "long.toml"
+    f.write_text("[simulation]\nduration = 1e9\n")
+    res, wall = cli("simulate", str(f), "--out", str(tmp_path / "o"))
+    one_line_exit_2(res, "1e+11 samples", "GiB", "simulation.duration", "simulation.sample_rate")
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("command", [
+    ["simulate", "paper-a", "--out", "/proc/nope/x"],
+    ["validate", "paper-a", "--no-videos", "--out", "/proc/nope/x"],
+    ["sweep", "robustness", "--out", "/proc/nope/x"],
+    ["render", "paper-a", "--out", "/proc/nope/x/a.mp4"],
+    ["model", "paper-a", "--out", "/proc/nope/x/m.xml"],
+])
+def test_an_output_that_cannot_be_written_is_refused_before_simulating(command):
+    res, wall = cli(*command)
+    one_line_exit_2(res, "/proc/nope/x", "cannot be written" if command[0] in ("render", "model")
+                    else "cannot write there")
+    assert wall < 30  # no simulation ran (each would take seconds)
+
+
+def test_negative_threads_and_a_bad_video_name_are_refused(tmp_path):
+    one_line_exit_2(cli("sweep", "robustness", "--threads", "-3", "--out", str(tmp_path / "s"))[0],
+                    "--threads -3")
+    one_line_exit_2(cli("render", "paper-a", "--out", str(tmp_path / "a.avi"))[0], ".mp4 or .gif")
+
+
+@pytest.mark.parametrize("name", ["../../x", "a/b", ".hidden", "with space", "", "é"])
+def test_names_that_would_become_unsafe_paths_are_refused(name):
+    with pytest.raises(ScenarioError, match="names become file names|non-empty"):
+        scenario.from_dict({"name": name})
+    with pytest.raises(ScenarioError, match="names become file names|non-empty"):
+        sweep.spec.from_dict({"name": name, "base": "paper-a"}, source="spec")
+
+
+def test_a_file_name_becomes_a_safe_scenario_name(tmp_path):
+    f = tmp_path / "my run (v2).toml"
+    f.write_text("")
+    assert scenario.load(f).name == "my-run--v2-"
+
+
+def test_a_shared_spec_named_to_escape_cannot_write_outside_its_folder(tmp_path):
+    spec = tmp_path / "escape.toml"
+    spec.write_text('name = "../../escape"\nbase = "paper-a"\n[set]\n"simulation.duration" = 0.5\n')
+    res, _ = cli("sweep", str(spec), "--out", str(tmp_path / "a" / "b" / "out"))
+    one_line_exit_2(res, "names become file names")
+    assert not list(tmp_path.rglob("escape-*"))
+
+
+def test_text_and_vector_keys_sweep_and_are_reported(tmp_path):
+    spec = tmp_path / "kinds.toml"
+    spec.write_text('name = "kinds"\nbase = "paper-a"\nkeep_worst = 0\n[set]\n"simulation.duration" = 1.0\n'
+                    '[grid]\n"simulation.integrator" = ["euler", "implicitfast"]\n'
+                    '"initial.position" = [[1, 0], [0, 2]]\n'
+                    '[random]\nn = 1\n"contact.cone" = { dist = "choice", values = ["elliptic", "pyramidal"] }\n')
+    res, _ = cli("sweep", str(spec), "--out", str(tmp_path / "out"), timeout=300)
+    assert res.returncode == 0, res.stderr
+    page = (tmp_path / "out" / "report.html").read_text()
+    assert "simulation.integrator = implicitfast, initial.position = [0, 2]" in page
+    table = (tmp_path / "out" / "results.csv").read_text()
+    assert "implicitfast" in table and "initial.position[1]" in table
+
+
+def test_one_physics_step_per_sample_works_in_sweeps_as_in_simulate():
+    s = scenario.load("paper-a").replace(**{"simulation.duration": 0.3, "simulation.sample_rate": 1000.0,
+                                            "simulation.integrator": "implicitfast"})
+    res = engine.simulate_batch([s], record=True)
+    assert np.array_equal(res.qpos[0], closed_loop.simulate(s).extras["qpos"])
+
+
+def test_divergence_is_one_rule_a_warning_fails_the_run_in_both_paths():
+    """A law that returns NaN mid-run: MuJoCo zeroes the control and warns (no reset, the state
+    stays finite). simulate raised; the engine once reported the run clean."""
+    from spherebot_mj.errors import DivergenceError
+
+    s = scenario.load("paper-a").replace(**{"controller.law": laws.spec("nan_after"),
+                                            "simulation.duration": 4.0,
+                                            "simulation.integrator": "implicitfast"})
+    with pytest.raises(DivergenceError, match="mjWARN_BADCTRL|CTRL"):
+        closed_loop.simulate(s)
+    healthy = s.replace(**{"initial.position": [-4.0, 3.0]})  # rolls away from x_max: never NaN
+    res = engine.simulate_batch([s, healthy])
+    assert res.diverged[0] is not None and "mjWARN_BADCTRL" in res.diverged[0]
+    assert res.diverged[1] is None

@@ -84,7 +84,8 @@ def test_text_and_vector_keys_sweep_and_are_reported(tmp_path):
     spec.write_text('name = "kinds"\nbase = "paper-a"\nkeep_worst = 0\n[set]\n"simulation.duration" = 1.0\n'
                     '[grid]\n"simulation.integrator" = ["euler", "implicitfast"]\n'
                     '"initial.position" = [[1, 0], [0, 2]]\n'
-                    '[random]\nn = 1\n"contact.cone" = { dist = "choice", values = ["elliptic", "pyramidal"] }\n')
+                    '[random]\nn = 1\n'
+                    '"contact.cone" = { dist = "choice", values = ["elliptic", "pyramidal"] }\n')
     res, _ = cli("sweep", str(spec), "--out", str(tmp_path / "out"), timeout=300)
     assert res.returncode == 0, res.stderr
     page = (tmp_path / "out" / "report.html").read_text()

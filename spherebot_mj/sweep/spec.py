@@ -33,6 +33,7 @@ import difflib
 import hashlib
 import itertools
 import json
+import math
 import sys
 import warnings
 from dataclasses import dataclass
@@ -179,8 +180,29 @@ def _check_random(key: str, dist: Any) -> None:
         raise SpecError(f"[random] {key}: dist = {kind!r} takes {', '.join(need) or 'no parameters'}"
                         + (f"; missing {', '.join(missing)}" if missing else "")
                         + (f"; unknown {', '.join(sorted(extra))}" if extra else ""))
-    if kind == "loguniform" and np.any(np.asarray(dist["low"], float) <= 0):
-        raise SpecError(f"[random] {key}: loguniform needs low > 0")
+    if kind == "choice" and (not isinstance(dist["values"], list) or not dist["values"]):
+        raise SpecError(f"[random] {key}: choice needs values = [a non-empty list]")
+    if kind == "randint":
+        lo, hi = dist["low"], dist["high"]
+        if not all(isinstance(v, int) and not isinstance(v, bool) for v in (lo, hi)) or lo > hi:
+            raise SpecError(f"[random] {key}: randint needs whole numbers low <= high, got {lo!r}, {hi!r}")
+    if kind in ("uniform", "loguniform", "normal"):
+        arrays = []
+        for name in need:
+            v = dist[name]
+            flat = v if isinstance(v, list) else [v]
+            if not flat or not all(isinstance(x, (int, float)) and not isinstance(x, bool)
+                                   and math.isfinite(x) for x in flat):
+                raise SpecError(f"[random] {key}: {name} = {v!r} must be a finite number or a list of them")
+            arrays.append(np.asarray(v, dtype=float))
+        if arrays[0].shape != arrays[1].shape:
+            raise SpecError(f"[random] {key}: {need[0]} and {need[1]} must have the same length")
+        if kind == "loguniform" and np.any(arrays[0] <= 0):
+            raise SpecError(f"[random] {key}: loguniform needs low > 0")
+        if kind == "normal" and np.any(arrays[1] < 0):
+            raise SpecError(f"[random] {key}: normal needs std >= 0")
+        if kind != "normal" and np.any(arrays[0] > arrays[1]):
+            raise SpecError(f"[random] {key}: needs low <= high")
     if kind == "uniform_so3" and key != "initial.rotation":
         raise SpecError(f"[random] {key}: uniform_so3 draws rotations: use it for initial.rotation")
 
@@ -222,15 +244,25 @@ def from_dict(data: dict[str, Any], *, source: str) -> SweepSpec:
                     raise SpecError(f"[random] {key}: times needs a numeric dist (uniform, loguniform, "
                                     "normal)")
         sc.check_name(data.get("name", "sweep"), "name")
+        seed, keep_worst = data.get("seed", 0), data.get("keep_worst", 5)
+        for key, v in (("seed", seed), ("keep_worst", keep_worst)):
+            if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+                raise SpecError(f"{key} = {v!r}: must be a whole number >= 0")
+        keep = data.get("keep", [])
+        if not isinstance(keep, list) or not all(type(i) is int for i in keep):
+            raise SpecError(f"keep = {keep!r}: must be a list of run indices")
         spec = SweepSpec(
-            name=str(data.get("name", "sweep")), base=sc.to_dict(base), seed=int(data.get("seed", 0)),
+            name=str(data.get("name", "sweep")), base=sc.to_dict(base), seed=seed,
             set=dict(data.get("set", {})), grid={k: list(v) for k, v in data.get("grid", {}).items()},
-            random=rnd, n_random=n, keep_worst=int(data.get("keep_worst", 5)),
-            keep=tuple(int(i) for i in data.get("keep", [])),
+            random=rnd, n_random=n, keep_worst=keep_worst, keep=tuple(keep),
         )
         # Every run must be a valid scenario: check the corners now, not an hour in.
-        for i in sorted({0, spec.n_runs - 1, *[i for i in spec.keep if i < spec.n_runs]}):
-            spec.scenario(i)
+        for i in sorted({0, spec.n_runs - 1, *[i for i in spec.keep if 0 <= i < spec.n_runs]}):
+            try:
+                spec.scenario(i)
+            except (TypeError, ValueError, IndexError) as exc:  # a draw that cannot be made
+                raise SpecError(f"run {i} cannot be drawn ({type(exc).__name__}: {exc}): "
+                                "check [random]") from None
         bad_keep = [i for i in spec.keep if not 0 <= i < spec.n_runs]
         if bad_keep:
             raise SpecError(f"keep = {list(spec.keep)}: run indices go from 0 to {spec.n_runs - 1}")

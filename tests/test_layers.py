@@ -9,7 +9,7 @@ import spherebot_mj
 ROOT = Path(spherebot_mj.__file__).parent
 # bottom to top; a module may import from its own layer and from those before it
 LAYERS = [
-    {"_version", "errors", "so3", "paths"},
+    {"_version", "errors", "so3", "paths", "measures"},
     {"control"},  # laws are plain functions; a scenario names one and validates its parameters
     {"scenario"},
     {"sim"},

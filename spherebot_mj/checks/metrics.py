@@ -10,28 +10,26 @@ from typing import Any
 
 import numpy as np
 
-from .. import so3
+from .. import measures
 from ..control.gains import Gains
 from ..control.paper import lyapunov
 from ..sim.trajectory import Trajectory
 
-E3 = np.array([0.0, 0.0, 1.0])
-
 
 def position_error(tr: Trajectory) -> np.ndarray:
     """|(x, y)| (N,), m: distance of the centre from the target (the origin)."""
-    return np.linalg.norm(tr.position[:, :2], axis=1)
+    return measures.position_error(tr.position[:, :2])
 
 
 def spatial_angular_velocity(tr: Trajectory) -> np.ndarray:
     """R w (N, 3), rad/s, world frame."""
-    return np.einsum("nij,nj->ni", tr.rotation, tr.angular_velocity)
+    return measures.spatial_angular_velocity(tr.rotation, tr.angular_velocity)
 
 
 def spin_error(tr: Trajectory) -> np.ndarray:
     """|R w - s e3| (N,), rad/s: distance from the spin about the vertical the law claims
     (the paper's: s = 1 rad/s; the line-of-sight law: its parameter s)."""
-    return np.linalg.norm(spatial_angular_velocity(tr) - tr.scenario.spin_rate * E3, axis=1)
+    return measures.spin_error(tr.rotation, tr.angular_velocity, tr.scenario.spin_rate)
 
 
 def line_of_sight(tr: Trajectory) -> np.ndarray:
@@ -41,7 +39,7 @@ def line_of_sight(tr: Trajectory) -> np.ndarray:
 
 def los_tilt_deg(tr: Trajectory) -> np.ndarray:
     """Angle between Z_b and Z_i (N,), degrees, in [0, 180]."""
-    return np.degrees(so3.angle_between(line_of_sight(tr), E3))
+    return measures.los_tilt_deg(tr.rotation)
 
 
 def lyapunov_function(tr: Trajectory) -> np.ndarray | None:

@@ -38,7 +38,7 @@ import mujoco
 import numpy as np
 from mujoco import batch as mjbatch
 
-from .. import so3
+from .. import measures, so3
 from ..control import compiled, sensing
 from ..control.gains import Gains
 from ..scenario import Scenario
@@ -128,8 +128,7 @@ def simulate_batch(
     mu = np.array([s.contact.friction for s in scenarios])
     g = np.array([s.simulation.gravity for s in scenarios])
     radius = np.array([s.robot.radius for s in scenarios])
-    spin_target = np.zeros((n, 3))
-    spin_target[:, 2] = [s.spin_rate for s in scenarios]  # what each robot's law claims
+    spin_rate = np.array([s.spin_rate for s in scenarios])  # what each robot's law claims
     dt = s0.simulation.timestep
     out = {name: np.full((n, S), np.nan) for name in
            ("position_error", "spin_error", "los_tilt_deg", "slip_speed", "friction_utilization")}
@@ -179,13 +178,12 @@ def simulate_batch(
             return
         B, idx = len(buf_i), np.array(buf_i)
         q, v, acc = buf_q[:B], buf_v[:B], buf_a[:B]
-        R = np.stack(so3.quat_entries(q[..., 3], q[..., 4], q[..., 5], q[..., 6]), axis=-1)
-        R = R.reshape(B, n, 3, 3)
-        spatial = np.einsum("...ij,...j->...i", R, v[..., 3:6])
+        R = so3.quat_to_matrix(q[..., 3:7])  # as the trajectory of a single run has it
+        spatial = measures.spatial_angular_velocity(R, v[..., 3:6])
         z = q[..., 2]
-        res = {"position_error": np.hypot(q[..., 0], q[..., 1]),
-               "spin_error": np.linalg.norm(spatial - spin_target, axis=-1),
-               "los_tilt_deg": np.degrees(so3.angle_between(R[..., :, 2], [0.0, 0.0, 1.0]))}
+        res = {"position_error": measures.position_error(q[..., 0:2]),  # the metrics' formulas
+               "spin_error": measures.spin_error(R, v[..., 3:6], spin_rate),
+               "los_tilt_deg": measures.los_tilt_deg(R)}
         h = 0.5 * (z + radius)  # centre to MuJoCo's contact point, which is midway in
         sx, sy = v[..., 0] - h * spatial[..., 1], v[..., 1] + h * spatial[..., 0]
         res["slip_speed"] = np.where(z < radius, np.hypot(sx, sy), np.nan)  # NaN: airborne

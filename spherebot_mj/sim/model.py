@@ -141,10 +141,12 @@ _REST: dict[tuple, float] = {}
 
 
 def _rest_key(s: Scenario) -> tuple:
-    """Everything the resting height depends on (not the initial pose or the controller)."""
-    c, sim = s.contact, s.simulation
-    return (s.robot, c.solref, c.solimp, c.condim, c.cone, c.impratio, c.friction,
-            sim.timestep, sim.integrator, sim.gravity)
+    """Everything in the model the resting height depends on: the robot, the whole contact and
+    every physics option (not the initial pose, the controller, the duration or the output
+    grid). A sweep over any of these then settles each robot in its own model."""
+    sim = s.simulation
+    return (s.robot, s.contact, sim.timestep, sim.integrator, sim.gravity, sim.solver, sim.iterations,
+            sim.tolerance, sim.noslip_iterations)
 
 
 def initial_state(scenario: Scenario, model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:

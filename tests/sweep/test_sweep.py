@@ -214,3 +214,33 @@ def test_report_command_rebuilds_a_sweep_report(reference):
     text = page.read_text()
     assert "Where the controller stops working" in text and "95 % interval" in text
     assert (d / "out" / "figures" / "heatmaps.png").exists()
+
+
+def test_sweeps_over_solver_settings_and_torsional_friction_equal_single_runs():
+    """Each robot settles in its own model: the resting height once came from whichever
+    scenario of the process ran first when only the solver or friction kind differed."""
+    from spherebot_mj.checks import metrics
+    from spherebot_mj.sim import closed_loop
+    from spherebot_mj.sim import model as mdl
+    from spherebot_mj.sweep.runner import run_chunk
+
+    spec = sweep.spec.from_dict({
+        "name": "solver", "base": "paper-a", "keep_worst": 0,
+        "set": {"simulation.duration": 1.0, "simulation.integrator": "implicitfast", "contact.condim": 4,
+                "contact.solref": [0.05, 1.0]},
+        "grid": {"simulation.solver": ["newton", "cg"], "simulation.iterations": [100, 2],
+                 "simulation.tolerance": [1e-8, 1e-2], "contact.torsional_friction": [0.0, 0.05]},
+    }, source="test")
+    import dataclasses
+
+    mdl._REST.clear()
+    rows = run_chunk(dataclasses.asdict(spec), 0, spec.n_runs)
+    heights = set()
+    for row in rows:
+        s = spec.scenario(row["run"])
+        mdl._REST.clear()  # the single run settles its robot afresh
+        tr = closed_loop.simulate(s)
+        heights.add(tr.info["rest_height"])
+        assert row["final_position_error"] == metrics.position_error(tr)[-1], row["run"]
+        assert row["final_los_tilt_deg"] == metrics.los_tilt_deg(tr)[-1], row["run"]
+    assert len(heights) > 1  # the settings do change where the robot rests

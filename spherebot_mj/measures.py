@@ -22,7 +22,7 @@ def position_error(xy: ArrayLike) -> NDArray[np.float64]:
 
 def spatial_angular_velocity(R: ArrayLike, w: ArrayLike) -> NDArray[np.float64]:
     """R w (..., 3), rad/s, world frame."""
-    return np.einsum("...ij,...j->...i", R, w)
+    return np.einsum("...ij,...j->...i", np.asarray(R, dtype=float), np.asarray(w, dtype=float))
 
 
 def spin_error(R: ArrayLike, w: ArrayLike, spin_rate: ArrayLike = 1.0) -> NDArray[np.float64]:

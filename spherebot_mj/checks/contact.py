@@ -11,8 +11,12 @@ Each check uses the scenario's radius, mass, contact and integration settings on
 * ``torque_rolling``: from rest, a constant body torque tau about a horizontal
   principal axis rolls it straight with acceleration a = tau r / (I + m r^2).
 
-Each returns a :class:`CheckResult` with measured and predicted values and the
-relative error. No Python callback is involved (controls are constant).
+Each returns a :class:`CheckResult` with measured and predicted values, the error and a
+stated tolerance with its verdict: speeds and accelerations within :data:`REL_TOL`
+relative (the soft contact lets the ball rest ~0.37 mm into the floor, so it rolls on a
+lever shorter by half that: about 4.6e-4 at r = 0.4 m; twice that is allowed), the time to
+start rolling within one contact time constant ``solref[0]`` (a soft contact builds up its
+friction over that time). No Python callback is involved (controls are constant).
 """
 
 from __future__ import annotations
@@ -26,6 +30,8 @@ import numpy as np
 from ..scenario import Scenario
 from ..sim.model import BODY, build_spec, rest_height
 
+REL_TOL = 1e-3  # relative, on speeds and accelerations (see the module docstring)
+
 
 @dataclass(frozen=True)
 class CheckResult:
@@ -35,13 +41,26 @@ class CheckResult:
     measured: float
     predicted: float
     formula: str
+    tolerance: float = REL_TOL  # relative, or absolute in ``unit`` when ``absolute``
+    absolute: bool = False
+    why: str = "the ball rolls on a lever shorter by half its penetration into the floor"
 
     @property
     def relative_error(self) -> float:
         return abs(self.measured - self.predicted) / abs(self.predicted)
 
+    @property
+    def error(self) -> float:
+        """The error the tolerance applies to: absolute (in ``unit``) or relative."""
+        return abs(self.measured - self.predicted) if self.absolute else self.relative_error
+
+    @property
+    def holds(self) -> bool:
+        return bool(math.isfinite(self.error) and self.error <= self.tolerance)
+
     def as_dict(self) -> dict:
-        return dict(asdict(self), relative_error=self.relative_error)
+        return dict(asdict(self), relative_error=self.relative_error, error=self.error,
+                    holds=self.holds)
 
 
 def _uniform_ball(scenario: Scenario, gravity: tuple[float, float, float] | None = None):
@@ -90,7 +109,8 @@ def slide_to_roll(scenario: Scenario, v0: float = 1.0) -> tuple[CheckResult, Che
         CheckResult("slide_to_roll", "final speed", "m/s", float(data.qvel[0]), 5.0 / 7.0 * v0,
                     "v = 5/7 v0"),
         CheckResult("slide_to_roll", "time to roll", "s", float(measured_t), t_roll,
-                    "t = 2 v0 / (7 mu g)"),
+                    "t = 2 v0 / (7 mu g)", tolerance=timeconst, absolute=True,
+                    why="a soft contact builds up its friction over its time constant solref[0]"),
     )
 
 

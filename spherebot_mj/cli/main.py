@@ -52,7 +52,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
+        print("interrupted: validate and sweep keep what they finished and resume from it when "
+              "run again", file=sys.stderr)
         return 130
 
 

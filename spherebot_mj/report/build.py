@@ -198,16 +198,25 @@ def _numerics_html(study: dict[str, Any]) -> str:
 def _contact_checks_html(a: dict[str, Any]) -> str:
     out = ["<p>MuJoCo's contact against closed forms, independent of the controller, with each "
            "scenario's contact settings, on a uniform solid ball (I = 2/5 m r²) of the scenario's "
-           "radius and mass. The soft contact lets the ball rest slightly inside the floor, so "
-           "it rolls on a lever shorter by half the penetration: expect relative errors of a few "
-           "1e-4. The time to start rolling is limited by the contact's time constant "
-           "(solref[0]): MuJoCo's convex contact, asked to stop a fast slip within that time, "
-           "raises the normal force above m g and the ball hops.</p>"]
+           "radius and mass. Each check states its tolerance and why: the soft contact lets the "
+           "ball rest slightly inside the floor, so it rolls on a lever shorter by half the "
+           "penetration (relative errors of a few 1e-4; 1e-3 allowed); the time to start rolling "
+           "is limited by the contact's time constant solref[0] (MuJoCo's convex contact, asked to "
+           "stop a fast slip within that time, raises the normal force above m g and the ball "
+           "hops), which is its tolerance.</p>"]
     for n, rows in a["contact_checks"].items():
+        body, classes = [], []
+        for r in rows:
+            err = (num(r["error"], r["unit"]) if r.get("absolute") else f"{r['relative_error']:.2e}")
+            tol = (num(r["tolerance"], r["unit"]) if r.get("absolute") else f"{r['tolerance']:.0e} relative")
+            holds = r.get("holds")
+            body.append([esc(r["name"]), esc(r["quantity"]), esc(r["formula"]),
+                         num(r["predicted"], r["unit"]), num(r["measured"], r["unit"]), err, tol,
+                         "✔ within" if holds else "✘ outside", esc(r.get("why", ""))])
+            classes.append([""] * 7 + ["ok" if holds else "bad", ""])
         out += [f"<h3>{esc(n)}</h3>", table(
-            ["check", "quantity", "closed form", "predicted", "measured", "relative error"],
-            [[esc(r["name"]), esc(r["quantity"]), esc(r["formula"]), num(r["predicted"], r["unit"]),
-              num(r["measured"], r["unit"]), f"{r['relative_error']:.2e}"] for r in rows])]
+            ["check", "quantity", "closed form", "predicted", "measured", "error", "tolerance", "verdict",
+             "why this tolerance"], body, classes)]
     return "".join(out)
 
 

@@ -142,6 +142,15 @@ def prepare(spec: SweepSpec, out: Path, *, overwrite: bool = False, chunk_size: 
             meta = {}
         if meta.get("digest") != spec.digest():
             if not overwrite:
+                now = _versions()
+                then = meta.get("versions", {})
+                same_spec = meta.get("spec", {}).get("base") == dataclasses.asdict(spec)["base"]
+                if then and then != now and same_spec:
+                    changed = ", ".join(f"{k} {then.get(k, '?')} -> {now[k]}" for k in now
+                                        if then.get(k) != now[k])
+                    raise SweepError(f"{out} holds rows computed with other versions ({changed}): rerun "
+                                     "with --overwrite to recompute them all here, or resume under the "
+                                     "old versions")
                 raise SweepError(
                     f"{out} holds results of another sweep spec ({meta.get('name', '?')}, digest "
                     f"{meta.get('digest', '?')}): use another --out, or --overwrite to discard them"
@@ -154,8 +163,16 @@ def prepare(spec: SweepSpec, out: Path, *, overwrite: bool = False, chunk_size: 
     out.mkdir(parents=True, exist_ok=True)
     (out / "chunks").mkdir(exist_ok=True)
     write_json(meta_path, {"name": spec.name, "digest": spec.digest(), "n_runs": spec.n_runs,
-                           "chunk_size": chunk_size, "spec": dataclasses.asdict(spec)})
+                           "chunk_size": chunk_size, "versions": _versions(),
+                           "spec": dataclasses.asdict(spec)})
     return chunk_size
+
+
+def _versions() -> dict[str, str]:
+    from ..sim.trajectory import versions
+
+    v = versions()
+    return {k: v[k] for k in ("spherebot_mj", "mujoco", "numpy")}
 
 
 def _write_chunk(out: Path, c: int, digest: str, rows: list[dict]) -> None:

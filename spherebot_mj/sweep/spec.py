@@ -106,8 +106,15 @@ class SweepSpec:
         return len(self.grid_points) * self.n_random
 
     def digest(self) -> str:
-        """A hash of everything that decides the results (refuses mixing two specs' results)."""
-        data = json.dumps(dataclasses.asdict(self), sort_keys=True, default=str)
+        """A hash of everything that decides the rows: the spec but the runs it keeps
+        (``keep``, ``keep_worst`` only choose which runs are re-simulated afterwards), and the
+        versions of what computes them (mixing two specs' or two MuJoCos' rows is refused)."""
+        from ..sim.trajectory import versions
+
+        spec = {k: v for k, v in dataclasses.asdict(self).items() if k not in ("keep", "keep_worst")}
+        v = versions()
+        pinned = {k: v[k] for k in ("spherebot_mj", "mujoco", "numpy")}
+        data = json.dumps({"spec": spec, "versions": pinned}, sort_keys=True, default=str)
         return hashlib.sha256(data.encode()).hexdigest()[:16]
 
     def parameters(self, index: int) -> dict[str, Any]:
@@ -295,7 +302,9 @@ BUILTIN: dict[str, dict[str, Any]] = {
             "initial.rotation": {"dist": "uniform_so3"},
             "initial.position": {"dist": "uniform", "low": [-6.0, -6.0], "high": [6.0, 6.0]},
             "initial.angular_velocity": {"dist": "normal", "mean": [0.0, 0.0, 0.0], "std": [1.0, 1.0, 1.0]},
-            "controller.inertia": {"dist": "uniform", "low": [0.25, 0.35, 0.45], "high": [0.35, 0.45, 0.55]},
+            # +-10 % on each believed moment, relative to the robot's own (J1 stays below J2)
+            "controller.inertia": {"dist": "uniform", "low": [0.9, 0.9, 0.9], "high": [1.1, 1.1, 1.1],
+                                   "times": "robot.inertia"},
             "controller.kp": {"dist": "loguniform", "low": 2.0, "high": 10.0},
             "controller.noise_seed": {"dist": "randint", "low": 0, "high": 2**31 - 1},
         },

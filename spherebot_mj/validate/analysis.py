@@ -29,6 +29,12 @@ def load(out: Path) -> tuple[dict[str, Any], dict[str, Trajectory]]:
             f"{out} has no {MANIFEST}: it is not the output folder of 'spherebot-mj validate'"
         )
     manifest = json.loads(path.read_text())
+    if manifest.get("complete") is False:
+        from ..errors import SpherebotError
+
+        raise SpherebotError(
+            f"{out}: the validate that wrote it was interrupted ({len(manifest['runs'])} runs stored); "
+            "run the same validate command again to finish it (it reuses the stored runs)")
     trajs = {}
     for rec in manifest["runs"]:
         if rec["status"] == "ok":

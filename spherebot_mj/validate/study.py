@@ -10,6 +10,8 @@ rebuilds the same report without simulating.
 
 from __future__ import annotations
 
+import hashlib
+import json
 import time
 import warnings
 from collections.abc import Callable
@@ -23,7 +25,7 @@ from ..errors import SimulationError, SpherebotWarning
 from ..scenario import Scenario
 from ..sim import run as sim_run
 from ..sim.run import MODELS
-from ..sim.trajectory import write_json
+from ..sim.trajectory import Trajectory, versions, write_json
 
 MANIFEST = "manifest.json"
 
@@ -118,15 +120,26 @@ def execute(
     total = len(runs) + extra
     records: list[dict[str, Any]] = []
     done = 0
+    previous = _previous_runs(out)  # an interrupted (or earlier) validate's runs, reused if the same
+    head = {"scenarios": [sc.to_dict(s) for s in scenarios],
+            "options": {k: getattr(options, k) for k in Options.__dataclass_fields__}}
 
     def do(run: Run) -> Any:
         nonlocal done
         done += 1
         t0 = time.perf_counter()
         rec: dict[str, Any] = {"key": run.key, "group": run.group, "scenario": run.scenario.name,
-                               "model": run.model, "params": run.params, "status": "ok"}
+                               "model": run.model, "params": run.params, "status": "ok",
+                               "digest": _digest(run)}
         path = out / "runs" / f"{run.key}.npz"
-        tr = None
+        old = previous.get(run.key)
+        tr = _reuse(old, rec, out)
+        if (old is not None and old.get("digest") == rec["digest"]
+                and (tr is not None or old["status"] != "ok")):
+            records.append(old)
+            write_json(out / MANIFEST, {**head, "complete": False, "runs": records})
+            log(f"[{done:2d}/{total}] {run.key:38s} reused ({old.get('status', 'ok')})")
+            return tr
         try:
             tr = _simulate(run)
             tr.save(path)
@@ -138,6 +151,7 @@ def execute(
         rec["file"] = str(path.relative_to(out))
         rec["wall_time_s"] = time.perf_counter() - t0
         records.append(rec)
+        write_json(out / MANIFEST, {**head, "complete": False, "runs": records})  # atomically, as we go
         status = "" if rec["status"] == "ok" else "  FAILED: " + rec["error"]
         log(f"[{done:2d}/{total}] {run.key:38s} {rec['wall_time_s']:5.1f} s{status}")
         return tr
@@ -157,12 +171,36 @@ def execute(
         t0 = time.perf_counter()
         checks[s.name] = [c.as_dict() for c in contact_checks.run_all(s)]
         log(f"        {s.name}: closed-form contact checks {time.perf_counter() - t0:5.1f} s")
-    manifest = {
-        "scenarios": [sc.to_dict(s) for s in scenarios],
-        "options": {k: getattr(options, k) for k in Options.__dataclass_fields__},
-        "runs": records,
-        "contact_checks": checks,
-        "wall_time_s": time.perf_counter() - start,
-    }
+    manifest = {**head, "complete": True, "runs": records, "contact_checks": checks,
+                "wall_time_s": time.perf_counter() - start}
     write_json(out / MANIFEST, manifest)
     return manifest
+
+
+def _digest(run: Run) -> str:
+    """What decides a run's result: its scenario, model and the versions that compute it."""
+    v = versions()
+    data = json.dumps({"scenario": sc.to_dict(run.scenario), "model": run.model,
+                       "versions": {k: v[k] for k in ("spherebot_mj", "mujoco", "numpy", "scipy")}},
+                      sort_keys=True, default=str)
+    return hashlib.sha256(data.encode()).hexdigest()[:16]
+
+
+def _previous_runs(out: Path) -> dict[str, dict[str, Any]]:
+    """The run records of a manifest already in ``out`` (complete or interrupted), by key."""
+    try:
+        manifest = json.loads((out / MANIFEST).read_text())
+        return {r["key"]: r for r in manifest.get("runs", []) if "digest" in r}
+    except (OSError, ValueError, KeyError, TypeError):
+        return {}
+
+
+def _reuse(old: dict[str, Any] | None, rec: dict[str, Any], out: Path) -> Any:
+    """The stored trajectory of ``old`` when it is this very run and it ran to the end, else
+    None (a run that failed is reused as its record: the same run fails the same way)."""
+    if old is None or old.get("digest") != rec["digest"] or old.get("status") != "ok":
+        return None
+    try:
+        return Trajectory.load(out / old["file"])
+    except Exception:  # noqa: BLE001 - missing or truncated by the interruption: compute it again
+        return None

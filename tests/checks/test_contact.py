@@ -20,6 +20,7 @@ def test_slide_to_roll_ends_at_five_sevenths(mu):
     speed, t_roll = contact_checks.slide_to_roll(S.replace(**{"contact.friction": mu}), v0=1.0)
     assert speed.relative_error < 1e-3, speed
     assert abs(t_roll.measured - t_roll.predicted) < S.contact.solref[0], t_roll
+    assert speed.holds and t_roll.holds and t_roll.tolerance == S.contact.solref[0]
 
 
 def test_incline_speed():
@@ -36,4 +37,4 @@ def test_checks_fail_when_physics_is_wrong():
     """The same check flags a contact that cannot roll: friction too low for the torque."""
     slippery = S.replace(**{"contact.friction": 0.001})
     res = contact_checks.torque_rolling(slippery, tau=5.0)
-    assert res.relative_error > 0.5
+    assert res.relative_error > 0.5 and not res.holds  # and the verdict says so

@@ -139,3 +139,42 @@ def test_report_embeds_videos_rendered_from_stored_runs(validated, monkeypatch):
     for n in ("paper-a", "paper-b"):
         assert f'src="videos/{n}.mp4"' in page and f'poster="videos/{n}.png"' in page
         assert (out / "videos" / f"{n}.png").exists()
+
+
+def test_an_interrupted_validate_resumes_to_the_same_metrics_recomputing_only_what_is_missing(tmp_path):
+    s = scenario.load("paper-a").replace(**{"simulation.duration": 3.0})
+    full, cut = tmp_path / "full", tmp_path / "cut"
+    study.execute([s], full, SMALL, log=lambda _s: None)
+    ref = report.build(full)
+
+    class Interrupt(KeyboardInterrupt):
+        pass
+
+    lines = []
+
+    def stop_after_five(line):
+        lines.append(line)
+        if len(lines) == 5:
+            raise Interrupt  # as Ctrl-C would, between two runs
+
+    with pytest.raises(Interrupt):
+        study.execute([s], cut, SMALL, log=stop_after_five)
+    assert json.loads((cut / "manifest.json").read_text())["complete"] is False
+    res = subprocess.run([sys.executable, "-m", "spherebot_mj.cli", "report", str(cut)],
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 2 and "interrupted" in res.stderr and "run the same validate" in res.stderr
+    again = []
+    study.execute([s], cut, SMALL, log=again.append)
+    reused = [x for x in again if "reused" in x]
+    assert len(reused) == 5 and not any("reused" in x for x in again[5:])
+    got = report.build(cut)
+    assert _untimed(got) == _untimed(ref)
+
+
+def _untimed(x):
+    """``x`` without its timings (keys holding 'wall_time'), at any depth."""
+    if isinstance(x, dict):
+        return {k: _untimed(v) for k, v in x.items() if "wall_time" not in k}
+    if isinstance(x, list):
+        return [_untimed(v) for v in x]
+    return x

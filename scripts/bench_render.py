@@ -4,8 +4,10 @@ Both render the same stored states (paper-a, MuJoCo) in the same scene, camera a
 size, and both are timed from the stored trajectory to the last frame, so both pay for
 compiling the model and creating the GL context (~0.2 s with Mesa here). The bare loop
 only poses the model and renders; the package also draws its overlays (ghost ball,
-axes, trail, target, text) and encodes H.264 through ffmpeg. Rounds alternate so that
-machine noise hits both alike; the best round of each counts.
+axes, trail, target, text) and encodes H.264 through ffmpeg. Each round times them in
+mirrored order (bare, package, package, bare) so that a drift of the shared machine's
+speed hits both alike, and gives its own ratio; the script prints the median of the
+per-round ratios and their range.
 
     MUJOCO_GL=egl python scripts/bench_render.py [--frames N] [--width 640 --height 480]
 
@@ -14,7 +16,8 @@ default options: 30 frames/s at 2 simulated seconds per second, 601 frames), so 
 costs (the GL context, Mesa compiling its shaders for the overlays' first draws) weigh
 as they do for a user.
 
-Last line: ``render/bare = R`` (package frames per second / bare frames per second).
+Last line: ``render/bare = R (median of per-round ratios; range a-b)`` (package frames per
+second over bare frames per second).
 """
 
 from __future__ import annotations
@@ -26,7 +29,8 @@ import time
 
 os.environ.setdefault("MUJOCO_GL", "egl")  # a script may choose; the library never does
 
-import mujoco  # noqa: E402
+import mujoco
+import numpy as np  # noqa: E402
 
 from spherebot_mj import scenario  # noqa: E402
 from spherebot_mj.sim import closed_loop, ideal  # noqa: E402
@@ -74,22 +78,30 @@ def main() -> None:
     ap.add_argument("--frames", type=int, default=None, help="default: the whole video")
     ap.add_argument("--width", type=int, default=640)
     ap.add_argument("--height", type=int, default=480)
-    ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--rounds", type=int, default=5)
     args = ap.parse_args()
     s = scenario.load("paper-a")
     tr, ghost = closed_loop.simulate(s), ideal.simulate(s, "paper")
     opts = render.VideoOptions(width=args.width, height=args.height)
     n = min(args.frames or 10**9, len(render.frame_times(tr, opts)))
-    best_bare = best_pkg = best_frames = 0.0
+    ratios, bares, pkgs = [], [], []
     for i in range(args.rounds):
-        b, f, p = bare(tr, opts, n), frames_only(tr, ghost, opts, n), package(tr, ghost, opts, n)
-        best_bare, best_pkg, best_frames = max(best_bare, b), max(best_pkg, p), max(best_frames, f)
+        # mirrored order (bare, package, package, bare): a drift of the shared machine's speed
+        # within the round weighs on both; the round's ratio is from the summed times
+        b1, p1, p2, b2 = bare(tr, opts, n), package(tr, ghost, opts, n), package(tr, ghost, opts, n), \
+            bare(tr, opts, n)
+        b = 2 / (1 / b1 + 1 / b2)
+        pk = 2 / (1 / p1 + 1 / p2)
+        f = frames_only(tr, ghost, opts, n)
+        ratios.append(pk / b)
+        bares.append(b)
+        pkgs.append(pk)
         print(f"round {i + 1}: bare {b:6.1f}   overlays, no encoding {f:6.1f}   "
-              f"package (overlays + H.264) {p:6.1f} frames/s   ratio {p / b:.3f}")
-    print(f"MUJOCO_GL={os.environ['MUJOCO_GL']}, {args.width}x{args.height}, {n} frames, "
-          f"best bare {best_bare:.1f}, overlays without encoding {best_frames:.1f}, "
-          f"package {best_pkg:.1f} frames/s")
-    print(f"render/bare = {best_pkg / best_bare:.3f}")
+              f"package (overlays + H.264) {pk:6.1f} frames/s   ratio {pk / b:.3f}", flush=True)
+    r = np.array(ratios)
+    print(f"MUJOCO_GL={os.environ['MUJOCO_GL']}, {args.width}x{args.height}, {n} frames, {args.rounds} "
+          f"rounds: bare {np.median(bares):.1f}, package {np.median(pkgs):.1f} frames/s (medians)")
+    print(f"render/bare = {np.median(r):.3f} (median of per-round ratios; range {r.min():.3f}-{r.max():.3f})")
 
 
 if __name__ == "__main__":

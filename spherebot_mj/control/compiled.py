@@ -21,11 +21,13 @@ What the callback reads:
   userdata[1:4] and clears the flag. Controller calls with the flag 0 (the
   single-run path) only compute the torque.
 
-The byte offsets of those pointers inside MuJoCo's structs are found at import by
-probing a live MjData and MjModel (the field order comes from
-``mujoco.introspect``, each pointer is checked against the array numpy sees), and
-checked again on every model and data used, so a MuJoCo whose layout differs fails
-with a clear error instead of reading the wrong memory. The arithmetic is IEEE
+The byte offsets of those fields inside MuJoCo's structs are derived from
+``mujoco.introspect``'s description of them (:mod:`.layout`: a ``ctypes.Structure``, so
+no read goes past the struct), and checked on every model and data used against the
+addresses numpy sees, so a MuJoCo whose layout differs falls back to the Python callback
+instead of reading the wrong memory. The callback itself does nothing on a model that is
+not a spherebot's (``nu``, the numeric field and ``nuserdata`` are checked at every call:
+``mjcb_control`` is process-global). The arithmetic is IEEE
 (``error_model="numpy"``: x / 0 is inf, no exception), with no fused multiply-add,
 so the compiled and Python callbacks give bit-identical trajectories
 (tests/test_compiled.py).
@@ -37,95 +39,28 @@ one warning that says why).
 
 from __future__ import annotations
 
-import ctypes
 import functools
 import warnings
 from typing import TYPE_CHECKING, Any
 
 import mujoco
 import numpy as np
-from mujoco.introspect import structs
 
 from ..errors import CallbackError, SpherebotWarning
-from . import sensing
+from . import layout, sensing
 from .gains import CONTROLLER
 from .law import Law
 
 if TYPE_CHECKING:
     from ..scenario import Scenario
 
-_PROBE = f"""<mujoco><size nuserdata="4"/>
-<custom><numeric name="{CONTROLLER}" data="{' '.join(['0'] * 6)}"/></custom>
-<worldbody><body><freejoint name="j"/><geom size=".1"/></body></worldbody>
-<actuator><motor joint="j" gear="0 0 0 1 0 0"/><motor joint="j" gear="0 0 0 0 1 0"/>
-<motor joint="j" gear="0 0 0 0 0 1"/></actuator></mujoco>"""
-
-
 _ALIVE: list[Any] = []
 
 
-def _words(address: int, n: int) -> np.ndarray:
-    return np.ctypeslib.as_array((ctypes.c_uint64 * n).from_address(address))
-
-
-def _find_pair(address: int, first: int, then: int, gap: int, block: int) -> int:
-    """Word index i with word[i] == first and word[i + gap] == then; reads block by block,
-    so it never reads more than ``block`` words past the match (inside the struct)."""
-    n = block
-    while n < (1 << 16):
-        w = _words(address, n)
-        hit = np.flatnonzero((w[:-gap] == first) & (w[gap:] == then))
-        if len(hit):
-            return int(hit[0])
-        n += block
-    raise CallbackError("cannot locate MuJoCo's struct fields for the compiled controller")
-
-
-def _fields(struct: str) -> tuple[list[str], list[bool]]:
-    """The field names of ``struct`` in order, and which of them are pointers."""
-    fields = structs.STRUCTS[struct].fields
-    return [f.name for f in fields], [type(f.type).__name__ == "PointerType" for f in fields]
-
-
-def _index(struct: str, a: str, b: str) -> int:
-    """How many pointer-sized fields field b of ``struct`` lies after field a."""
-    names, pointer = _fields(struct)
-    i, j = names.index(a), names.index(b)
-    if not all(pointer[i:j + 1]):
-        raise CallbackError(f"unexpected {struct} layout between {a} and {b} in this MuJoCo")
-    return j - i
-
-
-def _pointers_after(struct: str, field: str) -> int:
-    """How many pointer fields follow ``field`` in ``struct`` (8 bytes each, at least)."""
-    names, pointer = _fields(struct)
-    return sum(pointer[names.index(field) + 1:])
-
-
-@functools.lru_cache(maxsize=1)
-def layout() -> tuple[int, ...]:
-    """Word (8-byte) indices of d->qpos, d->qvel, d->ctrl, m->numeric_data,
-    d->qacc_warmstart and d->userdata."""
-    m = mujoco.MjModel.from_xml_string(_PROBE)
-    d = mujoco.MjData(m)
-    # blocks no longer than the pointers that follow the pair: reads stay inside the struct
-    qpos = _find_pair(d._address, d.qpos.ctypes.data, d.qvel.ctypes.data, 1,
-                      min(128, _pointers_after("mjData", "qvel")))
-    ctrl = qpos + _index("mjData", "qpos", "ctrl")
-    gap = _index("mjModel", "numeric_adr", "numeric_data")
-    numeric = _find_pair(m._address, m.numeric_adr.ctypes.data, m.numeric_data.ctypes.data, gap,
-                         min(32, _pointers_after("mjModel", "numeric_data")))
-    result = (qpos, qpos + _index("mjData", "qpos", "qvel"), ctrl, numeric + gap,
-              qpos + _index("mjData", "qpos", "qacc_warmstart"), qpos + _index("mjData", "qpos", "userdata"))
-    check(m, d, result)
-    return result
-
-
-def check(model: mujoco.MjModel, data: mujoco.MjData | None = None, lay: Any = None, *,
-          nvalues: int | None = None) -> None:
+def check(model: mujoco.MjModel, data: mujoco.MjData | None = None, *, nvalues: int | None = None) -> None:
     """Raise CallbackError unless the callback reads the right memory of this model and data
-    (and, given ``nvalues``, the model carries that many law parameters)."""
-    qpos, qvel, ctrl, numeric, warm, user = lay or layout()
+    (:func:`.layout.check`), the model is a spherebot's, and, given ``nvalues``, it carries
+    that many law parameters."""
     names = [model.numeric(k).name for k in range(model.nnumeric)]
     if (model.nq, model.nv, model.nu, model.nuserdata) != (7, 6, 3, 4) or CONTROLLER not in names:
         raise CallbackError("the compiled controller needs a spherebot model (free joint, 3 motors, "
@@ -135,14 +70,7 @@ def check(model: mujoco.MjModel, data: mujoco.MjData | None = None, lay: Any = N
     if model.numeric_adr[i] != 0 or (nvalues is not None and model.numeric_size[i] != max(nvalues, 1)):
         raise CallbackError(f"custom numeric '{CONTROLLER}' must come first and hold the law's "
                             f"{nvalues} parameter values")
-    ok = _words(model._address, numeric + 1)[numeric] == model.numeric_data.ctypes.data
-    if data is not None:
-        w = _words(data._address, max(ctrl, warm, user) + 1)
-        ok = ok and (w[qpos], w[qvel], w[ctrl], w[warm], w[user]) == (
-            data.qpos.ctypes.data, data.qvel.ctypes.data, data.ctrl.ctypes.data,
-            data.qacc_warmstart.ctypes.data, data.userdata.ctypes.data)
-    if not ok:
-        raise CallbackError("this MuJoCo's struct layout is not what the compiled controller reads")
+    layout.check(model, data)
 
 
 def eligible(scenario: Scenario) -> bool:
@@ -194,8 +122,9 @@ def callback(law: Law) -> Any:
 
     from .. import so3
 
-    QPOS, QVEL, CTRL, NUMERIC, WARM, USER = layout()  # noqa: N806  (compiled-in constants)
-    LAST = max(CTRL, WARM, USER)  # noqa: N806
+    # word (8-byte) indices of the fields, derived from mujoco.introspect (control/layout.py)
+    dw_ = {f: off // 8 for f, off in layout.offsets("mjData", layout.DATA_FIELDS).items()}
+    mw_ = {f: off // 8 for f, off in layout.offsets("mjModel", layout.MODEL_FIELDS).items()}
     k = len(law.params)
 
     @intrinsic
@@ -219,8 +148,11 @@ def callback(law: Law) -> Any:
     args = "".join(f", u[{i}]" for i in range(k))
     source = f"""
 def control(m, d):
-    dw = numba.carray(d, (LAST + 1,), dtype=np.uint64)
-    mw = numba.carray(m, (NUMERIC + 1,), dtype=np.uint64)
+    mw = numba.carray(m, (MLAST + 1,), dtype=np.uint64)
+    # a model that is not a spherebot's (the hook is process-global): leave it alone
+    if mw[NU] != 3 or mw[NNUMERIC] < 1 or mw[NNUMERICDATA] < {max(k, 1)} or mw[NUSERDATA] < 4:
+        return
+    dw = numba.carray(d, (DLAST + 1,), dtype=np.uint64)
     q = numba.carray(as_doubles(dw[QPOS]), (7,))
     v = numba.carray(as_doubles(dw[QVEL]), (6,))
     u = numba.carray(as_doubles(mw[NUMERIC]), ({max(k, 1)},))
@@ -241,8 +173,10 @@ def control(m, d):
         flag[0] = 0.0
 """
     scope = {"numba": numba, "np": np, "as_doubles": as_doubles, "entries": entries, "law": fn,
-             "LAST": LAST, "NUMERIC": NUMERIC, "QPOS": QPOS, "QVEL": QVEL, "CTRL": CTRL,
-             "USER": USER, "WARM": WARM}
+             "QPOS": dw_["qpos"], "QVEL": dw_["qvel"], "CTRL": dw_["ctrl"], "WARM": dw_["qacc_warmstart"],
+             "USER": dw_["userdata"], "DLAST": max(dw_.values()), "NU": mw_["nu"],
+             "NNUMERIC": mw_["nnumeric"], "NNUMERICDATA": mw_["nnumericdata"],
+             "NUSERDATA": mw_["nuserdata"], "NUMERIC": mw_["numeric_data"], "MLAST": max(mw_.values())}
     exec(compile(source, f"<spherebot_mj compiled callback of {law.name}>", "exec"), scope)
     try:
         control: Any = scope["control"]

@@ -29,7 +29,7 @@ class Gains:
 
     law: Law
     values: tuple[Any, ...]
-    torque_limit: tuple[float, float, float] | None = None
+    torque_limit: Any = None  # (3,) N m, or (N, 3) for N robots (inf: unlimited); None: none
 
     @classmethod
     def from_scenario(cls, scenario: Any) -> Gains:
@@ -43,7 +43,8 @@ class Gains:
         if len({x.law for x in g}) != 1:
             raise ValueError("robots of one batch must share one control law")
         values = tuple(np.array(col, dtype=float) for col in zip(*(x.values for x in g)))
-        return cls(law=g[0].law, values=values)
+        lim = np.array([x.torque_limit or (np.inf,) * 3 for x in g])  # (N, 3); inf: unlimited
+        return cls(law=g[0].law, values=values, torque_limit=lim if np.isfinite(lim).any() else None)
 
     def __getitem__(self, name: str) -> Any:
         """The value of the parameter ``name``, e.g. ``gains["kp"]``."""
@@ -78,6 +79,11 @@ def saturate(tau: NDArray[np.float64], gains: Gains) -> NDArray[np.float64]:
         return tau
     lim = np.asarray(gains.torque_limit)
     return np.clip(tau, -lim, lim)
+
+
+def clip3(t1: float, t2: float, t3: float, lim: tuple[float, float, float]) -> tuple[float, float, float]:
+    """:func:`saturate` on three floats (the idealized models' right-hand side, per call)."""
+    return (min(max(t1, -lim[0]), lim[0]), min(max(t2, -lim[1]), lim[1]), min(max(t3, -lim[2]), lim[2]))
 
 
 def torque(

@@ -22,7 +22,7 @@ from __future__ import annotations
 import inspect
 import math
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 from ..errors import ScenarioError
@@ -91,17 +91,9 @@ class Law:
     vectorized: bool = True
     lyapunov: bool = False
     guarantees: tuple[str, ...] = ("position", "spin")
-    _index: dict[str, int] = field(default_factory=dict, repr=False)
-
-    def __post_init__(self) -> None:
-        self._index.update({p.name: i for i, p in enumerate(self.params)})
-
     @property
     def param_names(self) -> tuple[str, ...]:
         return tuple(p.name for p in self.params)
-
-    def param(self, name: str) -> Param:
-        return self.params[self._index[name]]
 
     def settable(self) -> tuple[str, ...]:
         """The parameters a ``[controller]`` table sets (beliefs come from their own keys)."""

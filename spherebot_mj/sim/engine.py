@@ -40,7 +40,7 @@ from mujoco import batch as mjbatch
 
 from .. import measures, so3
 from ..control import compiled, sensing
-from ..control.gains import Gains
+from ..control.gains import Gains, saturate
 from ..scenario import Scenario
 from . import divergence
 from .hook import control_hook
@@ -124,7 +124,6 @@ def simulate_batch(
     qvel[:] = np.array([v for _, v in states])
     simtime[:] = 0.0
     gains = Gains.stack(scenarios)
-    lim = np.array([s.actuators.torque_limit or (np.inf,) * 3 for s in scenarios])
     mu = np.array([s.contact.friction for s in scenarios])
     g = np.array([s.simulation.gravity for s in scenarios])
     radius = np.array([s.robot.radius for s in scenarios])
@@ -137,7 +136,6 @@ def simulate_batch(
     diverged: list[str | None] = [None] * n
     active = np.ones(n, bool)
 
-    limited = bool(np.isfinite(lim).any())
     held = sensing.held(s0)  # the same for every robot of a batch (structure_key)
     hold = sensing.hold_steps(s0) if held else 1
     noises = [sensing.Noise(s.controller.noise_seed) for s in scenarios] if sensing.noisy(s0) else None
@@ -155,8 +153,8 @@ def simulate_batch(
         tau = gains.torque_batch(x, y, so3.quat_entries(*quat), w)
         c = ctrl.T
         c[0], c[1], c[2] = tau
-        if limited:
-            np.clip(ctrl, -lim, lim, out=ctrl)
+        if gains.torque_limit is not None:
+            ctrl[:] = saturate(ctrl, gains)
 
     block = max(1, min(S, 64))  # samples whose metrics are computed together (few numpy calls)
     buf_q, buf_v, buf_a = np.empty((block, n, 7)), np.empty((block, n, 6)), np.empty((block, n, 3))

@@ -29,7 +29,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from .. import so3
-from ..control.gains import Gains, saturate
+from ..control.gains import Gains, clip3, saturate
 from ..errors import CallbackError, DivergenceError
 from ..scenario import Scenario
 from .trajectory import Trajectory
@@ -47,21 +47,31 @@ def plant_mass(scenario: Scenario, model: str) -> float:
     return 0.0 if model == "paper" else scenario.robot.mass
 
 
-def angular_acceleration(
-    R: np.ndarray, omega: np.ndarray, tau: np.ndarray, inertia: np.ndarray, mr2: float
-) -> np.ndarray:
-    """w' (..., 3) solving (J + mr2 (I - n n^T)) w' = tau - w x J w, n = R^T e3.
+def solve_rolling(b, n, J, mr2):  # type: ignore[no-untyped-def]
+    """w' solving (J + mr2 (I - n n^T)) w' = b, component-wise (floats or arrays): the one
+    copy of the solve, for the right-hand side (floats) and the recorded runs (arrays).
 
     Sherman-Morrison with D = J + mr2 I: M^-1 b = D^-1 b + mr2 D^-1 n (n.D^-1 b) / (1 - mr2 n.D^-1 n);
     the denominator is >= min(J) / (min(J) + mr2) > 0 for |n| = 1.
     """
+    (b1, b2, b3), (n1, n2, n3), (J1, J2, J3) = b, n, J
+    D1, D2, D3 = 1.0 / (J1 + mr2), 1.0 / (J2 + mr2), 1.0 / (J3 + mr2)
+    Db1, Db2, Db3 = D1 * b1, D2 * b2, D3 * b3
+    Dn1, Dn2, Dn3 = D1 * n1, D2 * n2, D3 * n3
+    k = mr2 * (n1 * Db1 + n2 * Db2 + n3 * Db3) / (1.0 - mr2 * (n1 * Dn1 + n2 * Dn2 + n3 * Dn3))
+    return Db1 + k * Dn1, Db2 + k * Dn2, Db3 + k * Dn3
+
+
+def angular_acceleration(
+    R: np.ndarray, omega: np.ndarray, tau: np.ndarray, inertia: np.ndarray, mr2: float
+) -> np.ndarray:
+    """w' (..., 3) solving (J + mr2 (I - n n^T)) w' = tau - w x J w, n = R^T e3 (see
+    :func:`solve_rolling`)."""
     J = np.asarray(inertia, dtype=float)
-    b = tau - np.cross(omega, J * omega)
-    n = R[..., 2, :]
-    Dinv = 1.0 / (J + mr2)
-    Db, Dn = Dinv * b, Dinv * n
-    denom = 1.0 - mr2 * np.sum(n * Dn, axis=-1, keepdims=True)
-    return Db + mr2 * Dn * np.sum(n * Db, axis=-1, keepdims=True) / denom
+    b = np.asarray(tau, dtype=float) - np.cross(omega, J * omega)
+    n = np.asarray(R)[..., 2, :]
+    out = solve_rolling(np.moveaxis(b, -1, 0), np.moveaxis(n, -1, 0), tuple(J), mr2)
+    return np.stack(np.broadcast_arrays(*out), axis=-1)
 
 
 def rhs_factory(scenario: Scenario, model: str) -> Callable[[float, np.ndarray], np.ndarray]:
@@ -75,7 +85,6 @@ def rhs_factory(scenario: Scenario, model: str) -> Callable[[float, np.ndarray],
     r = scenario.robot.radius
     J1, J2, J3 = scenario.robot.inertia
     mr2 = plant_mass(scenario, model) * r * r
-    D1, D2, D3 = 1.0 / (J1 + mr2), 1.0 / (J2 + mr2), 1.0 / (J3 + mr2)
     lim = gains.torque_limit
 
     def rhs(_t: float, y: np.ndarray) -> np.ndarray:
@@ -92,18 +101,10 @@ def rhs_factory(scenario: Scenario, model: str) -> Callable[[float, np.ndarray],
                                 f"finite torques (x = {px:.4g}, y = {py:.4g}, "
                                 f"w = [{w1:.4g}, {w2:.4g}, {w3:.4g}])")
         if lim is not None:
-            t1 = min(max(t1, -lim[0]), lim[0])
-            t2 = min(max(t2, -lim[1]), lim[1])
-            t3 = min(max(t3, -lim[2]), lim[2])
-        b1 = t1 - (w2 * J3 * w3 - w3 * J2 * w2)
-        b2 = t2 - (w3 * J1 * w1 - w1 * J3 * w3)
-        b3 = t3 - (w1 * J2 * w2 - w2 * J1 * w1)
-        Db1, Db2, Db3 = D1 * b1, D2 * b2, D3 * b3
-        Dn1, Dn2, Dn3 = D1 * r31, D2 * r32, D3 * r33
-        k = mr2 * (r31 * Db1 + r32 * Db2 + r33 * Db3) / (
-            1.0 - mr2 * (r31 * Dn1 + r32 * Dn2 + r33 * Dn3)
-        )
-        a1, a2, a3 = Db1 + k * Dn1, Db2 + k * Dn2, Db3 + k * Dn3
+            t1, t2, t3 = clip3(t1, t2, t3, lim)
+        b = (t1 - (w2 * J3 * w3 - w3 * J2 * w2), t2 - (w3 * J1 * w1 - w1 * J3 * w3),
+             t3 - (w1 * J2 * w2 - w2 * J1 * w1))
+        a1, a2, a3 = solve_rolling(b, (r31, r32, r33), (J1, J2, J3), mr2)
         return np.array(
             [
                 r * (w1 * r21 + w2 * r22 + w3 * r23),

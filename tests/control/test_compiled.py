@@ -116,22 +116,60 @@ def test_a_law_numba_cannot_compile_runs_in_python_with_one_warning(monkeypatch)
 
 
 def test_a_layout_it_cannot_read_falls_back_to_python_with_a_warning(monkeypatch):
+    """A real layout failure: mujoco.introspect describing mjData with qpos and qvel swapped
+    (as a MuJoCo built differently from its description would be). The derived offsets then
+    miss the pointers numpy sees, and both paths fall back, with the same numbers."""
+    import dataclasses
+
+    from mujoco.introspect import structs
+
+    from spherebot_mj.control import layout
+
     # implicitfast: the numpy engine is bit-identical there too (one controller call a step)
     s = scenario.load("paper-a").replace(**{"simulation.duration": 0.5,
                                             "simulation.integrator": "implicitfast"})
     fast = closed_loop.simulate(s)
     assert fast.info["compiled_controller"]
-
-    def refuse(*_a, **_k):
-        raise CallbackError("this MuJoCo's struct layout is not what the compiled controller reads")
-
-    monkeypatch.setattr(compiled, "check", refuse)
+    decl = structs.STRUCTS["mjData"]
+    fields = list(decl.fields)
+    i, j = [k for k, f in enumerate(fields) if f.name in ("qpos", "qvel")]
+    fields[i], fields[j] = fields[j], fields[i]
+    monkeypatch.setitem(structs.STRUCTS, "mjData", dataclasses.replace(decl, fields=tuple(fields)))
+    layout.structure.cache_clear()
     monkeypatch.setattr(compiled, "_WARNED", set())
-    with pytest.warns(SpherebotWarning, match="runs as a Python callback"):
-        slow = closed_loop.simulate(s)
-    assert not slow.info["compiled_controller"]
-    assert np.array_equal(fast.extras["qpos"], slow.extras["qpos"])
-    from spherebot_mj.sim import engine
+    try:
+        m = model.compile_model(s)
+        with pytest.raises(CallbackError, match="fields qpos, qvel are elsewhere"):
+            compiled.check(m, mujoco.MjData(m))
+        with pytest.warns(SpherebotWarning, match="runs as a Python callback"):
+            slow = closed_loop.simulate(s)
+        assert not slow.info["compiled_controller"]
+        assert np.array_equal(fast.extras["qpos"], slow.extras["qpos"])
+        from spherebot_mj.sim import engine
 
-    res = engine.simulate_batch([s], record=True)  # the engine falls back to numpy too
-    assert np.array_equal(res.qpos[0], fast.extras["qpos"])
+        res = engine.simulate_batch([s], record=True)  # the engine falls back to numpy too
+        assert np.array_equal(res.qpos[0], fast.extras["qpos"])
+    finally:
+        monkeypatch.undo()
+        layout.structure.cache_clear()
+
+
+def test_the_installed_callback_leaves_a_foreign_model_alone():
+    """mjcb_control is process-global: on a model that is not a spherebot's (here one motor,
+    no numeric field) the compiled law writes nothing and reads nothing it should not."""
+    s = scenario.load("paper-a")
+    foreign = mujoco.MjModel.from_xml_string(
+        "<mujoco><worldbody><body><freejoint name='j'/><geom size='.1'/></body></worldbody>"
+        "<actuator><motor joint='j' gear='1 0 0 0 0 0'/></actuator></mujoco>")
+    d = mujoco.MjData(foreign)
+    d.ctrl[:] = [0.25]
+    with closed_loop.control_hook(compiled.callback(s.law)):
+        mujoco.mj_step(foreign, d, nstep=10)
+    assert d.ctrl.tolist() == [0.25] and np.isfinite(d.qpos).all()
+
+
+def test_asking_for_the_compiled_callback_with_a_rate_or_noise_is_refused():
+    """It would run the law continuously and silently drop the zero-order hold and the noise."""
+    s = scenario.load("paper-a").replace(**{"simulation.duration": 0.2, "controller.rate": 100.0})
+    with pytest.raises(CallbackError, match="no controller rate or noise"):
+        closed_loop.simulate(s, use_compiled=True)

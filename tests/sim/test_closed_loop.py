@@ -117,13 +117,19 @@ def test_divergence_is_reported_not_returned():
 
 
 def test_the_callback_sees_mujoco_state_as_the_models_do():
-    """The torque MuJoCo applied equals the controller evaluated on the recorded state."""
-    from spherebot_mj.control.gains import Gains, torque
-
-    s = scenario.load("paper-a").replace(**{"simulation.duration": 2.0})
-    mj = closed_loop.simulate(s)
-    expect = torque(mj.position, mj.rotation, mj.angular_velocity, Gains.from_scenario(s))
-    np.testing.assert_allclose(mj.torque, expect, rtol=1e-10, atol=1e-12)
+    """The torque MuJoCo applied at each sample equals the paper's law on the recorded state,
+    evaluated by an independent transcription (tests/laws.py:paper_copy, not the package's
+    law) from the recorded position, attitude and body angular velocity: a mix-up of body
+    and world frames, of quaternion order or of the recording instant would show."""
+    s = scenario.load("paper-b").replace(**{"simulation.duration": 2.0, "controller.kp": 3.0})
+    for integrator in ("rk4", "implicitfast"):
+        mj = closed_loop.simulate(s.replace(**{"simulation.integrator": integrator}))
+        J1, J2, J3 = s.robot.inertia
+        expect = np.array([laws.paper_copy(p[0], p[1], tuple(R.ravel()), tuple(w), s.robot.radius,
+                                           J1, J2, J3, kp=3.0, kv=1.0)
+                           for p, R, w in zip(mj.position, mj.rotation, mj.angular_velocity)])
+        # rounding: another order of operations, and R from the normalized quaternion
+        np.testing.assert_allclose(mj.torque, expect, rtol=0, atol=1e-12)
 
 
 def test_torque_limits_are_applied_by_mujoco():

@@ -31,7 +31,7 @@ def test_bit_identical_to_the_callback_path(integrator, compiled, law):
     scs = three(integrator, law=law)
     res = engine.simulate_batch(scs, record=True, use_compiled=compiled)
     for i, s in enumerate(scs):
-        mj = closed_loop.simulate(s)
+        mj = closed_loop.simulate(s, use_compiled=False)  # the Python callback, not the engine's C
         assert np.array_equal(res.qpos[i], mj.extras["qpos"])
         assert np.array_equal(res.qvel[i], mj.extras["qvel"])
         # Diagnostics by Newton (F = m (a - g)) and the contact midpoint, against mj_contactForce,
@@ -48,6 +48,7 @@ def test_bit_identical_to_the_callback_path(integrator, compiled, law):
         assert res.diverged[i] is None
 
 
+@pytest.mark.filterwarnings("ignore:.*below 3.75 kg")  # the light robot of three(), meant so
 def test_numpy_engine_rk4_within_first_order_of_the_callback_path():
     """RK4 evaluates the callback at 4 stages; the numpy engine holds it over the step.
 
@@ -55,12 +56,15 @@ def test_numpy_engine_rk4_within_first_order_of_the_callback_path():
     qvel over 5 s at 1 ms (during the transient), while final errors converge to 1e-6 either
     way. We allow 5e-3 and 0.05.
     """
-    scs = three("rk4")
-    res = engine.simulate_batch(scs, record=True, use_compiled=False)
-    for i, s in enumerate(scs):
-        mj = closed_loop.simulate(s)
-        assert np.abs(res.qpos[i] - mj.extras["qpos"]).max() < 5e-3
-        assert np.abs(res.qvel[i] - mj.extras["qvel"]).max() < 5e-2
+    gaps = {}
+    for dt in (0.001, 0.0005):
+        scs = [x.replace(**{"simulation.timestep": dt}) for x in three("rk4", duration=2.0)]
+        res = engine.simulate_batch(scs, record=True, use_compiled=False)
+        gaps[dt] = max(np.abs(res.qpos[i] - closed_loop.simulate(s).extras["qpos"]).max()
+                       for i, s in enumerate(scs))
+    assert gaps[0.001] < 5e-3
+    # first order: halving the timestep halves the gap (2 for first order, 16 for RK4's own)
+    assert 1.6 < gaps[0.001] / gaps[0.0005] < 2.5, gaps
 
 
 @pytest.mark.parametrize("law", ["paper", "los"])

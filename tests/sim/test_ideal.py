@@ -140,7 +140,15 @@ def test_orthogonality_drift_is_reported_and_small():
     assert tr.t[1] - tr.t[0] == 0.01 and len(tr.t) == 4001
 
 
-def test_mu_required_positive_and_bounded_for_paper_scenarios():
-    tr = ideal.simulate(scenario.load("paper-a"), "rolling")
-    mu = tr.extras["mu_required"]
-    assert 0.05 < mu.max() < 1.0  # below the default friction 1.0: rolling is feasible
+def test_mu_required_is_the_centres_horizontal_acceleration_over_g():
+    """Against an independent estimate: the centre's acceleration by central differences of
+    the recorded positions (100 Hz; error h^2 times the fourth derivative / 12, below 1e-4
+    here), |a_xy| / g. Both assume rolling without slip; the friction needed is the
+    horizontal force over m g."""
+    s = scenario.load("paper-a")
+    tr = ideal.simulate(s, "rolling")
+    h = tr.t[1] - tr.t[0]
+    a = (tr.position[2:, :2] - 2 * tr.position[1:-1, :2] + tr.position[:-2, :2]) / h**2
+    fd = np.linalg.norm(a, axis=1) / s.simulation.gravity
+    np.testing.assert_allclose(tr.extras["mu_required"][1:-1], fd, atol=2e-3)
+    assert tr.extras["mu_required"].max() < s.contact.friction  # rolling is feasible at mu = 1

@@ -87,21 +87,26 @@ def test_killed_sweep_resumes_to_the_same_table(reference, tmp_path):
     _, ref = reference
     (tmp_path / "tiny.toml").write_text(SPEC)
     out = tmp_path / "out"
+    # one run a chunk (24 chunks) on one thread; frozen (SIGSTOP) the moment two chunks are on
+    # disk, then killed: the kill lands mid-sweep however fast the machine (a chunk takes tens
+    # of ms at least), instead of racing a polling window
     proc = subprocess.Popen([sys.executable, "-m", "spherebot_mj.cli", "sweep", str(tmp_path / "tiny.toml"),
-                             "--out", str(out), "--chunk-size", "4"],
+                             "--out", str(out), "--chunk-size", "1", "--threads", "1"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.time() + 300
     while time.time() < deadline and len(list((out / "chunks").glob("chunk-*.json"))) < 2:
-        time.sleep(0.05)
+        time.sleep(0.005)
+    proc.send_signal(signal.SIGSTOP)
+    done = sorted((out / "chunks").glob("chunk-*.json"))
     proc.send_signal(signal.SIGKILL)
     proc.wait()
-    done = sorted((out / "chunks").glob("chunk-*.json"))
-    assert 2 <= len(done) < 6, "the kill came too late to test resumption"
+    assert 2 <= len(done) < 24, "the kill came too late to test resumption"
+    done = sorted((out / "chunks").glob("chunk-*.json"))  # a chunk may have landed in between
     before = {p.name: p.stat().st_mtime_ns for p in done}
     assert not (out / "results.csv").exists()
     res = cli("sweep", str(tmp_path / "tiny.toml"), "--out", str(out))
     assert res.returncode == 0, res.stderr[-3000:]
-    assert f"{6 - len(done)} of 6 chunks computed now" in res.stdout
+    assert f"{24 - len(done)} of 24 chunks computed now" in res.stdout
     for p in done:  # finished chunks were not recomputed
         assert p.stat().st_mtime_ns == before[p.name]
     assert table(out / "results.csv") == ref
@@ -190,16 +195,19 @@ def test_dask_cluster_gives_the_same_table_and_survives_a_killed_worker(referenc
                                   host="127.0.0.1", dashboard_address=None) as cluster:
         env = dict(os.environ)
         proc = subprocess.Popen([sys.executable, "-m", "spherebot_mj.cli", "sweep", str(d / "tiny.toml"),
-                                 "--out", str(tmp_path / "o"), "--chunk-size", "2", "--threads", "1",
+                                 "--out", str(tmp_path / "o"), "--chunk-size", "1", "--threads", "1",
                                  "--scheduler", cluster.scheduler_address],
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
         deadline = time.time() + 300
         while time.time() < deadline and len(list((tmp_path / "o" / "chunks").glob("*.json"))) < 2:
-            time.sleep(0.05)
+            time.sleep(0.005)
         victim = next(iter(cluster.workers.values()))
-        os.kill(victim.process.pid, signal.SIGKILL)  # a worker dies mid-sweep
+        os.kill(victim.process.pid, signal.SIGKILL)  # a worker dies mid-sweep ...
+        at_kill = len(list((tmp_path / "o" / "chunks").glob("*.json")))
+        assert proc.poll() is None and at_kill < 24, "the worker died after the sweep: nothing tested"
         stdout, stderr = proc.communicate(timeout=600)
         assert proc.returncode == 0, stderr[-3000:]
+
     rows = table(tmp_path / "o" / "results.csv")
     assert [int(r["run"]) for r in rows] == list(range(24))  # nothing lost, nothing twice
     assert rows == ref

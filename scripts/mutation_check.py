@@ -1,0 +1,93 @@
+"""Mutation check: plant a bug the suite must catch, run the tests that guard it, report.
+
+Each mutation is a one-line change to the core (a wrong sign in a control law, a body/world
+mix-up in the angular velocity, a wrong lever in the rolling kinematics, ...), applied to a
+copy of the repository, never to this one. A mutation the suite misses is a hole in it.
+
+    python scripts/mutation_check.py [--only NAME]
+
+Last line: ``caught K of N mutations`` (exit 1 if any survived).
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+FAST = ["tests/control", "tests/sim/test_ideal.py", "tests/sim/test_closed_loop.py",
+        "tests/checks", "tests/test_readme.py"]
+
+# name: (file, original text, mutated text, tests to run)
+MUTATIONS = {
+    "paper law: wrong sign of the damping": (
+        "spherebot_mj/control/paper.py", "    p1 = g * (x * r21 - y * r11) + kv * (w1 - n1)",
+        "    p1 = g * (x * r21 - y * r11) - kv * (w1 - n1)", FAST),
+    "paper law: wrong sign of the position feedback": (
+        "spherebot_mj/control/paper.py", "    p2 = g * (x * r22 - y * r12) + kv * (w2 - n2)",
+        "    p2 = g * (-x * r22 - y * r12) + kv * (w2 - n2)", FAST),
+    "los law: wrong sign in the outer loop": (
+        "spherebot_mj/control/los.py", "    ur = g * pi - 2.0 * sigma * ar + h * ai",
+        "    ur = g * pi - 2.0 * sigma * ar - h * ai", FAST),
+    "los law: no mass in the computed torque": (
+        "spherebot_mj/control/los.py", "    mr2 = mass * radius * radius",
+        "    mr2 = 0.0 * mass * radius * radius", FAST),
+    "angular velocity: world frame taken for body frame": (
+        "spherebot_mj/measures.py", '''    return np.einsum("...ij,...j->...i"''',
+        '''    return np.einsum("...ji,...j->...i"''', FAST),
+    "callback: body angular velocity read as world": (
+        "spherebot_mj/sim/closed_loop.py",
+        "            d.ctrl[:] = law(x, y, so3.quat_entries(qw, qx, qy, qz), (w1, w2, w3), *values)",
+        "            d.ctrl[:] = law(x, y, so3.quat_entries(qw, qx, qy, qz), "
+        "tuple(so3.quat_to_matrix([qw, qx, qy, qz]) @ [w1, w2, w3]), *values)",
+        ["tests/sim/test_closed_loop.py", "tests/control/test_compiled.py"]),
+    "rolling kinematics: wrong lever": (
+        "spherebot_mj/sim/ideal.py", "                r * (w1 * r21 + w2 * r22 + w3 * r23),",
+        "                0.9 * r * (w1 * r21 + w2 * r22 + w3 * r23),", FAST),
+    "rolling dynamics: contact torque dropped": (
+        "spherebot_mj/sim/ideal.py", "    return 0.0 if model == \"paper\" else scenario.robot.mass",
+        "    return 0.0", FAST),
+    "initial state: rolling velocity of the wrong sign": (
+        "spherebot_mj/sim/model.py", "    v0 = lever * np.array([spatial[1], -spatial[0], 0.0])",
+        "    v0 = lever * np.array([-spatial[1], spatial[0], 0.0])", ["tests/sim"]),
+}
+
+
+def run(name: str, spec: tuple, tmp: Path) -> bool:
+    """True when the mutation is caught (some test fails)."""
+    file, old, new, tests = spec
+    work = tmp / "repo"
+    if work.exists():
+        shutil.rmtree(work)
+    shutil.copytree(ROOT, work, ignore=shutil.ignore_patterns(".git", ".venv", "results", "__pycache__"))
+    path = work / file
+    text = path.read_text()
+    if text.count(old) != 1:
+        raise SystemExit(f"{name}: the original line is not in {file} exactly once; update the script")
+    path.write_text(text.replace(old, new))
+    res = subprocess.run([sys.executable, "-m", "pytest", "-q", "-x", "-n", "2", "-p", "no:cacheprovider",
+                          *tests], cwd=work, capture_output=True, text=True)
+    return res.returncode != 0
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--only", help="run the mutations whose name contains this")
+    args = ap.parse_args()
+    chosen = {k: v for k, v in MUTATIONS.items() if not args.only or args.only in k}
+    caught = 0
+    with tempfile.TemporaryDirectory() as tmp:
+        for name, spec in chosen.items():
+            ok = run(name, spec, Path(tmp))
+            caught += ok
+            print(f"{'caught  ' if ok else 'SURVIVED'}  {name}", flush=True)
+    print(f"caught {caught} of {len(chosen)} mutations")
+    sys.exit(0 if caught == len(chosen) else 1)
+
+
+if __name__ == "__main__":
+    main()

@@ -115,3 +115,43 @@ def test_divergence_is_one_rule_a_warning_fails_the_run_in_both_paths():
     res = engine.simulate_batch([s, healthy])
     assert res.diverged[0] is not None and "mjWARN_BADCTRL" in res.diverged[0]
     assert res.diverged[1] is None
+
+
+def test_a_sweep_can_switch_the_law_and_times_follows_a_key_drawn_after_it():
+    spec = sweep.spec.from_dict({
+        "name": "laws", "base": "paper-a", "set": {"simulation.duration": 0.5},
+        "grid": {"controller.law": ["paper", "los"]},
+        "random": {"n": 2, "controller.mass": {"dist": "uniform", "low": 0.9, "high": 1.1,
+                                               "times": "robot.mass"},
+                   "robot.mass": {"dist": "uniform", "low": 1.0, "high": 2.0}},
+    }, source="test")
+    for i in range(spec.n_runs):
+        s = spec.scenario(i)
+        assert s.controller.law == ("paper" if i < 2 else "los")
+        assert 0.9 <= s.controller.mass / s.robot.mass <= 1.1  # relative to this run's drawn mass
+
+
+def test_a_bad_draw_anywhere_is_refused_at_load_not_midway():
+    with pytest.raises(ScenarioError, match="run .* is not a valid scenario.*robot.mass"):
+        sweep.spec.from_dict({"name": "neg", "base": "paper-a", "set": {"simulation.duration": 0.5},
+                              "random": {"n": 300,
+                                         "robot.mass": {"dist": "normal", "mean": 4.0, "std": 1.5}}},
+                             source="test")
+
+
+def test_a_law_parameter_may_not_take_a_controller_keys_name(tmp_path):
+    f = tmp_path / "law.py"
+    f.write_text("def f(x, y, R, w, rate=0.5):\n    return 0.0, 0.0, 0.0\n")
+    with pytest.raises(ScenarioError, match="parameter rate is also a \\[controller\\] key"):
+        scenario.load("paper-a").replace(**{"controller.law": f"{f}:f"})
+
+
+def test_a_law_that_raises_for_one_robot_of_a_batch_fails_that_robot_only(tmp_path):
+    f = tmp_path / "law.py"
+    f.write_text("def f(x, y, R, w, k=1.0):\n    if x < 0:\n        raise ZeroDivisionError('left half')\n"
+                 "    return -k * w[0], -k * w[1], -k * w[2]\n")
+    base = scenario.load("paper-a").replace(**{"controller.law": f"{f}:f", "simulation.duration": 0.5,
+                                               "controller.rate": 100.0})  # the numpy path
+    res = engine.simulate_batch([base, base.replace(**{"initial.position": [-1.0, 0.0]})])
+    assert res.diverged[0] is None
+    assert "raised ZeroDivisionError: left half" in res.diverged[1]

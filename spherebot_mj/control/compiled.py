@@ -150,7 +150,8 @@ def callback(law: Law) -> Any:
 def control(m, d):
     mw = numba.carray(m, (MLAST + 1,), dtype=np.uint64)
     # a model that is not a spherebot's (the hook is process-global): leave it alone
-    if mw[NU] != 3 or mw[NNUMERIC] < 1 or mw[NNUMERICDATA] < {max(k, 1)} or mw[NUSERDATA] < 4:
+    if (mw[NQ] != 7 or mw[NV] != 6 or mw[NU] != 3 or mw[NNUMERIC] < 1
+            or mw[NNUMERICDATA] < {max(k, 1)} or mw[NUSERDATA] < 4):
         return
     dw = numba.carray(d, (DLAST + 1,), dtype=np.uint64)
     q = numba.carray(as_doubles(dw[QPOS]), (7,))
@@ -175,6 +176,7 @@ def control(m, d):
     scope = {"numba": numba, "np": np, "as_doubles": as_doubles, "entries": entries, "law": fn,
              "QPOS": dw_["qpos"], "QVEL": dw_["qvel"], "CTRL": dw_["ctrl"], "WARM": dw_["qacc_warmstart"],
              "USER": dw_["userdata"], "DLAST": max(dw_.values()), "NU": mw_["nu"],
+             "NQ": mw_["nq"], "NV": mw_["nv"],
              "NNUMERIC": mw_["nnumeric"], "NNUMERICDATA": mw_["nnumericdata"],
              "NUSERDATA": mw_["nuserdata"], "NUMERIC": mw_["numeric_data"], "MLAST": max(mw_.values())}
     exec(compile(source, f"<spherebot_mj compiled callback of {law.name}>", "exec"), scope)

@@ -28,6 +28,9 @@ from typing import Any
 from ..errors import ScenarioError
 
 BELIEFS = ("radius", "mass", "J1", "J2", "J3")  # filled from what the controller believes
+# [controller] keys common to every law: no law parameter may take one of these names
+RESERVED = ("law", "params", "inertia", "rate", "noise_position", "noise_attitude",
+            "noise_angular_velocity", "noise_seed")
 STATE_ARGS = ("x", "y", "R", "w")
 
 
@@ -170,6 +173,11 @@ def from_function(name: str, fn: Callable[..., Any], **declared: Any) -> Law:
         raise ScenarioError(
             f"controller.law = '{name}': the signature must be (x, y, R, w, p1, p2, ...) with named "
             f"parameters only, got ({', '.join(str(p) for p in ps)})")
+    taken = [p.name for p in ps[4:] if p.name in RESERVED]
+    if taken:
+        raise ScenarioError(
+            f"controller.law = '{name}': parameter {taken[0]} is also a [controller] key of every law "
+            f"({', '.join(RESERVED)}): rename it in the function")
     params = []
     for p in ps[4:]:
         default = None if p.default is inspect.Parameter.empty else p.default

@@ -29,7 +29,7 @@ _SCALARS: dict[str, Any] = {
 }
 # what the callback reads: mjData pointers, and mjModel sizes and pointers
 DATA_FIELDS = ("qpos", "qvel", "ctrl", "qacc_warmstart", "userdata")
-MODEL_FIELDS = ("nu", "nnumeric", "nnumericdata", "nuserdata", "numeric_data")
+MODEL_FIELDS = ("nq", "nv", "nu", "nnumeric", "nnumericdata", "nuserdata", "numeric_data")
 
 
 def _ctype(t: Any, where: str) -> Any:
@@ -87,8 +87,9 @@ def check(model: Any, data: Any = None) -> None:
     very pointers and sizes that numpy sees."""
     m_off = offsets("mjModel", MODEL_FIELDS)
     got = words(model._address, m_off, ctypes.sizeof(structure("mjModel")))
-    want = {"nu": model.nu, "nnumeric": model.nnumeric, "nnumericdata": len(model.numeric_data),
-            "nuserdata": model.nuserdata, "numeric_data": model.numeric_data.ctypes.data}
+    want = {"nq": model.nq, "nv": model.nv, "nu": model.nu, "nnumeric": model.nnumeric,
+            "nnumericdata": len(model.numeric_data), "nuserdata": model.nuserdata,
+            "numeric_data": model.numeric_data.ctypes.data}
     no_numeric = want["nnumeric"] == 0  # numeric_data is then NULL, which numpy does not show
     bad = [f for f in MODEL_FIELDS if got[f] != want[f] and not (f == "numeric_data" and no_numeric)]
     if data is not None:

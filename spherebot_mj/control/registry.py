@@ -48,6 +48,25 @@ BUILTIN: dict[str, Law] = {
 }
 
 
+def fingerprint(spec: str) -> str:
+    """A hash of a user's law code (its file, or its module's source), so stored results of
+    an edited law are not reused; built-in laws go with the package version."""
+    import hashlib
+
+    if spec in BUILTIN or ":" not in spec:
+        return "builtin"
+    where = spec.rpartition(":")[0]
+    try:
+        if where.endswith(".py"):
+            data = Path(where).read_bytes()
+        else:
+            found = importlib.util.find_spec(where)
+            data = Path(found.origin).read_bytes() if found and found.origin else where.encode()
+    except (OSError, ImportError, ValueError):
+        data = where.encode()
+    return hashlib.sha256(data).hexdigest()[:16]
+
+
 def names() -> tuple[str, ...]:
     return tuple(BUILTIN)
 

@@ -104,13 +104,14 @@ def simulate_batch(
         raise ValueError("the compiled controller runs a law without rate or noise, "
                          "and records no controls: pass use_compiled=False")
     models = [compile_model(s) for s in scenarios]
+    scratch = mujoco.MjData(models[0])  # each robot's data is copied here to read its warnings
     first = 0
     if use_compiled is None:
-        use_compiled = controls is None and compiled.usable(s0, models[0])
-        first = 1  # usable() checked the first model
+        use_compiled = controls is None and compiled.usable(s0, models[0], scratch)
+        first = 1  # usable() checked the first model, and the data layout
     if use_compiled:
         for m in models[first:]:
-            compiled.check(m, nvalues=len(law.params))
+            compiled.check(m, scratch if first == 0 else None, nvalues=len(law.params))
     states = [initial_state(s, m) for s, m in zip(scenarios, models)]
     if use_compiled:
         compiled.callback(law)  # compiled once per law and process (about 0.6 s), part of the set-up
@@ -150,7 +151,32 @@ def simulate_batch(
         if noises is not None:
             n_ = np.stack([nz.next() for nz in noises], axis=1)  # (8, N)
             x, y, quat, w = sensing.perturb(x, y, quat, w, n_, sigma)
-        tau = gains.torque_batch(x, y, so3.quat_entries(*quat), w)
+        R = so3.quat_entries(*quat)
+        try:
+            with np.errstate(all="ignore"):
+                out = gains.torque_batch(x, y, R, w)
+                if len(out) != 3:
+                    raise ValueError(f"{len(out)} torques")
+                tau = np.stack([np.broadcast_to(np.asarray(t, dtype=float), (n,)) for t in out])
+            bad = ~np.isfinite(tau).all(axis=0) & active
+        except Exception:  # noqa: BLE001 - a law that raises for some robot: find which, robot by robot
+            tau, bad = np.zeros((3, n)), np.zeros(n, bool)
+            for j in np.flatnonzero(active):
+                one = Gains(law=gains.law, values=tuple(np.atleast_1d(v)[j] for v in gains.values))
+                try:
+                    tau[:, j] = one.torque(float(x[j]), float(y[j]), tuple(float(r[j]) for r in R),
+                                           tuple(float(c[j]) for c in w))
+                except Exception as exc:  # noqa: BLE001
+                    fail(np.array([j]), f"law '{gains.law.name}' raised {type(exc).__name__}: {exc}",
+                         counter[0] * dt)
+                    continue
+            bad = ~np.isfinite(tau).all(axis=0) & active
+        for j in np.flatnonzero(bad):
+            fail(np.array([j]), f"law '{gains.law.name}' returned {tau[:, j].tolist()}, not three finite "
+                 "torques", counter[0] * dt)
+        if bad.any() or not active.all():
+            tau[:, ~active] = 0.0  # robots that failed stay put until the batch ends
+            refresh()
         c = ctrl.T
         c[0], c[1], c[2] = tau
         if gains.torque_limit is not None:
@@ -214,10 +240,10 @@ def simulate_batch(
         except mjbatch.SimulationError as exc:
             errors(exc, t)
 
-    def errors(exc: mjbatch.SimulationError, t: float) -> None:
+    def errors(exc: mjbatch.SimulationError, t: float, *, by: bool = False) -> None:
         """Robots MuJoCo raised an error in, each with its own message."""
         for j in np.asarray(exc.ids):
-            fail(np.array([j]), b.error(int(j)) or str(exc).split(": ", 1)[-1], t)
+            fail(np.array([j]), b.error(int(j)) or str(exc).split(": ", 1)[-1], t, by=by)
         refresh()
 
     def check(t_expected: float, t: float, *, warnings: bool) -> None:
@@ -225,7 +251,7 @@ def simulate_batch(
         blown-up one is not finite; with ``warnings``, any warning counter that rose."""
         reset = active & (simtime != t_expected)
         for j in np.flatnonzero(reset):
-            fail(np.array([j]), divergence.reset_reason(float(simtime[j])), t)
+            fail(np.array([j]), divergence.reset_reason(float(simtime[j])), t, by=True)
         bad = active & ~np.isfinite(qpos).all(axis=1)
         if bad.any():
             fail(np.flatnonzero(bad), "the state is not finite", t)
@@ -253,12 +279,11 @@ def simulate_batch(
         try:
             b.step(ids=ids_now[0], nstep=nstep)
         except mjbatch.SimulationError as exc:
-            errors(exc, t)
+            errors(exc, t + nstep * dt, by=nstep > 1)
 
     counter = [0]
     t_ref = [0.0]
     next_warnings = [divergence.WARNING_EVERY]
-    scratch = mujoco.MjData(models[0])  # each robot's data is copied here to read its warnings
     pending = [False]  # numpy controller: ctrl already computed for the coming step
     next_report = 1.0
     # RK4's stages overwrite the derived fields (and call the callback 4 times a step):

@@ -113,8 +113,12 @@ class SweepSpec:
 
         spec = {k: v for k, v in dataclasses.asdict(self).items() if k not in ("keep", "keep_worst")}
         v = versions()
-        pinned = {k: v[k] for k in ("spherebot_mj", "mujoco", "numpy")}
-        data = json.dumps({"spec": spec, "versions": pinned}, sort_keys=True, default=str)
+        pinned = {k: v[k] for k in ("spherebot_mj", "mujoco", "numpy", "scipy")}
+        laws = {self.base["controller"].get("law", "paper")}
+        laws.update(x for x in (self.set.get("controller.law"), *self.grid.get("controller.law", []))
+                    if isinstance(x, str))
+        code = {law: registry.fingerprint(law) for law in sorted(laws)}  # a user's edited law file
+        data = json.dumps({"spec": spec, "versions": pinned, "laws": code}, sort_keys=True, default=str)
         return hashlib.sha256(data.encode()).hexdigest()[:16]
 
     def parameters(self, index: int) -> dict[str, Any]:
@@ -123,11 +127,11 @@ class SweepSpec:
         rng = np.random.default_rng([self.seed, index])
         params = dict(point)
         for key, dist in self.random.items():
-            value = _draw(rng, dist)
-            if "times" in dist:  # relative to another key of this run: a factor on its value
+            params[key] = _draw(rng, dist)
+        for key, dist in self.random.items():  # then, relative to another key of this run
+            if "times" in dist:  # (whatever the order of the keys: every draw is made by now)
                 ref = np.asarray(self._value(dist["times"], params), dtype=float)
-                value = (np.asarray(value, dtype=float) * ref).tolist()
-            params[key] = value
+                params[key] = (np.asarray(params[key], dtype=float) * ref).tolist()
         return params
 
     def _value(self, dotted: str, params: dict[str, Any]) -> Any:
@@ -143,6 +147,10 @@ class SweepSpec:
         """The full scenario of run ``index``; its name says which run it is."""
         data = json.loads(json.dumps(self.base))
         changes = {**self.set, **self.parameters(index)}
+        law = changes.get("controller.law", data["controller"].get("law", "paper"))
+        if law != data["controller"].get("law", "paper"):  # as Scenario.replace: drop the old law's
+            for key in registry.resolve(data["controller"].get("law", "paper")).settable():
+                data["controller"].pop(key, None)
         for dotted, value in changes.items():
             section, key = dotted.split(".", 1)
             data.setdefault(section, {})[key] = value
@@ -243,6 +251,10 @@ def from_dict(data: dict[str, Any], *, source: str) -> SweepSpec:
             _check_key(key, "random", laws)
             _check_random(key, dist)
             if "times" in dist:
+                ref = rnd.get(str(dist["times"]))
+                if isinstance(ref, dict) and "times" in ref:
+                    raise SpecError(f"[random] {key}: times = {dist['times']!r} is itself drawn with "
+                                    "times; make both factors of one key")
                 if dist["times"] not in _valid_keys(laws):
                     close = difflib.get_close_matches(str(dist["times"]), _valid_keys(laws), n=1)
                     raise SpecError(f"[random] {key}: times = {dist['times']!r} is not a scenario key"
@@ -263,10 +275,14 @@ def from_dict(data: dict[str, Any], *, source: str) -> SweepSpec:
             set=dict(data.get("set", {})), grid={k: list(v) for k, v in data.get("grid", {}).items()},
             random=rnd, n_random=n, keep_worst=keep_worst, keep=tuple(keep),
         )
-        # Every run must be a valid scenario: check the corners now, not an hour in.
-        for i in sorted({0, spec.n_runs - 1, *[i for i in spec.keep if 0 <= i < spec.n_runs]}):
+        # Every run must be a valid scenario: check them all now (about 0.2 ms a run), not an
+        # hour in, where one bad draw would stop every resumption at the same chunk.
+        for i in range(spec.n_runs):
             try:
                 spec.scenario(i)
+            except ScenarioError as exc:
+                raise SpecError(f"run {i} is not a valid scenario ({exc}): narrow the draws that "
+                                "make it") from None
             except (TypeError, ValueError, IndexError) as exc:  # a draw that cannot be made
                 raise SpecError(f"run {i} cannot be drawn ({type(exc).__name__}: {exc}): "
                                 "check [random]") from None
@@ -348,5 +364,10 @@ def load(spec: str | Path) -> SweepSpec:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as exc:
         raise SpecError(f"{text}: not valid TOML ({exc})") from None
-    data.setdefault("name", path.stem)
+    data.setdefault("name", sc.slug(path.stem))
+    base = data.get("base")
+    if isinstance(base, str) and base.endswith(".toml") and not Path(base).is_absolute():
+        beside = path.parent / base  # a base scenario file beside the spec, wherever it is run from
+        if beside.is_file():
+            data["base"] = str(beside.resolve())
     return from_dict(data, source=text)

@@ -21,6 +21,7 @@ from typing import Any
 
 from .. import scenario as sc
 from ..checks import contact as contact_checks
+from ..control import registry
 from ..errors import SimulationError, SpherebotWarning
 from ..scenario import Scenario
 from ..sim import run as sim_run
@@ -88,6 +89,9 @@ def plan(scenarios: list[Scenario], options: Options) -> list[Run]:
                     continue
                 if round(1.0 / (s.simulation.sample_rate * dt), 6) % 1:
                     continue  # the sample grid must be a whole number of steps
+                rate = s.controller.rate
+                if rate is not None and (rate * dt > 1 + 1e-9 or round(1.0 / (rate * dt), 6) % 1):
+                    continue  # and so must the controller's updates
                 ns = s.replace(**{"simulation.integrator": integ, "simulation.timestep": dt})
                 runs.append(Run(f"{n}/numerics/{integ}-{dt:g}/mujoco", "numerics", ns, "mujoco",
                                 {"integrator": integ, "timestep": dt}))
@@ -134,8 +138,9 @@ def execute(
         path = out / "runs" / f"{run.key}.npz"
         old = previous.get(run.key)
         tr = _reuse(old, rec, out)
+        failed_alike = old is not None and old.get("kind") == "DivergenceError"  # not the hook's state
         if (old is not None and old.get("digest") == rec["digest"]
-                and (tr is not None or old["status"] != "ok")):
+                and (tr is not None or (old["status"] != "ok" and failed_alike))):
             records.append(old)
             write_json(out / MANIFEST, {**head, "complete": False, "runs": records})
             log(f"[{done:2d}/{total}] {run.key:38s} reused ({old.get('status', 'ok')})")
@@ -144,7 +149,7 @@ def execute(
             tr = _simulate(run)
             tr.save(path)
         except SimulationError as exc:
-            rec.update(status="failed", error=str(exc))
+            rec.update(status="failed", error=str(exc), kind=type(exc).__name__)
             if exc.partial is not None and len(exc.partial):
                 exc.partial.save(path)
                 rec["partial"] = True
@@ -181,6 +186,7 @@ def _digest(run: Run) -> str:
     """What decides a run's result: its scenario, model and the versions that compute it."""
     v = versions()
     data = json.dumps({"scenario": sc.to_dict(run.scenario), "model": run.model,
+                       "law": registry.fingerprint(run.scenario.controller.law),
                        "versions": {k: v[k] for k in ("spherebot_mj", "mujoco", "numpy", "scipy")}},
                       sort_keys=True, default=str)
     return hashlib.sha256(data.encode()).hexdigest()[:16]

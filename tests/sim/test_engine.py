@@ -92,7 +92,8 @@ def test_divergence_is_a_result_not_a_crash():
     bad = good.replace(**{"controller.kv": 1e5})
     res = engine.simulate_batch([good, bad])
     assert res.diverged[0] is None
-    assert res.diverged[1] is not None and "diverged at t =" in res.diverged[1]
+    assert res.diverged[1] is not None and "diverged by t =" in res.diverged[1]  # within the interval
+    assert "MuJoCo reset the simulation" in res.diverged[1]
     assert np.isfinite(res.position_error[0]).all()
 
 

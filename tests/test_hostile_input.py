@@ -155,3 +155,19 @@ def test_a_law_that_raises_for_one_robot_of_a_batch_fails_that_robot_only(tmp_pa
     res = engine.simulate_batch([base, base.replace(**{"initial.position": [-1.0, 0.0]})])
     assert res.diverged[0] is None
     assert "raised ZeroDivisionError: left half" in res.diverged[1]
+
+
+def test_a_run_that_slips_past_the_load_check_becomes_a_row_that_says_so():
+    """Past FULL_CHECK runs not every run is built at load; one that is invalid must not stop
+    the sweep (every resumption would stop at the same chunk)."""
+    import dataclasses
+
+    from spherebot_mj.sweep.runner import run_chunk
+
+    ok = sweep.spec.from_dict({"name": "rows", "base": "paper-a", "set": {"simulation.duration": 0.3}},
+                              source="test")
+    bad = dataclasses.replace(ok, grid={"robot.mass": [4.0, -1.0]})  # as if never checked
+    rows = run_chunk(dataclasses.asdict(bad), 0, 2)
+    assert rows[0]["diverged"] is False and rows[0]["final_position_error"] is not None
+    assert rows[1]["diverged"] is True and "not a valid scenario" in rows[1]["diverged_reason"]
+    assert rows[1]["robot.mass"] == -1.0 and rows[1]["converged"] is False

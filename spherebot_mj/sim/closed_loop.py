@@ -222,7 +222,8 @@ def simulate(
             partial = _trajectory(scenario, rec, filled, {})
             raise CallbackError(
                 f"{scenario.name}/mujoco: law '{law.name}' failed at t = {data.time:.4f} s: "
-                f"{type(exc).__name__}: {exc}",
+                f"{type(exc).__name__}: {exc} (state qpos = ["
+                + ", ".join(f"{v:.4g}" for v in data.qpos) + "])",
                 partial=partial,
             ) from exc
     info = {"wall_time_s": time.perf_counter() - start, "setup_wall_time_s": setup_s,

@@ -95,16 +95,36 @@ def rows_for(spec: SweepSpec, results: Any, order: list[int], scenarios: list[An
     return rows
 
 
+def _invalid_row(spec: SweepSpec, index: int, reason: str) -> dict[str, Any]:
+    row: dict[str, Any] = {"run": index}
+    try:
+        for key, value in spec.parameters(index).items():
+            row.update(_flat(key, value))
+    except Exception:  # noqa: BLE001 - the parameters themselves could not be drawn
+        pass
+    row.update({k: None for k in ("initial_los_tilt_deg", "initial_distance", "final_position_error",
+                                  "final_los_tilt_deg", "final_spin_error", "settling_time",
+                                  "max_slip_speed", "max_friction_utilization")})
+    row.update({"position_holds": False, "spin_holds": False, "line_of_sight_holds": False,
+                "converged": False, "airborne": False, "slip_free": False, "diverged": True,
+                "diverged_reason": f"not a valid scenario: {reason}", "wall_time_s": 0.0})
+    return row
+
+
 def run_chunk(spec_data: dict[str, Any], start: int, stop: int, nthread: int = 0) -> list[dict]:
     """Rows of runs ``start..stop``: one batch per structure kind. Pure: for local or Dask use."""
     from ..sim import engine
 
     spec = SweepSpec(**{**spec_data, "keep": tuple(spec_data["keep"])})
-    scenarios = {i: spec.scenario(i) for i in range(start, stop)}
+    scenarios, rows = {}, []
+    for i in range(start, stop):
+        try:
+            scenarios[i] = spec.scenario(i)
+        except SpherebotError as exc:  # a draw that makes no valid robot: a row that says so
+            rows.append(_invalid_row(spec, i, str(exc)))
     groups: dict[tuple, list[int]] = {}
     for i, s in scenarios.items():
         groups.setdefault(engine.structure_key(s), []).append(i)
-    rows: list[dict] = []
     for order in groups.values():
         batch = [scenarios[i] for i in order]
         rows += rows_for(spec, engine.simulate_batch(batch, nthread=nthread), order, batch)

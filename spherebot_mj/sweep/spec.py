@@ -63,6 +63,9 @@ DISTRIBUTIONS = {
 TOP_KEYS = ("name", "base", "seed", "set", "grid", "random", "keep_worst", "keep")
 
 
+FULL_CHECK = 20000  # runs of a spec checked one by one at load, at most
+
+
 class SpecError(ScenarioError):
     """A malformed sweep specification."""
 
@@ -275,9 +278,15 @@ def from_dict(data: dict[str, Any], *, source: str) -> SweepSpec:
             set=dict(data.get("set", {})), grid={k: list(v) for k, v in data.get("grid", {}).items()},
             random=rnd, n_random=n, keep_worst=keep_worst, keep=tuple(keep),
         )
-        # Every run must be a valid scenario: check them all now (about 0.2 ms a run), not an
-        # hour in, where one bad draw would stop every resumption at the same chunk.
-        for i in range(spec.n_runs):
+        # Every run must be a valid scenario: check them now (about 1 ms a run), not an hour in;
+        # past FULL_CHECK runs the corners, the kept runs and FULL_CHECK runs spread evenly (a
+        # run that still turns out invalid becomes a row that says so, and the sweep goes on).
+        n = spec.n_runs
+        probe = range(n) if n <= FULL_CHECK else sorted(
+            {0, n - 1, *spec.keep, *np.linspace(0, n - 1, FULL_CHECK).astype(int).tolist()})
+        for i in probe:
+            if not 0 <= i < n:
+                continue
             try:
                 spec.scenario(i)
             except ScenarioError as exc:

@@ -145,6 +145,18 @@ class Law:
         return self.function(x, y, R, w, *values)
 
 
+def three_torques(out: Any) -> tuple[float, float, float] | None:
+    """``out`` as three finite torques, or None when a law returned anything else (NaN, inf,
+    the wrong count, not numbers): the one check of a law's output on the scalar paths."""
+    try:
+        t1, t2, t3 = out
+        if math.isfinite(t1) and math.isfinite(t2) and math.isfinite(t3):
+            return t1, t2, t3
+    except (TypeError, ValueError):
+        pass
+    return None
+
+
 def unknown_param_error(key: str, law: Law) -> ScenarioError:
     import difflib
 

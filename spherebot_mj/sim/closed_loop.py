@@ -23,7 +23,6 @@ overwrite them. Either leaves the trajectory bit-identical.
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Callable
 from typing import Any
@@ -34,6 +33,7 @@ import numpy as np
 from .. import so3
 from ..control import compiled, sensing
 from ..control.gains import Gains
+from ..control.law import three_torques
 from ..errors import CallbackError, DivergenceError
 from ..scenario import Scenario
 from . import divergence
@@ -55,12 +55,7 @@ def _checked(law: Callable[..., Any], name: str) -> Callable[..., Any]:
 
     def run(x: float, y: float, R: Any, w: Any, *values: float) -> Any:
         out = law(x, y, R, w, *values)
-        try:
-            t1, t2, t3 = out
-            ok = math.isfinite(t1) and math.isfinite(t2) and math.isfinite(t3)
-        except (TypeError, ValueError):
-            ok = False
-        if not ok:
+        if three_torques(out) is None:
             raise ValueError(f"law '{name}' returned {out!r}, not three finite torques, at x = {x:.4g}, "
                              f"y = {y:.4g}, w = [{', '.join(f'{c:.4g}' for c in w)}]")
         return out

@@ -21,7 +21,6 @@ re-orthonormalized (polar factor). Output on the scenario's uniform grid.
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Callable
 
@@ -30,6 +29,7 @@ from scipy.integrate import solve_ivp
 
 from .. import so3
 from ..control.gains import Gains, clip3, saturate
+from ..control.law import three_torques
 from ..errors import CallbackError, DivergenceError
 from ..scenario import Scenario
 from .trajectory import Trajectory
@@ -91,15 +91,12 @@ def rhs_factory(scenario: Scenario, model: str) -> Callable[[float, np.ndarray],
         px, py, r11, r12, r13, r21, r22, r23, r31, r32, r33, w1, w2, w3 = y.tolist()
         R = (r11, r12, r13, r21, r22, r23, r31, r32, r33)
         out = law(px, py, R, (w1, w2, w3), *values)
-        try:
-            t1, t2, t3 = out
-            ok = math.isfinite(t1) and math.isfinite(t2) and math.isfinite(t3)
-        except (TypeError, ValueError):
-            ok = False
-        if not ok:
+        tau = three_torques(out)
+        if tau is None:
             raise CallbackError(f"law '{gains.law.name}' returned {out!r} at t = {_t:.4f} s, not three "
                                 f"finite torques (x = {px:.4g}, y = {py:.4g}, "
                                 f"w = [{w1:.4g}, {w2:.4g}, {w3:.4g}])")
+        t1, t2, t3 = tau
         if lim is not None:
             t1, t2, t3 = clip3(t1, t2, t3, lim)
         b = (t1 - (w2 * J3 * w3 - w3 * J2 * w2), t2 - (w3 * J1 * w1 - w1 * J3 * w3),

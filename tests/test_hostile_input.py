@@ -171,3 +171,35 @@ def test_a_run_that_slips_past_the_load_check_becomes_a_row_that_says_so():
     assert rows[0]["diverged"] is False and rows[0]["final_position_error"] is not None
     assert rows[1]["diverged"] is True and "not a valid scenario" in rows[1]["diverged_reason"]
     assert rows[1]["robot.mass"] == -1.0 and rows[1]["converged"] is False
+
+
+def test_side_by_side_without_a_ghost_is_refused(tmp_path):
+    res, _ = cli("render", "paper-a", "--side-by-side", "--ghost", "none", "--out", str(tmp_path / "a.mp4"))
+    one_line_exit_2(res, "--side-by-side", "--ghost")
+
+
+def test_a_gif_rate_it_cannot_show_is_said(tmp_path):
+    from spherebot_mj.errors import SpherebotWarning
+    from spherebot_mj.sim import ideal
+    from spherebot_mj.video import encode, render
+
+    tr = ideal.simulate(scenario.load("paper-a").replace(**{"simulation.duration": 0.5}), "paper")
+    opts = render.VideoOptions(width=64, height=48, fps=30.0, speed=2.0)
+    with pytest.warns(SpherebotWarning, match="30 frames/s plays at 33.3"):
+        encode.write_video(tr, tmp_path / "a.gif", opts)
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", SpherebotWarning)  # 25 frames/s: whole hundredths, no word
+        encode.write_video(tr, tmp_path / "b.gif", render.VideoOptions(width=64, height=48, fps=25.0))
+
+
+def test_the_sweep_report_shows_the_spec_as_toml_that_loads_back():
+    import dataclasses
+
+    import tomllib
+
+    s = sweep.load("los-robustness")
+    text = sweep.spec.spec_toml(dataclasses.asdict(s))
+    back = sweep.spec.from_dict(tomllib.loads(text), source="toml")
+    assert back == s and 'times = "robot.mass"' in text

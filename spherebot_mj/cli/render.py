@@ -19,6 +19,9 @@ def cmd_render(args: argparse.Namespace) -> int:
     out = writable_file(args.out)  # before any simulation
     if out.suffix.lower() not in (".mp4", ".gif"):
         raise UsageError(f"--out {args.out}: the video must end in .mp4 or .gif")
+    if args.side_by_side and args.ghost == "none":
+        raise UsageError("--side-by-side shows the ghost's model in its own pane: choose --ghost "
+                         "paper, rolling or mujoco")
 
     video.choose_backend(lambda line: print(line, file=sys.stderr))
     from .. import scenario as sc

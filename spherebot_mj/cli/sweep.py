@@ -39,10 +39,10 @@ def cmd_sweep(args: argparse.Namespace) -> int:
           f"now, {summary['wall']:.1f} s); converged {summary['converged']}/{n}, diverged "
           f"{summary['diverged']}, slip-free {summary['slip_free']}/{n}")
     print(f"table: {summary['table']}")
-    keep = sorted({*spec.keep, *[int(r["run"]) for r in sweep.worst(Path(summary["table"]),
-                                                                    spec.keep_worst)]})
+    worst = [int(r["run"]) for r in sweep.worst(Path(summary["table"]), spec.keep_worst)]
+    keep = worst + [i for i in spec.keep if i not in worst]  # the worst first, then those asked for
     if keep:
-        print("kept runs (worst first; each reproduces as a single scenario):")
+        print("kept runs (worst first, then those in keep; each reproduces as a single scenario):")
         sweep.keep_runs(spec, out, keep, log=print)
     from ..report import sweep as sweep_report
 

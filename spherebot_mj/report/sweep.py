@@ -22,6 +22,7 @@ import numpy as np  # noqa: E402
 
 from ..control import registry  # noqa: E402
 from ..sweep import worst  # noqa: E402
+from ..sweep.spec import spec_toml  # noqa: E402
 from .page import CSS, esc, img, num, table  # noqa: E402
 
 
@@ -228,10 +229,9 @@ def build(out: Path) -> Path:
     law = spec["base"].get("controller", {}).get("law", "paper")
     guarantees = registry.resolve(law).guarantees
     body = [f"<h1>Sweep {esc(meta['name'])}</h1>",
-            f"<p>{n} runs of the base scenario <code>{esc(spec['base']['name'])}</code>; "
-            f"fixed: {esc(spec['set']) or 'nothing'}; grid: {esc(list(spec['grid']))}; "
-            f"Monte Carlo draws per grid point: {spec['n_random']} over {esc(list(spec['random']))} "
-            f"(seed {spec['seed']}).</p>",
+            f"<p>{n} runs of the base scenario <code>{esc(spec['base']['name'])}</code> "
+            f"(its full text is in <code>spec.json</code>), as the spec says:</p>",
+            f"<pre>{esc(spec_toml(spec))}</pre>",
             table(["runs", f"converged ({esc(', '.join(guarantees))})", "95 % interval", "diverged",
                    "slip-free"],
                   [[str(n), f"{k} ({k / n:.1%})", f"{lo:.1%} – {hi:.1%}",

@@ -114,12 +114,26 @@ def compile_model(scenario: Scenario, *, scene: str = "scene.xml") -> mujoco.MjM
     return build_spec(scenario, scene=scene).compile()
 
 
+START_KEY = "start"  # the keyframe holding the scenario's initial state in written MJCF
+
+
 def to_xml(scenario: Scenario) -> str:
-    """Self-contained MJCF text of the scenario's model (what ``spherebot-mj model`` writes)."""
+    """Self-contained MJCF text of the scenario's model (what ``spherebot-mj model`` writes),
+    with the scenario's initial state as the keyframe :data:`START_KEY` and a comment that
+    says the controller is not in the file and how to run it."""
     _check_no_hook()
     spec = build_spec(scenario)
+    qpos, qvel = initial_state(scenario, spec.compile())
+    spec.add_key(name=START_KEY, qpos=qpos.tolist(), qvel=qvel.tolist())
     spec.compile()
-    return spec.to_xml()
+    xml = spec.to_xml()
+    note = (f"\n  <!-- spherebot-mj model of scenario '{scenario.name}'. The keyframe '{START_KEY}' holds "
+            "its initial state (plain MuJoCo: mj_resetDataKeyframe(m, d, 0), or the viewer's "
+            f"'Load key'). The controller (law '{scenario.controller.law}') is not in this file: "
+            "MuJoCo alone applies no torque. To run the closed loop: spherebot-mj simulate "
+            "SCENARIO. -->")
+    head, sep, rest = xml.partition(">")
+    return head + sep + note + rest
 
 
 def rest_height(model: mujoco.MjModel, radius: float) -> float:

@@ -163,6 +163,33 @@ class SweepSpec:
             return sc.from_dict(data, source=f"sweep {self.name}, run {index}")
 
 
+def _toml_value(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return json.dumps(v)
+    if isinstance(v, dict):
+        return "{ " + ", ".join(f"{k} = {_toml_value(x)}" for k, x in v.items()) + " }"
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    return repr(v) if isinstance(v, float) else str(v)
+
+
+def spec_toml(spec: dict[str, Any]) -> str:
+    """A spec (``dataclasses.asdict`` of a :class:`SweepSpec`) as the TOML a user writes; the
+    base scenario by its name."""
+    lines = [f"name = {_toml_value(spec['name'])}", f"base = {_toml_value(spec['base']['name'])}",
+             f"seed = {spec['seed']}", f"keep_worst = {spec['keep_worst']}"]
+    if spec.get("keep"):
+        lines.append(f"keep = {_toml_value(list(spec['keep']))}")
+    for table, items in (("set", spec["set"]), ("grid", spec["grid"]),
+                         ("random", {"n": spec["n_random"], **spec["random"]})):
+        if items:
+            lines += ["", f"[{table}]"] + [f"{json.dumps(k) if '.' in k else k} = {_toml_value(v)}"
+                                           for k, v in items.items()]
+    return "\n".join(lines) + "\n"
+
+
 def _draw(rng: np.random.Generator, dist: dict[str, Any]) -> Any:
     kind = dist["dist"]
     if kind == "uniform_so3":

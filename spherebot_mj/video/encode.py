@@ -59,6 +59,15 @@ def write_video(
     if suffix not in (".mp4", ".gif"):
         raise RenderError(f"{path}: the video must end in .mp4 or .gif")
     path.parent.mkdir(parents=True, exist_ok=True)
+    if suffix == ".gif" and abs(100.0 / opts.fps - round(100.0 / opts.fps)) > 1e-9:
+        import warnings
+
+        from ..errors import SpherebotWarning
+
+        shown = 100.0 / max(1, round(100.0 / opts.fps))
+        warnings.warn(f"{path.name}: GIF stores frame delays in hundredths of a second, so {opts.fps:g} "
+                      f"frames/s plays at {shown:.3g}; choose a rate that divides 100 (10, 20, 25, 50) "
+                      "for true timing, or write an .mp4", SpherebotWarning, stacklevel=2)
     total = len(frame_times(tr, opts))
     width = opts.width * (2 if side_by_side and ghost is not None else 1)
     tmp = path.with_name(f".{path.stem}.partial{suffix}")

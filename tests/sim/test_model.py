@@ -106,3 +106,18 @@ def test_compile_refused_while_a_python_callback_is_installed():
             model.compile_model(S)
     finally:
         mujoco.set_mjcb_control(None)
+
+
+def test_written_xml_starts_where_the_scenario_starts_and_says_the_controller_is_not_in_it():
+    s = scenario.load("paper-b").replace(**{"initial.position": [-5.0, 2.0],
+                                            "initial.angular_velocity": [0.3, -0.2, 1.0]})
+    xml = model.to_xml(s)
+    assert "The controller (law 'paper') is not in this file" in xml
+    m = mujoco.MjModel.from_xml_string(xml)
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, m.key(model.START_KEY).id)
+    q, v = model.initial_state(s, model.compile_model(s))
+    # as MjSpec.to_xml prints numbers: 6 significant digits (5e-7 on a quaternion entry)
+    np.testing.assert_allclose(d.qpos, q, atol=1e-6)
+    np.testing.assert_allclose(d.qvel, v, atol=1e-6)
+    assert d.qpos[0] == -5.0 and d.qvel[3:6].tolist() == [0.3, -0.2, 1.0]

@@ -174,7 +174,8 @@ class FrameRenderer:
             ) from None
         self._painter: TextPainter | None = None
         self._px = max(2.0, opts.height / 160)  # line width, pixels
-        self._text_cache: tuple[int, np.ndarray] | None = None
+        # per pane (its poses and label): the text patch of its current 1/text_rate bucket
+        self._text_cache: dict[tuple[int, str], tuple[int, np.ndarray]] = {}
         self._zero3, self._eye9 = np.zeros(3), np.eye(3).ravel()
 
     def __enter__(self) -> FrameRenderer:
@@ -232,11 +233,13 @@ class FrameRenderer:
         img = self.renderer.render()
         if "text" in ov:
             every = max(1, int(round(self.opts.fps / self.opts.text_rate)))
-            if self._text_cache is None or self._text_cache[0] != k // every:
+            pane = (id(p), label)  # side by side, each pane shows its own model's numbers
+            cached = self._text_cache.get(pane)
+            if cached is None or cached[0] != k // every:
                 if self._painter is None:
                     self._painter = TextPainter(max(9, min(self.opts.height // 32, self.opts.width // 48)))
-                self._text_cache = (k // every, self._painter.patch(overlay_text(p, k, label)))
-            patch = self._text_cache[1]
+                cached = self._text_cache[pane] = (k // every, self._painter.patch(overlay_text(p, k, label)))
+            patch = cached[1]
             h, w = min(patch.shape[0], img.shape[0]), min(patch.shape[1], img.shape[1])
             img[:h, :w] = patch[:h, :w]
         return img

@@ -162,3 +162,29 @@ def test_backend_choice_when_nothing_works(monkeypatch):
     assert os.environ["MUJOCO_GL"] == "osmesa"
     monkeypatch.setenv("MUJOCO_GL", "egl")  # restore for the rest of this process
 
+
+
+def test_side_by_side_panes_each_show_their_own_model_and_numbers(monkeypatch):
+    """The text cache was keyed by frame only: the right pane showed the left pane's numbers."""
+    s = scenario.load("paper-a").replace(**{"simulation.duration": 4.0})
+    mj, paper = closed_loop.simulate(s), ideal.simulate(s, "paper")
+    seen = []
+    original = render.overlay_text
+
+    def spy(p, k, label):
+        text = original(p, k, label)
+        seen.append((k, label, text))
+        return text
+
+    monkeypatch.setattr(render, "overlay_text", spy)
+    opts = VideoOptions(width=96, height=64, fps=4, speed=1.0)
+    frames = list(render.frames(mj, opts, ghost=paper, side_by_side=True))
+    assert frames[0].shape[1] == 2 * 96
+    last = max(k for k, _, _ in seen)
+    texts = {label: text for k, label, text in seen if k == last}
+    assert set(texts) == {"MuJoCo", "paper model"}
+    assert texts["MuJoCo"].split("\n")[1] != texts["paper model"].split("\n")[1]  # their own errors
+    times = render.frame_times(mj, opts)
+    p_mj, p_pa = render.poses(mj, times), render.poses(paper, times)
+    assert texts["MuJoCo"] == original(p_mj, last, "MuJoCo")
+    assert texts["paper model"] == original(p_pa, last, "paper model")

@@ -9,9 +9,18 @@ from __future__ import annotations
 
 from typing import Any
 
+_CONTROL = {c: f"\\x{c:02x}" for c in range(32)} | {10: "\\n", 13: "\\r", 9: "\\t"}
+
 
 class SpherebotError(Exception):
-    """Base class of all errors raised by spherebot-mj on bad input or bad runs."""
+    """Base class of all errors raised by spherebot-mj on bad input or bad runs.
+
+    The message is always one line: control characters (a key or value from a file that
+    holds a newline, an embedded multi-line error) are shown escaped, as ``\\n``.
+    """
+
+    def __init__(self, message: Any = "", *args: Any):
+        super().__init__(str(message).translate(_CONTROL), *args)
 
 
 class ScenarioError(SpherebotError, ValueError):

@@ -34,3 +34,12 @@ def quiet(name: str, **changes):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SpherebotWarning)
         return scenario.load(name).replace(**changes)
+
+
+# Property-based tests explore new examples on every local run (how they find bugs); CI runs
+# a fixed, derandomized set, so a submission's verdict does not depend on luck.
+from hypothesis import settings as _hypothesis_settings  # noqa: E402
+
+_hypothesis_settings.register_profile("ci", derandomize=True)
+if os.environ.get("CI"):
+    _hypothesis_settings.load_profile("ci")

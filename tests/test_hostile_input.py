@@ -203,3 +203,11 @@ def test_the_sweep_report_shows_the_spec_as_toml_that_loads_back():
     text = sweep.spec.spec_toml(dataclasses.asdict(s))
     back = sweep.spec.from_dict(tomllib.loads(text), source="toml")
     assert back == s and 'times = "robot.mass"' in text
+
+
+@pytest.mark.parametrize("doc", [{"robot": {"\n": None}}, {"controller": {"law": "a\nb"}}, {"name": "x\ny"}])
+def test_a_key_or_value_holding_a_newline_still_gives_one_line(doc):
+    """Found by the property test: an unknown key '\\n' made a two-line message."""
+    with pytest.raises(ScenarioError) as info:
+        scenario.from_dict(doc)
+    assert "\n" not in str(info.value) and "\\n" in str(info.value)

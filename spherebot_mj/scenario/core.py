@@ -27,11 +27,7 @@ from ..control import registry
 from ..control.law import Law
 from ..errors import ScenarioError, SpherebotWarning
 from .fields import unknown_key_error
-from .sections import (  # noqa: F401 - the sections are part of this module's API
-    CLAIMS,
-    INTEGRATORS,
-    REQUIRED_CHOICES,
-    SOLVERS,
+from .sections import (  # the package re-exports the sections' constants from sections.py itself
     Actuators,
     Checks,
     Contact,

@@ -152,6 +152,7 @@ def simulate_batch(
             n_ = np.stack([nz.next() for nz in noises], axis=1)  # (8, N)
             x, y, quat, w = sensing.perturb(x, y, quat, w, n_, sigma)
         R = so3.quat_entries(*quat)
+        running = int(active.sum())
         try:
             with np.errstate(all="ignore"):
                 out = gains.torque_batch(x, y, R, w)
@@ -174,9 +175,10 @@ def simulate_batch(
         for j in np.flatnonzero(bad):
             fail(np.array([j]), f"law '{gains.law.name}' returned {tau[:, j].tolist()}, not three finite "
                  "torques", counter[0] * dt)
-        if bad.any() or not active.all():
+        if not active.all():
             tau[:, ~active] = 0.0  # robots that failed stay put until the batch ends
-            refresh()
+        if int(active.sum()) != running:
+            refresh()  # only when this step failed a robot (fail() already updated active)
         c = ctrl.T
         c[0], c[1], c[2] = tau
         if gains.torque_limit is not None:

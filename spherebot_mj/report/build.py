@@ -9,6 +9,7 @@ from typing import Any
 from ..sim.run import MODELS
 from ..sim.trajectory import write_json
 from ..validate import analysis
+from ..video import palette
 from . import figures as fg
 from .page import (
     CSS,
@@ -127,9 +128,11 @@ def _video_html(out: Path, n: str) -> str:
     attrs = f' poster="videos/{esc(poster.name)}"' if poster.exists() else ""
     return (f'<video controls muted loop preload="metadata" width="480"{attrs} '
             f'src="videos/{esc(mp4.name)}"></video>'
-            "<p><small>MuJoCo run, 4× speed. Red arrow: the line of sight Z_b; grey arrow: the "
-            "vertical Z_i; translucent blue ball with its own arrow: the paper's model replayed "
-            "alongside; red line: the path of the centre; green disc: the target.</small></p>")
+            f"<p><small>{esc(_video_caption())}</small></p>")
+
+
+def _video_caption() -> str:
+    return f"MuJoCo run, 4× speed. {palette.caption()[0].upper()}{palette.caption()[1:]}"
 
 
 def _no_slip_html(ns: dict[str, Any]) -> str:

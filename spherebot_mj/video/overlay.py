@@ -2,6 +2,9 @@
 
 * :class:`TextPainter`: the text overlay, composed with numpy from glyphs that PIL
   draws once (PIL on every update cost about a millisecond, this a tenth of it).
+* :func:`status_lines` and :func:`fit_status`: the status text laid out on as few lines
+  as fit the frame's width (2, 3, or one value per line), in the largest font that fits
+  between 7 px and 1/32 of the height; every documented size shows the whole text.
 * :func:`trail_path`: the centre's whole stored path, simplified once per video
   (Douglas-Peucker), from which every frame's trail is cut: few line segments, and a
   trail that does not wiggle as the video advances.
@@ -9,8 +12,10 @@
 
 from __future__ import annotations
 
+import functools
 import math
 import os
+import textwrap
 from typing import Any
 
 import numpy as np
@@ -18,6 +23,60 @@ import numpy as np
 from ..sim.trajectory import Trajectory
 
 TRAIL_Z = 0.01  # m: the trail is drawn just above the floor
+LAYOUTS = ("wide", "medium", "narrow")  # 2 lines, 3 lines, one value per line
+MIN_FONT = 7  # px
+MAX_TEXT_HEIGHT = 0.4  # of the frame: the most the status text may cover
+
+
+def status_lines(label: str, t: float, error: float, tilt: float, spin: float, *,
+                 layout: str = "wide", columns: int = 200) -> list[str]:
+    """The status text of one frame: ``label``, time (s), position error (m), line-of-sight
+    tilt (deg) and spin error (rad/s), on the lines of ``layout``; ``label`` is wrapped to
+    ``columns`` characters."""
+    time = f"t = {t:5.1f} s"
+    pos, los = f"position error {error:6.3f} m", f"LOS tilt {tilt:5.1f} deg"
+    spn = f"spin error {spin:5.3f} rad/s"
+    if layout == "wide":
+        return [f"{label}   {time}", f"{pos}   {los}   {spn}"]
+    if layout == "medium":
+        return [f"{label}   {time}", f"{pos}   {los}", spn]
+    return [*textwrap.wrap(label, max(8, columns)), time, pos, los, spn]
+
+
+@functools.lru_cache(maxsize=16)
+def painter(size: int) -> TextPainter:
+    """The :class:`TextPainter` of a font size (px), made once."""
+    return TextPainter(size)
+
+
+@functools.lru_cache(maxsize=64)
+def fit_status(width: int, height: int, label: str) -> tuple[TextPainter, str]:
+    """(painter, layout) of the largest font (from 1/32 of ``height``, at least
+    :data:`MIN_FONT` px) and the fewest lines whose status text fits a ``width`` x
+    ``height`` frame: its widest line within the width, its lines within
+    :data:`MAX_TEXT_HEIGHT` of the height. Falls back to the smallest font, narrow."""
+    start = max(9, min(height // 32, width // 48))
+    sample = (0.0, 10.0, 180.0, 10.0)  # the widest values the fixed formats print
+    for size in range(start, MIN_FONT - 1, -1):
+        p = painter(size)
+        columns = (width - 2 * p.PAD) // p.cw
+        for layout in LAYOUTS:
+            lines = status_lines(label, *sample, layout=layout, columns=columns)
+            if p.size_of(lines)[1] <= width and p.size_of(lines)[0] <= MAX_TEXT_HEIGHT * height:
+                return p, layout
+    return painter(MIN_FONT), "narrow"
+
+
+def fit_legend(p: TextPainter, entries: list[tuple[str, tuple[float, ...]]], width: int,
+               height: int) -> np.ndarray:
+    """The legend patch in one column, or two where one would cover over 30 % of the
+    height and two fit the width; in ``p``'s font, or the smallest if that fits better."""
+    for q in (p, painter(MIN_FONT)):
+        for columns in (1, 2):
+            patch = q.legend(entries, columns=columns)
+            if patch.shape[0] <= 0.3 * height and patch.shape[1] <= width:
+                return patch
+    return painter(MIN_FONT).legend(entries, columns=2)
 
 
 def simplify(xy: np.ndarray, tolerance: float) -> np.ndarray:
@@ -84,12 +143,31 @@ class TextPainter:
             atlas[i] = np.asarray(glyph, np.float32) / 255.0
         self.atlas = atlas
 
+    def size_of(self, lines: list[str]) -> tuple[int, int]:
+        """(height, width) px of the patch of ``lines``."""
+        n = max(len(line) for line in lines)
+        return (2 * self.PAD + len(lines) * self.ch + (len(lines) - 1) * self.SPACING,
+                2 * self.PAD + n * self.cw)
+
+    def legend(self, entries: list[tuple[str, tuple[float, ...]]], *, columns: int = 1) -> np.ndarray:
+        """(h, w, 3) uint8: each (text, RGBA) entry after a swatch of its colour, in
+        ``columns`` columns (filled row by row)."""
+        rows = -(-len(entries) // columns)
+        cell = 3 + max(len(text) for text, _ in entries) + 2  # characters per column
+        row = [entries[j * columns:(j + 1) * columns] for j in range(rows)]
+        lines = ["".join(f"   {text:<{cell - 3}}" for text, _ in r).rstrip() for r in row]
+        img = self.patch("\n".join(lines))
+        for i, (_, rgba) in enumerate(entries):
+            y = self.PAD + (i // columns) * (self.ch + self.SPACING)
+            x = self.PAD + (i % columns) * cell * self.cw
+            img[y + self.ch // 5:y + self.ch - self.ch // 5, x:x + 2 * self.cw] = (
+                np.array(rgba[:3]) * 255).astype(np.uint8)
+        return img
+
     def patch(self, text: str) -> np.ndarray:
         """(h, w, 3) uint8: ``text`` (lines split at newlines), dark on a light box."""
         lines = text.split("\n")
-        n = max(len(line) for line in lines)
-        h = 2 * self.PAD + len(lines) * self.ch + (len(lines) - 1) * self.SPACING
-        alpha = np.zeros((h, 2 * self.PAD + n * self.cw), np.float32)
+        alpha = np.zeros(self.size_of(lines), np.float32)
         for j, line in enumerate(lines):
             codes = np.frombuffer(line.encode("ascii", "replace"), np.uint8).astype(int)
             codes = np.where((codes >= self.FIRST) & (codes < self.LAST), codes, ord("?")) - self.FIRST

@@ -5,11 +5,14 @@ Rendering never simulates: it reads poses from a :class:`Trajectory` (MuJoCo's
 times (position and angular velocity linearly, the quaternion by normalized lerp;
 samples are 10 ms apart by default) and draws them in ``models/scene.xml``.
 
-What a frame shows: the floor grid (1 m squares), the marked shell, the line of
-sight Z_b (red arrow) and the inertial vertical Z_i (grey arrow) from the centre,
-the target disc at the origin, a trail of the centre's path, a translucent *ghost*
-ball replaying another model with its own Z_b arrow, and a text line with time,
-position error, line-of-sight tilt and spin error.
+What a frame shows (colours: :mod:`.palette`, colour-blind safe): the floor's checker
+of 1 m squares (a darker line every 2 m), the marked shell, the line of sight Z_b
+(vermillion arrow) and the inertial vertical Z_i (black line) through the centre, the
+target disc at the origin (bluish green), a trail of the centre's path (blue), a
+translucent sky-blue *ghost* ball replaying another model with its own Z_b (reddish
+purple), a status text (time, position error, line-of-sight tilt, spin error) and, over
+the first seconds, a legend. The ``top`` and ``overview`` cameras frame the whole
+stored path (:mod:`.framing`); ``track`` follows the ball.
 
 The OpenGL backend comes from ``MUJOCO_GL``, which this module reads and never sets.
 """
@@ -29,14 +32,12 @@ import numpy as np
 from .. import so3
 from ..errors import SpherebotError
 from ..sim.trajectory import Trajectory
-from .overlay import TRAIL_Z, TextPainter, trail_path
+from .framing import frame_cameras, project
+from .overlay import TRAIL_Z, fit_legend, fit_status, status_lines, trail_path
+from .palette import LEGEND_SECONDS, RGBA, legend
 
 OVERLAYS = ("axes", "ghost", "target", "text", "trail")
 TRAIL_PX = 3.0  # trail line width, pixels
-_RGBA = {name: np.array(v, np.float32) for name, v in {  # overlay colours
-    "trail": (0.85, 0.2, 0.15, 1.0), "ghost": (0.35, 0.65, 1.0, 0.35),
-    "ghost_axis": (0.3, 0.55, 1.0, 0.9), "axis": (0.9, 0.1, 0.1, 1.0),
-    "vertical": (0.35, 0.35, 0.35, 1.0)}.items()}
 CAMERAS = ("track", "top", "overview")
 GL_HINT = ("set MUJOCO_GL=egl (Debian packages libegl1 and libgl1-mesa-dri) or MUJOCO_GL=osmesa "
            "(Debian package libosmesa6)")
@@ -135,20 +136,27 @@ def poses(tr: Trajectory, times: np.ndarray, *, trail_points: int = 0) -> Poses:
                  lerp(tr.angular_velocity), path_t, path)
 
 
-def overlay_text(p: Poses, k: int, label: str) -> str:
+def status(p: Poses, k: int) -> tuple[float, float, float, float]:
+    """Frame ``k``'s time (s), position error (m), line-of-sight tilt (deg), spin error (rad/s)."""
     R = p.rotation[k]
     tilt = math.degrees(math.atan2(math.hypot(R[0, 2], R[1, 2]), R[2, 2]))  # Z_b from Z_i
     sx, sy, sz = (R @ p.omega[k]).tolist()
     spin = math.sqrt(sx * sx + sy * sy + (sz - 1.0) ** 2)
-    err = math.hypot(p.position[k, 0], p.position[k, 1])
-    return (f"{label}   t = {p.t[k]:5.1f} s\n"
-            f"position error {err:6.3f} m   LOS tilt {tilt:5.1f} deg   spin error {spin:5.3f} rad/s")
+    return float(p.t[k]), math.hypot(p.position[k, 0], p.position[k, 1]), tilt, spin
+
+
+def overlay_text(p: Poses, k: int, label: str, *, layout: str = "wide", columns: int = 200) -> str:
+    """The status text of frame ``k`` (lines joined by newlines)."""
+    return "\n".join(status_lines(label, *status(p, k), layout=layout, columns=columns))
 
 
 class FrameRenderer:
     """Draws frames of one scenario's scene; a context manager owning the GL context."""
 
-    def __init__(self, tr: Trajectory, opts: VideoOptions):
+    def __init__(self, tr: Trajectory, opts: VideoOptions, *, frame: list[np.ndarray] | None = None,
+                 ghost: str | None = None):
+        """``frame``: the paths (N, >=2) m that ``top`` and ``overview`` keep in view
+        (default: ``tr``'s); ``ghost``: the ghost's model name, for the legend."""
         import mujoco
 
         from ..sim.model import compile_model
@@ -160,6 +168,17 @@ class FrameRenderer:
         self.model.vis.global_.offheight = max(self.model.vis.global_.offheight, opts.height)
         self.data = mujoco.MjData(self.model)
         self.radius = tr.scenario.robot.radius
+        reserve = 0.0
+        if "text" in opts.overlays:  # the status text's band: keep the path out of it
+            p, layout = fit_status(opts.width, opts.height, "M" * 24)
+            lines = status_lines("M" * 24, 0.0, 0.0, 0.0, 0.0, layout=layout,
+                                 columns=(opts.width - 2 * p.PAD) // p.cw)
+            reserve = p.size_of(lines)[0] / opts.height
+        frame_cameras(self.model, frame if frame is not None else [tr.position],
+                      radius=self.radius, aspect=opts.width / opts.height, reserve_top=reserve)
+        self._legend = legend(ghost=ghost, overlays=opts.overlays)
+        self._legend_frames = int(round(LEGEND_SECONDS * opts.fps))
+        self._legend_patch: np.ndarray | None = None
         self.option = mujoco.MjvOption()
         self.option.sitegroup[3] = int("target" in opts.overlays)
         try:
@@ -172,7 +191,6 @@ class FrameRenderer:
             raise RenderError(
                 f"cannot create an OpenGL context (MUJOCO_GL {backend}): {msg}; {GL_HINT}"
             ) from None
-        self._painter: TextPainter | None = None
         self._px = max(2.0, opts.height / 160)  # line width, pixels
         # per pane (its poses and label): the text patch of its current 1/text_rate bucket
         self._text_cache: dict[tuple[int, str], tuple[int, np.ndarray]] = {}
@@ -219,30 +237,45 @@ class FrameRenderer:
             pts = p.trail(k)
             line = mj.mjtGeom.mjGEOM_LINE  # lines: far cheaper than capsules in software GL
             for j in range(len(pts) - 1):
-                self._connector(line, TRAIL_PX, pts[j], pts[j + 1], _RGBA["trail"])
+                self._connector(line, TRAIL_PX, pts[j], pts[j + 1], RGBA["trail"])
         if "ghost" in ov and ghost is not None:
             Rg, gc = ghost.rotation[k], ghost.position[k]
-            self._geom(mj.mjtGeom.mjGEOM_SPHERE, np.full(3, r), gc, Rg.ravel(), _RGBA["ghost"])
+            self._geom(mj.mjtGeom.mjGEOM_SPHERE, np.full(3, r), gc, Rg.ravel(), RGBA["ghost"])
             if "axes" in ov:
-                self._arrow(gc, gc + 1.8 * r * Rg[:, 2], _RGBA["ghost_axis"], 1.5 * self._px)
+                self._arrow(gc, gc + 1.8 * r * Rg[:, 2], RGBA["ghost_axis"], 1.5 * self._px)
         if "axes" in ov:
             R = p.rotation[k]
-            self._arrow(c, c + 1.9 * r * R[:, 2], _RGBA["axis"], 2.5 * self._px)
-            side = c + np.array([1.25 * r, 0.0, 0.0])
-            self._arrow(side, side + np.array([0.0, 0.0, 1.4 * r]), _RGBA["vertical"], self._px)
+            self._arrow(c, c + 1.9 * r * R[:, 2], RGBA["axis"], 2.5 * self._px)
+            self._arrow(c, c + np.array([0.0, 0.0, 1.5 * r]), RGBA["vertical"], 1.5 * self._px)
         img = self.renderer.render()
         if "text" in ov:
             every = max(1, int(round(self.opts.fps / self.opts.text_rate)))
             pane = (id(p), label)  # side by side, each pane shows its own model's numbers
             cached = self._text_cache.get(pane)
             if cached is None or cached[0] != k // every:
-                if self._painter is None:
-                    self._painter = TextPainter(max(9, min(self.opts.height // 32, self.opts.width // 48)))
-                cached = self._text_cache[pane] = (k // every, self._painter.patch(overlay_text(p, k, label)))
+                painter, layout = fit_status(self.opts.width, self.opts.height, label)
+                columns = (self.opts.width - 2 * painter.PAD) // painter.cw
+                text = overlay_text(p, k, label, layout=layout, columns=columns)
+                cached = self._text_cache[pane] = (k // every, painter.patch(text))
             patch = cached[1]
             h, w = min(patch.shape[0], img.shape[0]), min(patch.shape[1], img.shape[1])
             img[:h, :w] = patch[:h, :w]
+            if k < self._legend_frames and self._legend:
+                self._draw_legend(img, label, c, top=h)
         return img
+
+    def _draw_legend(self, img: np.ndarray, label: str, centre: np.ndarray, *, top: int) -> None:
+        """The legend in a bottom corner of ``img``, the one away from the ball, below ``top`` px."""
+        H, W = img.shape[:2]
+        if self._legend_patch is None:
+            self._legend_patch = fit_legend(fit_status(W, H, label)[0], self._legend, W, H)
+        patch = self._legend_patch
+        h, w = min(patch.shape[0], H - top), min(patch.shape[1], W)
+        if h <= 0:
+            return
+        u = project(self.model, self.data, self.opts.camera, centre[None], width=W, height=H)[0, 0]
+        x = W - w if np.isfinite(u) and u < W / 2 else 0  # the ball on the left: legend right
+        img[H - h:, x:x + w] = patch[patch.shape[0] - h:, :w]
 
 
 def frames(
@@ -260,7 +293,8 @@ def frames(
         label = f"{label}, law {law if len(law) < 24 else '...' + law[-21:]}"
     glabel = "" if ghost is None else {"paper": "paper model", "rolling": "rolling model",
                                        "mujoco": "MuJoCo"}[ghost.model]
-    with FrameRenderer(tr, opts) as fr:
+    paths = [tr.position] + ([ghost.position] if ghost is not None else [])
+    with FrameRenderer(tr, opts, frame=paths, ghost=None if side_by_side else glabel or None) as fr:
         for k in range(len(times)):
             if side_by_side and g is not None:
                 yield np.hstack([fr.frame(p, k, label=label), fr.frame(g, k, label=glabel)])

@@ -171,20 +171,24 @@ def test_side_by_side_panes_each_show_their_own_model_and_numbers(monkeypatch):
     seen = []
     original = render.overlay_text
 
-    def spy(p, k, label):
-        text = original(p, k, label)
-        seen.append((k, label, text))
+    def spy(p, k, label, **kw):
+        text = original(p, k, label, **kw)
+        seen.append((k, label, text, kw))
         return text
 
     monkeypatch.setattr(render, "overlay_text", spy)
     opts = VideoOptions(width=96, height=64, fps=4, speed=1.0)
     frames = list(render.frames(mj, opts, ghost=paper, side_by_side=True))
     assert frames[0].shape[1] == 2 * 96
-    last = max(k for k, _, _ in seen)
-    texts = {label: text for k, label, text in seen if k == last}
+    last = max(k for k, *_ in seen)
+    texts = {label: (text, kw) for k, label, text, kw in seen if k == last}
     assert set(texts) == {"MuJoCo", "paper model"}
-    assert texts["MuJoCo"].split("\n")[1] != texts["paper model"].split("\n")[1]  # their own errors
+
+    def errors(text):
+        return [line for line in text.split("\n") if "error" in line or "tilt" in line]
+
+    assert errors(texts["MuJoCo"][0]) != errors(texts["paper model"][0])  # their own numbers
     times = render.frame_times(mj, opts)
     p_mj, p_pa = render.poses(mj, times), render.poses(paper, times)
-    assert texts["MuJoCo"] == original(p_mj, last, "MuJoCo")
-    assert texts["paper model"] == original(p_pa, last, "paper model")
+    assert texts["MuJoCo"][0] == original(p_mj, last, "MuJoCo", **texts["MuJoCo"][1])
+    assert texts["paper model"][0] == original(p_pa, last, "paper model", **texts["paper model"][1])

@@ -17,7 +17,7 @@ import tempfile
 CHILD = r"""
 import json, resource, sys, time
 from pathlib import Path
-from spherebot_mj import sweep
+from spherebot_mj import sweeps as sweep
 n, out = int(sys.argv[1]), Path(sys.argv[2])
 spec = sweep.spec.from_dict({
     "name": f"mem{n}", "base": "paper-a", "seed": 1,

@@ -8,7 +8,8 @@ import time
 import numpy as np
 import pytest
 
-from spherebot_mj import scenario, sweep
+from spherebot_mj import scenario
+from spherebot_mj import sweeps as sweep
 from spherebot_mj.errors import ScenarioError
 from spherebot_mj.sim import closed_loop, engine
 
@@ -53,7 +54,7 @@ def test_an_output_that_cannot_be_written_is_refused_before_simulating(command):
 
 def test_negative_threads_and_a_bad_video_name_are_refused(tmp_path):
     one_line_exit_2(cli("sweep", "robustness", "--threads", "-3", "--out", str(tmp_path / "s"))[0],
-                    "--threads -3")
+                    "threads = -3 (--threads)")
     one_line_exit_2(cli("render", "paper-a", "--out", str(tmp_path / "a.avi"))[0], ".mp4 or .gif")
 
 
@@ -162,7 +163,7 @@ def test_a_run_that_slips_past_the_load_check_becomes_a_row_that_says_so():
     the sweep (every resumption would stop at the same chunk)."""
     import dataclasses
 
-    from spherebot_mj.sweep.runner import run_chunk
+    from spherebot_mj.sweeps.runner import run_chunk
 
     ok = sweep.spec.from_dict({"name": "rows", "base": "paper-a", "set": {"simulation.duration": 0.3}},
                               source="test")

@@ -14,8 +14,9 @@ LAYERS = [
     {"scenario"},
     {"sim"},
     {"checks"},
-    {"validate", "sweep"},
+    {"validation", "sweeps"},
     {"report", "video"},
+    {"api"},  # the public functions; the command line is a thin layer over them
     {"cli"},
 ]
 RANK = {name: i for i, layer in enumerate(LAYERS) for name in layer}
@@ -135,7 +136,7 @@ def test_the_reader_sees_the_imports_that_exist():
     g = _graph()
     assert "spherebot_mj.sim.closed_loop" in g["spherebot_mj.sim.run"]  # lazy, inside a function
     assert "spherebot_mj.errors" in g["spherebot_mj.cli.main"]
-    assert "spherebot_mj.validate.study" in g["spherebot_mj.validate.analysis"]
+    assert "spherebot_mj.validation.study" in g["spherebot_mj.validation.analysis"]
     assert "spherebot_mj.so3" in g["spherebot_mj.sim.closed_loop"]  # "from .. import so3"
     assert "spherebot_mj.scenario" not in g["spherebot_mj.control.sensing"]  # TYPE_CHECKING only
 

@@ -25,7 +25,7 @@ def cmd_render(args: argparse.Namespace) -> int:
 
     video.choose_backend(lambda line: print(line, file=sys.stderr))
     from .. import scenario as sc
-    from ..sim import closed_loop, ideal
+    from ..api import simulate, write_video
     from ..sim.trajectory import Trajectory
     from ..video.render import OVERLAYS, VideoOptions
 
@@ -47,10 +47,8 @@ def cmd_render(args: argparse.Namespace) -> int:
         sibling = Path(spec).with_name(f"{args.ghost}.npz") if spec.endswith(".npz") else None
         if sibling is not None and sibling.exists():
             ghost = Trajectory.load(sibling)
-        elif args.ghost == "mujoco":
-            ghost = closed_loop.simulate(tr.scenario)
         else:
-            ghost = ideal.simulate(tr.scenario, args.ghost)
+            ghost = simulate(tr.scenario, args.ghost)
     poster = out.with_suffix(".png") if args.poster else None
     from tqdm import tqdm
 
@@ -61,8 +59,10 @@ def cmd_render(args: argparse.Namespace) -> int:
             bar.total = total
             bar.update(done - bar.n)
 
-        video.write_video(tr, out, opts, ghost=ghost, side_by_side=args.side_by_side,
-                          poster=poster, progress=step)
+        write_video(tr, out, ghost=ghost, side_by_side=args.side_by_side, width=opts.width,
+                    height=opts.height, fps=opts.fps, speed=opts.speed, camera=opts.camera,
+                    start=opts.start, end=opts.end, overlays=opts.overlays, poster=poster,
+                    progress=step)
     print(f"wrote {out}" + (f" and {poster}" if poster else ""))
     return 0
 

@@ -14,19 +14,19 @@ from .progress import progress_bar
 
 def run_model(scenario: Any, model: str) -> Any:
     """Simulate one model with a progress bar; returns the Trajectory."""
-    from ..sim import run
+    from ..api import simulate
 
     label = f"{scenario.name}/{model}"
     with progress_bar(scenario.simulation.duration, label) as update:
-        return run.simulate(scenario, model, progress=update)
+        return simulate(scenario, model, progress=update)
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
     from .. import scenario as sc
-    from ..checks import metrics
+    from ..api import load_scenario, metrics
     from ..sim.trajectory import write_json
 
-    scenario = sc.load(args.scenario)
+    scenario = load_scenario(args.scenario)
     out = writable_dir(args.out or f"results/{scenario.name}-{args.model}")
     (out / "scenario.toml").write_text(sc.to_toml(scenario))
     try:
@@ -37,7 +37,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
             exc.args = (f"{exc.args[0]} (the {len(exc.partial)} samples before it: {path})",)
         raise
     tr.save(out / "trajectory.npz")
-    summary = metrics.summarize(tr)
+    summary = metrics(tr).to_dict()
     write_json(out / "metrics.json", summary)
     f = summary["final"]
     settle = summary["settling_time"]

@@ -7,13 +7,9 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from ..api.validation import DEFAULT_SCENARIOS
 from ..errors import SpherebotError, UsageError
-from ..paths import writable_dir
 from ..sim.run import MODELS
-
-# The paper's two simulations under its own law, and the same starts under the law that
-# meets its line-of-sight claim.
-DEFAULT_SCENARIOS = ("paper-a", "paper-b", "los-a", "los-b")
 
 
 def _verdict_table(a: dict[str, Any]) -> str:
@@ -61,37 +57,15 @@ def cmd_validate(args: argparse.Namespace) -> int:
         except SpherebotError as exc:
             log(f"warning: no videos in the report: {exc}")
             videos = False
-    from .. import report  # imports mujoco: only after the GL backend is chosen
-    from .. import scenario as sc
-    from ..validate import study as validate
+    from ..api import validate
 
-    names = args.scenario or list(DEFAULT_SCENARIOS)
-    scenarios = [sc.load(n) for n in names]
-    if len({s.name for s in scenarios}) < len(scenarios):
-        raise UsageError("two scenarios share a name: give each scenario file a distinct 'name'")
-    require = _parse_require(args.require)
-    opts = validate.Options.full(require=require) if args.full else validate.Options(require=require)
-    out = writable_dir(args.out)
-    log(f"validating {', '.join(names)} into {out}/ ({'full' if args.full else 'default'} studies)")
-    validate.execute(scenarios, out, opts, log=log)
-    if not args.no_robustness:
-        from .. import sweep
-
-        spec = sweep.load("robustness")
-        log(f"robustness sweep '{spec.name}': {spec.n_runs} runs (batched) ...")
-        sweep.run(spec, out / "robustness", overwrite=True)
-    if videos:
-        from ..video import encode as video
-
-        try:
-            video.report_videos(out, [s.name for s in scenarios], log=log)
-        except SpherebotError as exc:
-            log(f"warning: no videos in the report: {exc}")
-    log("building the report ...")
-    a = report.build(out)
-    print(_verdict_table(a))
-    print(f"report: {out / 'report.html'}  data: {out / 'metrics.json'}")
-    return 0 if a["passed"] else 1
+    result = validate(args.scenario or DEFAULT_SCENARIOS, out=args.out, full=args.full,
+                      require=_parse_require(args.require), videos=videos,
+                      robustness=not args.no_robustness, log=log)
+    assert result.out is not None
+    print(_verdict_table(result.analysis))
+    print(f"report: {result.report}  data: {result.out / 'metrics.json'}")
+    return 0 if result.passed else 1
 
 
 def cmd_report(args: argparse.Namespace) -> int:

@@ -8,7 +8,7 @@ from typing import Any
 
 from ..sim.run import MODELS
 from ..sim.trajectory import write_json
-from ..validate import analysis
+from ..validation import analysis
 from ..video import palette
 from . import figures as fg
 from .page import (

@@ -16,7 +16,7 @@ import numpy as np  # noqa: E402
 
 from ..checks import metrics  # noqa: E402
 from ..sim.trajectory import Trajectory  # noqa: E402
-from ..validate.analysis import gaps  # noqa: E402
+from ..validation.analysis import gaps  # noqa: E402
 
 STYLE = {
     "paper": {"color": "#1f77b4", "ls": "--", "lw": 1.6, "label": "paper model"},

@@ -21,8 +21,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ..control import registry  # noqa: E402
-from ..sweep import worst  # noqa: E402
-from ..sweep.spec import spec_toml  # noqa: E402
+from ..sweeps import worst  # noqa: E402
+from ..sweeps.spec import spec_toml  # noqa: E402
 from .page import CSS, esc, img, num, table  # noqa: E402
 
 

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from .. import scenario as scenario_mod
-from ..errors import SpherebotWarning
+from ..errors import SpherebotWarning, UsageError
 from ..scenario import Scenario
 
 UNITS = {
@@ -97,6 +97,36 @@ class Trajectory:
             **arrays, model=self.model, scenario=self.scenario, extras=extras, info=dict(self.info)
         )
 
+    def to_pandas(self) -> Any:
+        """A ``pandas.DataFrame`` indexed by ``t`` (s): ``x, y, z`` (m), the quaternion
+        ``qw, qx, qy, qz`` (body-to-world, MuJoCo's order), ``wx, wy, wz`` (rad/s, body
+        frame), ``tau_x, tau_y, tau_z`` (N m, body frame), the errors ``position_error``
+        (m), ``los_tilt_deg`` and ``spin_error`` (rad/s), and every 1-D extra. Needs
+        pandas (``pip install 'spherebot-mj[analysis]'``)."""
+        from .. import measures, so3
+
+        pd = require_pandas()
+        R, w = self.rotation, self.angular_velocity
+        q = self.extras["qpos"][:, 3:7] if "qpos" in self.extras else so3.quat_from_matrix(R)
+        cols: dict[str, np.ndarray] = {}
+        for i, axis in enumerate("xyz"):
+            cols[axis] = self.position[:, i]
+        for i, name in enumerate(("qw", "qx", "qy", "qz")):
+            cols[name] = q[:, i]
+        for i, axis in enumerate("xyz"):
+            cols[f"w{axis}"] = w[:, i]
+        for i, axis in enumerate("xyz"):
+            cols[f"tau_{axis}"] = self.torque[:, i]
+        cols["position_error"] = measures.position_error(self.position[:, :2])
+        cols["los_tilt_deg"] = measures.los_tilt_deg(R)
+        cols["spin_error"] = measures.spin_error(R, w, self.scenario.spin_rate)
+        cols.update({k: v for k, v in self.extras.items() if np.ndim(v) == 1})
+        frame = pd.DataFrame(cols, index=pd.Index(self.t, name="t"))
+        frame.attrs.update(model=self.model, scenario=self.scenario.name)
+        return frame
+
+    to_dataframe = to_pandas
+
     def metadata(self) -> dict[str, Any]:
         return {
             "model": self.model,
@@ -130,6 +160,16 @@ class Trajectory:
             warnings.simplefilter("ignore", SpherebotWarning)
             scenario = scenario_mod.from_dict(meta["scenario"], source=str(path))
         return cls(**core, model=meta["model"], scenario=scenario, extras=extras, info=meta["info"])
+
+
+def require_pandas() -> Any:
+    """The ``pandas`` module, or one line saying how to install it."""
+    try:
+        import pandas
+    except ImportError:
+        raise UsageError("this needs pandas: pip install 'spherebot-mj[analysis]' "
+                         "(or pip install pandas)") from None
+    return pandas
 
 
 def _json_default(obj: Any) -> Any:

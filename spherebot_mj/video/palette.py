@@ -28,7 +28,7 @@ def legend(*, ghost: str | None, overlays: frozenset[str] | set[str]) -> list[tu
              "trail": "trail" in overlays, "target": "target" in overlays,
              "ghost": ghost is not None and "ghost" in overlays,
              "ghost_axis": ghost is not None and "ghost" in overlays and "axes" in overlays}
-    out = []
+    out: list[tuple[str, tuple[float, ...]]] = []
     for key, (what, _, rgba) in PALETTE.items():
         if drawn[key]:
             text = f"{what} ({ghost})" if key == "ghost" else what

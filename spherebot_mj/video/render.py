@@ -34,10 +34,10 @@ from ..errors import SpherebotError
 from ..sim.trajectory import Trajectory
 from .framing import frame_cameras, project
 from .overlay import TRAIL_Z, fit_legend, fit_status, status_lines, trail_path
-from .palette import LEGEND_SECONDS, RGBA, legend
+from .palette import LEGEND_SECONDS, legend
+from .scene_overlays import SceneOverlays
 
 OVERLAYS = ("axes", "ghost", "target", "text", "trail")
-TRAIL_PX = 3.0  # trail line width, pixels
 CAMERAS = ("track", "top", "overview")
 GL_HINT = ("set MUJOCO_GL=egl (Debian packages libegl1 and libgl1-mesa-dri) or MUJOCO_GL=osmesa "
            "(Debian package libosmesa6)")
@@ -194,7 +194,6 @@ class FrameRenderer:
         self._px = max(2.0, opts.height / 160)  # line width, pixels
         # per pane (its poses and label): the text patch of its current 1/text_rate bucket
         self._text_cache: dict[tuple[int, str], tuple[int, np.ndarray]] = {}
-        self._zero3, self._eye9 = np.zeros(3), np.eye(3).ravel()
 
     def __enter__(self) -> FrameRenderer:
         return self
@@ -205,25 +204,6 @@ class FrameRenderer:
     def close(self) -> None:
         self.renderer.close()
 
-    def _geom(self, kind: int, size, pos, mat, rgba: np.ndarray) -> Any:  # type: ignore[no-untyped-def]
-        scene = self.renderer.scene
-        if scene.ngeom >= scene.maxgeom:
-            return None
-        g = scene.geoms[scene.ngeom]
-        self._mj.mjv_initGeom(g, kind, size, pos, mat, rgba)
-        scene.ngeom += 1
-        return g
-
-    def _connector(self, kind: int, width: float, a, b, rgba: np.ndarray) -> None:  # type: ignore[no-untyped-def]
-        """A segment from a to b, float64 arrays (3,)."""
-        g = self._geom(kind, self._zero3, self._zero3, self._eye9, rgba)
-        if g is not None:
-            self._mj.mjv_connector(g, kind, width, a, b)
-
-    def _arrow(self, start, end, rgba: np.ndarray, width_px: float) -> None:  # type: ignore[no-untyped-def]
-        """An axis: a thick line (lines are cheap in software GL; tessellated tips are not)."""
-        self._connector(self._mj.mjtGeom.mjGEOM_LINE, width_px, start, end, rgba)
-
     def frame(self, p: Poses, k: int, *, ghost: Poses | None = None, label: str = "") -> np.ndarray:
         """The image (height, width, 3) uint8 of frame ``k``."""
         mj, d, ov, r = self._mj, self.data, self.opts.overlays, self.radius
@@ -233,20 +213,7 @@ class FrameRenderer:
         mj.mj_camlight(self.model, d)
         self.renderer.update_scene(d, camera=self.opts.camera, scene_option=self.option)
         c = p.position[k]
-        if "trail" in ov and k > 0:
-            pts = p.trail(k)
-            line = mj.mjtGeom.mjGEOM_LINE  # lines: far cheaper than capsules in software GL
-            for j in range(len(pts) - 1):
-                self._connector(line, TRAIL_PX, pts[j], pts[j + 1], RGBA["trail"])
-        if "ghost" in ov and ghost is not None:
-            Rg, gc = ghost.rotation[k], ghost.position[k]
-            self._geom(mj.mjtGeom.mjGEOM_SPHERE, np.full(3, r), gc, Rg.ravel(), RGBA["ghost"])
-            if "axes" in ov:
-                self._arrow(gc, gc + 1.8 * r * Rg[:, 2], RGBA["ghost_axis"], 1.5 * self._px)
-        if "axes" in ov:
-            R = p.rotation[k]
-            self._arrow(c, c + 1.9 * r * R[:, 2], RGBA["axis"], 2.5 * self._px)
-            self._arrow(c, c + np.array([0.0, 0.0, 1.5 * r]), RGBA["vertical"], 1.5 * self._px)
+        SceneOverlays(self.renderer.scene, radius=r, px=self._px).draw(p, k, ghost=ghost, overlays=ov)
         img = self.renderer.render()
         if "text" in ov:
             every = max(1, int(round(self.opts.fps / self.opts.text_rate)))

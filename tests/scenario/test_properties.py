@@ -7,7 +7,8 @@ import warnings
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from spherebot_mj import scenario, sweep
+from spherebot_mj import scenario
+from spherebot_mj import sweeps as sweep
 from spherebot_mj.errors import ScenarioError, SpherebotWarning
 
 SECTION_KEYS = {name: [f.name for f in __import__("dataclasses").fields(cls) if f.name != "params"]

@@ -7,7 +7,7 @@ import pytest
 from spherebot_mj import scenario
 from spherebot_mj.sim import ideal
 from spherebot_mj.sim.model import compile_model
-from spherebot_mj.video import framing, overlay, palette, render
+from spherebot_mj.video import framing, overlay, palette, render, scene_overlays
 from spherebot_mj.video.render import VideoOptions
 
 SIZES = [(320, 240), (640, 480), (1280, 720), (1920, 1080)]  # the README's and the issue's
@@ -114,13 +114,13 @@ def test_the_vertical_goes_through_the_centre(monkeypatch):
     """Z_i was a grey stick 1.25 r beside the ball."""
     tr = run_from(1.0, 0.5, duration=1.0)
     drawn = []
-    original = render.FrameRenderer._arrow
+    original = scene_overlays.SceneOverlays._arrow
 
     def spy(self, start, end, rgba, width):
         drawn.append((np.array(start), np.array(end), tuple(rgba)))
         return original(self, start, end, rgba, width)
 
-    monkeypatch.setattr(render.FrameRenderer, "_arrow", spy)
+    monkeypatch.setattr(scene_overlays.SceneOverlays, "_arrow", spy)
     opts = VideoOptions(width=96, height=64, fps=4, speed=1.0, overlays=frozenset({"axes"}))
     p = render.poses(tr, np.array([0.5]))
     with render.FrameRenderer(tr, opts) as fr:

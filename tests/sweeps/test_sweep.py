@@ -11,9 +11,9 @@ import time
 import numpy as np
 import pytest
 
-from spherebot_mj import sweep
+from spherebot_mj import sweeps as sweep
 from spherebot_mj.report import sweep as sweep_report
-from spherebot_mj.sweep.spec import SpecError
+from spherebot_mj.sweeps.spec import SpecError
 
 SPEC = """
 name = "tiny"
@@ -230,7 +230,7 @@ def test_sweeps_over_solver_settings_and_torsional_friction_equal_single_runs():
     from spherebot_mj.checks import metrics
     from spherebot_mj.sim import closed_loop
     from spherebot_mj.sim import model as mdl
-    from spherebot_mj.sweep.runner import run_chunk
+    from spherebot_mj.sweeps.runner import run_chunk
 
     spec = sweep.spec.from_dict({
         "name": "solver", "base": "paper-a", "keep_worst": 0,

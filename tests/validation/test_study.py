@@ -11,7 +11,7 @@ import pytest
 from spherebot_mj import report, scenario
 from spherebot_mj.sim import closed_loop
 from spherebot_mj.sim import ideal as ideal_mod
-from spherebot_mj.validate import study
+from spherebot_mj.validation import study
 
 SMALL = study.Options(masses=(0.1,), timesteps=(0.002,), integrators=("rk4",))
 

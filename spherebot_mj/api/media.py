@@ -1,0 +1,95 @@
+"""Videos of stored runs: frames as arrays (for notebooks), or MP4 / GIF files.
+
+Rendering reads ``MUJOCO_GL`` (``egl`` or ``osmesa`` headless, ``glfw`` with a display)
+and never sets it: in a notebook, set it before the first ``import mujoco``, e.g.
+``os.environ.setdefault("MUJOCO_GL", "egl")``. A missing backend raises
+:class:`~spherebot_mj.video.render.RenderError` with the packages to install.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import UsageError
+from ..sim.trajectory import Trajectory
+
+
+def _options(**kw: Any) -> Any:
+    from ..video.render import OVERLAYS, VideoOptions
+
+    overlays = kw.pop("overlays")
+    chosen = frozenset(OVERLAYS) if overlays is None else frozenset(overlays)
+    return VideoOptions(overlays=chosen, **kw)
+
+
+def _ghost(tr: Trajectory, ghost: Trajectory | str | None) -> Trajectory | None:
+    """The ghost run: given, or the model named (simulated), or None."""
+    if ghost is None or isinstance(ghost, Trajectory):
+        return ghost
+    from .runs import simulate
+
+    return None if ghost == tr.model else simulate(tr.scenario, ghost)
+
+
+def render_frames(
+    trajectory: Trajectory, *, ghost: Trajectory | str | None = None, side_by_side: bool = False,
+    width: int = 640, height: int = 480, fps: float = 30.0, speed: float = 2.0,
+    camera: str = "track", start: float = 0.0, end: float | None = None,
+    overlays: Iterable[str] | None = None,
+) -> np.ndarray:
+    """Every frame of the video of ``trajectory``: uint8 array (F, H, W, 3), or
+    (F, H, 2 W, 3) side by side. Show it with ``mediapy.show_video(frames, fps=fps)``.
+
+    Args:
+      ghost: a second run drawn as a translucent ball (or, ``side_by_side``, in its own
+        pane); a model name (``"paper"``, ``"rolling"``, ``"mujoco"``) simulates it.
+      width, height: pixels per pane (even, >= 16).
+      fps: frames per second of video; speed: simulated seconds per video second, so
+        frames are ``speed / fps`` simulated seconds apart.
+      camera: ``"track"`` (follows the ball), ``"top"`` or ``"overview"`` (both frame
+        the whole stored path).
+      start, end: the simulated span shown, s (default: the whole run).
+      overlays: any of ``axes``, ``ghost``, ``target``, ``text``, ``trail`` (default all).
+
+    Holds every frame in memory (640x480 is 0.9 MB a frame): for long videos use
+    :func:`write_video`, which streams.
+    """
+    from ..video import encode
+
+    g = _ghost(trajectory, ghost)
+    if side_by_side and g is None:
+        raise UsageError("side_by_side shows the ghost's model in its own pane: give a ghost")
+    opts = _options(width=width, height=height, fps=fps, speed=speed, camera=camera, start=start,
+                    end=end, overlays=overlays)
+    return encode.render_frames(trajectory, opts, ghost=g, side_by_side=side_by_side)
+
+
+def write_video(
+    trajectory: Trajectory, path: str | Path, *, ghost: Trajectory | str | None = None,
+    side_by_side: bool = False, width: int = 640, height: int = 480, fps: float = 30.0,
+    speed: float = 2.0, camera: str = "track", start: float = 0.0, end: float | None = None,
+    overlays: Iterable[str] | None = None, poster: str | Path | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> Path:
+    """Render ``trajectory`` to ``path``: H.264 MP4 (yuv420p) or GIF, frames streamed to
+    the encoder. Options as :func:`render_frames`; ``poster``: also write the first frame
+    as a PNG there; ``progress``: called with (frames done, frames in all). Returns the
+    written path (written through a temporary file, renamed at the end)."""
+    from ..paths import writable_file
+    from ..video import encode
+
+    out = writable_file(path)
+    if out.suffix.lower() not in (".mp4", ".gif"):
+        raise UsageError(f"{path}: the video must end in .mp4 or .gif")
+    g = _ghost(trajectory, ghost)
+    if side_by_side and g is None:
+        raise UsageError("side_by_side shows the ghost's model in its own pane: choose a ghost "
+                         "(paper, rolling or mujoco)")
+    opts = _options(width=width, height=height, fps=fps, speed=speed, camera=camera, start=start,
+                    end=end, overlays=overlays)
+    return encode.write_video(trajectory, out, opts, ghost=g, side_by_side=side_by_side,
+                              poster=poster, progress=progress)

@@ -1,0 +1,95 @@
+"""One scenario, one run: load a scenario, simulate a model, summarize the run."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+from ..errors import UsageError
+from ..scenario import Scenario
+from ..sim.run import MODELS
+from ..sim.trajectory import Trajectory
+
+
+def load_scenario(name_or_path: str | Path | Scenario, /, **overrides: Any) -> Scenario:
+    """A built-in scenario (``"paper-a"``, ``"paper-b"``, ``"los-a"``, ``"los-b"``) or a
+    TOML file, with ``overrides`` by dotted key as sweeps write them.
+
+    Dots cannot appear in a Python keyword: write ``controller__kp=3.0`` (a double
+    underscore for each dot) or ``**{"controller.kp": 3.0}``. Units are the scenario
+    file's (m, kg, s, rad, N m). Raises :class:`~spherebot_mj.errors.ScenarioError` on an
+    unknown name or key, a malformed file or a non-physical value.
+
+    Example::
+
+        s = load_scenario("paper-a", controller__law="los", simulation__duration=20.0)
+    """
+    from .. import scenario as sc
+
+    s = name_or_path if isinstance(name_or_path, Scenario) else sc.load(name_or_path)
+    if not overrides:
+        return s
+    return s.replace(**{key.replace("__", "."): value for key, value in overrides.items()})
+
+
+def simulate(scenario: str | Path | Scenario, model: str = "mujoco", *,
+             progress: Callable[[float], None] | None = None) -> Trajectory:
+    """Simulate ``scenario`` (a :class:`Scenario`, a built-in name or a TOML path) in one
+    model: ``"mujoco"`` (contact physics, the controller in ``mjcb_control``), ``"rolling"``
+    (exact rolling without slip) or ``"paper"`` (the paper's idealized model).
+
+    Args:
+      progress: called with the simulated time (s) as the run advances.
+
+    Returns:
+      The :class:`~spherebot_mj.sim.trajectory.Trajectory`: arrays of N samples at
+      ``simulation.sample_rate`` (``t`` (N,) s, ``position`` (N, 3) m, ``rotation``
+      (N, 3, 3), ``angular_velocity`` (N, 3) rad/s body frame, ``torque`` (N, 3) N m
+      body frame, ``extras``), ``to_pandas()`` for a table.
+
+    Raises :class:`~spherebot_mj.errors.SimulationError` when the run diverges (its
+    ``partial`` attribute holds the samples before), ``UsageError`` for an unknown model.
+    """
+    from ..sim import run
+
+    if model not in MODELS:
+        raise UsageError(f"model {model!r}: models are {', '.join(MODELS)}")
+    return run.simulate(load_scenario(scenario), model, progress=progress)
+
+
+@dataclass(frozen=True)
+class Metrics:
+    """What a run reached: final errors, settling, peak torque (units in the names).
+
+    ``to_dict()`` gives every metric ``simulate`` writes to ``metrics.json``, contact
+    diagnostics included.
+    """
+
+    scenario: str
+    model: str
+    law: str
+    position_error: float  # m, |(x, y)| at the end
+    los_tilt_deg: float  # deg, angle of Z_b from the vertical at the end
+    spin_error: float  # rad/s, |R w - s e3| at the end
+    settling_time: float | None  # s, when the errors settle for good (None: never)
+    max_torque: float | None  # N m, peak |tau_i|
+    details: dict[str, Any]
+
+    def to_dict(self) -> dict[str, Any]:
+        """Every metric as plain JSON-ready data (the ``details`` spread at the top)."""
+        out = asdict(self)
+        return {**out.pop("details"), **out}
+
+
+def metrics(trajectory: Trajectory) -> Metrics:
+    """The :class:`Metrics` of a stored or fresh run."""
+    from ..checks import metrics as m
+
+    d = m.summarize(trajectory)
+    f = d["final"]
+    return Metrics(scenario=d["scenario"], model=d["model"], law=d["controller"]["law"],
+                   position_error=f["position_error"], los_tilt_deg=f["los_tilt_deg"],
+                   spin_error=f["spin_error"], settling_time=d["settling_time"],
+                   max_torque=d["max_torque"], details=d)

@@ -1,0 +1,111 @@
+"""``sweep``: many runs of varied scenarios, batched, resumable, locally or on Dask."""
+
+from __future__ import annotations
+
+import csv
+import tempfile
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from ..sweeps.spec import SweepSpec
+
+
+def load_sweep(name_or_path: str | Path | SweepSpec) -> SweepSpec:
+    """A built-in sweep (``"robustness"``, ``"robustness-large"``, ``"los-robustness"``)
+    or a TOML spec file. Raises :class:`~spherebot_mj.sweeps.SpecError` on a bad spec."""
+    from .. import sweeps as sw
+
+    return name_or_path if isinstance(name_or_path, SweepSpec) else sw.load(str(name_or_path))
+
+
+@dataclass(frozen=True)
+class SweepTable:
+    """The result of :func:`sweep`: one row per run, as ``results.csv`` holds it.
+
+    Attributes:
+      path: ``results.csv`` (columns: ``run``, the varied keys, ``converged``,
+        ``diverged``, ``slip_free``, final errors in m, deg and rad/s, ...).
+      out: the sweep's folder (chunks, spec, kept runs, ``report.html``).
+      runs, converged, diverged, slip_free: counts.
+      kept: the kept runs' folders (scenario TOML and trajectory), the worst first.
+      report: ``report.html`` when one was written.
+    """
+
+    path: Path
+    out: Path
+    runs: int
+    converged: int
+    diverged: int
+    slip_free: int
+    kept: list[Path] = field(default_factory=list)
+    report: Path | None = None
+    summary: dict[str, Any] = field(default_factory=dict, repr=False)
+
+    def rows(self) -> list[dict[str, str]]:
+        """Every row as a dict of strings, in run order (the CSV, read with :mod:`csv`)."""
+        with open(self.path, newline="") as f:
+            return list(csv.DictReader(f))
+
+    def to_pandas(self) -> Any:
+        """The table as a ``pandas.DataFrame`` (``pip install 'spherebot-mj[analysis]'``)."""
+        from ..sim.trajectory import require_pandas
+
+        return require_pandas().read_csv(self.path)
+
+    to_dataframe = to_pandas
+
+
+def sweep(
+    spec: str | Path | SweepSpec, out: str | Path | None = None, *, threads: int = 0,
+    scheduler: str | None = None, overwrite: bool = False, chunk_size: int | None = None,
+    report: bool = True, keep: bool = True,
+    progress: Callable[[int, int], None] | None = None, log: Callable[[str], None] | None = None,
+) -> SweepTable:
+    """Run every run of ``spec`` that ``out`` does not hold yet, then merge the table.
+
+    Args:
+      spec: a built-in name, a TOML path or a :class:`~spherebot_mj.sweeps.SweepSpec`.
+      out: the sweep's folder; a second call resumes it. None: a new temporary folder
+        (kept: its path is in the result).
+      threads: threads per batch (0: all CPUs).
+      scheduler: a Dask scheduler address (``tcp://host:8786``); None: this machine.
+      overwrite: discard results of a different spec found in ``out``.
+      chunk_size: runs per chunk, the unit of resumption (default 32).
+      report: write ``out/report.html``.
+      keep: re-simulate the spec's worst and ``keep`` runs as single scenarios.
+      progress: called with (runs done, runs in all).
+      log: called with one line per kept run (default: silent).
+    """
+    from .. import sweeps as sw
+    from ..errors import UsageError
+    from ..paths import writable_dir
+    from ..sweeps.runner import CHUNK_SIZE, prepare
+
+    s = load_sweep(spec)
+    if chunk_size is not None and chunk_size < 1:
+        raise UsageError(f"chunk_size = {chunk_size} (--chunk-size): must be >= 1")
+    if threads < 0:
+        raise UsageError(f"threads = {threads} (--threads): must be >= 0 (0: all CPUs)")
+    folder = Path(tempfile.mkdtemp(prefix=f"spherebot-sweep-{s.name}-")) if out is None else writable_dir(out)
+    say = log or (lambda line: None)
+    size = prepare(s, folder, overwrite=overwrite, chunk_size=chunk_size or CHUNK_SIZE)
+    summary = sw.run(s, folder, nthread=threads, scheduler=scheduler, progress=progress,
+                     chunk_size=size)
+    table = Path(summary["table"])
+    kept: list[Path] = []
+    if keep:
+        worst = [int(r["run"]) for r in sw.worst(table, s.keep_worst)]
+        indices = worst + [i for i in s.keep if i not in worst]  # the worst first, then those asked for
+        if indices:
+            say("kept runs (worst first, then those in keep; each reproduces as a single scenario):")
+            kept = sw.keep_runs(s, folder, indices, log=say)
+    page = None
+    if report:
+        from ..report import sweep as sweep_report
+
+        page = sweep_report.build(folder)
+    return SweepTable(path=table, out=folder, runs=summary["runs"], converged=summary["converged"],
+                      diverged=summary["diverged"], slip_free=summary["slip_free"], kept=kept,
+                      report=page, summary=summary)

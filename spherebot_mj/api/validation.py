@@ -1,0 +1,162 @@
+"""``validate``: the three models on scenarios, the paper's claims judged, a report."""
+
+from __future__ import annotations
+
+import tempfile
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+from ..errors import UsageError
+from ..scenario import Scenario
+
+# The paper's two simulations under its own law, and the same starts under the law that
+# meets its line-of-sight claim.
+DEFAULT_SCENARIOS = ("paper-a", "paper-b", "los-a", "los-b")
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """One claim or check of one model on one scenario.
+
+    ``check``: ``position``, ``spin``, ``line_of_sight`` (the paper's claims, judged on
+    the run's tail) or ``no_warnings`` (ran to the end without divergence or warnings).
+    ``value``: the largest error over the tail, in ``unit`` (None when not evaluated).
+    ``required``: whether it decides :attr:`ValidationResult.passed`.
+    """
+
+    scenario: str
+    model: str
+    check: str
+    holds: bool
+    required: bool
+    value: float | None = None
+    unit: str = ""
+    tolerance: float | None = None
+    statement: str = ""
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class ValidationResult:
+    """What :func:`validate` found.
+
+    Attributes:
+      passed: every required verdict holds (what ``spherebot-mj validate`` exits 0 on).
+      verdicts: every claim and check, per scenario and model.
+      metrics: ``{scenario: {model: metrics dict}}``, as in ``metrics.json``.
+      out: the folder holding the runs (resumable), or None when it was temporary.
+      report: ``report.html`` when one was written, else None.
+      analysis: everything the report shows, as plain data.
+    """
+
+    passed: bool
+    verdicts: list[Verdict]
+    metrics: dict[str, dict[str, dict[str, Any]]]
+    out: Path | None
+    report: Path | None
+    analysis: dict[str, Any] = field(repr=False)
+
+    def failed(self) -> list[Verdict]:
+        """The required verdicts that do not hold."""
+        return [v for v in self.verdicts if v.required and not v.holds]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"passed": self.passed, "verdicts": [v.to_dict() for v in self.verdicts],
+                "metrics": self.metrics, "out": None if self.out is None else str(self.out),
+                "report": None if self.report is None else str(self.report)}
+
+    def to_pandas(self) -> Any:
+        """The verdicts as a ``pandas.DataFrame`` (pandas: ``pip install 'spherebot-mj[analysis]'``)."""
+        from ..sim.trajectory import require_pandas
+
+        return require_pandas().DataFrame([v.to_dict() for v in self.verdicts])
+
+
+def _verdicts(a: dict[str, Any]) -> list[Verdict]:
+    out = [Verdict(scenario=c["scenario"], model=c["model"], check=c["claim"], holds=c["holds"],
+                   required=c["required"], value=c["value"], unit=c["unit"],
+                   tolerance=c["tolerance"], statement=c["statement"]) for c in a["claims"]]
+    out += [Verdict(scenario=c["scenario"], model=c["model"], check=c["check"], holds=c["holds"],
+                    required=c["required"], statement=c["detail"]) for c in a["checks"]]
+    return out
+
+
+def validate(
+    scenarios: Sequence[str | Path | Scenario] = DEFAULT_SCENARIOS, *,
+    out: str | Path | None = None, full: bool = False, require: Sequence[str] | None = None,
+    videos: bool = False, robustness: bool = False, log: Callable[[str], None] | None = None,
+) -> ValidationResult:
+    """Run the paper, rolling and MuJoCo models on ``scenarios`` and judge the claims.
+
+    Args:
+      scenarios: built-in names, TOML paths or :class:`Scenario` objects.
+      out: folder for the runs, ``metrics.json`` and ``report.html``; a second call on
+        the same folder reuses every run whose inputs are unchanged. None: a temporary
+        folder, removed afterwards, and no report.
+      full: the enlarged mass and timestep studies (minutes, not seconds).
+      require: the checks that decide ``passed`` (``position``, ``spin``,
+        ``line_of_sight``, ``no_warnings``), overriding the scenarios' ``checks.required``.
+      videos: render the report's videos (needs an OpenGL backend, ``MUJOCO_GL``).
+      robustness: run the built-in robustness sweep into the report.
+      log: called with one line per step (default: silent).
+    """
+    from ..scenario import REQUIRED_CHOICES
+    from ..validation import study
+    from .runs import load_scenario
+
+    say = log or (lambda line: None)
+    loaded = [load_scenario(s) for s in scenarios]
+    if not loaded:
+        raise UsageError("no scenarios to validate: name at least one (e.g. paper-a)")
+    if len({s.name for s in loaded}) < len(loaded):
+        raise UsageError("two scenarios share a name: give each scenario file a distinct 'name'")
+    if require is not None:
+        require = tuple(require)
+        for x in require:
+            if x not in REQUIRED_CHOICES:
+                raise UsageError(f"require {x!r}: valid checks are {', '.join(REQUIRED_CHOICES)}")
+    opts = study.Options.full(require=require) if full else study.Options(require=require)
+    if out is None:
+        with tempfile.TemporaryDirectory(prefix="spherebot-validate-") as tmp:
+            return _validate(loaded, Path(tmp), opts, keep=False, videos=False,
+                             robustness=robustness, say=say)
+    from ..paths import writable_dir
+
+    return _validate(loaded, writable_dir(out), opts, keep=True, videos=videos,
+                     robustness=robustness, say=say)
+
+
+def _validate(scenarios: list[Scenario], out: Path, opts: Any, *, keep: bool, videos: bool,
+              robustness: bool, say: Callable[[str], None]) -> ValidationResult:
+    from ..errors import SpherebotError
+    from ..validation import analysis, study
+
+    say(f"validating {', '.join(s.name for s in scenarios)} into {out}/")
+    study.execute(scenarios, out, opts, log=say)
+    if robustness:
+        from .sweeps import load_sweep, sweep
+
+        spec = load_sweep("robustness")
+        say(f"robustness sweep '{spec.name}': {spec.n_runs} runs (batched) ...")
+        sweep(spec, out / "robustness", overwrite=True, report=False, log=say)
+    if videos:
+        from ..video import encode
+
+        try:
+            encode.report_videos(out, [s.name for s in scenarios], log=say)
+        except SpherebotError as exc:
+            say(f"warning: no videos in the report: {exc}")
+    if keep:
+        from .. import report
+
+        say("building the report ...")
+        a = report.build(out)
+    else:
+        a = analysis.analyze(out)
+    return ValidationResult(passed=a["passed"], verdicts=_verdicts(a), metrics=a["runs"],
+                            out=out if keep else None,
+                            report=out / "report.html" if keep else None, analysis=a)

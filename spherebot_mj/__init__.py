@@ -28,7 +28,7 @@ _WHERE = {
     "load_scenario": "api.runs", "simulate": "api.runs", "metrics": "api.runs", "Metrics": "api.runs",
     "validate": "api.validation", "ValidationResult": "api.validation", "Verdict": "api.validation",
     "DEFAULT_SCENARIOS": "api.validation",
-    "render_frames": "api.media", "write_video": "api.media",
+    "render_frames": "api.media", "write_video": "api.media", "view": "video.viewer",
     "sweep": "api.sweeps", "load_sweep": "api.sweeps", "SweepTable": "api.sweeps",
     "Scenario": "scenario", "Trajectory": "sim.trajectory",
     "Law": "control.law", "laws": "control.registry", "resolve_law": "control.registry",
@@ -41,7 +41,7 @@ __all__ = [  # tests/test_api.py checks it lists exactly what _WHERE offers
     "DEFAULT_SCENARIOS", "Law", "Metrics", "Scenario", "ScenarioError", "SimulationError",
     "SpherebotError", "SweepTable", "Trajectory", "UsageError", "ValidationResult", "Verdict",
     "__version__", "laws", "load_scenario", "load_sweep", "metrics", "render_frames",
-    "resolve_law", "simulate", "sweep", "validate", "write_video",
+    "resolve_law", "simulate", "sweep", "validate", "view", "write_video",
 ]
 
 if TYPE_CHECKING:
@@ -55,6 +55,7 @@ if TYPE_CHECKING:
     from .errors import ScenarioError, SimulationError, SpherebotError, UsageError
     from .scenario import Scenario
     from .sim.trajectory import Trajectory
+    from .video.viewer import view
 
 
 def __getattr__(name: str) -> Any:

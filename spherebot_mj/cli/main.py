@@ -1,4 +1,4 @@
-"""Command line: ``spherebot-mj simulate | model | scenario | validate | report | render | sweep``.
+"""Command line: ``spherebot-mj simulate | model | scenario | laws | validate | report | render | view | sweep``.
 
 Thin: parses, calls the library, prints. Exit status: 0 success, 1 a run failed
 (diverged) or a required check failed, 2 a user error (one line on stderr, no
@@ -27,12 +27,12 @@ def _warn_line(message: Any, category: Any, *_args: Any, **_kw: Any) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from . import render, simulate, sweep, validate
+    from . import render, simulate, sweep, validate, view
 
     p = _Parser(prog="spherebot-mj", description=__doc__.split("\n")[0])
     p.add_argument("--version", action="version", version=f"spherebot-mj {__version__}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    for command in (simulate, validate, render, sweep):
+    for command in (simulate, validate, render, view, sweep):
         command.add(sub)
     return p
 

@@ -1,0 +1,57 @@
+"""``spherebot-mj view``: MuJoCo's viewer opens, advances and closes under Xvfb, live and
+replaying; without a display it says so in one line."""
+
+import os
+import re
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+from spherebot_mj import scenario
+from spherebot_mj.sim import ideal
+
+needs_xvfb = pytest.mark.skipif(shutil.which("xvfb-run") is None and not os.environ.get("CI"),
+                                reason="Debian's xvfb is not installed (CI installs it)")
+
+
+def view(*args, display=True, timeout=120):
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY", "MUJOCO_GL")}
+    cmd = [sys.executable, "-m", "spherebot_mj.cli", "view", *args]
+    if display:
+        cmd = ["xvfb-run", "-a", "-s", "-screen 0 1024x768x24", *cmd]
+    return subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=timeout)
+
+
+def summary(res):
+    m = re.search(r"viewer closed: (\d+) frames drawn, t = ([\d.]+) s", res.stdout)
+    assert m, res.stdout + res.stderr
+    return int(m.group(1)), float(m.group(2))
+
+
+def test_without_a_display_it_says_so_in_one_line():
+    res = view("paper-a", display=False)
+    assert res.returncode == 2
+    assert res.stderr.strip().count("\n") == 0 and "Traceback" not in res.stderr
+    assert "no display" in res.stderr and "spherebot-mj render" in res.stderr
+
+
+@needs_xvfb
+def test_live_viewer_opens_advances_and_closes_cleanly():
+    res = view("paper-a", "--close-after", "1.5", "--speed", "3")
+    assert res.returncode == 0, res.stderr[-2000:]  # closing used to crash in GLFW's exit handler
+    frames, shown = summary(res)
+    assert frames >= 5 and shown == pytest.approx(1.5, abs=0.05)
+    assert "live (MuJoCo, law paper)" in res.stderr
+
+
+@needs_xvfb
+def test_replay_of_a_stored_run(tmp_path):
+    s = scenario.load("paper-b").replace(**{"simulation.duration": 3.0})
+    path = ideal.simulate(s, "rolling").save(tmp_path / "rolling.npz")
+    res = view(str(path), "--close-after", "2", "--speed", "4")
+    assert res.returncode == 0, res.stderr[-2000:]
+    frames, shown = summary(res)
+    assert frames >= 5 and shown == pytest.approx(2.0, abs=0.05)
+    assert "replaying the stored rolling run of paper-b" in res.stderr

@@ -1,4 +1,5 @@
-"""Command line: ``spherebot-mj simulate | model | scenario | laws | validate | report | render | view | sweep``.
+"""Command line: ``spherebot-mj simulate | model | scenario | laws | validate | report | render``,
+``view`` and ``sweep``.
 
 Thin: parses, calls the library, prints. Exit status: 0 success, 1 a run failed
 (diverged) or a required check failed, 2 a user error (one line on stderr, no
@@ -29,7 +30,8 @@ def _warn_line(message: Any, category: Any, *_args: Any, **_kw: Any) -> None:
 def build_parser() -> argparse.ArgumentParser:
     from . import render, simulate, sweep, validate, view
 
-    p = _Parser(prog="spherebot-mj", description=__doc__.split("\n")[0])
+    p = _Parser(prog="spherebot-mj", description="Does the paper's geometric controller for a "
+                "rolling spherical robot survive contact physics? MuJoCo against two idealized models.")
     p.add_argument("--version", action="version", version=f"spherebot-mj {__version__}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for command in (simulate, validate, render, view, sweep):

@@ -12,12 +12,18 @@ from typing import Any
 from ..sweeps.spec import SweepSpec
 
 
-def load_sweep(name_or_path: str | Path | SweepSpec) -> SweepSpec:
-    """A built-in sweep (``"robustness"``, ``"robustness-large"``, ``"los-robustness"``)
-    or a TOML spec file. Raises :class:`~spherebot_mj.sweeps.SpecError` on a bad spec."""
+def load_sweep(spec: str | Path | dict[str, Any] | SweepSpec) -> SweepSpec:
+    """A built-in sweep (``"robustness"``, ``"robustness-large"``, ``"los-robustness"``),
+    a TOML spec file, or a spec as a dict (the TOML's tables as dicts: ``name``, ``base``,
+    ``set``, ``grid``, ``random``, ...). Raises :class:`~spherebot_mj.sweeps.SpecError` on
+    a bad spec, naming the key."""
     from .. import sweeps as sw
 
-    return name_or_path if isinstance(name_or_path, SweepSpec) else sw.load(str(name_or_path))
+    if isinstance(spec, SweepSpec):
+        return spec
+    if isinstance(spec, dict):
+        return sw.spec.from_dict(spec, source="spec")
+    return sw.load(str(spec))
 
 
 @dataclass(frozen=True)
@@ -58,7 +64,7 @@ class SweepTable:
 
 
 def sweep(
-    spec: str | Path | SweepSpec, out: str | Path | None = None, *, threads: int = 0,
+    spec: str | Path | dict[str, Any] | SweepSpec, out: str | Path | None = None, *, threads: int = 0,
     scheduler: str | None = None, overwrite: bool = False, chunk_size: int | None = None,
     report: bool = True, keep: bool = True,
     progress: Callable[[int, int], None] | None = None, log: Callable[[str], None] | None = None,
@@ -66,7 +72,8 @@ def sweep(
     """Run every run of ``spec`` that ``out`` does not hold yet, then merge the table.
 
     Args:
-      spec: a built-in name, a TOML path or a :class:`~spherebot_mj.sweeps.SweepSpec`.
+      spec: what :func:`load_sweep` takes: a built-in name, a TOML path, a dict or a
+        :class:`~spherebot_mj.sweeps.SweepSpec`.
       out: the sweep's folder; a second call resumes it. None: a new temporary folder
         (kept: its path is in the result).
       threads: threads per batch (0: all CPUs).

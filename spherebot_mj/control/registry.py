@@ -68,11 +68,15 @@ def fingerprint(spec: str) -> str:
 
 
 def names() -> tuple[str, ...]:
+    """The built-in laws' names (``"paper"``, ``"los"``); a user law is named by its
+    ``"file.py:function"`` or ``"module:function"`` instead."""
     return tuple(BUILTIN)
 
 
 def resolve(spec: str) -> Law:
-    """The law named ``spec``; one-line ScenarioError when it cannot be had."""
+    """The :class:`~spherebot_mj.control.law.Law` named ``spec``: a built-in name, or a
+    user law ``"file.py:function"`` / ``"module:function"`` (loaded once, cached). Raises a
+    one-line :class:`~spherebot_mj.errors.ScenarioError` when it cannot be had."""
     if spec in BUILTIN:
         return BUILTIN[spec]
     return _load_user(spec)

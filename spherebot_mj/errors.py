@@ -1,6 +1,6 @@
 """The package's exceptions and warnings.
 
-Every error a user can cause derives from :class:`SpherebotError`; the CLI prints
+Every error a user can cause derives from ``SpherebotError``; the CLI prints
 its message as one line and exits with status 2. Messages name the problem, the
 offending value and the fix.
 """

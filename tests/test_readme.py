@@ -1,4 +1,5 @@
-"""The README's examples run as written: the user-law example, end to end, as a user would."""
+"""The documented examples run as written: the README's Python, and the user-law example
+of docs/laws.md end to end, as a user would."""
 
 import json
 import re
@@ -6,14 +7,16 @@ import subprocess
 import sys
 from pathlib import Path
 
-README = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+ROOT = Path(__file__).resolve().parents[1]
+README = (ROOT / "README.md").read_text(encoding="utf-8")
+LAWS = (ROOT / "docs" / "laws.md").read_text(encoding="utf-8")
 
 
-def block(lang, containing):
-    """The README's fenced ``lang`` block that contains ``containing``."""
-    blocks = re.findall(rf"```{lang}\n(.*?)```", README, flags=re.S)
+def block(lang, containing, text=LAWS):
+    """The fenced ``lang`` block of ``text`` that contains ``containing``."""
+    blocks = re.findall(rf"```{lang}\n(.*?)```", text, flags=re.S)
     found = [b for b in blocks if containing in b]
-    assert len(found) == 1, f"README: one ```{lang} block with {containing!r}, found {len(found)}"
+    assert len(found) == 1, f"one ```{lang} block with {containing!r}, found {len(found)}"
     return found[0]
 
 
@@ -36,3 +39,22 @@ def test_the_user_law_example_runs_compiled_and_brings_the_ball_home(tmp_path):
     assert m["controller"]["path"] == "compiled" and m["controller"]["params"] == {"k": 0.5, "c": 4.0}
     # x' = -k x from 5 m: e^(-0.5 * 40) * 5 m = 1e-8 m, the rolling lag aside
     assert m["final"]["position_error"] < 1e-3
+
+
+def test_the_readme_python_prints_what_simulate_prints(tmp_path):
+    """A dozen lines of Python run paper-a on all three models; each final tilt, position
+    and spin error is the one `spherebot-mj simulate` prints (same precision)."""
+    code = block("python", "sb.simulate(s, model)", README)
+    assert len(code.strip().splitlines()) <= 12
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300,
+                         cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    printed = dict(re.findall(r"^(\w+)\s+final tilt\s+([\d.]+) deg", res.stdout, flags=re.M))
+    assert set(printed) == {"paper", "rolling", "mujoco"}
+    for model, tilt in printed.items():
+        out = cli("simulate", "paper-a", "--model", model, "--out", f"sim-{model}", cwd=tmp_path)
+        assert out.returncode == 0, out.stderr
+        cli_tilt = float(re.search(r"line-of-sight tilt ([\d.]+) deg", out.stdout).group(1))
+        assert float(tilt) == cli_tilt, (model, tilt, out.stdout)
+        m = json.loads((tmp_path / f"sim-{model}" / "metrics.json").read_text())
+        assert f"{m['final']['los_tilt_deg']:6.2f}".strip() == tilt

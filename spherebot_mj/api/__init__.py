@@ -1,7 +1,7 @@
 """The public face of spherebot-mj: what ``import spherebot_mj`` offers.
 
 The command line is a thin layer over these functions; each takes keyword-only options,
-raises the package's exceptions (:class:`spherebot_mj.errors.SpherebotError` and its
+raises the package's exceptions (``spherebot_mj.errors.SpherebotError`` and its
 subclasses, never ``SystemExit``) on bad input, and returns plain objects.
 """
 

@@ -3,7 +3,7 @@
 Rendering reads ``MUJOCO_GL`` (``egl`` or ``osmesa`` headless, ``glfw`` with a display)
 and never sets it: in a notebook, set it before the first ``import mujoco``, e.g.
 ``os.environ.setdefault("MUJOCO_GL", "egl")``. A missing backend raises
-:class:`~spherebot_mj.video.render.RenderError` with the packages to install.
+``RenderError`` with the packages to install.
 """
 
 from __future__ import annotations
@@ -41,22 +41,30 @@ def render_frames(
     camera: str = "track", start: float = 0.0, end: float | None = None,
     overlays: Iterable[str] | None = None,
 ) -> np.ndarray:
-    """Every frame of the video of ``trajectory``: uint8 array (F, H, W, 3), or
-    (F, H, 2 W, 3) side by side. Show it with ``mediapy.show_video(frames, fps=fps)``.
+    """Every frame of the video of ``trajectory``, as one array; show it in a notebook
+    with ``mediapy.show_video(frames, fps=fps)``.
 
     Args:
+      trajectory: the run to show (any model; a stored one from ``Trajectory.load``).
       ghost: a second run drawn as a translucent ball (or, ``side_by_side``, in its own
         pane); a model name (``"paper"``, ``"rolling"``, ``"mujoco"``) simulates it.
-      width, height: pixels per pane (even, >= 16).
-      fps: frames per second of video; speed: simulated seconds per video second, so
-        frames are ``speed / fps`` simulated seconds apart.
+      side_by_side: the ghost's model in a pane of its own, right of the first.
+      width: pixels per pane (even, >= 16).
+      height: pixels (even, >= 16).
+      fps: frames per second of video.
+      speed: simulated seconds per video second; frames are ``speed / fps`` simulated
+        seconds apart, independent of the physics timestep.
       camera: ``"track"`` (follows the ball), ``"top"`` or ``"overview"`` (both frame
         the whole stored path).
-      start, end: the simulated span shown, s (default: the whole run).
+      start: the first simulated time shown, s.
+      end: the last simulated time shown, s (default: the end of the run).
       overlays: any of ``axes``, ``ghost``, ``target``, ``text``, ``trail`` (default all).
 
+    Returns:
+      uint8 array (F, H, W, 3), or (F, H, 2 W, 3) side by side.
+
     Holds every frame in memory (640x480 is 0.9 MB a frame): for long videos use
-    :func:`write_video`, which streams.
+    ``write_video``, which streams.
     """
     from ..video import encode
 
@@ -76,9 +84,16 @@ def write_video(
     progress: Callable[[int, int], None] | None = None,
 ) -> Path:
     """Render ``trajectory`` to ``path``: H.264 MP4 (yuv420p) or GIF, frames streamed to
-    the encoder. Options as :func:`render_frames`; ``poster``: also write the first frame
-    as a PNG there; ``progress``: called with (frames done, frames in all). Returns the
-    written path (written through a temporary file, renamed at the end)."""
+    the encoder. Options as ``render_frames``, and:
+
+    Args:
+      path: ``.mp4`` or ``.gif`` (GIF frame delays are whole hundredths of a second).
+      poster: also write the first frame as a PNG there.
+      progress: called with (frames done, frames in all).
+
+    Returns:
+      The written path (written through a temporary file, renamed at the end).
+    """
     from ..paths import writable_file
     from ..video import encode
 

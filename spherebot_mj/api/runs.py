@@ -19,12 +19,10 @@ def load_scenario(name_or_path: str | Path | Scenario, /, **overrides: Any) -> S
 
     Dots cannot appear in a Python keyword: write ``controller__kp=3.0`` (a double
     underscore for each dot) or ``**{"controller.kp": 3.0}``. Units are the scenario
-    file's (m, kg, s, rad, N m). Raises :class:`~spherebot_mj.errors.ScenarioError` on an
+    file's (m, kg, s, rad, N m). Raises ``ScenarioError`` on an
     unknown name or key, a malformed file or a non-physical value.
 
-    Example::
-
-        s = load_scenario("paper-a", controller__law="los", simulation__duration=20.0)
+    For example, ``load_scenario("paper-a", controller__law="los", simulation__duration=20.0)``.
     """
     from .. import scenario as sc
 
@@ -36,21 +34,24 @@ def load_scenario(name_or_path: str | Path | Scenario, /, **overrides: Any) -> S
 
 def simulate(scenario: str | Path | Scenario, model: str = "mujoco", *,
              progress: Callable[[float], None] | None = None) -> Trajectory:
-    """Simulate ``scenario`` (a :class:`Scenario`, a built-in name or a TOML path) in one
+    """Simulate ``scenario`` (a ``Scenario``, a built-in name or a TOML path) in one
     model: ``"mujoco"`` (contact physics, the controller in ``mjcb_control``), ``"rolling"``
     (exact rolling without slip) or ``"paper"`` (the paper's idealized model).
 
     Args:
+      scenario: a ``Scenario``, a built-in name or a TOML path.
+      model: ``"mujoco"``, ``"rolling"`` or ``"paper"``.
       progress: called with the simulated time (s) as the run advances.
 
     Returns:
-      The :class:`~spherebot_mj.sim.trajectory.Trajectory`: arrays of N samples at
-      ``simulation.sample_rate`` (``t`` (N,) s, ``position`` (N, 3) m, ``rotation``
-      (N, 3, 3), ``angular_velocity`` (N, 3) rad/s body frame, ``torque`` (N, 3) N m
-      body frame, ``extras``), ``to_pandas()`` for a table.
+      The run, with arrays of N samples at ``simulation.sample_rate``
+        (``t`` (N,) s, ``position`` (N, 3) m, ``rotation`` (N, 3, 3) body-to-world,
+        ``angular_velocity`` (N, 3) rad/s and ``torque`` (N, 3) N m in the body frame,
+        ``extras``); ``to_pandas()`` gives a table.
 
-    Raises :class:`~spherebot_mj.errors.SimulationError` when the run diverges (its
-    ``partial`` attribute holds the samples before), ``UsageError`` for an unknown model.
+    Raises:
+      SimulationError: the run diverged; its ``partial`` attribute holds the samples before.
+      UsageError: an unknown model.
     """
     from ..sim import run
 
@@ -61,10 +62,22 @@ def simulate(scenario: str | Path | Scenario, model: str = "mujoco", *,
 
 @dataclass(frozen=True)
 class Metrics:
-    """What a run reached: final errors, settling, peak torque (units in the names).
+    """What a run reached: final errors, settling, peak torque.
 
     ``to_dict()`` gives every metric ``simulate`` writes to ``metrics.json``, contact
     diagnostics included.
+
+    Attributes:
+      scenario: the scenario's name.
+      model: ``"paper"``, ``"rolling"`` or ``"mujoco"``.
+      law: the control law's name.
+      position_error: m, distance of the centre from the target at the end.
+      los_tilt_deg: degrees, angle of the line of sight Z_b from the vertical at the end.
+      spin_error: rad/s, ``|R w - s e3|`` at the end (s: the spin the law claims).
+      settling_time: s, when position and spin errors settle within the tolerances for
+        good (None: never).
+      max_torque: N m, the peak of ``|tau_i|`` (None: no samples).
+      details: everything else ``metrics.json`` holds (contact summary, Lyapunov, ...).
     """
 
     scenario: str
@@ -84,7 +97,7 @@ class Metrics:
 
 
 def metrics(trajectory: Trajectory) -> Metrics:
-    """The :class:`Metrics` of a stored or fresh run."""
+    """The ``Metrics`` of a stored or fresh run."""
     from ..checks import metrics as m
 
     d = m.summarize(trajectory)

@@ -15,7 +15,7 @@ from ..sweeps.spec import SweepSpec
 def load_sweep(spec: str | Path | dict[str, Any] | SweepSpec) -> SweepSpec:
     """A built-in sweep (``"robustness"``, ``"robustness-large"``, ``"los-robustness"``),
     a TOML spec file, or a spec as a dict (the TOML's tables as dicts: ``name``, ``base``,
-    ``set``, ``grid``, ``random``, ...). Raises :class:`~spherebot_mj.sweeps.SpecError` on
+    ``set``, ``grid``, ``random``, ...). Raises ``SpecError`` on
     a bad spec, naming the key."""
     from .. import sweeps as sw
 
@@ -28,7 +28,7 @@ def load_sweep(spec: str | Path | dict[str, Any] | SweepSpec) -> SweepSpec:
 
 @dataclass(frozen=True)
 class SweepTable:
-    """The result of :func:`sweep`: one row per run, as ``results.csv`` holds it.
+    """The result of ``sweep``: one row per run, as ``results.csv`` holds it.
 
     Attributes:
       path: ``results.csv`` (columns: ``run``, the varied keys, ``converged``,
@@ -50,7 +50,7 @@ class SweepTable:
     summary: dict[str, Any] = field(default_factory=dict, repr=False)
 
     def rows(self) -> list[dict[str, str]]:
-        """Every row as a dict of strings, in run order (the CSV, read with :mod:`csv`)."""
+        """Every row as a dict of strings, in run order (the CSV, read with ``csv``)."""
         with open(self.path, newline="") as f:
             return list(csv.DictReader(f))
 
@@ -72,8 +72,8 @@ def sweep(
     """Run every run of ``spec`` that ``out`` does not hold yet, then merge the table.
 
     Args:
-      spec: what :func:`load_sweep` takes: a built-in name, a TOML path, a dict or a
-        :class:`~spherebot_mj.sweeps.SweepSpec`.
+      spec: what ``load_sweep`` takes: a built-in name, a TOML path, a dict or a
+        ``SweepSpec``.
       out: the sweep's folder; a second call resumes it. None: a new temporary folder
         (kept: its path is in the result).
       threads: threads per batch (0: all CPUs).

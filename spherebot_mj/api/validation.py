@@ -11,9 +11,9 @@ from typing import Any
 from ..errors import UsageError
 from ..scenario import Scenario
 
-# The paper's two simulations under its own law, and the same starts under the law that
-# meets its line-of-sight claim.
 DEFAULT_SCENARIOS = ("paper-a", "paper-b", "los-a", "los-b")
+"""What ``validate`` runs by default: the paper's two simulations under its own law,
+and the same starts under the law that meets its line-of-sight claim."""
 
 
 @dataclass(frozen=True)
@@ -23,7 +23,7 @@ class Verdict:
     ``check``: ``position``, ``spin``, ``line_of_sight`` (the paper's claims, judged on
     the run's tail) or ``no_warnings`` (ran to the end without divergence or warnings).
     ``value``: the largest error over the tail, in ``unit`` (None when not evaluated).
-    ``required``: whether it decides :attr:`ValidationResult.passed`.
+    ``required``: whether it decides ``ValidationResult.passed``.
     """
 
     scenario: str
@@ -42,7 +42,7 @@ class Verdict:
 
 @dataclass(frozen=True)
 class ValidationResult:
-    """What :func:`validate` found.
+    """What ``validate`` found.
 
     Attributes:
       passed: every required verdict holds (what ``spherebot-mj validate`` exits 0 on).
@@ -93,7 +93,7 @@ def validate(
     """Run the paper, rolling and MuJoCo models on ``scenarios`` and judge the claims.
 
     Args:
-      scenarios: built-in names, TOML paths or :class:`Scenario` objects.
+      scenarios: built-in names, TOML paths or ``Scenario`` objects.
       out: folder for the runs, ``metrics.json`` and ``report.html``; a second call on
         the same folder reuses every run whose inputs are unchanged. None: a temporary
         folder, removed afterwards, and no report.

@@ -8,13 +8,13 @@ The contract (the paper's law and the line-of-sight law follow it too)::
   three body angular-velocity components (rad/s);
 * each further parameter is a float named in the signature. Its value comes from the
   scenario's ``[controller]`` table, else from the function's default, else, for the
-  names in :data:`BELIEFS`, from what the controller believes (``controller.radius``,
+  names in ``BELIEFS``, from what the controller believes (``controller.radius``,
   ``controller.mass``, ``controller.inertia``; by default the robot's own);
 * it returns the body-frame torque (N m), before actuator limits.
 
 Written in plain arithmetic on its arguments, a law runs unchanged on Python floats
 (the single-run callback), on numpy arrays (all robots of a sweep at once) and
-compiled by numba into MuJoCo's C ``mjcb_control`` (:mod:`.compiled`).
+compiled by numba into MuJoCo's C ``mjcb_control`` (``compiled``).
 """
 
 from __future__ import annotations
@@ -170,7 +170,7 @@ def unknown_param_error(key: str, law: Law) -> ScenarioError:
 
 
 def from_function(name: str, fn: Callable[..., Any], **declared: Any) -> Law:
-    """A :class:`Law` from a function that follows the contract (a user's law).
+    """A ``Law`` from a function that follows the contract (a user's law).
 
     Raises ScenarioError, one line, when the signature does not fit.
     """

@@ -2,10 +2,10 @@
 
 ``[controller] law = ...`` takes
 
-* ``"paper"`` (the default): the paper's feedforward PD law (:mod:`.paper`);
-* ``"los"``: the line-of-sight law (:mod:`.los`);
+* ``"paper"`` (the default): the paper's feedforward PD law (``paper``);
+* ``"los"``: the line-of-sight law (``los``);
 * ``"path/to/file.py:function"`` or ``"package.module:function"``: a user's law that
-  follows the contract of :mod:`.law`.
+  follows the contract of ``law``.
 
 Loading is cached per process, so a sweep resolves a law once.
 """
@@ -74,9 +74,9 @@ def names() -> tuple[str, ...]:
 
 
 def resolve(spec: str) -> Law:
-    """The :class:`~spherebot_mj.control.law.Law` named ``spec``: a built-in name, or a
+    """The ``Law`` named ``spec``: a built-in name, or a
     user law ``"file.py:function"`` / ``"module:function"`` (loaded once, cached). Raises a
-    one-line :class:`~spherebot_mj.errors.ScenarioError` when it cannot be had."""
+    one-line ``ScenarioError`` when it cannot be had."""
     if spec in BUILTIN:
         return BUILTIN[spec]
     return _load_user(spec)

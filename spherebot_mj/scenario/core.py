@@ -1,14 +1,14 @@
 """The scenario: one typed, validated source of truth for a run.
 
-A :class:`Scenario` feeds the MJCF builder, the idealized models, the controller
-and every output. Load one with :func:`~spherebot_mj.scenario.load` (a built-in name or a TOML path)
-or :func:`from_dict`; construct sections directly from Python and they validate the
+A ``Scenario`` feeds the MJCF builder, the idealized models, the controller
+and every output. Load one with ``load`` (a built-in name or a TOML path)
+or ``from_dict``; construct sections directly from Python and they validate the
 same way. Units are SI throughout: m, kg, s, rad, N m.
 
-Errors are :class:`~spherebot_mj.errors.ScenarioError` with one line naming the
+Errors are ``ScenarioError`` with one line naming the
 key, the value and what is allowed; legal but unusual choices (the paper's
 Assumption 1 violated, a mass too small to hold the inertia) give a
-:class:`~spherebot_mj.errors.SpherebotWarning`.
+``SpherebotWarning``.
 """
 
 from __future__ import annotations
@@ -79,7 +79,7 @@ def slug(text: str) -> str:
 
 @dataclass(frozen=True)
 class Scenario:
-    """A complete run description. Build from sections, :func:`from_dict` or :func:`load`."""
+    """A complete run description. Build from sections, ``from_dict`` or ``load``."""
 
     name: str = "scenario"
     robot: Robot = dataclasses.field(default_factory=Robot)
@@ -124,7 +124,7 @@ class Scenario:
 
     @property
     def law(self) -> Law:
-        """The control law (:class:`~spherebot_mj.control.law.Law`) of ``controller.law``."""
+        """The control law (``Law``) of ``controller.law``."""
         return registry.resolve(self.controller.law)
 
     @property
@@ -184,7 +184,7 @@ class Scenario:
         return from_dict(data, source=self.name)
 
     def warnings(self) -> list[str]:
-        """Legal but unusual choices, as one-line messages (also emitted by :func:`from_dict`)."""
+        """Legal but unusual choices, as one-line messages (also emitted by ``from_dict``)."""
         out = []
         for who, J in (("robot", self.robot.inertia), ("controller", self.controller.inertia)):
             if self.controller.law == "paper" and J is not None and not (J[0] < J[1] < J[2]):
@@ -201,7 +201,7 @@ class Scenario:
         return out
 
 def from_dict(data: dict[str, Any], *, source: str = "scenario") -> Scenario:
-    """Validate a nested dict (as read from TOML) into a :class:`Scenario`.
+    """Validate a nested dict (as read from TOML) into a ``Scenario``.
 
     Raises ScenarioError naming ``source`` and the offending key.
     """
@@ -272,7 +272,7 @@ def to_dict(scenario: Scenario) -> dict[str, Any]:
 
 
 def to_toml(scenario: Scenario, *, comments: bool = False) -> str:
-    """TOML text that :func:`load` reads back to an equal scenario.
+    """TOML text that ``load`` reads back to an equal scenario.
 
     With ``comments``, each key carries its unit and meaning, and the optional keys
     left unset appear commented out (a template to edit).

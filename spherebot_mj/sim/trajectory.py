@@ -70,7 +70,7 @@ class Trajectory:
       torque: (N, 3) applied torque, body frame, N m.
       model: "paper", "rolling" or "mujoco".
       scenario: the scenario that produced it.
-      extras: further (N, ...) arrays named in :data:`UNITS` (contact diagnostics, ...).
+      extras: further (N, ...) arrays named in ``UNITS`` (contact diagnostics, ...).
       info: scalars about the run (wall time, integrator drift, warnings ...).
     """
 
@@ -151,7 +151,7 @@ class Trajectory:
 
     @classmethod
     def load(cls, path: str | Path) -> Trajectory:
-        """Read a trajectory written by :meth:`save` (no pickles)."""
+        """Read a trajectory written by ``save`` (no pickles)."""
         with np.load(Path(path), allow_pickle=False) as z:
             meta = json.loads(str(z["metadata_json"]))
             core = {k: z[k] for k in cls.CORE}

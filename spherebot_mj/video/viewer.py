@@ -3,11 +3,11 @@
 * **Live** (a scenario): the physics steps in real time (times ``speed``) with the
   scenario's law in ``mjcb_control``, the Python callback (rate and noise included), and
   stops stepping at ``simulation.duration``.
-* **Replay** (a :class:`Trajectory`): the stored states are shown at their own times
+* **Replay** (a ``Trajectory``): the stored states are shown at their own times
   (times ``speed``); nothing is simulated. MuJoCo runs show their ``qpos``, the idealized
   models their position and R.
 
-Both draw the video's overlays where the viewer allows (:mod:`.scene_overlays`: line of
+Both draw the video's overlays where the viewer allows (``scene_overlays``: line of
 sight, vertical, trail; the target disc), from the ``track`` camera (the viewer's mouse
 still moves it). The window needs a display (``DISPLAY``; ``xvfb-run`` gives one
 headless) and GLFW, which MuJoCo's wheel brings.
@@ -48,7 +48,7 @@ class ViewSummary:
 
 
 def check_display() -> None:
-    """Raise :class:`ViewerError` in one line where no window can open."""
+    """Raise ``ViewerError`` in one line where no window can open."""
     if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY")
                                                  or os.environ.get("WAYLAND_DISPLAY")):
         raise ViewerError("no display to open the viewer on (DISPLAY is unset): run it under "
@@ -58,8 +58,23 @@ def check_display() -> None:
 def view(source: Scenario | Trajectory, *, speed: float = 1.0, close_after: float | None = None,
          overlays: frozenset[str] = VIEW_OVERLAYS,
          log: Callable[[str], None] | None = None) -> ViewSummary:
-    """Open the viewer on ``source`` until its window is closed (or, with
-    ``close_after``, once that much simulated time (s) has been shown)."""
+    """Open MuJoCo's viewer on ``source`` until its window is closed.
+
+    Args:
+      source: a ``Scenario`` (live: the physics steps in real time with the law in
+        ``mjcb_control``) or a stored ``Trajectory`` (replayed, nothing simulated).
+      speed: simulated seconds per wall-clock second.
+      close_after: close by itself once this much simulated time (s) has been shown.
+      overlays: of ``axes`` (line of sight and vertical) and ``trail``.
+      log: called with one line when the window opens.
+
+    Returns:
+      How many frames were drawn, the simulated time reached (s) and the wall time (s).
+
+    Raises:
+      ViewerError: no display (``DISPLAY`` unset), a non-positive speed, or the window
+        could not open; a live run that diverges.
+    """
     check_display()
     if not speed > 0:
         raise ViewerError(f"speed = {speed}: must be > 0")

@@ -66,7 +66,7 @@ class SweepTable:
 def sweep(
     spec: str | Path | dict[str, Any] | SweepSpec, out: str | Path | None = None, *, threads: int = 0,
     scheduler: str | None = None, overwrite: bool = False, chunk_size: int | None = None,
-    report: bool = True, keep: bool = True,
+    report: bool = True, keep: bool = True, engine: str = "mujoco", precision: str = "float32",
     progress: Callable[[int, int], None] | None = None, log: Callable[[str], None] | None = None,
 ) -> SweepTable:
     """Run every run of ``spec`` that ``out`` does not hold yet, then merge the table.
@@ -81,25 +81,39 @@ def sweep(
       overwrite: discard results of a different spec found in ``out``.
       chunk_size: runs per chunk, the unit of resumption (default 32).
       report: write ``out/report.html``.
-      keep: re-simulate the spec's worst and ``keep`` runs as single scenarios.
+      keep: re-simulate the spec's worst and ``keep`` runs as single scenarios (always
+        with C MuJoCo, the reference: with ``engine="mjx"`` they reproduce the rows within
+        the engines' agreement, not bit for bit).
+      engine: ``"mujoco"`` (C MuJoCo through ``mujoco.batch``, the compiled controller) or
+        ``"mjx"`` (MuJoCo XLA on JAX's device: ``pip install 'spherebot-mj[mjx]'``; the
+        device follows ``JAX_PLATFORMS``).
+      precision: MJX's floats, ``"float32"`` (fast on GPUs) or ``"float64"``; the C engine
+        is always float64.
       progress: called with (runs done, runs in all).
       log: called with one line per kept run (default: silent).
     """
     from .. import sweeps as sw
     from ..errors import UsageError
     from ..paths import writable_dir
-    from ..sweeps.runner import CHUNK_SIZE, prepare
+    from ..sweeps.runner import CHUNK_SIZE, MJX_CHUNK_SIZE, engine_info, prepare
 
     s = load_sweep(spec)
+    eng = engine_info(engine, precision)  # before anything is written: a missing extra says so
+    if engine == "mjx":
+        from ..sim import mjx_engine
+
+        for law in {s.scenario(i).law.name: s.scenario(i).law for i in range(min(s.n_runs, 64))}.values():
+            mjx_engine.traced_law(law)  # a law JAX cannot trace: one line, now
     if chunk_size is not None and chunk_size < 1:
         raise UsageError(f"chunk_size = {chunk_size} (--chunk-size): must be >= 1")
     if threads < 0:
         raise UsageError(f"threads = {threads} (--threads): must be >= 0 (0: all CPUs)")
     folder = Path(tempfile.mkdtemp(prefix=f"spherebot-sweep-{s.name}-")) if out is None else writable_dir(out)
     say = log or (lambda line: None)
-    size = prepare(s, folder, overwrite=overwrite, chunk_size=chunk_size or CHUNK_SIZE)
+    default_size = MJX_CHUNK_SIZE if engine == "mjx" else CHUNK_SIZE
+    size = prepare(s, folder, overwrite=overwrite, chunk_size=chunk_size or default_size, engine=eng)
     summary = sw.run(s, folder, nthread=threads, scheduler=scheduler, progress=progress,
-                     chunk_size=size)
+                     chunk_size=size, engine=eng)
     table = Path(summary["table"])
     kept: list[Path] = []
     if keep:

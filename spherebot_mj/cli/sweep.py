@@ -15,6 +15,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     spec = load_sweep(args.spec)
     out = args.out or f"results/sweep-{spec.name}"
     where = f"the Dask cluster at {args.scheduler}" if args.scheduler else "this machine"
+    if args.engine == "mjx":
+        where += f" (MJX, {args.precision})"
     bars: list[Any] = []
 
     def step(done: int, total: int) -> None:  # first called once the inputs are checked
@@ -27,7 +29,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     try:
         table = sweep(spec, out, threads=args.threads, scheduler=args.scheduler,
                       overwrite=args.overwrite, chunk_size=args.chunk_size, progress=step,
-                      log=print)
+                      engine=args.engine, precision=args.precision, log=print)
     finally:
         for bar in bars:
             bar.close()
@@ -50,5 +52,11 @@ def add(sub: Any) -> None:
     w.add_argument("--overwrite", action="store_true",
                    help="discard results of a different spec in --out")
     w.add_argument("--chunk-size", type=int, default=None,
-                   help="runs per chunk, the unit of resumption (default 32; a resumed sweep keeps its own)")
+                   help="runs per chunk, the unit of resumption (default 32, 1024 for mjx; a "
+                        "resumed sweep keeps its own)")
+    w.add_argument("--engine", choices=("mujoco", "mjx"), default="mujoco",
+                   help="mujoco: C MuJoCo, batched (default); mjx: MuJoCo XLA on JAX's device "
+                        "(GPU where present; pip install 'spherebot-mj[mjx]')")
+    w.add_argument("--precision", choices=("float32", "float64"), default="float32",
+                   help="MJX floats (default %(default)s; the mujoco engine is float64)")
     w.set_defaults(func=cmd_sweep)

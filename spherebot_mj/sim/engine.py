@@ -73,6 +73,28 @@ class BatchResult:
     steps: int = 0  # physics steps per robot
 
 
+def sample_metrics(q: np.ndarray, v: np.ndarray, acc: np.ndarray, *, radius: np.ndarray,
+                   mu: np.ndarray, g: np.ndarray, spin_rate: np.ndarray) -> dict[str, np.ndarray]:
+    """The per-sample metrics of a batch, arrays (..., N) over N robots, from qpos (..., N, 7),
+    qvel (..., N, 6) and the centre's acceleration (..., N, 3) m/s^2; ``radius`` (m), ``mu``,
+    ``g`` (m/s^2) and ``spin_rate`` (rad/s) are (N,). The single run's formulas
+    (:mod:`spherebot_mj.measures`); slip (m/s) and friction utilization from the state and
+    the acceleration (see the module's docstring), NaN where the ball is off the floor."""
+    R = so3.quat_to_matrix(q[..., 3:7])  # as the trajectory of a single run has it
+    spatial = measures.spatial_angular_velocity(R, v[..., 3:6])
+    z = q[..., 2]
+    res = {"position_error": measures.position_error(q[..., 0:2]),  # the metrics' formulas
+           "spin_error": measures.spin_error(R, v[..., 3:6], spin_rate),
+           "los_tilt_deg": measures.los_tilt_deg(R)}
+    h = 0.5 * (z + radius)  # centre to MuJoCo's contact point, which is midway in
+    sx, sy = v[..., 0] - h * spatial[..., 1], v[..., 1] + h * spatial[..., 0]
+    res["slip_speed"] = np.where(z < radius, np.hypot(sx, sy), np.nan)  # NaN: airborne
+    normal = acc[..., 2] + g  # per unit mass; <= 0: off the floor, utilization undefined
+    normal = np.where((normal > 0) & (z < radius), normal, np.nan)
+    res["friction_utilization"] = np.hypot(acc[..., 0], acc[..., 1]) / (mu * normal)
+    return res
+
+
 def simulate_batch(
     scenarios: list[Scenario],
     *,
@@ -203,19 +225,8 @@ def simulate_batch(
         if not buf_i:
             return
         B, idx = len(buf_i), np.array(buf_i)
-        q, v, acc = buf_q[:B], buf_v[:B], buf_a[:B]
-        R = so3.quat_to_matrix(q[..., 3:7])  # as the trajectory of a single run has it
-        spatial = measures.spatial_angular_velocity(R, v[..., 3:6])
-        z = q[..., 2]
-        res = {"position_error": measures.position_error(q[..., 0:2]),  # the metrics' formulas
-               "spin_error": measures.spin_error(R, v[..., 3:6], spin_rate),
-               "los_tilt_deg": measures.los_tilt_deg(R)}
-        h = 0.5 * (z + radius)  # centre to MuJoCo's contact point, which is midway in
-        sx, sy = v[..., 0] - h * spatial[..., 1], v[..., 1] + h * spatial[..., 0]
-        res["slip_speed"] = np.where(z < radius, np.hypot(sx, sy), np.nan)  # NaN: airborne
-        normal = acc[..., 2] + g  # per unit mass; <= 0: off the floor, utilization undefined
-        normal = np.where((normal > 0) & (z < radius), normal, np.nan)
-        res["friction_utilization"] = np.hypot(acc[..., 0], acc[..., 1]) / (mu * normal)
+        res = sample_metrics(buf_q[:B], buf_v[:B], buf_a[:B], radius=radius, mu=mu, g=g,
+                             spin_rate=spin_rate)
         for name, arr in res.items():
             arr[buf_dead[:B]] = np.nan
             out[name][:, idx] = arr.T

@@ -163,6 +163,12 @@ def _rest_key(s: Scenario) -> tuple:
             sim.tolerance, sim.noslip_iterations)
 
 
+def physics_key(s: Scenario) -> tuple:
+    """Scenarios with equal keys compile to the same physics (their models differ only in
+    names and the controller's numeric field): the resting key and the actuators."""
+    return (*_rest_key(s), s.actuators)
+
+
 def initial_state(scenario: Scenario, model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
     """(qpos (7,), qvel (6,)) of the idealized models' start, resting on the floor.
 

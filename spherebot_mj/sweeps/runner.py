@@ -29,6 +29,8 @@ from .spec import SweepSpec
 
 CHUNK_SIZE = 32
 SPEC_FILE = "spec.json"
+ENGINES = ("mujoco", "mjx")  # C MuJoCo (mujoco.batch) or MuJoCo XLA (JAX)
+MJX_CHUNK_SIZE = 1024  # an accelerator wants many robots per batch
 
 
 class SweepError(SpherebotError):
@@ -111,8 +113,10 @@ def _invalid_row(spec: SweepSpec, index: int, reason: str) -> dict[str, Any]:
     return row
 
 
-def run_chunk(spec_data: dict[str, Any], start: int, stop: int, nthread: int = 0) -> list[dict]:
-    """Rows of runs ``start..stop``: one batch per structure kind. Pure: for local or Dask use."""
+def run_chunk(spec_data: dict[str, Any], start: int, stop: int, nthread: int = 0,
+              engine_name: str = "mujoco", precision: str = "float32") -> list[dict]:
+    """Rows of runs ``start..stop``: one batch per structure kind, on the C engine
+    (``"mujoco"``) or MJX (``"mjx"``, in ``precision``). Pure: for local or Dask use."""
     from ..sim import engine
 
     spec = SweepSpec(**{**spec_data, "keep": tuple(spec_data["keep"])})
@@ -127,7 +131,13 @@ def run_chunk(spec_data: dict[str, Any], start: int, stop: int, nthread: int = 0
         groups.setdefault(engine.structure_key(s), []).append(i)
     for order in groups.values():
         batch = [scenarios[i] for i in order]
-        rows += rows_for(spec, engine.simulate_batch(batch, nthread=nthread), order, batch)
+        if engine_name == "mjx":
+            from ..sim import mjx_engine
+
+            result = mjx_engine.simulate_batch(batch, precision=precision)
+        else:
+            result = engine.simulate_batch(batch, nthread=nthread)
+        rows += rows_for(spec, result, order, batch)
     return sorted(rows, key=lambda r: r["run"])
 
 
@@ -152,15 +162,49 @@ def read_chunk(out: Path, c: int, digest: str, expected: int) -> list[dict] | No
     return data["rows"]
 
 
-def prepare(spec: SweepSpec, out: Path, *, overwrite: bool = False, chunk_size: int = CHUNK_SIZE) -> int:
-    """Claim ``out`` for ``spec``; returns the chunk size in force (a resumed sweep keeps its own)."""
+def engine_info(engine_name: str = "mujoco", precision: str = "float32") -> dict[str, str]:
+    """What computes the rows: the engine, and for MJX its precision and JAX device."""
+    if engine_name not in ENGINES:
+        raise SweepError(f"engine {engine_name!r}: engines are {', '.join(ENGINES)}")
+    if engine_name == "mujoco":
+        return {"name": "mujoco", "precision": "float64", "device": "cpu (mujoco.batch threads)"}
+    from ..sim import mjx_engine
+
+    if precision not in mjx_engine.PRECISIONS:
+        raise SweepError(f"precision {precision!r}: choose {' or '.join(mjx_engine.PRECISIONS)}")
+    return {"name": "mjx", "precision": precision, "device": mjx_engine.device()}
+
+
+def run_digest(spec: SweepSpec, engine: dict[str, str] | None = None) -> str:
+    """The digest rows are stored under: the spec's, and for MJX its precision too (rows of
+    two engines are never mixed in one table)."""
+    if engine is None or engine["name"] == "mujoco":
+        return spec.digest()
+    import hashlib
+
+    return hashlib.sha256(f"{spec.digest()}/{engine['name']}/{engine['precision']}".encode()).hexdigest()[:16]
+
+
+def prepare(spec: SweepSpec, out: Path, *, overwrite: bool = False, chunk_size: int = CHUNK_SIZE,
+            engine: dict[str, str] | None = None) -> int:
+    """Claim ``out`` for ``spec`` (computed by ``engine``, default the C engine); returns
+    the chunk size in force (a resumed sweep keeps its own)."""
     meta_path = out / SPEC_FILE
+    digest = run_digest(spec, engine)
     if meta_path.exists():
         try:
             meta = json.loads(meta_path.read_text())
         except ValueError:
             meta = {}
-        if meta.get("digest") != spec.digest():
+        then = meta.get("engine", {"name": "mujoco", "precision": "float64"})
+        now_engine = engine or {"name": "mujoco", "precision": "float64"}
+        if (meta.get("digest") != digest and meta.get("spec_digest", meta.get("digest")) == spec.digest()
+                and (then.get("name"), then.get("precision")) != (now_engine["name"], now_engine["precision"])
+                and not overwrite):
+            raise SweepError(f"{out} holds rows of engine {then.get('name')} ({then.get('precision')}), "
+                             f"not {now_engine['name']} ({now_engine['precision']}): use another --out, "
+                             "or --overwrite to recompute them here")
+        if meta.get("digest") != digest:
             if not overwrite:
                 now = _versions()
                 then = meta.get("versions", {})
@@ -182,9 +226,9 @@ def prepare(spec: SweepSpec, out: Path, *, overwrite: bool = False, chunk_size: 
             return int(meta.get("chunk_size", chunk_size))
     out.mkdir(parents=True, exist_ok=True)
     (out / "chunks").mkdir(exist_ok=True)
-    write_json(meta_path, {"name": spec.name, "digest": spec.digest(), "n_runs": spec.n_runs,
-                           "chunk_size": chunk_size, "versions": _versions(),
-                           "spec": dataclasses.asdict(spec)})
+    write_json(meta_path, {"name": spec.name, "digest": digest, "spec_digest": spec.digest(),
+                           "n_runs": spec.n_runs, "chunk_size": chunk_size, "versions": _versions(),
+                           "engine": engine or engine_info(), "spec": dataclasses.asdict(spec)})
     return chunk_size
 
 
@@ -200,12 +244,12 @@ def _write_chunk(out: Path, c: int, digest: str, rows: list[dict]) -> None:
     _atomic_write(_chunk_path(out, c), lambda f: f.write(text.encode()))
 
 
-def _local(spec_data, todo, nthread) -> Iterator[tuple[int, list[dict]]]:  # type: ignore[no-untyped-def]
+def _local(spec_data, todo, nthread, eng) -> Iterator[tuple[int, list[dict]]]:  # type: ignore[no-untyped-def]
     for c, a, b in todo:
-        yield c, run_chunk(spec_data, a, b, nthread)
+        yield c, run_chunk(spec_data, a, b, nthread, eng["name"], eng["precision"])
 
 
-def _dask(spec_data, todo, nthread, address) -> Iterator[tuple[int, list[dict]]]:  # type: ignore[no-untyped-def]
+def _dask(spec_data, todo, nthread, address, eng) -> Iterator[tuple[int, list[dict]]]:  # type: ignore[no-untyped-def]
     try:
         from dask.distributed import Client, as_completed
     except ImportError:
@@ -215,7 +259,8 @@ def _dask(spec_data, todo, nthread, address) -> Iterator[tuple[int, list[dict]]]
     except OSError as exc:
         raise SweepError(f"cannot reach the Dask scheduler at {address}: {exc}") from None
     with client:
-        futures = {client.submit(run_chunk, spec_data, a, b, nthread, pure=False, retries=3,
+        futures = {client.submit(run_chunk, spec_data, a, b, nthread, eng["name"], eng["precision"],
+                                 pure=False, retries=3,
                                  key=f"spherebot-chunk-{spec_data['name']}-{c}-{os.getpid()}"): c
                    for c, a, b in todo}
         for fut in as_completed(futures):
@@ -225,33 +270,36 @@ def _dask(spec_data, todo, nthread, address) -> Iterator[tuple[int, list[dict]]]
 def run(
     spec: SweepSpec, out: Path, *, nthread: int = 0, scheduler: str | None = None,
     overwrite: bool = False, chunk_size: int = CHUNK_SIZE,
-    progress: Callable[[int, int], None] | None = None,
+    progress: Callable[[int, int], None] | None = None, engine: dict[str, str] | None = None,
 ) -> dict[str, Any]:
-    """Compute what is missing in ``out``, then merge the table. Returns a summary."""
+    """Compute what is missing in ``out`` (on ``engine``: :func:`engine_info`), then merge
+    the table. Returns a summary."""
     start = time.perf_counter()
-    size = prepare(spec, out, overwrite=overwrite, chunk_size=chunk_size)
-    digest = spec.digest()
+    eng = engine or engine_info()
+    size = prepare(spec, out, overwrite=overwrite, chunk_size=chunk_size, engine=eng)
+    digest = run_digest(spec, eng)
     plan = chunks(spec, size)
     todo = [(c, a, b) for c, a, b in plan if read_chunk(out, c, digest, b - a) is None]
     done_runs = spec.n_runs - sum(b - a for _, a, b in todo)
     if progress is not None:
         progress(done_runs, spec.n_runs)
     spec_data = dataclasses.asdict(spec)
-    source = _local(spec_data, todo, nthread) if scheduler is None else _dask(
-        spec_data, todo, nthread, scheduler)
+    source = _local(spec_data, todo, nthread, eng) if scheduler is None else _dask(
+        spec_data, todo, nthread, scheduler, eng)
     sizes = {c: b - a for c, a, b in plan}
     for c, rows in source:
         _write_chunk(out, c, digest, rows)
         done_runs += sizes[c]
         if progress is not None:
             progress(done_runs, spec.n_runs)
-    table = merge(spec, out, size)
-    return summarize(table, computed=len(todo), chunks=len(plan), wall=time.perf_counter() - start)
+    table = merge(spec, out, size, digest=digest)
+    return summarize(table, computed=len(todo), chunks=len(plan), wall=time.perf_counter() - start,
+                     engine=eng)
 
 
-def merge(spec: SweepSpec, out: Path, size: int) -> Path:
+def merge(spec: SweepSpec, out: Path, size: int, *, digest: str | None = None) -> Path:
     """Stream every chunk's rows, in run order, into ``results.csv`` (atomically)."""
-    digest = spec.digest()
+    digest = digest or spec.digest()
     plan = chunks(spec, size)
     columns: list[str] = []
     for c, a, b in plan:  # the union of columns, first seen first

@@ -1,0 +1,284 @@
+"""The MJX sweep engine: many robots stepped at once by MuJoCo XLA, on whatever device
+JAX has (``JAX_PLATFORMS``: a GPU where one is present, else the CPU).
+
+The same contract as :mod:`.engine` (a :class:`~.engine.BatchResult` per batch, the same
+metric formulas), so sweeps give the same table, verdicts and report:
+
+* **Physics.** ``mjx.step`` (MJX-JAX) on each robot's own model (mass, inertia, radius,
+  friction, gravity, torque limits), ``jax.vmap`` over robots, ``jax.lax.scan`` over steps,
+  compiled once per batch shape. MJX supports this model's free joint, sphere-plane
+  contact, elliptic cone, condim 3, impratio, Newton solver and the euler, implicitfast
+  and RK4 integrators.
+* **Controller.** The scenario's law, traced by JAX: the very function numba compiles,
+  with ``np`` and ``math`` in its module bound to ``jax.numpy`` while tracing. The torque
+  is computed before each step and held over it (as the numpy path of :mod:`.engine`
+  does; under RK4 the C engine instead evaluates it at each of the 4 stages). Controller
+  rate and noise as in :mod:`spherebot_mj.control.sensing`, with the same noise draws.
+* **Diagnostics.** Slip and friction utilization from the state and the centre's
+  acceleration, as the C engine computes them (the contact force is m (a - g)).
+* **Divergence.** A robot whose state stops being finite is marked diverged at the
+  first second at which it is seen; MJX raises no MuJoCo warnings.
+* **Precision.** ``float32`` (JAX's default, fast on GPUs) or ``float64``
+  (``jax_enable_x64``), chosen per call.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+import types
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from .. import so3
+from ..control import sensing
+from ..control.gains import Gains
+from ..control.law import Law
+from ..errors import SpherebotError
+from ..scenario import Scenario
+from .engine import BatchResult, sample_metrics, structure_key
+from .model import compile_model, initial_state, physics_key
+
+PRECISIONS = ("float32", "float64")
+INSTALL = "pip install 'spherebot-mj[mjx]' (mujoco-mjx and jax)"
+BLOCK_SECONDS = 1.0  # simulated time per compiled call: progress and divergence checks
+
+
+class EngineError(SpherebotError):
+    """The MJX engine cannot run: not installed, or a law JAX cannot trace."""
+
+
+def modules() -> tuple[Any, Any, Any]:
+    """(jax, jax.numpy, mujoco.mjx), or a one-line EngineError saying what to install."""
+    import contextlib
+    import io
+    import logging
+
+    try:
+        import jax
+        import jax.numpy as jnp
+        # MJX reports an absent MuJoCo Warp (an optional backend) on import: not our news
+        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+            previous = logging.root.manager.disable
+            logging.disable(logging.WARNING)
+            try:
+                from mujoco import mjx
+            finally:
+                logging.disable(previous)
+    except ImportError as exc:
+        raise EngineError(f"--engine mjx needs {INSTALL}: {exc}") from None
+    return jax, jnp, mjx
+
+
+def device() -> str:
+    """The JAX device that runs the engine, in words (e.g. ``cpu:0 (TFRT_CPU_0)``)."""
+    jax, _, _ = modules()
+    d = jax.devices()[0]
+    return f"{d.platform}:{d.id} ({getattr(d, 'device_kind', '')})"
+
+
+def traced_law(law: Law) -> Callable[..., Any]:
+    """``law.function`` with the numpy and math modules it names bound to ``jax.numpy``,
+    checked to trace; a one-line EngineError names the law and why it does not."""
+    jax, jnp, _ = modules()
+    fn = law.function
+    shim = types.SimpleNamespace(**{k: getattr(jnp, k) for k in dir(jnp) if not k.startswith("_")})
+    shim.pi, shim.e = math.pi, math.e  # type: ignore[attr-defined]
+    glob = dict(fn.__globals__)
+    for name, value in fn.__globals__.items():
+        if value is np or value is math:
+            glob[name] = shim
+    f = types.FunctionType(fn.__code__, glob, fn.__name__, fn.__defaults__, fn.__closure__)
+    f.__kwdefaults__ = fn.__kwdefaults__
+    z = jax.ShapeDtypeStruct((), jnp.float32)
+    try:
+        out = jax.eval_shape(lambda x, y, R, w, *v: f(x, y, R, w, *v), z, z, (z,) * 9, (z,) * 3,
+                             *([z] * len(law.params)))
+        if len(out) != 3:
+            raise ValueError(f"it returns {len(out)} values, not three torques")
+    except Exception as exc:  # noqa: BLE001 - any tracing failure becomes one line
+        msg = " ".join(str(exc).split())[:200] or type(exc).__name__
+        raise EngineError(f"law '{law.name}' cannot be traced by JAX ({type(exc).__name__}: {msg}); "
+                          "write it in plain arithmetic (+ - * /, np.sqrt, no branches on the "
+                          "state) or run the sweep with --engine mujoco") from None
+    return f
+
+
+def _stack(jax: Any, jnp: Any, trees: list[Any]) -> Any:
+    return jax.tree.map(lambda *xs: jnp.stack(xs), *trees)
+
+
+_BLOCKS: dict[tuple, Callable[..., Any]] = {}
+
+
+def _block_function(law: Callable[..., Any], name: str, *, hold: int, noisy: bool, k: int, block: int,
+                    precision: str, nparams: int) -> Callable[..., Any]:
+    """The compiled step of ``block`` samples for all robots (vmapped), made once per law
+    and batch layout in this process (compiling costs seconds on a CPU)."""
+    key = (name, id(law.__code__), hold, noisy, k, block, precision, nparams)
+    if key in _BLOCKS:
+        return _BLOCKS[key]
+    jax, jnp, mjx = modules()
+    dtype = jnp.float64 if precision == "float64" else jnp.float32
+
+    def robot_block(m: Any, d: Any, tau: Any, step0: Any, vals: Any, nz: Any, sg: Any) -> Any:
+        """One robot, ``block`` samples of ``k`` steps: the state at each sample, the
+        acceleration of its first step, and the carry."""
+
+        def one_step(carry: Any, _: Any) -> Any:
+            d, tau, i = carry
+            q, v = d.qpos, d.qvel
+            x, y, quat, w = q[0], q[1], (q[3], q[4], q[5], q[6]), (v[3], v[4], v[5])
+            if noisy:
+                x, y, quat, w = sensing.perturb(x, y, quat, w, nz[i // hold], (sg[0], sg[1], sg[2]))
+
+            new = jnp.stack(law(x, y, so3.quat_entries(*quat), w, *[vals[p] for p in range(nparams)]))
+            tau = jnp.where(i % hold == 0, new.astype(dtype), tau)
+            d = mjx.step(m, d.replace(ctrl=tau))
+            return (d, tau, i + 1), None
+
+        def one_sample(carry: Any, _: Any) -> Any:
+            d = carry[0]
+            q, v = d.qpos, d.qvel
+            carry, _ = one_step(carry, None)
+            acc = carry[0].qacc[0:3]  # the acceleration at the sample's state (before the step)
+            carry, _ = jax.lax.scan(one_step, carry, None, length=k - 1)
+            return carry, (q, v, acc)
+
+        (d, tau, i), out = jax.lax.scan(one_sample, (d, tau, step0), None, length=block)
+        return d, tau, i, out
+
+    _BLOCKS[key] = fn = jax.jit(jax.vmap(robot_block))
+    return fn
+
+
+def _merge(n: int, parts: list[tuple[list[int], BatchResult]], start: float) -> BatchResult:
+    """One result of n robots from results of groups of them (``ids`` in each)."""
+    first = parts[0][1]
+    fields = ("position_error", "spin_error", "los_tilt_deg", "slip_speed", "friction_utilization",
+              "final_angular_velocity", "qpos", "qvel")
+    out: dict[str, Any] = {}
+    for name in fields:
+        if getattr(first, name) is None:
+            out[name] = None
+            continue
+        arr = np.empty((n, *getattr(first, name).shape[1:]))
+        for ids, r in parts:
+            arr[ids] = getattr(r, name)
+        out[name] = arr
+    diverged: list[str | None] = [None] * n
+    for ids, r in parts:
+        for j, reason in zip(ids, r.diverged):
+            diverged[j] = reason
+    return BatchResult(t=first.t, diverged=diverged, wall_time_s=time.perf_counter() - start,
+                       setup_s=sum(r.setup_s for _, r in parts), steps=first.steps, **out)
+
+
+def simulate_batch(
+    scenarios: list[Scenario], *, precision: str = "float32", record: bool = False,
+    progress: Callable[[float], None] | None = None,
+) -> BatchResult:
+    """Run the closed loop of every scenario (all of one :func:`~.engine.structure_key`)
+    with MJX; the result's arrays are float64 numpy, whatever the precision."""
+    if precision not in PRECISIONS:
+        raise EngineError(f"precision {precision!r}: choose {' or '.join(PRECISIONS)}")
+    start = time.perf_counter()
+    jax, jnp, mjx = modules()
+    if len({structure_key(s) for s in scenarios}) != 1:
+        raise ValueError("scenarios of one batch must share their structure key")
+    jax.config.update("jax_enable_x64", precision == "float64")
+    dtype = jnp.float64 if precision == "float64" else jnp.float32
+    s0 = scenarios[0]
+    n, S, k = len(scenarios), s0.n_samples, s0.simulation.steps_per_sample
+    law = traced_law(s0.law)
+
+    def cast(tree: Any) -> Any:  # every float field in the chosen precision
+        return jax.tree.map(lambda x: x.astype(dtype) if jnp.issubdtype(x.dtype, jnp.floating) else x, tree)
+
+    # one model per kind of robot (a sweep over starts shares it), gathered per robot
+    kinds_of: dict[tuple, int] = {}
+    which = np.array([kinds_of.setdefault(physics_key(s), len(kinds_of)) for s in scenarios])
+    first = {kind: j for j, kind in reversed(list(enumerate(which)))}
+    models = [compile_model(scenarios[first[kind]]) for kind in range(len(kinds_of))]
+    for m in models:  # MJX keeps custom numerics static (one compile per value): the law's
+        m.numeric_data[:] = 0.0  # values travel in ``values`` instead
+    mx = [cast(mjx.put_model(m)) for m in models]
+    names = {f: getattr(mx[0], f) for f in ("names", *(g.name for g in dataclasses.fields(mx[0])
+                                                       if g.name.startswith("name_")))}
+    mx = [m.replace(**names) for m in mx]  # names are static for MJX; each robot's differs
+    shapes: dict[Any, list[int]] = {}
+    for j in range(n):  # MJX compiles per static structure (e.g. torque limits or not)
+        shapes.setdefault(jax.tree_util.tree_structure(mx[which[j]]), []).append(j)
+    if len(shapes) > 1:
+        return _merge(n, [(ids, simulate_batch([scenarios[j] for j in ids], precision=precision,
+                                               record=record, progress=progress))
+                          for ids in shapes.values()], start)
+    mb = jax.tree.map(lambda x: x[jnp.asarray(which)], _stack(jax, jnp, mx))
+    states = [initial_state(s, models[which[j]]) for j, s in enumerate(scenarios)]
+    q0, v0 = np.array([q for q, _ in states]), np.array([v for _, v in states])
+    d_one = cast(mjx.make_data(models[0]))
+    db = jax.vmap(lambda q, v: d_one.replace(qpos=q, qvel=v))(jnp.asarray(q0, dtype), jnp.asarray(v0, dtype))
+    gains = Gains.stack(scenarios)
+    values = jnp.asarray(np.stack([np.broadcast_to(np.asarray(v, float), (n,)) for v in gains.values], 1)
+                         if gains.values else np.zeros((n, 0)), dtype)
+    hold = sensing.hold_steps(s0) if sensing.held(s0) else 1
+    noisy = sensing.noisy(s0)
+    total = (S - 1) * k
+    block = max(1, min(S, int(round(BLOCK_SECONDS * s0.simulation.sample_rate))))
+    nblocks = -(-S // block)
+    n_updates = -(-(nblocks * block * k) // hold) + 1
+    if noisy:
+        draws = np.zeros((n, n_updates, 8))
+        for j, s in enumerate(scenarios):
+            nz = sensing.Noise(s.controller.noise_seed)
+            for u in range(n_updates):
+                draws[j, u] = nz.next()
+    else:
+        draws = np.zeros((n, 1, 8))
+    draws_j = jnp.asarray(draws, dtype)
+    sigma = jnp.asarray(np.array([[getattr(s.controller, f) for f in
+                                   ("noise_position", "noise_attitude", "noise_angular_velocity")]
+                                  for s in scenarios]), dtype)
+
+    run_block = _block_function(law, s0.law.name, hold=hold, noisy=noisy, k=k, block=block,
+                                precision=precision, nparams=len(s0.law.params))
+    tau = jnp.zeros((n, 3), dtype)
+    step = jnp.zeros((n,), jnp.int32)
+    # committed to the device as the compiled call's outputs are, so the second call of
+    # the loop hits the cache instead of compiling again
+    mb, db, tau, step, values, draws_j, sigma = jax.device_put(
+        (mb, db, tau, step, values, draws_j, sigma), jax.devices()[0])
+    Q, V, A = np.full((n, S, 7), np.nan), np.full((n, S, 6), np.nan), np.full((n, S, 3), np.nan)
+    diverged: list[str | None] = [None] * n
+    setup_s = time.perf_counter() - start
+    dt = s0.simulation.timestep
+    for b in range(nblocks):
+        db, tau, step, (q, v, a) = run_block(mb, db, tau, step, values, draws_j, sigma)
+        lo, hi = b * block, min(S, (b + 1) * block)
+        Q[:, lo:hi] = np.asarray(q, float)[:, :hi - lo]
+        V[:, lo:hi] = np.asarray(v, float)[:, :hi - lo]
+        A[:, lo:hi] = np.asarray(a, float)[:, :hi - lo]
+        for j in range(n):
+            if diverged[j] is None:
+                bad = ~np.isfinite(Q[j, lo:hi]).all(axis=1) | ~np.isfinite(V[j, lo:hi]).all(axis=1)
+                if bad.any():
+                    t_bad = (lo + int(np.argmax(bad))) * k * dt
+                    diverged[j] = f"diverged by t = {t_bad:.4f} s (the state is not finite)"
+        if progress is not None:
+            progress(min(hi - 1, S - 1) * k * dt)
+    radius = np.array([s.robot.radius for s in scenarios])
+    out = sample_metrics(Q.transpose(1, 0, 2), V.transpose(1, 0, 2), A.transpose(1, 0, 2),
+                         radius=radius, mu=np.array([s.contact.friction for s in scenarios]),
+                         g=np.array([s.simulation.gravity for s in scenarios]),
+                         spin_rate=np.array([s.spin_rate for s in scenarios]))
+    res = {name: arr.T.copy() for name, arr in out.items()}
+    for j, reason in enumerate(diverged):
+        if reason is not None:
+            for arr in res.values():
+                arr[j, ~np.isfinite(Q[j]).all(axis=1)] = np.nan
+    return BatchResult(t=s0.sample_times, qpos=Q if record else None, qvel=V if record else None,
+                       final_angular_velocity=V[:, -1, 3:6].copy(), diverged=diverged,
+                       wall_time_s=time.perf_counter() - start, setup_s=setup_s, steps=total, **res)

@@ -1,0 +1,78 @@
+"""``sweep --engine mjx``: MuJoCo XLA on JAX's CPU backend gives the C engine's verdicts,
+with final errors within stated float64 and float32 tolerances; one-line errors without
+the extra and for a law JAX cannot trace."""
+
+import json
+
+import pytest
+
+import spherebot_mj as sb
+from spherebot_mj.cli.main import main
+
+pytest.importorskip("jax", reason="the mjx extra is not installed (the test extra installs it)")
+
+# los law, controller at 100 Hz with measurement noise: the held, noisy path. sigma = 2
+# settles by 11 s, sigma = 0.5 not before 13.7 s: with the tail 12.6-14 s every verdict
+# clears its tolerance by a margin (>= 1.7x) far above the engines' disagreement.
+SPEC = {
+    "name": "mjx-check", "base": "los-a", "seed": 5,
+    "set": {"simulation.duration": 14.0, "simulation.integrator": "implicitfast",
+            "controller.rate": 100.0, "controller.noise_position": 0.0005,
+            "controller.noise_attitude": 0.0005, "controller.noise_angular_velocity": 0.0005},
+    "grid": {"controller.sigma": [0.5, 2.0]},
+    "random": {"n": 3, "initial.position": {"dist": "uniform", "low": [-0.5, -0.5], "high": [0.5, 0.5]},
+               "initial.rotation": {"dist": "uniform_so3"}},
+}
+# Measured against the C engine on los-a runs of 8 s (scripts/bench_gpu.py --compare):
+# float64 differs by up to 1.7e-5 m, 2.8e-5 rad/s, 0.002 deg; float32 by 1.2e-4 m,
+# 3.8e-4 rad/s, 0.002 deg. The tolerances are about 5x those, 10x below the claims' own.
+TOLERANCE = {"float64": {"final_position_error": 1e-4, "final_spin_error": 2e-4, "final_los_tilt_deg": 0.01},
+             "float32": {"final_position_error": 1e-3, "final_spin_error": 2e-3, "final_los_tilt_deg": 0.05}}
+VERDICTS = ["converged", "position_holds", "spin_holds", "line_of_sight_holds", "diverged"]
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    return sb.sweep(SPEC, tmp_path_factory.mktemp("c") / "out", keep=False, report=False).to_pandas()
+
+
+@pytest.mark.parametrize("precision", ["float64", "float32"])
+def test_mjx_gives_the_c_engines_verdicts_and_final_errors(reference, tmp_path, precision):
+    table = sb.sweep(SPEC, tmp_path / "out", engine="mjx", precision=precision, keep=False)
+    mjx = table.to_pandas()
+    assert mjx["converged"].sum() == 3 and reference["converged"].sum() == 3  # a mixed outcome
+    for column in VERDICTS:
+        assert list(mjx[column]) == list(reference[column]), column
+    for column, tol in TOLERANCE[precision].items():
+        diff = (mjx[column] - reference[column]).abs().max()
+        assert diff < tol, (column, diff)
+    meta = json.loads((tmp_path / "out" / "spec.json").read_text())
+    assert meta["engine"]["name"] == "mjx" and meta["engine"]["precision"] == precision
+    assert meta["engine"]["device"].startswith("cpu")
+    page = table.report.read_text()
+    assert "<b>MJX</b>" in page and f"<b>{precision}</b>" in page and "cpu" in page
+
+
+def test_without_the_extra_it_says_what_to_install(monkeypatch, capsys, tmp_path):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "jax", None)  # import jax now fails
+    code = main(["sweep", "robustness", "--engine", "mjx", "--out", str(tmp_path / "s")])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and "pip install 'spherebot-mj[mjx]'" in err
+    assert not (tmp_path / "s").exists()  # refused before anything was written
+
+
+def test_a_law_jax_cannot_trace_is_one_line(tmp_path, capsys):
+    (tmp_path / "branchy.py").write_text(
+        "def branchy(x, y, R, w, k=1.0):\n"
+        "    if x > 0:  # a Python branch on the state: numba compiles it, JAX cannot trace it\n"
+        "        return -k * w[0], -k * w[1], -k * w[2]\n"
+        "    return 0.0, 0.0, 0.0\n")
+    (tmp_path / "spec.toml").write_text(
+        'name = "branchy"\nbase = "paper-a"\n[set]\n"simulation.duration" = 1.0\n'
+        f'"controller.law" = "{tmp_path / "branchy.py"}:branchy"\n')
+    code = main(["sweep", str(tmp_path / "spec.toml"), "--engine", "mjx", "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1
+    assert "cannot be traced by JAX" in err and "--engine mujoco" in err

@@ -26,10 +26,15 @@ def cmd_sweep(args: argparse.Namespace) -> int:
                              smoothing=0.1, mininterval=0.5 if sys.stderr.isatty() else 10.0))
         bars[0].update(done - bars[0].n)
 
+    def say(line: str) -> None:  # the runs are done when the kept runs are listed
+        for bar in bars:
+            bar.close()
+        print(line)
+
     try:
         table = sweep(spec, out, threads=args.threads, scheduler=args.scheduler,
                       overwrite=args.overwrite, chunk_size=args.chunk_size, progress=step,
-                      engine=args.engine, precision=args.precision, log=print)
+                      engine=args.engine, precision=args.precision, log=say)
     finally:
         for bar in bars:
             bar.close()

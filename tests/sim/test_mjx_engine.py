@@ -3,7 +3,10 @@ with final errors within stated float64 and float32 tolerances; one-line errors 
 the extra and for a law JAX cannot trace."""
 
 import json
+import subprocess
+import sys
 
+import pandas as pd
 import pytest
 
 import spherebot_mj as sb
@@ -36,10 +39,21 @@ def reference(tmp_path_factory):
     return sb.sweep(SPEC, tmp_path_factory.mktemp("c") / "out", keep=False, report=False).to_pandas()
 
 
+def in_a_subprocess(code, *args):
+    """JAX runs in a child process: once it has started its threads in a test worker, that
+    worker's later subprocesses fork a multithreaded process (JAX warns of deadlocks)."""
+    return subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True,
+                          timeout=600)
+
+
 @pytest.mark.parametrize("precision", ["float64", "float32"])
 def test_mjx_gives_the_c_engines_verdicts_and_final_errors(reference, tmp_path, precision):
-    table = sb.sweep(SPEC, tmp_path / "out", engine="mjx", precision=precision, keep=False)
-    mjx = table.to_pandas()
+    res = in_a_subprocess(
+        "import json, sys, spherebot_mj as sb; "
+        "t = sb.sweep(json.loads(sys.argv[1]), sys.argv[2], engine='mjx', precision=sys.argv[3], "
+        "keep=False); print(t.report)", json.dumps(SPEC), str(tmp_path / "out"), precision)
+    assert res.returncode == 0, res.stderr[-3000:]
+    mjx = pd.read_csv(tmp_path / "out" / "results.csv")
     assert mjx["converged"].sum() == 3 and reference["converged"].sum() == 3  # a mixed outcome
     for column in VERDICTS:
         assert list(mjx[column]) == list(reference[column]), column
@@ -49,7 +63,7 @@ def test_mjx_gives_the_c_engines_verdicts_and_final_errors(reference, tmp_path, 
     meta = json.loads((tmp_path / "out" / "spec.json").read_text())
     assert meta["engine"]["name"] == "mjx" and meta["engine"]["precision"] == precision
     assert meta["engine"]["device"].startswith("cpu")
-    page = table.report.read_text()
+    page = (tmp_path / "out" / "report.html").read_text()
     assert "<b>MJX</b>" in page and f"<b>{precision}</b>" in page and "cpu" in page
 
 
@@ -63,7 +77,7 @@ def test_without_the_extra_it_says_what_to_install(monkeypatch, capsys, tmp_path
     assert not (tmp_path / "s").exists()  # refused before anything was written
 
 
-def test_a_law_jax_cannot_trace_is_one_line(tmp_path, capsys):
+def test_a_law_jax_cannot_trace_is_one_line(tmp_path):
     (tmp_path / "branchy.py").write_text(
         "def branchy(x, y, R, w, k=1.0):\n"
         "    if x > 0:  # a Python branch on the state: numba compiles it, JAX cannot trace it\n"
@@ -72,7 +86,8 @@ def test_a_law_jax_cannot_trace_is_one_line(tmp_path, capsys):
     (tmp_path / "spec.toml").write_text(
         'name = "branchy"\nbase = "paper-a"\n[set]\n"simulation.duration" = 1.0\n'
         f'"controller.law" = "{tmp_path / "branchy.py"}:branchy"\n')
-    code = main(["sweep", str(tmp_path / "spec.toml"), "--engine", "mjx", "--out", str(tmp_path / "o")])
-    err = capsys.readouterr().err
-    assert code == 2 and err.count("\n") == 1
-    assert "cannot be traced by JAX" in err and "--engine mujoco" in err
+    res = subprocess.run([sys.executable, "-m", "spherebot_mj.cli", "sweep", str(tmp_path / "spec.toml"),
+                          "--engine", "mjx", "--out", str(tmp_path / "o")],
+                         capture_output=True, text=True, timeout=300)
+    assert res.returncode == 2 and res.stderr.strip().count("\n") == 0, res.stderr
+    assert "cannot be traced by JAX" in res.stderr and "--engine mujoco" in res.stderr

@@ -17,6 +17,14 @@ in one process, the C engine first at each size, so both meet the same machine.
     python scripts/bench_gpu.py [--sizes 100,1000,10000,100000] [--seconds 0.2]
                                 [--precision float32] [--cpu-max 10000] [--budget 300]
 
+With ``--compare`` it instead measures how far the engines' per-sample errors part:
+six robots of 2 to 7 kg (los-a, from different starts, 8 s) on both engines, for each
+integrator given and both precisions, printing the largest difference in position error
+(m), spin error (rad/s), tilt (deg), slip speed (m/s) and friction utilization; the
+figures quoted in docs/sweeps.md come from it.
+
+    python scripts/bench_gpu.py --compare [--integrators implicitfast,rk4] [--seconds 8]
+
 ``--cpu-max`` caps the sizes the C engine runs (building 10^5 MuJoCo models takes minutes
 on its own); a size whose last measurement took more than ``--budget`` seconds ends
 that engine's series. Needs the mjx extra: pip install 'spherebot-mj[mjx]'.
@@ -43,6 +51,25 @@ def robots(n: int, seconds: float) -> list[scenario.Scenario]:
     return [base.replace(**{"name": f"bench-{i}", "initial.position": xy[i].tolist()}) for i in range(n)]
 
 
+def compare(integrators: list[str], seconds: float) -> None:
+    import warnings
+
+    base = scenario.load("los-a").replace(**{"simulation.duration": seconds})
+    print(f"MJX device: {mjx_engine.device()}; los-a, 6 robots of 2-7 kg, {seconds:g} s")
+    names = ("position_error", "spin_error", "los_tilt_deg", "slip_speed", "friction_utilization")
+    print(f"{'integrator':>12} {'precision':>9} " + " ".join(f"{x:>20}" for x in names))
+    for integrator in integrators:
+        with warnings.catch_warnings():  # the light robots are below the realizability bound
+            warnings.simplefilter("ignore")
+            robots_ = [base.replace(**{"simulation.integrator": integrator, "robot.mass": 2.0 + i,
+                                       "initial.position": [float(i) - 3.0, 1.0]}) for i in range(6)]
+        c = engine.simulate_batch(robots_)
+        for precision in mjx_engine.PRECISIONS:
+            m = mjx_engine.simulate_batch(robots_, precision=precision)
+            diffs = [float(np.nanmax(np.abs(getattr(c, x) - getattr(m, x)))) for x in names]
+            print(f"{integrator:>12} {precision:>9} " + " ".join(f"{d:>20.2e}" for d in diffs), flush=True)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--sizes", default="100,1000,10000,100000")
@@ -50,7 +77,12 @@ def main() -> None:
     ap.add_argument("--precision", choices=mjx_engine.PRECISIONS, default="float32")
     ap.add_argument("--cpu-max", type=int, default=10000, help="largest N for the C engine")
     ap.add_argument("--budget", type=float, default=300.0, help="s: a slower measurement ends a series")
+    ap.add_argument("--compare", action="store_true", help="measure the engines' agreement instead")
+    ap.add_argument("--integrators", default="implicitfast,rk4", help="for --compare")
     args = ap.parse_args()
+    if args.compare:
+        compare(args.integrators.split(","), args.seconds if args.seconds != 0.2 else 8.0)
+        return
     sizes = [int(x) for x in args.sizes.split(",")]
     print(f"MJX device: {mjx_engine.device()}, precision {args.precision}; C engine: "
           f"{os.cpu_count()} CPU threads; {args.seconds:g} s simulated at 1 ms per measurement")

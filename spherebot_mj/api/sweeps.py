@@ -26,6 +26,24 @@ def load_sweep(spec: str | Path | dict[str, Any] | SweepSpec) -> SweepSpec:
     return sw.load(str(spec))
 
 
+def _check_for_mjx(spec: SweepSpec) -> None:
+    """Refuse, before anything is written, what MJX cannot run: the law and options of the
+    first run of every grid point (a law set by a ``choice`` draw is checked when it runs)."""
+    from ..errors import SpherebotError
+    from ..sim import mjx_engine
+
+    seen: set[str] = set()
+    for p in range(min(len(spec.grid_points), 1000)):
+        try:
+            s = spec.scenario(p * spec.n_random)
+        except SpherebotError:
+            continue  # an invalid draw is a row that says so
+        mjx_engine.check_supported(s)
+        if s.law.name not in seen:
+            seen.add(s.law.name)
+            mjx_engine.traced_law(s.law)
+
+
 @dataclass(frozen=True)
 class SweepTable:
     """The result of ``sweep``: one row per run, as ``results.csv`` holds it.
@@ -100,10 +118,7 @@ def sweep(
     s = load_sweep(spec)
     eng = engine_info(engine, precision)  # before anything is written: a missing extra says so
     if engine == "mjx":
-        from ..sim import mjx_engine
-
-        for law in {s.scenario(i).law.name: s.scenario(i).law for i in range(min(s.n_runs, 64))}.values():
-            mjx_engine.traced_law(law)  # a law JAX cannot trace: one line, now
+        _check_for_mjx(s)  # a law JAX cannot trace, an option MJX lacks: one line, now
     if chunk_size is not None and chunk_size < 1:
         raise UsageError(f"chunk_size = {chunk_size} (--chunk-size): must be >= 1")
     if threads < 0:

@@ -28,7 +28,7 @@ def cmd_view(args: argparse.Namespace) -> int:
     if spec.endswith(".npz"):
         if not Path(spec).exists():
             raise UsageError(f"stored run {spec} does not exist")
-        source: Any = Trajectory.load(spec)
+        source: Any = Trajectory.load(spec)  # an unreadable file: one line (Trajectory.load)
     else:
         source = load_scenario(spec)
     summary = view(source, speed=args.speed, close_after=args.close_after,

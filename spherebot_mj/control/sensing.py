@@ -57,6 +57,19 @@ class Noise:
         self._i += 1
         return self._block[self._i - 1]
 
+    def take(self, m: int) -> np.ndarray:
+        """(m, 8): the next ``m`` draws, exactly as ``m`` calls of :meth:`next` give them."""
+        out = np.empty((m, 8))
+        j = 0
+        while j < m:
+            if self._i == len(self._block):
+                self._block, self._i = self._rng.standard_normal((BLOCK, 8)), 0
+            c = min(m - j, len(self._block) - self._i)
+            out[j:j + c] = self._block[self._i:self._i + c]
+            self._i += c
+            j += c
+        return out
+
 
 def perturb(x, y, q, w, n, sigma):  # type: ignore[no-untyped-def]
     """(x, y, q (w, x, y, z), w) as measured: the state plus noise ``n`` (8, ...) scaled by

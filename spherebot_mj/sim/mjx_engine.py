@@ -19,13 +19,14 @@ metric formulas), so sweeps give the same table, verdicts and report:
 * **Divergence.** A robot whose state stops being finite is marked diverged at the
   first second at which it is seen; MJX raises no MuJoCo warnings.
 * **Precision.** ``float32`` (JAX's default, fast on GPUs) or ``float64``
-  (``jax_enable_x64``), chosen per call.
+  (``jax_enable_x64``, which is process-wide: see :func:`simulate_batch`).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import time
 import types
 from collections.abc import Callable
@@ -74,10 +75,34 @@ def modules() -> tuple[Any, Any, Any]:
 
 
 def device() -> str:
-    """The JAX device that runs the engine, in words (e.g. ``cpu:0 (TFRT_CPU_0)``)."""
+    """The JAX device that runs the engine, in words (e.g. ``cpu:0 (cpu)``)."""
     jax, _, _ = modules()
-    d = jax.devices()[0]
+    try:
+        d = jax.devices()[0]
+    except Exception as exc:  # noqa: BLE001 - e.g. JAX_PLATFORMS=cuda without a GPU
+        msg = " ".join(str(exc).split())[:200] or type(exc).__name__
+        platforms = os.environ.get("JAX_PLATFORMS", "")
+        raise EngineError(f"JAX has no usable device (JAX_PLATFORMS={platforms!r}): {msg}; unset "
+                          "JAX_PLATFORMS or set it to cpu") from None
     return f"{d.platform}:{d.id} ({getattr(d, 'device_kind', '')})"
+
+
+SUPPORTED = {"integrator": ("euler", "implicitfast", "rk4"), "solver": ("newton", "cg")}
+
+
+def check_supported(s: Scenario) -> None:
+    """A one-line EngineError for a scenario MJX-JAX cannot simulate as asked."""
+    sim = s.simulation
+    for key, allowed in SUPPORTED.items():
+        if getattr(sim, key) not in allowed:
+            raise EngineError(f"{s.name}: simulation.{key} = {getattr(sim, key)!r} is not in MJX-JAX "
+                              f"(it has {', '.join(allowed)}): change it, or use --engine mujoco")
+    if sim.noslip_iterations:
+        raise EngineError(f"{s.name}: simulation.noslip_iterations = {sim.noslip_iterations}: MJX-JAX "
+                          "has no no-slip pass; set it to 0 or use --engine mujoco")
+    if s.contact.condim == 1 and s.contact.cone == "elliptic":
+        raise EngineError(f"{s.name}: contact.condim = 1 with an elliptic cone is not in MJX-JAX: "
+                          "use cone = \"pyramidal\" or --engine mujoco")
 
 
 def traced_law(law: Law) -> Callable[..., Any]:
@@ -115,16 +140,19 @@ _BLOCKS: dict[tuple, Callable[..., Any]] = {}
 
 
 def _block_function(law: Callable[..., Any], name: str, *, hold: int, noisy: bool, k: int, block: int,
-                    precision: str, nparams: int) -> Callable[..., Any]:
+                    precision: str, nparams: int, rk4: bool) -> Callable[..., Any]:
     """The compiled step of ``block`` samples for all robots (vmapped), made once per law
-    and batch layout in this process (compiling costs seconds on a CPU)."""
-    key = (name, id(law.__code__), hold, noisy, k, block, precision, nparams)
+    (its code's fingerprint) and batch layout in this process (compiling costs seconds on
+    a CPU; jax.jit then keeps one executable per batch shape)."""
+    from ..control.registry import fingerprint
+
+    key = (name, fingerprint(name), hold, noisy, k, block, precision, nparams, rk4)
     if key in _BLOCKS:
         return _BLOCKS[key]
     jax, jnp, mjx = modules()
     dtype = jnp.float64 if precision == "float64" else jnp.float32
 
-    def robot_block(m: Any, d: Any, tau: Any, step0: Any, vals: Any, nz: Any, sg: Any) -> Any:
+    def robot_block(m: Any, d: Any, tau: Any, step0: Any, vals: Any, nz: Any, u0: Any, sg: Any) -> Any:
         """One robot, ``block`` samples of ``k`` steps: the state at each sample, the
         acceleration of its first step, and the carry."""
 
@@ -133,7 +161,7 @@ def _block_function(law: Callable[..., Any], name: str, *, hold: int, noisy: boo
             q, v = d.qpos, d.qvel
             x, y, quat, w = q[0], q[1], (q[3], q[4], q[5], q[6]), (v[3], v[4], v[5])
             if noisy:
-                x, y, quat, w = sensing.perturb(x, y, quat, w, nz[i // hold], (sg[0], sg[1], sg[2]))
+                x, y, quat, w = sensing.perturb(x, y, quat, w, nz[i // hold - u0], (sg[0], sg[1], sg[2]))
 
             new = jnp.stack(law(x, y, so3.quat_entries(*quat), w, *[vals[p] for p in range(nparams)]))
             tau = jnp.where(i % hold == 0, new.astype(dtype), tau)
@@ -144,14 +172,17 @@ def _block_function(law: Callable[..., Any], name: str, *, hold: int, noisy: boo
             d = carry[0]
             q, v = d.qpos, d.qvel
             carry, _ = one_step(carry, None)
-            acc = carry[0].qacc[0:3]  # the acceleration at the sample's state (before the step)
+            if rk4:  # RK4 leaves its last stage's qacc: the acceleration at the sample's state
+                acc = mjx.forward(m, d.replace(ctrl=carry[1])).qacc[0:3]
+            else:  # the step's acceleration is that of the state it started from
+                acc = carry[0].qacc[0:3]
             carry, _ = jax.lax.scan(one_step, carry, None, length=k - 1)
             return carry, (q, v, acc)
 
         (d, tau, i), out = jax.lax.scan(one_sample, (d, tau, step0), None, length=block)
         return d, tau, i, out
 
-    _BLOCKS[key] = fn = jax.jit(jax.vmap(robot_block))
+    _BLOCKS[key] = fn = jax.jit(jax.vmap(robot_block, in_axes=(0, 0, 0, 0, 0, 0, None, 0)))
     return fn
 
 
@@ -177,19 +208,54 @@ def _merge(n: int, parts: list[tuple[list[int], BatchResult]], start: float) -> 
                        setup_s=sum(r.setup_s for _, r in parts), steps=first.steps, **out)
 
 
+def _bucket(n: int) -> int:
+    """The batch size compiled for n robots: the next power of two (so a sweep's chunks of
+    varying size share a few executables; the padding robots are dropped)."""
+    return 1 << max(0, (n - 1).bit_length())
+
+
 def simulate_batch(
     scenarios: list[Scenario], *, precision: str = "float32", record: bool = False,
     progress: Callable[[float], None] | None = None,
 ) -> BatchResult:
     """Run the closed loop of every scenario (all of one :func:`~.engine.structure_key`)
-    with MJX; the result's arrays are float64 numpy, whatever the precision."""
+    with MJX; the result's arrays are float64 numpy, whatever the precision.
+
+    MJX's precision is JAX's process-wide ``jax_enable_x64``: this sets it as
+    ``precision`` asks and leaves it so (your own JAX code in the process computes in that
+    precision afterwards); switching it clears JAX's caches, so the next call compiles
+    again. Keep one precision per process where you can.
+    """
     if precision not in PRECISIONS:
         raise EngineError(f"precision {precision!r}: choose {' or '.join(PRECISIONS)}")
-    start = time.perf_counter()
-    jax, jnp, mjx = modules()
+    jax, _, _ = modules()
     if len({structure_key(s) for s in scenarios}) != 1:
         raise ValueError("scenarios of one batch must share their structure key")
-    jax.config.update("jax_enable_x64", precision == "float64")
+    for s in scenarios[:1]:
+        check_supported(s)
+    n = len(scenarios)
+    padded = scenarios + [scenarios[0]] * (_bucket(n) - n)
+    x64 = precision == "float64"
+    if bool(jax.config.jax_enable_x64) != x64:
+        # JAX keeps functions traced under the other setting (MJX's own inner jits too),
+        # which then fail to lower: switching precision in a process starts afresh
+        jax.config.update("jax_enable_x64", x64)
+        jax.clear_caches()
+    r = _simulate(padded, precision=precision, record=record, progress=progress)
+    if len(padded) == n:
+        return r
+    cut: dict[str, Any] = {f: (None if getattr(r, f) is None else getattr(r, f)[:n]) for f in
+           ("position_error", "spin_error", "los_tilt_deg", "slip_speed", "friction_utilization",
+            "final_angular_velocity", "qpos", "qvel")}
+    return dataclasses.replace(r, diverged=r.diverged[:n], **cut)
+
+
+def _simulate(
+    scenarios: list[Scenario], *, precision: str, record: bool,
+    progress: Callable[[float], None] | None,
+) -> BatchResult:
+    start = time.perf_counter()
+    jax, jnp, mjx = modules()
     dtype = jnp.float64 if precision == "float64" else jnp.float32
     s0 = scenarios[0]
     n, S, k = len(scenarios), s0.n_samples, s0.simulation.steps_per_sample
@@ -205,7 +271,11 @@ def simulate_batch(
     models = [compile_model(scenarios[first[kind]]) for kind in range(len(kinds_of))]
     for m in models:  # MJX keeps custom numerics static (one compile per value): the law's
         m.numeric_data[:] = 0.0  # values travel in ``values`` instead
-    mx = [cast(mjx.put_model(m)) for m in models]
+    try:
+        mx = [cast(mjx.put_model(m)) for m in models]
+    except NotImplementedError as exc:
+        raise EngineError(f"{scenarios[0].name}: MJX-JAX cannot simulate this model ({exc}); "
+                          "use --engine mujoco") from None
     names = {f: getattr(mx[0], f) for f in ("names", *(g.name for g in dataclasses.fields(mx[0])
                                                        if g.name.startswith("name_")))}
     mx = [m.replace(**names) for m in mx]  # names are static for MJX; each robot's differs
@@ -213,8 +283,8 @@ def simulate_batch(
     for j in range(n):  # MJX compiles per static structure (e.g. torque limits or not)
         shapes.setdefault(jax.tree_util.tree_structure(mx[which[j]]), []).append(j)
     if len(shapes) > 1:
-        return _merge(n, [(ids, simulate_batch([scenarios[j] for j in ids], precision=precision,
-                                               record=record, progress=progress))
+        return _merge(n, [(ids, _simulate([scenarios[j] for j in ids], precision=precision,
+                                          record=record, progress=progress))
                           for ids in shapes.values()], start)
     mb = jax.tree.map(lambda x: x[jnp.asarray(which)], _stack(jax, jnp, mx))
     states = [initial_state(s, models[which[j]]) for j, s in enumerate(scenarios)]
@@ -229,34 +299,44 @@ def simulate_batch(
     total = (S - 1) * k
     block = max(1, min(S, int(round(BLOCK_SECONDS * s0.simulation.sample_rate))))
     nblocks = -(-S // block)
-    n_updates = -(-(nblocks * block * k) // hold) + 1
-    if noisy:
-        draws = np.zeros((n, n_updates, 8))
-        for j, s in enumerate(scenarios):
-            nz = sensing.Noise(s.controller.noise_seed)
-            for u in range(n_updates):
-                draws[j, u] = nz.next()
-    else:
-        draws = np.zeros((n, 1, 8))
-    draws_j = jnp.asarray(draws, dtype)
+    per_block = -(-(block * k) // hold) + 1  # the most updates a block's steps can touch
+    noises = [sensing.Noise(s.controller.noise_seed) for s in scenarios] if noisy else []
+    buffer, base = np.zeros((n, 0, 8)), 0  # draws of updates base, base + 1, ... taken so far
+
+    def block_draws(b: int) -> tuple[Any, Any]:
+        """(draws (n, per_block, 8), the index of the first): the updates of block b."""
+        nonlocal buffer, base
+        if not noisy:
+            return jnp.zeros((n, 1, 8), dtype), jnp.int32(0)
+        lo, hi = (b * block * k) // hold, ((b + 1) * block * k - 1) // hold
+        need = hi + 1 - (base + buffer.shape[1])
+        if need > 0:
+            buffer = np.concatenate([buffer, np.stack([nz.take(need) for nz in noises])], axis=1)
+        buffer, base = buffer[:, lo - base:], lo
+        out = np.zeros((n, per_block, 8))
+        out[:, :hi + 1 - lo] = buffer[:, :hi + 1 - lo]
+        return jnp.asarray(out, dtype), jnp.int32(lo)
+
     sigma = jnp.asarray(np.array([[getattr(s.controller, f) for f in
                                    ("noise_position", "noise_attitude", "noise_angular_velocity")]
                                   for s in scenarios]), dtype)
 
     run_block = _block_function(law, s0.law.name, hold=hold, noisy=noisy, k=k, block=block,
-                                precision=precision, nparams=len(s0.law.params))
+                                precision=precision, nparams=len(s0.law.params),
+                                rk4=s0.simulation.integrator == "rk4")
     tau = jnp.zeros((n, 3), dtype)
     step = jnp.zeros((n,), jnp.int32)
     # committed to the device as the compiled call's outputs are, so the second call of
     # the loop hits the cache instead of compiling again
-    mb, db, tau, step, values, draws_j, sigma = jax.device_put(
-        (mb, db, tau, step, values, draws_j, sigma), jax.devices()[0])
+    mb, db, tau, step, values, sigma = jax.device_put((mb, db, tau, step, values, sigma),
+                                                      jax.devices()[0])
     Q, V, A = np.full((n, S, 7), np.nan), np.full((n, S, 6), np.nan), np.full((n, S, 3), np.nan)
     diverged: list[str | None] = [None] * n
     setup_s = time.perf_counter() - start
     dt = s0.simulation.timestep
     for b in range(nblocks):
-        db, tau, step, (q, v, a) = run_block(mb, db, tau, step, values, draws_j, sigma)
+        draws, u0 = jax.device_put(block_draws(b), jax.devices()[0])
+        db, tau, step, (q, v, a) = run_block(mb, db, tau, step, values, draws, u0, sigma)
         lo, hi = b * block, min(S, (b + 1) * block)
         Q[:, lo:hi] = np.asarray(q, float)[:, :hi - lo]
         V[:, lo:hi] = np.asarray(v, float)[:, :hi - lo]

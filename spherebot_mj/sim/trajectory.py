@@ -151,11 +151,17 @@ class Trajectory:
 
     @classmethod
     def load(cls, path: str | Path) -> Trajectory:
-        """Read a trajectory written by ``save`` (no pickles)."""
-        with np.load(Path(path), allow_pickle=False) as z:
-            meta = json.loads(str(z["metadata_json"]))
-            core = {k: z[k] for k in cls.CORE}
-            extras = {k: z[k] for k in z.files if k not in cls.CORE and k != "metadata_json"}
+        """Read a trajectory written by :meth:`save` (no pickles). A file that is not one
+        raises a one-line ``UsageError`` naming it."""
+        try:
+            with np.load(Path(path), allow_pickle=False) as z:
+                meta = json.loads(str(z["metadata_json"]))
+                core = {k: z[k] for k in cls.CORE}
+                extras = {k: z[k] for k in z.files if k not in cls.CORE and k != "metadata_json"}
+        except (OSError, ValueError, KeyError, EOFError) as exc:
+            raise UsageError(f"{path}: not a stored run of spherebot-mj ({type(exc).__name__}: "
+                             f"{' '.join(str(exc).split())[:120]}); give the trajectory.npz or "
+                             "runs/**.npz that simulate, validate or sweep wrote") from None
         with warnings.catch_warnings():  # warned about when the run was made
             warnings.simplefilter("ignore", SpherebotWarning)
             scenario = scenario_mod.from_dict(meta["scenario"], source=str(path))

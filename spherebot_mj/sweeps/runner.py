@@ -135,9 +135,10 @@ def run_chunk(spec_data: dict[str, Any], start: int, stop: int, nthread: int = 0
             from ..sim import mjx_engine
 
             result = mjx_engine.simulate_batch(batch, precision=precision)
+            device = mjx_engine.device()  # where this chunk ran (a Dask worker's own device)
+            rows += [{**r, "device": device} for r in rows_for(spec, result, order, batch)]
         else:
-            result = engine.simulate_batch(batch, nthread=nthread)
-        rows += rows_for(spec, result, order, batch)
+            rows += rows_for(spec, engine.simulate_batch(batch, nthread=nthread), order, batch)
     return sorted(rows, key=lambda r: r["run"])
 
 
@@ -206,7 +207,7 @@ def prepare(spec: SweepSpec, out: Path, *, overwrite: bool = False, chunk_size: 
                              "or --overwrite to recompute them here")
         if meta.get("digest") != digest:
             if not overwrite:
-                now = _versions()
+                now = _versions(engine)
                 then = meta.get("versions", {})
                 same_spec = meta.get("spec", {}).get("base") == dataclasses.asdict(spec)["base"]
                 if then and then != now and same_spec:
@@ -227,16 +228,26 @@ def prepare(spec: SweepSpec, out: Path, *, overwrite: bool = False, chunk_size: 
     out.mkdir(parents=True, exist_ok=True)
     (out / "chunks").mkdir(exist_ok=True)
     write_json(meta_path, {"name": spec.name, "digest": digest, "spec_digest": spec.digest(),
-                           "n_runs": spec.n_runs, "chunk_size": chunk_size, "versions": _versions(),
+                           "n_runs": spec.n_runs, "chunk_size": chunk_size, "versions": _versions(engine),
                            "engine": engine or engine_info(), "spec": dataclasses.asdict(spec)})
     return chunk_size
 
 
-def _versions() -> dict[str, str]:
+def _versions(engine: dict[str, str] | None = None) -> dict[str, str]:
+    """The versions rows depend on: the package, MuJoCo, numpy, and for MJX jax and mujoco-mjx."""
     from ..sim.trajectory import versions
 
     v = versions()
-    return {k: v[k] for k in ("spherebot_mj", "mujoco", "numpy")}
+    out = {k: v[k] for k in ("spherebot_mj", "mujoco", "numpy")}
+    if engine is not None and engine.get("name") == "mjx":
+        from importlib import metadata
+
+        for dist in ("jax", "mujoco-mjx"):
+            try:
+                out[dist] = metadata.version(dist)
+            except metadata.PackageNotFoundError:
+                out[dist] = "?"
+    return out
 
 
 def _write_chunk(out: Path, c: int, digest: str, rows: list[dict]) -> None:

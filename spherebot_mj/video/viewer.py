@@ -47,22 +47,44 @@ class ViewSummary:
     wall_time: float
 
 
+HINT = "run it under xvfb-run, or write a video instead: spherebot-mj render SCENARIO --out a.mp4"
+
+
 def check_display() -> None:
-    """Raise ``ViewerError`` in one line where no window can open."""
+    """Raise ``ViewerError`` in one line where no window can open: no ``DISPLAY``, or
+    one GLFW cannot reach (MuJoCo's viewer would otherwise end the process itself)."""
     if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY")
                                                  or os.environ.get("WAYLAND_DISPLAY")):
-        raise ViewerError("no display to open the viewer on (DISPLAY is unset): run it under "
-                          "xvfb-run, or write a video instead: spherebot-mj render SCENARIO --out a.mp4")
+        raise ViewerError(f"no display to open the viewer on (DISPLAY is unset): {HINT}")
+    try:
+        import glfw
+    except ImportError as exc:  # the glfw package comes with mujoco
+        raise ViewerError(f"the viewer needs GLFW ({exc}): pip install glfw, or {HINT}") from None
+    errors: list[str] = []
+    previous = glfw.set_error_callback(lambda code, text: errors.append(
+        text.decode() if isinstance(text, bytes) else str(text)))
+    try:
+        ok = glfw.init()
+    except Exception as exc:  # noqa: BLE001 - pyglfw raises on some platforms instead
+        ok, errors = False, [*errors, str(exc)]
+    finally:
+        glfw.set_error_callback(previous)  # type: ignore[arg-type]
+    if not ok:
+        display = os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+        why = " ".join(" ".join(errors).split()) or "glfw.init() failed"
+        raise ViewerError(f"cannot open a window on display {display!r} ({why}): {HINT}")
 
 
-def view(source: Scenario | Trajectory, *, speed: float = 1.0, close_after: float | None = None,
+def view(source: str | os.PathLike[str] | Scenario | Trajectory, *, speed: float = 1.0,
+         close_after: float | None = None,
          overlays: frozenset[str] = VIEW_OVERLAYS,
          log: Callable[[str], None] | None = None) -> ViewSummary:
     """Open MuJoCo's viewer on ``source`` until its window is closed.
 
     Args:
-      source: a ``Scenario`` (live: the physics steps in real time with the law in
-        ``mjcb_control``) or a stored ``Trajectory`` (replayed, nothing simulated).
+      source: a ``Scenario``, a built-in name or a TOML path (live: the physics steps in
+        real time with the law in ``mjcb_control``), or a stored ``Trajectory`` or the path
+        of its ``.npz`` (replayed, nothing simulated).
       speed: simulated seconds per wall-clock second.
       close_after: close by itself once this much simulated time (s) has been shown.
       overlays: of ``axes`` (line of sight and vertical) and ``trail``.
@@ -83,9 +105,18 @@ def view(source: Scenario | Trajectory, *, speed: float = 1.0, close_after: floa
 
     from ..sim.model import compile_model, initial_state
 
+    if isinstance(source, (str, os.PathLike)):
+        path = os.fspath(source)
+        if path.endswith(".npz"):
+            source = Trajectory.load(path)
+        else:
+            from ..scenario import load
+
+            source = load(path)
     tr = source if isinstance(source, Trajectory) else None
     scenario = tr.scenario if tr is not None else source
-    assert isinstance(scenario, Scenario)
+    if not isinstance(scenario, Scenario):
+        raise ViewerError(f"view takes a scenario, a stored run or a path, not {type(source).__name__}")
     model = compile_model(scenario)
     data = mujoco.MjData(model)
     data.qpos[:], data.qvel[:] = initial_state(scenario, model)

@@ -61,3 +61,13 @@ def test_rate_must_divide_the_physics_rate():
         base(**{"controller.rate": 300.0})
     with pytest.raises(ScenarioError, match="controller.noise_position = -0.1: must be >= 0"):
         base(**{"controller.noise_position": -0.1})
+
+
+def test_take_gives_the_draws_that_next_gives_across_blocks():
+    from spherebot_mj.control.sensing import BLOCK, Noise
+
+    a, b = Noise(7), Noise(7)
+    one_by_one = np.array([a.next() for _ in range(2 * BLOCK + 5)])
+    bulk = np.vstack([b.take(3), b.take(BLOCK), b.take(BLOCK + 2)])
+    assert np.array_equal(one_by_one, bulk)
+    assert np.array_equal(a.next(), b.next())

@@ -55,3 +55,27 @@ def test_replay_of_a_stored_run(tmp_path):
     frames, shown = summary(res)
     assert frames >= 5 and shown == pytest.approx(2.0, abs=0.05)
     assert "replaying the stored rolling run of paper-b" in res.stderr
+
+
+def test_a_display_glfw_cannot_reach_is_one_line_not_a_dead_process():
+    """With DISPLAY set to nothing that answers, MuJoCo's viewer called exit() itself."""
+    env = {k: v for k, v in os.environ.items() if k not in ("WAYLAND_DISPLAY", "MUJOCO_GL")}
+    env["DISPLAY"] = ":987"
+    res = subprocess.run([sys.executable, "-m", "spherebot_mj.cli", "view", "paper-a"], env=env,
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 2, res.stderr
+    assert res.stderr.strip().count("\n") == 0 and "cannot open a window" in res.stderr
+
+
+def test_a_file_that_is_not_a_stored_run_is_one_line(tmp_path):
+    """view and render both read runs through Trajectory.load, which raised numpy's error."""
+    from spherebot_mj.errors import UsageError
+    from spherebot_mj.sim.trajectory import Trajectory
+
+    bad = tmp_path / "bad.npz"
+    bad.write_text("not a run")
+    with pytest.raises(UsageError, match="not a stored run of spherebot-mj"):
+        Trajectory.load(bad)
+    res = subprocess.run([sys.executable, "-m", "spherebot_mj.cli", "render", str(bad), "--out",
+                          str(tmp_path / "a.mp4")], capture_output=True, text=True, timeout=120)
+    assert res.returncode == 2 and "not a stored run" in res.stderr and "Traceback" not in res.stderr

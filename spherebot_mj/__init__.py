@@ -14,7 +14,7 @@ import MuJoCo (whose OpenGL backend is chosen by ``MUJOCO_GL`` before that impor
 
 Layers, each importing only from those before it (``tests/test_layers.py``):
 base (``errors``, ``so3``, ``paths``, ``measures``) -> ``control`` -> ``scenario`` ->
-``sim`` -> ``checks`` -> ``validate``, ``sweep`` -> ``report``, ``video`` -> ``api`` -> ``cli``.
+``sim`` -> ``checks`` -> ``validation``, ``sweeps`` -> ``report``, ``video`` -> ``api`` -> ``cli``.
 """
 
 from __future__ import annotations
@@ -33,13 +33,15 @@ _WHERE = {
     "Scenario": "scenario", "Trajectory": "sim.trajectory",
     "Law": "control.law", "laws": "control.registry", "resolve_law": "control.registry",
     "SpherebotError": "errors", "ScenarioError": "errors", "SimulationError": "errors",
-    "UsageError": "errors",
+    "UsageError": "errors", "SpecError": "sweeps.spec", "ViewerError": "video.viewer",
+    "EngineError": "sim.mjx_engine",
 }
 _ALIASES = {"laws": "names", "resolve_law": "resolve"}
 
 __all__ = [  # tests/test_api.py checks it lists exactly what _WHERE offers
-    "DEFAULT_SCENARIOS", "Law", "Metrics", "Scenario", "ScenarioError", "SimulationError",
-    "SpherebotError", "SweepTable", "Trajectory", "UsageError", "ValidationResult", "Verdict",
+    "DEFAULT_SCENARIOS", "EngineError", "Law", "Metrics", "Scenario", "ScenarioError",
+    "SimulationError", "SpecError", "SpherebotError", "SweepTable", "Trajectory", "UsageError",
+    "ValidationResult", "Verdict", "ViewerError",
     "__version__", "laws", "load_scenario", "load_sweep", "metrics", "render_frames",
     "resolve_law", "simulate", "sweep", "validate", "view", "write_video",
 ]
@@ -54,8 +56,10 @@ if TYPE_CHECKING:
     from .control.registry import resolve as resolve_law
     from .errors import ScenarioError, SimulationError, SpherebotError, UsageError
     from .scenario import Scenario
+    from .sim.mjx_engine import EngineError
     from .sim.trajectory import Trajectory
-    from .video.viewer import view
+    from .sweeps.spec import SpecError
+    from .video.viewer import ViewerError, view
 
 
 def __getattr__(name: str) -> Any:

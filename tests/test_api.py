@@ -28,10 +28,16 @@ def test_import_is_light_and_every_public_name_resolves():
 
 
 def test_public_functions_take_their_options_by_keyword():
-    for fn in (sb.simulate, sb.validate, sb.render_frames, sb.write_video, sb.sweep, sb.view):
-        params = list(inspect.signature(fn).parameters.values())
-        positional = [p.name for p in params if p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD)]
-        assert len(positional) <= 2, (fn.__name__, positional)
+    allowed = {"load_scenario": ["name_or_path"], "simulate": ["scenario", "model"],
+               "metrics": ["trajectory"], "validate": ["scenarios"], "render_frames": ["trajectory"],
+               "write_video": ["trajectory", "path"], "sweep": ["spec", "out"], "load_sweep": ["spec"],
+               "view": ["source"]}
+    for name, positional in allowed.items():
+        params = list(inspect.signature(getattr(sb, name)).parameters.values())
+        got = [p.name for p in params if p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD)]
+        assert got == positional, (name, got)
+        rest = [p for p in params if p.name not in positional]
+        assert all(p.kind in (p.KEYWORD_ONLY, p.VAR_KEYWORD) for p in rest), name
 
 
 def test_load_scenario_overrides_by_dotted_key_or_double_underscore():

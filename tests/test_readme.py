@@ -49,12 +49,21 @@ def test_the_readme_python_prints_what_simulate_prints(tmp_path):
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300,
                          cwd=tmp_path)
     assert res.returncode == 0, res.stderr
-    printed = dict(re.findall(r"^(\w+)\s+final tilt\s+([\d.]+) deg", res.stdout, flags=re.M))
-    assert set(printed) == {"paper", "rolling", "mujoco"}
-    for model, tilt in printed.items():
+    printed = {m: (float(t), float(p), float(w)) for m, t, p, w in re.findall(
+        r"^(\w+)\s+final tilt\s+([\d.]+) deg, position error ([\d.e+-]+) m, spin error ([\d.e+-]+) rad/s",
+        res.stdout, flags=re.M)}
+    assert set(printed) == {"paper", "rolling", "mujoco"}, res.stdout
+    for model, (tilt, pos, spin) in printed.items():
         out = cli("simulate", "paper-a", "--model", model, "--out", f"sim-{model}", cwd=tmp_path)
         assert out.returncode == 0, out.stderr
-        cli_tilt = float(re.search(r"line-of-sight tilt ([\d.]+) deg", out.stdout).group(1))
-        assert float(tilt) == cli_tilt, (model, tilt, out.stdout)
-        m = json.loads((tmp_path / f"sim-{model}" / "metrics.json").read_text())
-        assert f"{m['final']['los_tilt_deg']:6.2f}".strip() == tilt
+        m = re.search(r"final position error ([\d.e+-]+) m, spin error ([\d.e+-]+) rad/s, "
+                      r"line-of-sight tilt ([\d.]+) deg", out.stdout)
+        assert m, out.stdout
+        assert tilt == float(m.group(3)), (model, tilt, out.stdout)  # both print 2 decimals
+        # simulate prints 3 significant digits, the README 2: the same number, rounded
+        assert f"{float(m.group(1)):.1e}" == f"{pos:.1e}" or abs(float(m.group(1)) - pos) <= 0.05 * pos
+        assert f"{float(m.group(2)):.1e}" == f"{spin:.1e}" or abs(float(m.group(2)) - spin) <= 0.05 * spin
+        metrics = json.loads((tmp_path / f"sim-{model}" / "metrics.json").read_text())["final"]
+        assert f"{metrics['los_tilt_deg']:.2f}" == f"{tilt:.2f}"
+        assert f"{metrics['position_error']:.1e}" == f"{pos:.1e}"
+        assert f"{metrics['spin_error']:.1e}" == f"{spin:.1e}"

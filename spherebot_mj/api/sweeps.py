@@ -53,7 +53,8 @@ class SweepTable:
         ``diverged``, ``slip_free``, final errors in m, deg and rad/s, ...).
       out: the sweep's folder (chunks, spec, kept runs, ``report.html``).
       runs, converged, diverged, slip_free: counts.
-      kept: the kept runs' folders (scenario TOML and trajectory), the worst first.
+      kept: the kept runs' scenario TOML files (their trajectories beside them), the
+        worst first.
       report: ``report.html`` when one was written.
     """
 
@@ -97,7 +98,8 @@ def sweep(
       threads: threads per batch (0: all CPUs).
       scheduler: a Dask scheduler address (``tcp://host:8786``); None: this machine.
       overwrite: discard results of a different spec found in ``out``.
-      chunk_size: runs per chunk, the unit of resumption (default 32).
+      chunk_size: runs per chunk, the unit of resumption (default 32, 1024 with
+        ``engine="mjx"``; a resumed sweep keeps its own).
       report: write ``out/report.html``.
       keep: re-simulate the spec's worst and ``keep`` runs as single scenarios (always
         with C MuJoCo, the reference: with ``engine="mjx"`` they reproduce the rows within

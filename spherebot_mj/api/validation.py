@@ -109,6 +109,10 @@ def validate(
     from .runs import load_scenario
 
     say = log or (lambda line: None)
+    if isinstance(scenarios, (str, Path, Scenario)):
+        scenarios = [scenarios]  # one scenario, not the letters of its name
+    if out is None and videos:
+        raise UsageError("videos=True needs out=...: the videos go into the report's folder")
     loaded = [load_scenario(s) for s in scenarios]
     if not loaded:
         raise UsageError("no scenarios to validate: name at least one (e.g. paper-a)")
@@ -142,7 +146,7 @@ def _validate(scenarios: list[Scenario], out: Path, opts: Any, *, keep: bool, vi
 
         spec = load_sweep("robustness")
         say(f"robustness sweep '{spec.name}': {spec.n_runs} runs (batched) ...")
-        sweep(spec, out / "robustness", overwrite=True, report=False, log=say)
+        sweep(spec, out / "robustness", overwrite=True, report=False, keep=False, log=say)
     if videos:
         from ..video import encode
 

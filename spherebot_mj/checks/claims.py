@@ -80,7 +80,7 @@ def tail_start(tr: Trajectory) -> float:
 def judge(t: np.ndarray, err: np.ndarray, tol: float, checks: Any) -> tuple[bool, float]:
     """(holds, largest error over the tail): the verdict of one error series (N,) on grid t.
 
-    Shared by single runs (:func:`check`) and sweep rows (``sweep.runner``).
+    Shared by single runs (:func:`check`) and sweep rows (``sweeps.runner``).
     """
     value = float(np.max(err[t >= tail_start_of(t, checks) - 1e-12]))
     return bool(np.isfinite(value) and value <= tol), value

@@ -215,18 +215,24 @@ def _failures_html(cols: dict[str, np.ndarray], spec: dict[str, Any],
     return out
 
 
-def _engine_html(eng: dict[str, str]) -> str:
-    """Which engine computed the rows, on which device and in which precision."""
+def _engine_html(eng: dict[str, str], devices: list[str]) -> str:
+    """Which engine computed the rows, on which device(s) and in which precision."""
     if eng.get("name") == "mjx":
-        return (f"<p>Computed by <b>MJX</b> (MuJoCo XLA) on <code>{esc(eng.get('device', '?'))}</code> "
-                f"in <b>{esc(eng.get('precision', '?'))}</b>. The controller's torque is held over "
-                "each step; the kept runs below are re-simulated with C MuJoCo, the reference, and "
-                "agree with these rows within the engines' measured agreement (docs/sweeps.md), not "
-                "bit for bit. In float32 the slip speed differs from C MuJoCo's by up to about "
-                "0.3 mm/s, a third of the default slip tolerance: read slip-free verdicts near it "
-                "with care.</p>")
-    return ("<p>Computed by <b>C MuJoCo</b> (<code>mujoco.batch</code>, the compiled controller) "
-            "in float64.</p>")
+        where = ", ".join(f"<code>{esc(d)}</code>" for d in devices or [eng.get("device", "?")])
+        text = (f"<p>Computed by <b>MJX</b> (MuJoCo XLA) on {where} in "
+                f"<b>{esc(eng.get('precision', '?'))}</b>. The controller's torque is held over each "
+                "step; the kept runs below are re-simulated with C MuJoCo, the reference, and agree "
+                "with these rows within the engines' measured agreement (docs/sweeps.md), not bit "
+                "for bit.")
+        if eng.get("precision") == "float32":
+            text += (" In float32 the slip speed reads about 0.2-0.3 mm/s where C MuJoCo reads "
+                     "0.02 mm/s, and it can spike (13 mm/s in one of six runs of the package's "
+                     "test): do not trust float32 slip-free verdicts; rerun with --precision "
+                     "float64 for those.")
+        return text + "</p>"
+    return ("<p>Computed by <b>C MuJoCo</b> (<code>mujoco.batch</code>) in float64: the law as a "
+            "compiled <code>mjcb_control</code>, or in numpy between steps where the controller has "
+            "a rate or noise or numba cannot compile the law.</p>")
 
 
 def build(out: Path) -> Path:
@@ -246,7 +252,8 @@ def build(out: Path) -> Path:
             f"<p>{n} runs of the base scenario <code>{esc(spec['base']['name'])}</code> "
             f"(its full text is in <code>spec.json</code>), as the spec says:</p>",
             f"<pre>{esc(spec_toml(spec))}</pre>",
-            _engine_html(meta.get("engine", {"name": "mujoco", "precision": "float64"})),
+            _engine_html(meta.get("engine", {"name": "mujoco", "precision": "float64"}),
+                         sorted({str(d) for d in cols["device"]}) if "device" in cols else []),
             table(["runs", f"converged ({esc(', '.join(guarantees))})", "95 % interval", "diverged",
                    "slip-free"],
                   [[str(n), f"{k} ({k / n:.1%})", f"{lo:.1%} – {hi:.1%}",

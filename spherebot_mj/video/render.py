@@ -154,9 +154,10 @@ class FrameRenderer:
     """Draws frames of one scenario's scene; a context manager owning the GL context."""
 
     def __init__(self, tr: Trajectory, opts: VideoOptions, *, frame: list[np.ndarray] | None = None,
-                 ghost: str | None = None):
+                 ghost: str | None = None, labels: tuple[str, ...] = ("M" * 24,)):
         """``frame``: the paths (N, >=2) m that ``top`` and ``overview`` keep in view
-        (default: ``tr``'s); ``ghost``: the ghost's model name, for the legend."""
+        (default: ``tr``'s); ``ghost``: the ghost's model name, for the legend; ``labels``:
+        the panes' labels, which size the band the status text covers."""
         import mujoco
 
         from ..sim.model import compile_model
@@ -170,10 +171,11 @@ class FrameRenderer:
         self.radius = tr.scenario.robot.radius
         reserve = 0.0
         if "text" in opts.overlays:  # the status text's band: keep the path out of it
-            p, layout = fit_status(opts.width, opts.height, "M" * 24)
-            lines = status_lines("M" * 24, 0.0, 0.0, 0.0, 0.0, layout=layout,
-                                 columns=(opts.width - 2 * p.PAD) // p.cw)
-            reserve = p.size_of(lines)[0] / opts.height
+            for label in labels:
+                p, layout = fit_status(opts.width, opts.height, label)
+                lines = status_lines(label, 0.0, 0.0, 0.0, 0.0, layout=layout,
+                                     columns=(opts.width - 2 * p.PAD) // p.cw)
+                reserve = max(reserve, p.size_of(lines)[0] / opts.height)
         frame_cameras(self.model, frame if frame is not None else [tr.position],
                       radius=self.radius, aspect=opts.width / opts.height, reserve_top=reserve)
         self._legend = legend(ghost=ghost, overlays=opts.overlays)
@@ -227,8 +229,8 @@ class FrameRenderer:
             patch = cached[1]
             h, w = min(patch.shape[0], img.shape[0]), min(patch.shape[1], img.shape[1])
             img[:h, :w] = patch[:h, :w]
-            if k < self._legend_frames and self._legend:
-                self._draw_legend(img, label, c, top=h)
+        if k < self._legend_frames and self._legend:  # the legend, with or without the text
+            self._draw_legend(img, label, c, top=h if "text" in ov else 0)
         return img
 
     def _draw_legend(self, img: np.ndarray, label: str, centre: np.ndarray, *, top: int) -> None:
@@ -261,7 +263,9 @@ def frames(
     glabel = "" if ghost is None else {"paper": "paper model", "rolling": "rolling model",
                                        "mujoco": "MuJoCo"}[ghost.model]
     paths = [tr.position] + ([ghost.position] if ghost is not None else [])
-    with FrameRenderer(tr, opts, frame=paths, ghost=None if side_by_side else glabel or None) as fr:
+    shown = (label, glabel) if side_by_side else (label if g is None else f"{label} (ghost: {glabel})",)
+    with FrameRenderer(tr, opts, frame=paths, ghost=None if side_by_side else glabel or None,
+                       labels=shown) as fr:
         for k in range(len(times)):
             if side_by_side and g is not None:
                 yield np.hstack([fr.frame(p, k, label=label), fr.frame(g, k, label=glabel)])

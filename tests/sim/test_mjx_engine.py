@@ -26,12 +26,16 @@ SPEC = {
     "random": {"n": 3, "initial.position": {"dist": "uniform", "low": [-0.5, -0.5], "high": [0.5, 0.5]},
                "initial.rotation": {"dist": "uniform_so3"}},
 }
-# Measured against the C engine on los-a runs of 8 s (scripts/bench_gpu.py --compare):
+# Measured against the C engine on los-a runs of 8 s, implicitfast (scripts/bench_gpu.py --compare):
 # float64 differs by up to 1.7e-5 m, 2.8e-5 rad/s, 0.002 deg; float32 by 1.2e-4 m,
 # 3.8e-4 rad/s, 0.002 deg. The tolerances are about 5x those, 10x below the claims' own.
 TOLERANCE = {"float64": {"final_position_error": 1e-4, "final_spin_error": 2e-4, "final_los_tilt_deg": 0.01},
              "float32": {"final_position_error": 1e-3, "final_spin_error": 2e-3, "final_los_tilt_deg": 0.05}}
-VERDICTS = ["converged", "position_holds", "spin_holds", "line_of_sight_holds", "diverged"]
+VERDICTS = ["converged", "position_holds", "spin_holds", "line_of_sight_holds", "diverged", "airborne"]
+# Slip here is ~0.02 mm/s against a 1 mm/s tolerance. float64 MJX agrees; float32 MJX reads
+# ~0.2 mm/s everywhere and, in run 4, a spike of 13 mm/s: its slip-free verdicts are not
+# to be trusted (docs/sweeps.md says so), and are compared in float64 only.
+SLIP_VERDICTS = {"float64": ["slip_free"], "float32": []}
 
 
 @pytest.fixture(scope="module")
@@ -42,8 +46,11 @@ def reference(tmp_path_factory):
 def in_a_subprocess(code, *args):
     """JAX runs in a child process: once it has started its threads in a test worker, that
     worker's later subprocesses fork a multithreaded process (JAX warns of deadlocks)."""
+    import os
+
+    env = {**os.environ, "JAX_PLATFORMS": "cpu"}  # the figures below are the CPU's
     return subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True,
-                          timeout=600)
+                          timeout=600, env=env)
 
 
 @pytest.mark.parametrize("precision", ["float64", "float32"])
@@ -55,7 +62,7 @@ def test_mjx_gives_the_c_engines_verdicts_and_final_errors(reference, tmp_path, 
     assert res.returncode == 0, res.stderr[-3000:]
     mjx = pd.read_csv(tmp_path / "out" / "results.csv")
     assert mjx["converged"].sum() == 3 and reference["converged"].sum() == 3  # a mixed outcome
-    for column in VERDICTS:
+    for column in VERDICTS + SLIP_VERDICTS[precision]:
         assert list(mjx[column]) == list(reference[column]), column
     for column, tol in TOLERANCE[precision].items():
         diff = (mjx[column] - reference[column]).abs().max()
@@ -91,3 +98,26 @@ def test_a_law_jax_cannot_trace_is_one_line(tmp_path):
                          capture_output=True, text=True, timeout=300)
     assert res.returncode == 2 and res.stderr.strip().count("\n") == 0, res.stderr
     assert "cannot be traced by JAX" in res.stderr and "--engine mujoco" in res.stderr
+
+
+def test_batches_are_padded_to_powers_of_two_and_groups_merge_back_in_place():
+    """Without JAX compiling: the padding size, and _merge putting each group's robots back
+    at their own indices (robots with and without torque limits compile apart)."""
+    import numpy as np
+
+    from spherebot_mj.sim import mjx_engine
+    from spherebot_mj.sim.engine import BatchResult
+
+    assert [mjx_engine._bucket(n) for n in (1, 2, 3, 6, 8, 9, 1000)] == [1, 2, 4, 8, 8, 16, 1024]
+
+    def result(ids):
+        k = np.array(ids, float)[:, None] * np.ones((1, 4))
+        return BatchResult(t=np.arange(4.0), qpos=None, qvel=None, position_error=k, spin_error=k,
+                           los_tilt_deg=k, slip_speed=k, friction_utilization=k,
+                           final_angular_velocity=np.array(ids, float)[:, None] * np.ones((1, 3)),
+                           diverged=[f"robot {i}" for i in ids])
+
+    merged = mjx_engine._merge(5, [([0, 3], result([0, 3])), ([1, 2, 4], result([1, 2, 4]))], 0.0)
+    assert merged.position_error[:, 0].tolist() == [0, 1, 2, 3, 4]
+    assert merged.final_angular_velocity[:, 2].tolist() == [0, 1, 2, 3, 4]
+    assert merged.diverged == [f"robot {i}" for i in range(5)]

@@ -66,6 +66,9 @@ def test_projection_agrees_with_the_rendered_target_disc():
     assert 0 < start[0] < 320 and 0 < start[1] < 240  # the renderer frames the path itself
     c = img.astype(int)  # lit, the disc is brighter than its RGBA: find it by its hue
     green = (c[..., 1] - c[..., 0] > 100) & (c[..., 1] - c[..., 2] > 30)
+    near = 3 * (e[0] - o[0])  # around the origin: the legend's swatch is bluish green too
+    rr, cc = np.mgrid[:240, :320]
+    green &= (np.abs(rr - o[1]) < near) & (np.abs(cc - o[0]) < near)
     rows, cols = np.nonzero(green)
     assert abs(cols.mean() - o[0]) < 1.5 and abs(rows.mean() - o[1]) < 1.5
     assert abs((cols.max() - cols.min() + 1) / 2 - (e[0] - o[0])) < 1.5
@@ -160,3 +163,31 @@ def test_legend_lists_what_is_drawn_and_shows_first():
 
     n = int(palette.LEGEND_SECONDS * opts.fps)
     assert all(has_swatch(f) for f in frames[:n]) and not any(has_swatch(f) for f in frames[n:])
+
+
+def test_the_band_kept_for_the_text_fits_the_longest_label():
+    """The band was sized for a 24-character placeholder: a long label's text covered the
+    top of the framed path."""
+    import mujoco
+
+    tr = run_from(8.0, 8.0, duration=4.0)
+    long = "rolling model, law ...ests/laws.py:paper_copy (ghost: paper model)"
+    for width, height in SIZES[:2]:
+        opts = VideoOptions(width=width, height=height, camera="top")
+        p, layout = overlay.fit_status(width, height, long)
+        lines = overlay.status_lines(long, 0, 0, 0, 0, layout=layout, columns=(width - 2 * p.PAD) // p.cw)
+        band = p.size_of(lines)[0]
+        with render.FrameRenderer(tr, opts, frame=[tr.position], labels=(long,)) as fr:
+            mujoco.mj_kinematics(fr.model, fr.data)
+            mujoco.mj_camlight(fr.model, fr.data)
+            r = tr.scenario.robot.radius
+            pts = np.vstack([tr.position + [0, dy, 0] for dy in (-r, r)])
+            px = framing.project(fr.model, fr.data, "top", pts, width=width, height=height)
+        assert px[:, 1].min() >= band, (width, height, px[:, 1].min(), band)
+
+
+def test_the_legend_shows_without_the_text_overlay():
+    tr = run_from(1.0, 0.5, duration=1.0)
+    opts = VideoOptions(width=320, height=240, fps=10, speed=1.0, overlays=frozenset({"axes", "trail"}))
+    first = next(iter(render.frames(tr, opts)))
+    assert np.sum(np.all(first == overlay.TextPainter.PAPER, axis=2)) > 500

@@ -121,3 +121,17 @@ def test_batches_are_padded_to_powers_of_two_and_groups_merge_back_in_place():
     assert merged.position_error[:, 0].tolist() == [0, 1, 2, 3, 4]
     assert merged.final_angular_velocity[:, 2].tolist() == [0, 1, 2, 3, 4]
     assert merged.diverged == [f"robot {i}" for i in range(5)]
+
+
+def test_a_folder_never_mixes_the_rows_of_two_engines(tmp_path):
+    spec = {"name": "mix", "base": "paper-a", "set": {"simulation.duration": 0.5,
+                                                      "simulation.integrator": "implicitfast"}}
+    sb.sweep(spec, tmp_path / "out", keep=False, report=False)
+    (tmp_path / "mix.toml").write_text('name = "mix"\nbase = "paper-a"\n[set]\n"simulation.duration" = 0.5\n'
+                                       '"simulation.integrator" = "implicitfast"\n')
+    res = subprocess.run([sys.executable, "-m", "spherebot_mj.cli", "sweep", str(tmp_path / "mix.toml"),
+                          "--engine", "mjx", "--out", str(tmp_path / "out")],
+                         capture_output=True, text=True, timeout=300, env={**__import__("os").environ,
+                                                                           "JAX_PLATFORMS": "cpu"})
+    assert res.returncode == 2 and res.stderr.strip().count("\n") == 0, res.stderr
+    assert "holds rows of engine mujoco" in res.stderr and "--overwrite" in res.stderr

@@ -18,21 +18,21 @@ from ..errors import UsageError
 from ..sim.trajectory import Trajectory
 
 
-def _options(**kw: Any) -> Any:
+def _prepare(tr: Trajectory, ghost: Trajectory | str | None, side_by_side: bool,
+             overlays: Iterable[str] | None, **kw: Any) -> tuple[Any, Trajectory | None]:
+    """(VideoOptions, the ghost run): the options checked first, then the ghost given, or
+    the model named (simulated), or None."""
     from ..video.render import OVERLAYS, VideoOptions
 
-    overlays = kw.pop("overlays")
-    chosen = frozenset(OVERLAYS) if overlays is None else frozenset(overlays)
-    return VideoOptions(overlays=chosen, **kw)
+    opts = VideoOptions(overlays=frozenset(OVERLAYS if overlays is None else overlays), **kw)
+    if ghost is not None and not isinstance(ghost, Trajectory):
+        from .runs import simulate
 
-
-def _ghost(tr: Trajectory, ghost: Trajectory | str | None) -> Trajectory | None:
-    """The ghost run: given, or the model named (simulated), or None."""
-    if ghost is None or isinstance(ghost, Trajectory):
-        return ghost
-    from .runs import simulate
-
-    return None if ghost == tr.model else simulate(tr.scenario, ghost)
+        ghost = None if ghost == tr.model else simulate(tr.scenario, ghost)
+    if side_by_side and ghost is None:
+        raise UsageError("side_by_side shows the ghost's model in its own pane: give a ghost "
+                         "(a Trajectory, or paper, rolling or mujoco)")
+    return opts, ghost
 
 
 def render_frames(
@@ -68,11 +68,8 @@ def render_frames(
     """
     from ..video import encode
 
-    g = _ghost(trajectory, ghost)
-    if side_by_side and g is None:
-        raise UsageError("side_by_side shows the ghost's model in its own pane: give a ghost")
-    opts = _options(width=width, height=height, fps=fps, speed=speed, camera=camera, start=start,
-                    end=end, overlays=overlays)
+    opts, g = _prepare(trajectory, ghost, side_by_side, overlays, width=width, height=height,
+                       fps=fps, speed=speed, camera=camera, start=start, end=end)
     return encode.render_frames(trajectory, opts, ghost=g, side_by_side=side_by_side)
 
 
@@ -100,11 +97,7 @@ def write_video(
     out = writable_file(path)
     if out.suffix.lower() not in (".mp4", ".gif"):
         raise UsageError(f"{path}: the video must end in .mp4 or .gif")
-    g = _ghost(trajectory, ghost)
-    if side_by_side and g is None:
-        raise UsageError("side_by_side shows the ghost's model in its own pane: choose a ghost "
-                         "(paper, rolling or mujoco)")
-    opts = _options(width=width, height=height, fps=fps, speed=speed, camera=camera, start=start,
-                    end=end, overlays=overlays)
+    opts, g = _prepare(trajectory, ghost, side_by_side, overlays, width=width, height=height,
+                       fps=fps, speed=speed, camera=camera, start=start, end=end)
     return encode.write_video(trajectory, out, opts, ghost=g, side_by_side=side_by_side,
                               poster=poster, progress=progress)

@@ -122,7 +122,8 @@ def validate(
         require = tuple(require)
         for x in require:
             if x not in REQUIRED_CHOICES:
-                raise UsageError(f"require {x!r}: valid checks are {', '.join(REQUIRED_CHOICES)}")
+                raise UsageError(f"require {x!r} (--require): valid checks are "
+                                 f"{', '.join(REQUIRED_CHOICES)}")
     opts = study.Options.full(require=require) if full else study.Options(require=require)
     if out is None:
         with tempfile.TemporaryDirectory(prefix="spherebot-validate-") as tmp:

@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from ..api.validation import DEFAULT_SCENARIOS
-from ..errors import SpherebotError, UsageError
+from ..errors import SpherebotError
 from ..sim.run import MODELS
 
 
@@ -84,15 +84,10 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 
 def _parse_require(text: str | None) -> tuple[str, ...] | None:
-    from ..scenario import REQUIRED_CHOICES
-
+    """``--require a,b`` as names; ``validate`` checks them."""
     if text is None:
         return None
-    names = tuple(x.strip() for x in text.split(",") if x.strip())
-    for x in names:
-        if x not in REQUIRED_CHOICES:
-            raise UsageError(f"--require {x!r}: valid checks are {', '.join(REQUIRED_CHOICES)}")
-    return names
+    return tuple(x.strip() for x in text.split(",") if x.strip())
 
 
 def add(sub: Any) -> None:

@@ -22,6 +22,7 @@ import numpy as np  # noqa: E402
 
 from ..control import registry  # noqa: E402
 from ..sweeps import worst  # noqa: E402
+from ..sweeps.runner import C_ENGINE  # noqa: E402
 from ..sweeps.spec import spec_toml  # noqa: E402
 from .page import CSS, esc, img, num, table  # noqa: E402
 
@@ -252,7 +253,7 @@ def build(out: Path) -> Path:
             f"<p>{n} runs of the base scenario <code>{esc(spec['base']['name'])}</code> "
             f"(its full text is in <code>spec.json</code>), as the spec says:</p>",
             f"<pre>{esc(spec_toml(spec))}</pre>",
-            _engine_html(meta.get("engine", {"name": "mujoco", "precision": "float64"}),
+            _engine_html(meta.get("engine", C_ENGINE),
                          sorted({str(d) for d in cols["device"]}) if "device" in cols else []),
             table(["runs", f"converged ({esc(', '.join(guarantees))})", "95 % interval", "diverged",
                    "slip-free"],

@@ -186,13 +186,15 @@ def _block_function(law: Callable[..., Any], name: str, *, hold: int, noisy: boo
     return fn
 
 
+PER_ROBOT = ("position_error", "spin_error", "los_tilt_deg", "slip_speed", "friction_utilization",
+             "final_angular_velocity", "qpos", "qvel")  # BatchResult's arrays with a robot axis
+
+
 def _merge(n: int, parts: list[tuple[list[int], BatchResult]], start: float) -> BatchResult:
     """One result of n robots from results of groups of them (``ids`` in each)."""
     first = parts[0][1]
-    fields = ("position_error", "spin_error", "los_tilt_deg", "slip_speed", "friction_utilization",
-              "final_angular_velocity", "qpos", "qvel")
     out: dict[str, Any] = {}
-    for name in fields:
+    for name in PER_ROBOT:
         if getattr(first, name) is None:
             out[name] = None
             continue
@@ -244,9 +246,7 @@ def simulate_batch(
     r = _simulate(padded, precision=precision, record=record, progress=progress)
     if len(padded) == n:
         return r
-    cut: dict[str, Any] = {f: (None if getattr(r, f) is None else getattr(r, f)[:n]) for f in
-           ("position_error", "spin_error", "los_tilt_deg", "slip_speed", "friction_utilization",
-            "final_angular_velocity", "qpos", "qvel")}
+    cut: dict[str, Any] = {f: (None if getattr(r, f) is None else getattr(r, f)[:n]) for f in PER_ROBOT}
     return dataclasses.replace(r, diverged=r.diverged[:n], **cut)
 
 

@@ -31,6 +31,7 @@ CHUNK_SIZE = 32
 SPEC_FILE = "spec.json"
 ENGINES = ("mujoco", "mjx")  # C MuJoCo (mujoco.batch) or MuJoCo XLA (JAX)
 MJX_CHUNK_SIZE = 1024  # an accelerator wants many robots per batch
+C_ENGINE = {"name": "mujoco", "precision": "float64", "device": "cpu (mujoco.batch threads)"}
 
 
 class SweepError(SpherebotError):
@@ -168,7 +169,7 @@ def engine_info(engine_name: str = "mujoco", precision: str = "float32") -> dict
     if engine_name not in ENGINES:
         raise SweepError(f"engine {engine_name!r}: engines are {', '.join(ENGINES)}")
     if engine_name == "mujoco":
-        return {"name": "mujoco", "precision": "float64", "device": "cpu (mujoco.batch threads)"}
+        return dict(C_ENGINE)
     from ..sim import mjx_engine
 
     if precision not in mjx_engine.PRECISIONS:
@@ -197,12 +198,12 @@ def prepare(spec: SweepSpec, out: Path, *, overwrite: bool = False, chunk_size: 
             meta = json.loads(meta_path.read_text())
         except ValueError:
             meta = {}
-        then = meta.get("engine", {"name": "mujoco", "precision": "float64"})
-        now_engine = engine or {"name": "mujoco", "precision": "float64"}
+        was = meta.get("engine", C_ENGINE)  # folders older than the engine choice: C MuJoCo
+        now_engine = engine or C_ENGINE
         if (meta.get("digest") != digest and meta.get("spec_digest", meta.get("digest")) == spec.digest()
-                and (then.get("name"), then.get("precision")) != (now_engine["name"], now_engine["precision"])
+                and (was.get("name"), was.get("precision")) != (now_engine["name"], now_engine["precision"])
                 and not overwrite):
-            raise SweepError(f"{out} holds rows of engine {then.get('name')} ({then.get('precision')}), "
+            raise SweepError(f"{out} holds rows of engine {was.get('name')} ({was.get('precision')}), "
                              f"not {now_engine['name']} ({now_engine['precision']}): use another --out, "
                              "or --overwrite to recompute them here")
         if meta.get("digest") != digest:

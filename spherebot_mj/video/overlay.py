@@ -67,6 +67,12 @@ def fit_status(width: int, height: int, label: str) -> tuple[TextPainter, str]:
     return painter(MIN_FONT), "narrow"
 
 
+def status_layout(width: int, height: int, label: str) -> tuple[TextPainter, str, int]:
+    """(painter, layout, columns) of :func:`fit_status`, with the characters a line holds."""
+    p, layout = fit_status(width, height, label)
+    return p, layout, (width - 2 * p.PAD) // p.cw
+
+
 def fit_legend(p: TextPainter, entries: list[tuple[str, tuple[float, ...]]], width: int,
                height: int) -> np.ndarray:
     """The legend patch in one column, or two where one would cover over 30 % of the

@@ -33,7 +33,7 @@ from .. import so3
 from ..errors import SpherebotError
 from ..sim.trajectory import Trajectory
 from .framing import frame_cameras, project
-from .overlay import TRAIL_Z, fit_legend, fit_status, status_lines, trail_path
+from .overlay import TRAIL_Z, fit_legend, status_layout, status_lines, trail_path
 from .palette import LEGEND_SECONDS, legend
 from .scene_overlays import SceneOverlays
 
@@ -172,9 +172,8 @@ class FrameRenderer:
         reserve = 0.0
         if "text" in opts.overlays:  # the status text's band: keep the path out of it
             for label in labels:
-                p, layout = fit_status(opts.width, opts.height, label)
-                lines = status_lines(label, 0.0, 0.0, 0.0, 0.0, layout=layout,
-                                     columns=(opts.width - 2 * p.PAD) // p.cw)
+                p, layout, columns = status_layout(opts.width, opts.height, label)
+                lines = status_lines(label, 0.0, 0.0, 0.0, 0.0, layout=layout, columns=columns)
                 reserve = max(reserve, p.size_of(lines)[0] / opts.height)
         frame_cameras(self.model, frame if frame is not None else [tr.position],
                       radius=self.radius, aspect=opts.width / opts.height, reserve_top=reserve)
@@ -222,8 +221,7 @@ class FrameRenderer:
             pane = (id(p), label)  # side by side, each pane shows its own model's numbers
             cached = self._text_cache.get(pane)
             if cached is None or cached[0] != k // every:
-                painter, layout = fit_status(self.opts.width, self.opts.height, label)
-                columns = (self.opts.width - 2 * painter.PAD) // painter.cw
+                painter, layout, columns = status_layout(self.opts.width, self.opts.height, label)
                 text = overlay_text(p, k, label, layout=layout, columns=columns)
                 cached = self._text_cache[pane] = (k // every, painter.patch(text))
             patch = cached[1]
@@ -237,7 +235,7 @@ class FrameRenderer:
         """The legend in a bottom corner of ``img``, the one away from the ball, below ``top`` px."""
         H, W = img.shape[:2]
         if self._legend_patch is None:
-            self._legend_patch = fit_legend(fit_status(W, H, label)[0], self._legend, W, H)
+            self._legend_patch = fit_legend(status_layout(W, H, label)[0], self._legend, W, H)
         patch = self._legend_patch
         h, w = min(patch.shape[0], H - top), min(patch.shape[1], W)
         if h <= 0:

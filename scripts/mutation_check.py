@@ -41,8 +41,8 @@ MUTATIONS = {
         '''    return np.einsum("...ji,...j->...i"''', FAST),
     "callback: body angular velocity read as world": (
         "spherebot_mj/sim/closed_loop.py",
-        "            d.ctrl[:] = law(x, y, so3.quat_entries(qw, qx, qy, qz), (w1, w2, w3), *values)",
-        "            d.ctrl[:] = law(x, y, so3.quat_entries(qw, qx, qy, qz), "
+        "            d.ctrl[:] = law(d.time, x, y, so3.quat_entries(qw, qx, qy, qz), (w1, w2, w3), *values)",
+        "            d.ctrl[:] = law(d.time, x, y, so3.quat_entries(qw, qx, qy, qz), "
         "tuple(so3.quat_to_matrix([qw, qx, qy, qz]) @ [w1, w2, w3]), *values)",
         ["tests/sim/test_closed_loop.py", "tests/control/test_compiled.py"]),
     "rolling kinematics: wrong lever": (
@@ -54,6 +54,34 @@ MUTATIONS = {
     "initial state: rolling velocity of the wrong sign": (
         "spherebot_mj/sim/model.py", "    v0 = lever * np.array([spatial[1], -spatial[0], 0.0])",
         "    v0 = lever * np.array([-spatial[1], spatial[0], 0.0])", ["tests/sim"]),
+    # the rules of issue #18: a failing law never passes, no stale result, slip over the whole run
+    "compiled callback: a law's failure ignored (single run)": (
+        "spherebot_mj/sim/closed_loop.py", "        if use_compiled and data.userdata[status]:",
+        "        if False and use_compiled and data.userdata[status]:", ["tests/test_law_failures.py"]),
+    "compiled callback: a law's failure ignored (batched engine)": (
+        "spherebot_mj/sim/engine.py", "        if status is None:\n            return\n",
+        "        if True:\n            return\n", ["tests/test_law_failures.py"]),
+    "idealized models: the law's output unchecked": (
+        "spherebot_mj/sim/ideal.py", "        tau = three_torques(out)\n        if tau is None:",
+        "        tau = tuple(out) if out is not None and len(out) == 3 else out\n        if tau is None:",
+        ["tests/test_law_failures.py"]),
+    "idealized models: no bound on the solver's work": (
+        "spherebot_mj/sim/ideal.py", "            if steps > budget * (solver.t + 0.5):",
+        "            if False and steps > budget * (solver.t + 0.5):", ["tests/test_law_failures.py"]),
+    "stale law: the cache keyed by its name, not its code": (
+        "spherebot_mj/control/registry.py", '    key = ("code", where, func, sha)',
+        '    key = ("code", where, func, "")', ["tests/control/test_registry.py"]),
+    "stale result: the package's source left out of the digest": (
+        "spherebot_mj/validation/study.py",
+        'PINNED = ("spherebot_mj", "spherebot_mj_source", "mujoco", "numpy", "scipy")',
+        'PINNED = ("spherebot_mj", "mujoco", "numpy", "scipy")', ["tests/validation/test_study.py"]),
+    "slip window: the start of the run ignored again": (
+        "spherebot_mj/checks/metrics.py", "        after = tr.t >= min(settle, tr.t[-1])",
+        "        after = tr.t >= min(max(settle, 0.1), tr.t[-1])", ["tests/checks"]),
+    "contact: any sample without contact called airborne": (
+        "spherebot_mj/checks/metrics.py",
+        "    return longest, bool(longest > AIRBORNE_TIME_CONSTANTS * timeconst)",
+        "    return longest, True", ["tests/checks"]),
 }
 
 
@@ -69,8 +97,11 @@ def run(name: str, spec: tuple, tmp: Path) -> bool:
     if text.count(old) != 1:
         raise SystemExit(f"{name}: the original line is not in {file} exactly once; update the script")
     path.write_text(text.replace(old, new))
-    res = subprocess.run([sys.executable, "-m", "pytest", "-q", "-x", "-n", "2", "-p", "no:cacheprovider",
-                          *tests], cwd=work, capture_output=True, text=True)
+    try:
+        res = subprocess.run([sys.executable, "-m", "pytest", "-q", "-x", "-n", "2", "-p", "no:cacheprovider",
+                              *tests], cwd=work, capture_output=True, text=True, timeout=1200)
+    except subprocess.TimeoutExpired:
+        return True  # a test that hangs on the mutant is a test that fails on it
     return res.returncode != 0
 
 

@@ -47,6 +47,11 @@ class CallbackError(SimulationError):
     """The process-global ``mjcb_control`` hook is busy or the controller raised."""
 
 
+class LawError(CallbackError):
+    """The control law raised, or returned other than three finite torques: the run stops
+    there (``partial`` holds it up to then), on every path, in the same words."""
+
+
 class UsageError(SpherebotError):
     """Bad command-line use (an unknown option, an invalid argument)."""
 

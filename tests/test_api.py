@@ -118,3 +118,186 @@ def test_render_frames_shape(monkeypatch):
     assert both.shape[2] == 128
     with pytest.raises(UsageError, match="give a ghost"):
         sb.render_frames(tr, side_by_side=True)
+
+
+# --- hostile input to the API: one-line package errors, never Python's own ---------------
+
+@pytest.fixture(scope="module")
+def short_run():
+    return sb.simulate(sb.load_scenario("paper-a", simulation__duration=1.0), "paper")
+
+
+@pytest.mark.parametrize("call, words", [
+    (lambda tr: sb.metrics(None), "trajectory = None: must be a Trajectory"),
+    (lambda tr: sb.metrics("paper-a"), "simulate it first"),
+    (lambda tr: sb.render_frames("paper-a"), "simulate it first: sb.simulate('paper-a'"),
+    (lambda tr: sb.render_frames(tr, ghost="bullet"), "ghost = 'bullet'"),
+    (lambda tr: sb.validate(None), "scenarios = None"),
+    (lambda tr: sb.validate([None]), "scenario = None"),
+    (lambda tr: sb.load_scenario(3), "scenario = 3"),
+    (lambda tr: sb.simulate("paper-a", None), "models are"),
+    (lambda tr: sb.metrics(tr.truncated(0)), "has 0 samples"),
+    (lambda tr: sb.render_frames(tr.truncated(0)), "has 0 samples"),
+    (lambda tr: sb.render_frames(tr, ghost=tr.truncated(1)), "ghost has 1 sample"),
+    (lambda tr: sb.render_frames(tr, overlays=3), "overlays = 3"),
+    (lambda tr: sb.validate(["paper-a"], require=3), "require = 3"),
+])
+def test_wrong_arguments_are_one_line_usage_errors(short_run, call, words):
+    """Each raised AttributeError, TypeError or IndexError from deep inside."""
+    with pytest.raises(SpherebotError) as info:
+        call(short_run)
+    assert words in str(info.value) and "\n" not in str(info.value)
+
+
+def test_names_given_as_one_string_are_names_not_letters(short_run):
+    """require="position" was checked letter by letter ('p'), overlays="axes,text" too (',')."""
+    a = sb.render_frames(short_run, overlays="axes,text", width=64, height=48, fps=4, speed=1.0)
+    b = sb.render_frames(short_run, overlays=["axes", "text"], width=64, height=48, fps=4, speed=1.0)
+    assert np.array_equal(a, b)
+    r = sb.validate([sb.load_scenario("paper-a", simulation__duration=3.0)], require="position, spin")
+    assert {v.check for v in r.verdicts if v.required} == {"position", "spin"}
+
+
+def test_api_errors_name_the_api_parameter_then_the_flag(tmp_path):
+    """VideoOptions said '--width = 161' to a Python caller."""
+    from spherebot_mj.video.render import RenderError, VideoOptions
+
+    for kw, start in [({"width": 161}, "width = 161 (--width)"), ({"height": 10}, "height = 10 (--height)"),
+                      ({"fps": 0}, "fps = 0 (--fps)"), ({"speed": -1.0}, "speed = -1.0 (--speed)"),
+                      ({"camera": "side"}, "camera = 'side' (--camera)"),
+                      ({"start": "0"}, "start = '0' (--start)")]:
+        with pytest.raises(RenderError) as info:
+            VideoOptions(**kw)
+        assert str(info.value).startswith(start), info.value
+    assert VideoOptions(width=np.int64(64), height=48).width == 64  # numpy's integers are integers
+    with pytest.raises(UsageError, match=r"^precision = 'float16' \(--precision\): choose float32 or"):
+        sb.sweep("robustness", tmp_path / "s", precision="float16")  # the C engine too
+    assert not (tmp_path / "s").exists()  # refused before anything was written
+
+
+def test_sizes_above_the_stated_maximum_are_refused_before_rendering(short_run):
+    """width=20000 got to the GL set-up and failed there ("framebuffer is not complete")."""
+    from spherebot_mj.video.render import MAX_SIZE, RenderError, VideoOptions
+
+    assert VideoOptions(width=MAX_SIZE, height=MAX_SIZE).width == MAX_SIZE == 8192
+    for kw in ({"width": 20000}, {"height": MAX_SIZE + 2}):
+        with pytest.raises(RenderError, match="above 8192 px.*choose at most 8192"):
+            sb.render_frames(short_run, **kw)
+
+
+def test_render_frames_points_mediapy_at_an_ffmpeg_only_where_it_has_none(short_run, tmp_path, monkeypatch):
+    """mediapy.show_video failed without a system ffmpeg: only write_video pointed mediapy at
+    imageio-ffmpeg's. A user's own ffmpeg (set_ffmpeg, or PATH) is kept, by write_video too."""
+    import os
+
+    import imageio_ffmpeg
+    import mediapy
+
+    monkeypatch.setattr(mediapy._config, "ffmpeg_name_or_path", "no-such-ffmpeg-here")
+    assert not mediapy.video_is_available()
+    sb.render_frames(short_run, width=32, height=24, fps=2, speed=1.0)
+    assert mediapy.video_is_available()
+    assert mediapy._config.ffmpeg_name_or_path == imageio_ffmpeg.get_ffmpeg_exe()
+    mine = tmp_path / "my-ffmpeg"
+    os.symlink(imageio_ffmpeg.get_ffmpeg_exe(), mine)
+    mediapy.set_ffmpeg(str(mine))
+    sb.render_frames(short_run, width=32, height=24, fps=2, speed=1.0)
+    sb.write_video(short_run, tmp_path / "a.mp4", width=32, height=24, fps=2, speed=1.0)
+    assert mediapy._config.ffmpeg_name_or_path == str(mine) and (tmp_path / "a.mp4").stat().st_size > 0
+
+
+def test_a_poster_is_true_a_png_path_or_refused(short_run, tmp_path):
+    """poster=True was taken as file descriptor 1: a PNG written to stdout, and stdout closed."""
+    import os
+
+    code = ("import os, spherebot_mj as sb\n"
+            "tr = sb.simulate(sb.load_scenario('paper-a', simulation__duration=1.0), 'paper')\n"
+            f"sb.write_video(tr, {str(tmp_path / 'v.mp4')!r}, width=32, height=24, fps=2, speed=1.0, "
+            "poster=True)\nprint('stdout still open')\n")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, timeout=300,
+                         env={**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")})
+    assert res.returncode == 0, res.stderr[-2000:]
+    assert res.stdout == b"stdout still open\n"
+    assert (tmp_path / "v.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    sb.write_video(short_run, tmp_path / "w.gif", width=32, height=24, fps=2, speed=1.0,
+                   poster=tmp_path / "p" / "cover.png")
+    assert (tmp_path / "p" / "cover.png").exists()
+    for bad, words in [(5, "poster = 5: give True"), (tmp_path / "c.jpg", "ending in .png"),
+                       (b"x.png", "not a bytes")]:
+        with pytest.raises(SpherebotError, match=words):
+            sb.write_video(short_run, tmp_path / "x.mp4", width=32, height=24, poster=bad)
+    assert not (tmp_path / "x.mp4").exists()
+
+
+def test_numpy_numbers_and_arrays_are_numbers_and_lists():
+    """np.int64(3), np.float32(3.0) were 'not a number', np.array([1.0, 2.0]) 'not a list'."""
+    s = sb.load_scenario("paper-a", initial__position=np.array([1.0, 2.0]), robot__mass=np.float32(3.5),
+                         simulation__sample_rate=np.int64(50), controller__kp=np.float64(2.0),
+                         initial__rotation=np.eye(3), robot__inertia=[np.float32(0.25), 0.4, np.int8(1) / 2],
+                         robot__radius=np.float16(0.5))
+    assert s.initial.position == (1.0, 2.0) and s.robot.mass == 3.5 and s.simulation.sample_rate == 50.0
+    assert s.controller.kp == 2.0 and s.initial.rotation[1] == (0.0, 1.0, 0.0)
+    assert s.robot.inertia == (0.25, 0.4, 0.5) and all(type(v) is float for v in s.robot.inertia)
+    spec = sb.load_sweep({"name": "np", "base": "paper-a", "grid": {"contact.friction": np.array([0.5, 1.0])},
+                          "random": {"n": np.int64(2), "robot.mass": {"dist": "uniform", "low": np.float32(3),
+                                                                      "high": 5.0}}})
+    assert spec.n_runs == 4 and spec.grid["contact.friction"] == [0.5, 1.0]
+    for bad in ({"robot__mass": np.bool_(True)}, {"initial__position": np.array([1.0, 2.0, 3.0])},
+                {"initial__rotation": np.eye(2)}):
+        with pytest.raises(ScenarioError):
+            sb.load_scenario("paper-a", **bad)
+
+
+@pytest.mark.parametrize("radius", [1e-300, 1e-7, 2e6, 1e200])
+def test_a_radius_no_robot_has_is_one_line(radius):
+    """1e-300 m: r**2 underflowed to 0 and mass_bound raised ZeroDivisionError; 1e200 m: r**2
+    overflowed (OverflowError)."""
+    with pytest.raises(ScenarioError, match=r"robot.radius = .*: must be between 1e-06 and 1e\+06 m"):
+        sb.load_scenario("paper-a", robot__radius=radius)
+
+
+@pytest.mark.parametrize("radius", [1e-6, 1e6])
+def test_the_extreme_radii_allowed_run_or_fail_in_one_line(radius):
+    import warnings
+
+    from spherebot_mj.errors import SimulationError, SpherebotWarning
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SpherebotWarning)  # far below or above the mass bound
+        s = sb.load_scenario("paper-a", robot__radius=radius, simulation__duration=0.1)
+        assert s.robot.mass_bound > 0
+        for model in ("mujoco", "rolling", "paper"):
+            try:
+                assert len(sb.simulate(s, model)) == 11
+            except SimulationError as exc:  # e.g. the idealized models at 1000 km: too stiff
+                assert "\n" not in str(exc)
+
+
+def test_saving_to_a_folder_writes_trajectory_npz_inside_it(short_run, tmp_path):
+    """tr.save(folder) wrote a sibling 'folder.npz'."""
+    folder = tmp_path / "run"
+    folder.mkdir()
+    path = short_run.save(folder)
+    assert path == folder / "trajectory.npz" and (folder / "trajectory.json").exists()
+    assert not (tmp_path / "run.npz").exists()
+    assert np.array_equal(sb.Trajectory.load(path).position, short_run.position)
+    assert short_run.save(tmp_path / "b").name == "b.npz"  # a name that is no folder: as before
+
+
+def test_a_sweep_without_out_leaves_no_folder_and_keeps_its_rows(tmp_path, monkeypatch):
+    """out=None left spherebot-sweep-* behind in the temporary folder."""
+    import tempfile
+
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    spec = {"name": "mem", "base": "paper-a", "set": {"simulation.duration": 1.0},
+            "grid": {"contact.friction": [0.5, 1.0]}}
+    table = sb.sweep(spec)
+    assert list(tmp_path.iterdir()) == []
+    assert table.path is None and table.out is None and table.report is None and table.kept == []
+    rows, df = table.rows(), table.to_pandas()
+    assert len(rows) == len(df) == table.runs == 2
+    assert [float(r["contact.friction"]) for r in rows] == list(df["contact.friction"]) == [0.5, 1.0]
+    kept = sb.sweep(spec, tmp_path / "s", keep=False)  # with a folder: the file, as before
+    assert kept.path == tmp_path / "s" / "results.csv"
+    same = ("run", "contact.friction", "final_position_error", "converged")
+    assert [[r[k] for k in same] for r in kept.rows()] == [[r[k] for k in same] for r in rows]

@@ -102,20 +102,20 @@ def test_one_physics_step_per_sample_works_in_sweeps_as_in_simulate():
     assert np.array_equal(res.qpos[0], closed_loop.simulate(s).extras["qpos"])
 
 
-def test_divergence_is_one_rule_a_warning_fails_the_run_in_both_paths():
-    """A law that returns NaN mid-run: MuJoCo zeroes the control and warns (no reset, the state
-    stays finite). simulate raised; the engine once reported the run clean."""
-    from spherebot_mj.errors import DivergenceError
+def test_a_law_returning_nan_fails_the_run_in_the_same_words_on_both_paths():
+    """A law that returns NaN mid-run: the engine once reported the run clean, and then both
+    paths blamed MuJoCo's physics ("try a smaller timestep"); it is the law's failure."""
+    from spherebot_mj.errors import LawError
 
     s = scenario.load("paper-a").replace(**{"controller.law": laws.spec("nan_after"),
                                             "simulation.duration": 4.0,
                                             "simulation.integrator": "implicitfast"})
-    with pytest.raises(DivergenceError, match="mjWARN_BADCTRL|CTRL"):
+    with pytest.raises(LawError, match="returned .nan, 0.0, 0.0., not three finite torques") as info:
         closed_loop.simulate(s)
     healthy = s.replace(**{"initial.position": [-4.0, 3.0]})  # rolls away from x_max: never NaN
     res = engine.simulate_batch([s, healthy])
-    assert res.diverged[0] is not None and "mjWARN_BADCTRL" in res.diverged[0]
-    assert res.diverged[1] is None
+    assert res.law_failed == [True, False] and res.diverged[1] is None
+    assert str(info.value).split(": ", 1)[1] == res.diverged[0]  # the same words, the same time
 
 
 def test_a_sweep_can_switch_the_law_and_times_follows_a_key_drawn_after_it():
@@ -197,7 +197,6 @@ def test_a_gif_rate_it_cannot_show_is_said(tmp_path):
 
 def test_the_sweep_report_shows_the_spec_as_toml_that_loads_back():
     import dataclasses
-
     import tomllib
 
     s = sweep.load("los-robustness")
@@ -212,3 +211,21 @@ def test_a_key_or_value_holding_a_newline_still_gives_one_line(doc):
     with pytest.raises(ScenarioError) as info:
         scenario.from_dict(doc)
     assert "\n" not in str(info.value) and "\\n" in str(info.value)
+
+
+def test_a_video_larger_than_the_stated_maximum_is_refused_before_simulating(tmp_path, monkeypatch,
+                                                                             capsys):
+    """--width 20000 simulated, then failed setting up GL ('framebuffer is not complete')."""
+    from spherebot_mj.cli import render
+    from spherebot_mj.cli.main import main
+
+    res, _ = cli("render", "paper-a", "--width", "20000", "--out", str(tmp_path / "a.mp4"))
+    one_line_exit_2(res, "width = 20000 (--width)", "above 8192 px")
+    assert not (tmp_path / "a.mp4").exists()
+
+    def no_simulation(*_args, **_kw):
+        raise AssertionError("simulated before checking the size")
+
+    monkeypatch.setattr(render, "run_model", no_simulation)
+    assert main(["render", "paper-a", "--height", "8194", "--out", str(tmp_path / "b.mp4")]) == 2
+    assert "height = 8194 (--height)" in capsys.readouterr().err

@@ -12,6 +12,7 @@ LAYERS = [
     {"_version", "errors", "so3", "paths", "measures"},
     {"control"},  # laws are plain functions; a scenario names one and validates its parameters
     {"scenario"},
+    {"actuation"},  # where the torque comes from: body torques, reaction wheels
     {"sim"},
     {"checks"},
     {"validation", "sweeps"},

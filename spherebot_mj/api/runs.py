@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -11,6 +12,45 @@ from ..errors import UsageError
 from ..scenario import Scenario
 from ..sim.run import MODELS
 from ..sim.trajectory import Trajectory
+
+
+def short_repr(value: Any, limit: int = 60) -> str:
+    """``repr(value)`` on one line, cut to ``limit`` characters, for messages."""
+    text = " ".join(repr(value).split())
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
+def writable(path: Any, name: str, flag: str, *, file: bool = False) -> Path:
+    """``paths.writable_dir`` (or ``writable_file``) of ``path``, its one-line error naming
+    the parameter, then the command line's flag: ``out = /x (--out): cannot write there``."""
+    from ..paths import writable_dir, writable_file
+
+    if not isinstance(path, (str, os.PathLike)) or isinstance(path, bytes):
+        raise UsageError(f"{name} = {short_repr(path)} ({flag}): give a path")
+    given = path if isinstance(path, (str, Path)) else Path(path)
+    try:
+        return writable_file(given, option=name) if file else writable_dir(given, option=name)
+    except UsageError as exc:
+        text, head = str(exc), f"{name} {path}"
+        if text.startswith(head):
+            text = f"{name} = {path} ({flag})" + text[len(head):]
+        raise UsageError(text) from None
+
+
+def check_trajectory(tr: Any, what: str = "trajectory", *, samples: int = 1) -> Trajectory:
+    """``tr`` if it is a ``Trajectory`` of at least ``samples`` samples, else a one-line
+    ``UsageError`` naming ``what`` (the parameter) and how to get one."""
+    if not isinstance(tr, Trajectory):
+        hint = (f" (for a scenario, simulate it first: sb.simulate({str(tr)!r}, 'mujoco'))"
+                if isinstance(tr, (str, Path)) else "")
+        raise UsageError(f"{what} = {short_repr(tr)}: must be a Trajectory, from "
+                         f"sb.simulate(scenario, model) or sb.Trajectory.load('run.npz'){hint}")
+    n = len(tr)
+    if n < samples:
+        raise UsageError(f"{what} has {n} sample{'' if n == 1 else 's'}, needs at least {samples} "
+                         "(truncated to nothing?): give a run with samples, from sb.simulate or "
+                         "sb.Trajectory.load")
+    return tr
 
 
 def load_scenario(name_or_path: str | Path | Scenario, /, **overrides: Any) -> Scenario:
@@ -26,10 +66,28 @@ def load_scenario(name_or_path: str | Path | Scenario, /, **overrides: Any) -> S
     """
     from .. import scenario as sc
 
-    s = name_or_path if isinstance(name_or_path, Scenario) else sc.load(name_or_path)
+    if isinstance(name_or_path, Scenario):
+        s = name_or_path
+    elif isinstance(name_or_path, (str, os.PathLike)) and not isinstance(name_or_path, bytes):
+        s = sc.load(name_or_path)
+    else:
+        raise UsageError(f"scenario = {short_repr(name_or_path)}: give a built-in name (paper-a, "
+                         "paper-b, los-a, los-b), a TOML path or a Scenario")
     if not overrides:
         return s
-    return s.replace(**{key.replace("__", "."): value for key, value in overrides.items()})
+    return s.replace(**{key.replace("__", "."): _plain(value) for key, value in overrides.items()})
+
+
+def _plain(value: Any) -> Any:
+    """numpy scalars and arrays as the Python numbers and lists a scenario file holds
+    (``np.float32(3.0)``, ``np.array([1.0, 2.0])``); other values unchanged."""
+    import numpy as np
+
+    if isinstance(value, (np.ndarray, np.generic)):
+        return value.tolist()
+    if isinstance(value, (list, tuple)):
+        return type(value)(_plain(v) for v in value)
+    return value
 
 
 def simulate(scenario: str | Path | Scenario, model: str = "mujoco", *,
@@ -55,8 +113,8 @@ def simulate(scenario: str | Path | Scenario, model: str = "mujoco", *,
     """
     from ..sim import run
 
-    if model not in MODELS:
-        raise UsageError(f"model {model!r}: models are {', '.join(MODELS)}")
+    if not isinstance(model, str) or model not in MODELS:
+        raise UsageError(f"model = {short_repr(model)} (--model): models are {', '.join(MODELS)}")
     return run.simulate(load_scenario(scenario), model, progress=progress)
 
 
@@ -97,10 +155,10 @@ class Metrics:
 
 
 def metrics(trajectory: Trajectory) -> Metrics:
-    """The ``Metrics`` of a stored or fresh run."""
+    """The ``Metrics`` of a stored or fresh run (at least one sample; else ``UsageError``)."""
     from ..checks import metrics as m
 
-    d = m.summarize(trajectory)
+    d = m.summarize(check_trajectory(trajectory))
     f = d["final"]
     return Metrics(scenario=d["scenario"], model=d["model"], law=d["controller"]["law"],
                    position_error=f["position_error"], los_tilt_deg=f["los_tilt_deg"],

@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import csv
+import io
+import os
 import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from ..errors import UsageError
 from ..sweeps.spec import SweepSpec
 
 
@@ -16,26 +19,48 @@ def load_sweep(spec: str | Path | dict[str, Any] | SweepSpec) -> SweepSpec:
     """A built-in sweep (``"robustness"``, ``"robustness-large"``, ``"los-robustness"``),
     a TOML spec file, or a spec as a dict (the TOML's tables as dicts: ``name``, ``base``,
     ``set``, ``grid``, ``random``, ...). Raises ``SpecError`` on
-    a bad spec, naming the key."""
+    a bad spec, naming the key. numpy numbers and arrays in a dict count as the numbers
+    and lists they hold."""
     from .. import sweeps as sw
 
     if isinstance(spec, SweepSpec):
         return spec
     if isinstance(spec, dict):
-        return sw.spec.from_dict(spec, source="spec")
+        return sw.spec.from_dict(_plain_tree(spec), source="spec")
     return sw.load(str(spec))
 
 
+def _plain_tree(value: Any) -> Any:
+    """A spec dict with numpy scalars and arrays as the numbers and lists they hold (what a
+    TOML file would give), at any depth."""
+    import numpy as np
+
+    if isinstance(value, (np.ndarray, np.generic)):
+        return value.tolist()
+    if isinstance(value, dict):
+        return {k: _plain_tree(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain_tree(v) for v in value]
+    return value
+
+
 def _check_for_mjx(spec: SweepSpec) -> None:
-    """Refuse, before anything is written, what MJX cannot run: the law and options of the
-    first run of every grid point (a law set by a ``choice`` draw is checked when it runs)."""
+    """Refuse, before anything is written, what MJX cannot run, in any run: every distinct
+    combination of the options MJX checks and of the law, as the grid and the draws make them
+    (the parameters of every run are drawn, cheaply; one scenario per combination is built)."""
     from ..errors import SpherebotError
     from ..sim import mjx_engine
 
+    keys = [k for k in mjx_engine.CHECKED_KEYS if k in spec.grid or k in spec.random] + (
+        ["controller.law"] if "controller.law" in spec.grid or "controller.law" in spec.random else [])
     seen: set[str] = set()
-    for p in range(min(len(spec.grid_points), 1000)):
+    combos: dict[str, int] = {}
+    for i in range(spec.n_runs if keys else min(spec.n_runs, 1)):
+        p = spec.parameters(i)
+        combos.setdefault(repr([p.get(k) for k in keys]), i)
+    for i in combos.values():
         try:
-            s = spec.scenario(p * spec.n_random)
+            s = spec.scenario(i)
         except SpherebotError:
             continue  # an invalid draw is a row that says so
         mjx_engine.check_supported(s)
@@ -50,16 +75,17 @@ class SweepTable:
 
     Attributes:
       path: ``results.csv`` (columns: ``run``, the varied keys, ``converged``,
-        ``diverged``, ``slip_free``, final errors in m, deg and rad/s, ...).
-      out: the sweep's folder (chunks, spec, kept runs, ``report.html``).
+        ``diverged``, ``slip_free``, final errors in m, deg and rad/s, ...); None when the
+        sweep ran in a temporary folder (``out=None``): the table is then held in memory.
+      out: the sweep's folder (chunks, spec, kept runs, ``report.html``), or None.
       runs, converged, diverged, slip_free: counts.
       kept: the kept runs' scenario TOML files (their trajectories beside them), the
         worst first.
       report: ``report.html`` when one was written.
     """
 
-    path: Path
-    out: Path
+    path: Path | None
+    out: Path | None
     runs: int
     converged: int
     diverged: int
@@ -67,19 +93,33 @@ class SweepTable:
     kept: list[Path] = field(default_factory=list)
     report: Path | None = None
     summary: dict[str, Any] = field(default_factory=dict, repr=False)
+    csv_text: str | None = field(default=None, repr=False)  # the table, when no file holds it
+
+    def _text(self) -> str:
+        if self.csv_text is not None:
+            return self.csv_text
+        if self.path is None:
+            raise UsageError("this SweepTable holds no rows (neither a results.csv nor a table in "
+                             "memory): run sb.sweep again")
+        return Path(self.path).read_text()
 
     def rows(self) -> list[dict[str, str]]:
         """Every row as a dict of strings, in run order (the CSV, read with ``csv``)."""
-        with open(self.path, newline="") as f:
-            return list(csv.DictReader(f))
+        return list(csv.DictReader(io.StringIO(self._text(), newline="")))
 
     def to_pandas(self) -> Any:
         """The table as a ``pandas.DataFrame`` (``pip install 'spherebot-mj[analysis]'``)."""
         from ..sim.trajectory import require_pandas
 
-        return require_pandas().read_csv(self.path)
+        pd = require_pandas()
+        if self.csv_text is None and self.path is not None:
+            return pd.read_csv(self.path)
+        return pd.read_csv(io.StringIO(self._text()))
 
     to_dataframe = to_pandas
+
+
+PRECISIONS = ("float32", "float64")
 
 
 def sweep(
@@ -93,8 +133,10 @@ def sweep(
     Args:
       spec: what ``load_sweep`` takes: a built-in name, a TOML path, a dict or a
         ``SweepSpec``.
-      out: the sweep's folder; a second call resumes it. None: a new temporary folder
-        (kept: its path is in the result).
+      out: the sweep's folder; a second call resumes it. None: a temporary folder, removed
+        afterwards: the table's rows stay in memory (``rows()``, ``to_pandas()``), its
+        ``path`` and ``out`` are None, and nothing needs the folder: no report and no
+        kept runs (``report`` and ``keep`` need ``out``).
       threads: threads per batch (0: all CPUs).
       scheduler: a Dask scheduler address (``tcp://host:8786``); None: this machine.
       overwrite: discard results of a different spec found in ``out``.
@@ -108,26 +150,57 @@ def sweep(
         ``"mjx"`` (MuJoCo XLA on JAX's device: ``pip install 'spherebot-mj[mjx]'``; the
         device follows ``JAX_PLATFORMS``).
       precision: MJX's floats, ``"float32"`` (fast on GPUs) or ``"float64"``; the C engine
-        is always float64.
+        is always float64 (either value is accepted with it, and changes nothing).
       progress: called with (runs done, runs in all).
       log: called with one line per kept run (default: silent).
     """
-    from .. import sweeps as sw
-    from ..errors import UsageError
-    from ..paths import writable_dir
-    from ..sweeps.runner import CHUNK_SIZE, MJX_CHUNK_SIZE, engine_info, prepare
+    from ..sweeps.runner import ENGINES, engine_info
+    from .runs import short_repr, writable
 
-    s = load_sweep(spec)
-    eng = engine_info(engine, precision)  # before anything is written: a missing extra says so
-    if engine == "mjx":
-        _check_for_mjx(s)  # a law JAX cannot trace, an option MJX lacks: one line, now
+    if out is not None and not isinstance(out, (str, os.PathLike)):
+        raise UsageError(f"out = {short_repr(out)} (--out): give a folder's path, or None for a "
+                         "temporary one")
+    if not isinstance(engine, str) or engine not in ENGINES:
+        raise UsageError(f"engine = {short_repr(engine)} (--engine): engines are {', '.join(ENGINES)}")
+    if not isinstance(precision, str) or precision not in PRECISIONS:
+        raise UsageError(f"precision = {short_repr(precision)} (--precision): choose "
+                         f"{' or '.join(PRECISIONS)}")
+    for name, value in (("chunk_size", chunk_size), ("threads", threads)):
+        if value is not None and (isinstance(value, bool) or not isinstance(value, int)):
+            raise UsageError(f"{name} = {short_repr(value)} (--{name.replace('_', '-')}): must be "
+                             "a whole number")
     if chunk_size is not None and chunk_size < 1:
         raise UsageError(f"chunk_size = {chunk_size} (--chunk-size): must be >= 1")
     if threads < 0:
         raise UsageError(f"threads = {threads} (--threads): must be >= 0 (0: all CPUs)")
-    folder = Path(tempfile.mkdtemp(prefix=f"spherebot-sweep-{s.name}-")) if out is None else writable_dir(out)
+    s = load_sweep(spec)
+    eng = engine_info(engine, precision)  # before anything is written: a missing extra says so
+    if engine == "mjx":
+        _check_for_mjx(s)  # a law JAX cannot trace, an option MJX lacks: one line, now
+    if out is None:
+        with tempfile.TemporaryDirectory(prefix=f"spherebot-sweep-{s.name}-") as tmp:
+            table = _sweep(s, Path(tmp), eng, threads=threads, scheduler=scheduler, overwrite=False,
+                           chunk_size=chunk_size, report=False, keep=False, progress=progress,
+                           log=log)
+            text = Path(table.path).read_text()  # type: ignore[arg-type]
+        summary = {k: v for k, v in table.summary.items() if k != "table"}
+        return SweepTable(path=None, out=None, runs=table.runs, converged=table.converged,
+                          diverged=table.diverged, slip_free=table.slip_free, summary=summary,
+                          csv_text=text)
+    return _sweep(s, writable(out, "out", "--out"), eng, threads=threads,
+                  scheduler=scheduler, overwrite=overwrite, chunk_size=chunk_size, report=report,
+                  keep=keep, progress=progress, log=log)
+
+
+def _sweep(s: SweepSpec, folder: Path, eng: dict[str, str], *, threads: int, scheduler: str | None,
+           overwrite: bool, chunk_size: int | None, report: bool, keep: bool,
+           progress: Callable[[int, int], None] | None,
+           log: Callable[[str], None] | None) -> SweepTable:
+    from .. import sweeps as sw
+    from ..sweeps.runner import CHUNK_SIZE, MJX_CHUNK_SIZE, prepare
+
     say = log or (lambda line: None)
-    default_size = MJX_CHUNK_SIZE if engine == "mjx" else CHUNK_SIZE
+    default_size = MJX_CHUNK_SIZE if eng["name"] == "mjx" else CHUNK_SIZE
     size = prepare(s, folder, overwrite=overwrite, chunk_size=chunk_size or default_size, engine=eng)
     summary = sw.run(s, folder, nthread=threads, scheduler=scheduler, progress=progress,
                      chunk_size=size, engine=eng)

@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+import os
 import tempfile
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -87,7 +88,7 @@ def _verdicts(a: dict[str, Any]) -> list[Verdict]:
 
 def validate(
     scenarios: Sequence[str | Path | Scenario] = DEFAULT_SCENARIOS, *,
-    out: str | Path | None = None, full: bool = False, require: Sequence[str] | None = None,
+    out: str | Path | None = None, full: bool = False, require: Sequence[str] | str | None = None,
     videos: bool = False, robustness: bool = False, log: Callable[[str], None] | None = None,
 ) -> ValidationResult:
     """Run the paper, rolling and MuJoCo models on ``scenarios`` and judge the claims.
@@ -99,18 +100,24 @@ def validate(
         folder, removed afterwards, and no report.
       full: the enlarged mass and timestep studies (minutes, not seconds).
       require: the checks that decide ``passed`` (``position``, ``spin``,
-        ``line_of_sight``, ``no_warnings``), overriding the scenarios' ``checks.required``.
+        ``line_of_sight``, ``no_warnings``), overriding the scenarios' ``checks.required``:
+        a list, or one string of names separated by commas (``"position,spin"``).
       videos: render the report's videos (needs an OpenGL backend, ``MUJOCO_GL``).
       robustness: run the built-in robustness sweep into the report.
       log: called with one line per step (default: silent).
     """
     from ..scenario import REQUIRED_CHOICES
     from ..validation import study
-    from .runs import load_scenario
+    from .runs import load_scenario, short_repr
 
     say = log or (lambda line: None)
-    if isinstance(scenarios, (str, Path, Scenario)):
+    if isinstance(scenarios, (str, os.PathLike, Scenario)):
         scenarios = [scenarios]  # one scenario, not the letters of its name
+    if isinstance(scenarios, (bytes, dict)) or not isinstance(scenarios, Iterable):
+        raise UsageError(f"scenarios = {short_repr(scenarios)}: give a scenario (a built-in name "
+                         "such as paper-a, a TOML path or a Scenario) or a list of them")
+    if out is not None and not isinstance(out, (str, os.PathLike)):
+        raise UsageError(f"out = {short_repr(out)} (--out): give a folder's path, or None")
     if out is None and videos:
         raise UsageError("videos=True needs out=...: the videos go into the report's folder")
     loaded = [load_scenario(s) for s in scenarios]
@@ -119,19 +126,24 @@ def validate(
     if len({s.name for s in loaded}) < len(loaded):
         raise UsageError("two scenarios share a name: give each scenario file a distinct 'name'")
     if require is not None:
+        if isinstance(require, str):  # one name, or names separated by commas as --require takes
+            require = [x.strip() for x in require.split(",") if x.strip()]
+        elif not isinstance(require, Iterable):
+            raise UsageError(f"require = {short_repr(require)} (--require): give check names "
+                             f"({', '.join(REQUIRED_CHOICES)}) as a list or one comma-separated string")
         require = tuple(require)
         for x in require:
-            if x not in REQUIRED_CHOICES:
-                raise UsageError(f"require {x!r} (--require): valid checks are "
+            if not isinstance(x, str) or x not in REQUIRED_CHOICES:
+                raise UsageError(f"require = {short_repr(x)} (--require): valid checks are "
                                  f"{', '.join(REQUIRED_CHOICES)}")
     opts = study.Options.full(require=require) if full else study.Options(require=require)
     if out is None:
         with tempfile.TemporaryDirectory(prefix="spherebot-validate-") as tmp:
             return _validate(loaded, Path(tmp), opts, keep=False, videos=False,
                              robustness=robustness, say=say)
-    from ..paths import writable_dir
+    from .runs import writable
 
-    return _validate(loaded, writable_dir(out), opts, keep=True, videos=videos,
+    return _validate(loaded, writable(out, "out", "--out"), opts, keep=True, videos=videos,
                      robustness=robustness, say=say)
 
 

@@ -69,6 +69,27 @@ def settle_time_of(
     return float(t[0] if outside.size == 0 else t[outside[-1] + 1])
 
 
+# A ball driven by internal torques on flat ground cannot rise (the normal force is
+# m g + m z'' >= 0): contact lost for a sample or two is MuJoCo's soft contact letting go
+# while the ball slides (lifts of tenths of a millimetre), not flight. A loss counts as
+# "airborne" only when it lasts longer than this many contact time constants (solref[0]).
+AIRBORNE_TIME_CONSTANTS = 5.0
+
+
+def contact_loss(t: np.ndarray, no_contact: np.ndarray, timeconst: float) -> tuple[float, bool]:
+    """(the longest time without contact (s), airborne): the longest run of consecutive
+    samples of ``no_contact`` (N,) on the grid ``t``, and whether it lasted more than
+    :data:`AIRBORNE_TIME_CONSTANTS` contact time constants ``timeconst`` (s)."""
+    mask = np.asarray(no_contact, bool)
+    if not mask.any():
+        return 0.0, False
+    edges = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
+    runs = np.flatnonzero(edges == -1) - np.flatnonzero(edges == 1)
+    period = float(t[1] - t[0]) if len(t) > 1 else 0.0
+    longest = float(runs.max()) * period
+    return longest, bool(longest > AIRBORNE_TIME_CONSTANTS * timeconst)
+
+
 def lyapunov_summary(V: np.ndarray) -> dict[str, Any]:
     """Is V non-increasing? ``max_increase`` is the largest rise between samples, J.
 
@@ -129,11 +150,14 @@ def summarize(tr: Trajectory) -> dict[str, Any]:
         after = tr.t >= min(settle, tr.t[-1])
         util = ex["friction_utilization"]
         slip = ex["slip_speed"]  # NaN where the ball is off the floor
+        longest, airborne = contact_loss(tr.t, ex["contact_count"] == 0, tr.scenario.contact.solref[0])
         out["contact"] = {
             "max_slip_speed": float(np.nanmax(slip)) if np.isfinite(slip).any() else None,
             "max_slip_speed_after_settle": float(np.nanmax(slip[after]))
             if np.isfinite(slip[after]).any() else None,
-            "airborne_samples": int(np.sum(ex["contact_count"] == 0)),
+            "contact_gap_samples": int(np.sum(ex["contact_count"] == 0)),
+            "longest_contact_loss_s": longest,
+            "airborne": airborne,
             "settle_time": settle,
             "max_friction_utilization": float(np.nanmax(util)) if np.isfinite(util).any() else None,
             "max_penetration": float(np.max(ex["penetration"])),

@@ -26,14 +26,14 @@ def cmd_render(args: argparse.Namespace) -> int:
     video.choose_backend(lambda line: print(line, file=sys.stderr))
     from .. import scenario as sc
     from ..api import simulate, write_video
+    from ..api.media import overlay_names
     from ..sim.trajectory import Trajectory
-    from ..video.render import OVERLAYS, VideoOptions
+    from ..video.render import VideoOptions
 
-    overlays = set(OVERLAYS) if args.overlays == "all" else {
-        x.strip() for x in args.overlays.split(",") if x.strip() and x.strip() != "none"}
+    # every option checked (the size against the most that renders) before anything is simulated
     opts = VideoOptions(width=args.width, height=args.height, fps=args.fps, speed=args.speed,
                         camera=args.camera, start=args.start, end=args.end,
-                        overlays=frozenset(overlays))
+                        overlays=overlay_names(args.overlays))
     spec = args.scenario
     if spec.endswith(".npz"):
         if not Path(spec).exists():
@@ -76,8 +76,8 @@ def add(sub: Any) -> None:
     v.add_argument("--out", required=True, help="video file, .mp4 (H.264) or .gif")
     v.add_argument("--ghost", choices=(*MODELS, "none"), default="paper",
                    help="model replayed as a translucent ghost ball (default %(default)s)")
-    v.add_argument("--width", type=int, default=640)
-    v.add_argument("--height", type=int, default=480)
+    v.add_argument("--width", type=int, default=640, help="pixels per pane, even, 16 to 8192")
+    v.add_argument("--height", type=int, default=480, help="pixels, even, 16 to 8192")
     v.add_argument("--fps", type=float, default=30.0)
     v.add_argument("--speed", type=float, default=2.0, help="simulated s per video s")
     v.add_argument("--camera", choices=CAMERAS, default="track")
@@ -86,5 +86,7 @@ def add(sub: Any) -> None:
     v.add_argument("--overlays", default="all",
                    help="comma-separated: axes, ghost, target, text, trail; 'all' or 'none'")
     v.add_argument("--side-by-side", action="store_true", help="ideal (ghost) model in its own pane")
-    v.add_argument("--poster", action="store_true", help="also write the first frame as PNG")
+    v.add_argument("--poster", action="store_true",
+                   help="also write a cover image beside the video (its name, .png): the first "
+                        "frame, without the legend")
     v.set_defaults(func=cmd_render)

@@ -25,6 +25,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     from .. import scenario as sc
     from ..api import load_scenario, metrics
     from ..sim.trajectory import write_json
+    from ..validation.analysis import contact_gaps, slip_window
 
     scenario = load_scenario(args.scenario)
     out = writable_dir(args.out or f"results/{scenario.name}-{args.model}")
@@ -53,11 +54,10 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     if "contact" in summary:
         c = summary["contact"]
         slip, util = c["max_slip_speed_after_settle"], c["max_friction_utilization"]
-        print(f"  max slip {'n/a' if slip is None else f'{slip:.3g} m/s'} after "
-              f"{c['settle_time']:g} s, max friction utilization "
+        print(f"  max slip {'n/a' if slip is None else f'{slip:.3g} m/s'} "
+              f"{slip_window(c['settle_time'])}, max friction utilization "
               f"{'n/a' if util is None else f'{util:.3f}'}, max penetration "
-              f"{c['max_penetration'] * 1e3:.3f} mm"
-              + (f", off the floor in {c['airborne_samples']} samples" if c["airborne_samples"] else ""))
+              f"{c['max_penetration'] * 1e3:.3f} mm" + contact_gaps(c).replace(";", ","))
     if "max_mu_required" in summary:
         print(f"  max friction coefficient needed to roll: {summary['max_mu_required']:.3f}")
     print(f"  wrote {out}/metrics.json and {out}/trajectory.npz")

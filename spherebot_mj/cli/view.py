@@ -12,28 +12,26 @@ from ..errors import UsageError
 
 
 def cmd_view(args: argparse.Namespace) -> int:
-    from ..video.viewer import check_display
-
-    check_display()  # before anything is loaded or simulated
-    if os.environ.get("MUJOCO_GL", "glfw").lower() != "glfw":
-        # mujoco.viewer opens a GLFW window; MUJOCO_GL=egl/osmesa are for offscreen renders
-        print(f"note: MUJOCO_GL={os.environ['MUJOCO_GL']} is for offscreen rendering; the viewer "
-              "uses GLFW (set MUJOCO_GL=glfw or unset it)", file=sys.stderr)
-        os.environ["MUJOCO_GL"] = "glfw"
     from ..api import load_scenario
     from ..sim.trajectory import Trajectory
-    from ..video.viewer import view
+    from ..video.viewer import check_display, view
 
-    spec = args.source
+    spec = args.source  # what to show first: a bad name or file is said with or without a display
     if spec.endswith(".npz"):
         if not Path(spec).exists():
             raise UsageError(f"stored run {spec} does not exist")
         source: Any = Trajectory.load(spec)  # an unreadable file: one line (Trajectory.load)
     else:
         source = load_scenario(spec)
+    check_display()  # before anything is simulated
+    if os.environ.get("MUJOCO_GL", "glfw").lower() != "glfw":
+        # mujoco.viewer opens a GLFW window; MUJOCO_GL=egl/osmesa are for offscreen renders
+        print(f"note: MUJOCO_GL={os.environ['MUJOCO_GL']} is for offscreen rendering; the viewer "
+              "uses GLFW (set MUJOCO_GL=glfw or unset it)", file=sys.stderr)
+        os.environ["MUJOCO_GL"] = "glfw"
     summary = view(source, speed=args.speed, close_after=args.close_after,
                    log=lambda line: print(line, file=sys.stderr))
-    print(f"viewer closed: {summary.frames} frames drawn, t = {summary.sim_time:.2f} s shown in "
+    print(f"viewer closed: {summary.frames} frames drawn, t = {summary.sim_time:.3f} s shown in "
           f"{summary.wall_time:.1f} s")
     return 0
 

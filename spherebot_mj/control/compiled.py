@@ -13,13 +13,20 @@ What the callback reads:
 * ``m->numeric_data``: the custom numeric field ``spherebot_controller`` of the
   model (the law's parameter values in its order; see :mod:`spherebot_mj.sim.model`),
   so each model of a batch carries its own gains and beliefs;
-* ``d->userdata`` (4): a capture the sweep engine asks for, so that it can step a
-  whole sample interval in one call and still know the acceleration at the sample.
-  It sets userdata[0] = 1 before the call; the first callback of the call (at the
+* ``d->userdata`` (:data:`NUSERDATA`): a capture the sweep engine asks for, so that it
+  can step a whole sample interval in one call and still know the acceleration at the
+  sample. It sets userdata[0] = 1 before the call; the first callback of the call (at the
   sample's state) sets it to 2, the second (one step later) copies
   ``d->qacc_warmstart[0:3]``, which MuJoCo set to the first step's qacc, into
   userdata[1:4] and clears the flag. Controller calls with the flag 0 (the
   single-run path) only compute the torque.
+* and the law's **status** (userdata[:data:`STATUS`]): a law that raises, or returns a
+  torque that is not finite, sets it (:data:`RAISED`, :data:`NOT_FINITE`) with the time,
+  what it returned and the state it was called on (:data:`FAIL_TIME`, :data:`FAIL_OUT`,
+  :data:`FAIL_STATE`); from then on the callback applies no torque and calls the law no
+  more. The loops read the status after every call of ``mj_step`` and stop that run with
+  the law's failure (:func:`failure`), as the Python callback does: a failing law never
+  runs on with its last torque, and nothing is printed from inside MuJoCo.
 
 The byte offsets of those fields inside MuJoCo's structs are derived from
 ``mujoco.introspect``'s description of them (:mod:`.layout`: a ``ctypes.Structure``, so
@@ -34,7 +41,8 @@ so the compiled and Python callbacks give bit-identical trajectories
 
 Controllers that hold their output (a rate or noise, :mod:`spherebot_mj.control.sensing`)
 stay on the Python paths, and so does a user's law that numba cannot compile (with
-one warning that says why).
+one warning that says why and where). Plain Python functions of the law's own module that
+it calls are compiled with it (a helper need not be decorated).
 """
 
 from __future__ import annotations
@@ -62,9 +70,9 @@ def check(model: mujoco.MjModel, data: mujoco.MjData | None = None, *, nvalues: 
     (:func:`.layout.check`), the model is a spherebot's, and, given ``nvalues``, it carries
     that many law parameters."""
     names = [model.numeric(k).name for k in range(model.nnumeric)]
-    if (model.nq, model.nv, model.nu, model.nuserdata) != (7, 6, 3, 4) or CONTROLLER not in names:
+    if (model.nq, model.nv, model.nu, model.nuserdata) != (7, 6, 3, NUSERDATA) or CONTROLLER not in names:
         raise CallbackError("the compiled controller needs a spherebot model (free joint, 3 motors, "
-                            f"4 userdata, custom numeric '{CONTROLLER}'): "
+                            f"{NUSERDATA} userdata, custom numeric '{CONTROLLER}'): "
                             "build it with spherebot_mj.sim.model")
     i = names.index(CONTROLLER)
     if model.numeric_adr[i] != 0 or (nvalues is not None and model.numeric_size[i] != max(nvalues, 1)):
@@ -87,21 +95,43 @@ def usable(scenario: Scenario, model: mujoco.MjModel, data: mujoco.MjData | None
     if not eligible(scenario):
         return False
     law = scenario.law
+    if not _answers(scenario):
+        return False  # it fails at its first call: the Python path says how, without a warning first
     try:
         callback(law)
         check(model, data, nvalues=len(law.params))
     except Exception as exc:  # noqa: BLE001 - any failure here means: use the Python paths
-        if law.name not in _WARNED:
-            _WARNED.add(law.name)
+        if (law.name, law.fingerprint) not in _WARNED:
+            _WARNED.add((law.name, law.fingerprint))
             why = " ".join(str(exc).split())
-            why = why if len(why) < 300 else why[:300] + " ..."
+            why = why if len(why) < 400 else why[:400] + " ..."
             warnings.warn(f"law '{law.name}' runs as a Python callback, several times slower than "
                           f"compiled: {why}", SpherebotWarning, stacklevel=3)
         return False
     return True
 
 
-_WARNED: set[str] = set()
+def _answers(scenario: Scenario) -> bool:
+    """The law, called in Python at the scenario's start, returns three finite torques."""
+    from .law import three_torques
+
+    i = scenario.initial
+    R = tuple(float(v) for v in np.ravel(i.rotation))
+    try:
+        with np.errstate(all="ignore"):
+            out = scenario.law.function(*i.position, R, tuple(i.angular_velocity), *scenario.law_values)
+        return three_torques(out) is not None
+    except Exception:  # noqa: BLE001 - the run reports it
+        return False
+
+
+_WARNED: set[tuple[str, str]] = set()
+
+# d->userdata, word by word (see the module docstring)
+CAPTURE, ACC = 0, 1  # the engine's capture flag, and the acceleration it captured (3)
+STATUS, FAIL_TIME, FAIL_OUT, FAIL_STATE = 4, 5, 6, 9  # the law's status; when, what, on what (9)
+RAISED, NOT_FINITE = 1.0, 2.0  # status values (0: the law has answered every call)
+NUSERDATA = FAIL_STATE + 9  # x, y, quaternion (w, x, y, z), body angular velocity
 
 
 @functools.lru_cache(maxsize=1)
@@ -111,11 +141,68 @@ def _have_numba() -> bool:
     return importlib.util.find_spec("numba") is not None
 
 
+def failure(law: Law, values: tuple[float, ...], userdata: Any) -> str:
+    """The law's failure recorded in a run's ``userdata``, in the Python path's words
+    (:func:`~spherebot_mj.control.law.failure_message`): the exception (the law called again
+    in Python on the stored state gives its text), or the value it returned."""
+    from .. import so3
+    from .law import failure_message, three_torques
+
+    u = [float(v) for v in userdata]
+    x, y, qw, qx, qy, qz, w1, w2, w3 = u[FAIL_STATE:FAIL_STATE + 9]
+    R, w = so3.quat_entries(qw, qx, qy, qz), (w1, w2, w3)
+    if u[STATUS] == NOT_FINITE:
+        return failure_message(law.name, u[FAIL_TIME], x, y, w, out=tuple(u[FAIL_OUT:FAIL_OUT + 3]))
+    try:
+        out = law.function(x, y, R, w, *values)
+    except Exception as exc:  # noqa: BLE001 - the law's own exception, now with its text
+        return failure_message(law.name, u[FAIL_TIME], x, y, w, exc=exc)
+    if three_torques(out) is None:  # e.g. None, which compiled code cannot unpack
+        return failure_message(law.name, u[FAIL_TIME], x, y, w, out=out)
+    return failure_message(law.name, u[FAIL_TIME], x, y, w,
+                           note=f"raised inside the compiled callback; called again in Python on "
+                                f"the same state it returned {out!r}")
+
+
+def _jitted(fn: Any, numba: Any, seen: dict[Any, Any]) -> Any:
+    """``numba.njit`` of ``fn``, with the plain Python functions of its own module that it
+    calls (its helpers) compiled too, recursively."""
+    import inspect
+    import types as pytypes
+
+    if fn in seen:
+        return seen[fn]
+    glob = dict(fn.__globals__)
+    new = pytypes.FunctionType(fn.__code__, glob, fn.__name__, fn.__defaults__, fn.__closure__)
+    jit = numba.njit(new, error_model="numpy")
+    seen[fn] = jit
+    for name in fn.__code__.co_names:
+        v = glob.get(name)
+        if inspect.isfunction(v) and v.__module__ == fn.__module__:
+            glob[name] = _jitted(v, numba, seen)
+    return jit
+
+
+def _numba_reason(exc: BaseException) -> str:
+    """numba's error in one line: what failed, and where (its first line is only the stage)."""
+    import re
+
+    lines = [re.sub(r"\x1b\[[0-9;]*m", "", ln).strip() for ln in str(exc).splitlines()]
+    lines = [ln for ln in lines if ln]
+    what = next((ln for ln in lines if not ln.startswith(("Failed in", "During:", "File ", "^"))
+                 and "<source elided>" not in ln), lines[0] if lines else type(exc).__name__)
+    where = next((ln for ln in lines if ln.startswith("File ")), "")
+    m = re.match(r'File "(.*)", line (\d+)', where)
+    at = f" ({m.group(1).rsplit('/', 1)[-1]}, line {m.group(2)})" if m else ""
+    return f"numba cannot compile it: {what}{at}"
+
+
 @functools.lru_cache(maxsize=16)
 def callback(law: Law) -> Any:
-    """The compiled ``mjcb_control`` of ``law``: a ctypes function pointer, compiled once per
-    law and process (about 0.6 s; not cached on disk, since the struct offsets are compiled
-    in). Raises CallbackError when numba cannot compile the law."""
+    """The compiled ``mjcb_control`` of ``law`` (one version of its code): a ctypes function
+    pointer, compiled once per law and process (about 0.6 s; not cached on disk, since the
+    struct offsets are compiled in). Raises CallbackError when numba cannot compile the law,
+    saying what and where."""
     import numba  # lazily: 0.2 s to import
     from numba import types
     from numba.extending import intrinsic
@@ -137,12 +224,12 @@ def callback(law: Law) -> Any:
         return sig, codegen
 
     try:
-        fn = numba.njit(law.function, error_model="numpy")
+        fn = _jitted(law.function, numba, {}) if not law.builtin else numba.njit(law.function,
+                                                                                   error_model="numpy")
         fn.compile((types.float64, types.float64, types.UniTuple(types.float64, 9),
                     types.UniTuple(types.float64, 3), *([types.float64] * k)))
     except Exception as exc:  # noqa: BLE001 - numba's errors are many; the message says it
-        first = next((line for line in str(exc).splitlines() if line.strip()), type(exc).__name__)
-        raise CallbackError(f"numba cannot compile it ({first.strip()})") from None
+        raise CallbackError(_numba_reason(exc)) from None
     entries = numba.njit(so3.quat_entries, error_model="numpy")
     # the law's arity is known only now: the callback is written out for it
     args = "".join(f", u[{i}]" for i in range(k))
@@ -151,40 +238,72 @@ def control(m, d):
     mw = numba.carray(m, (MLAST + 1,), dtype=np.uint64)
     # a model that is not a spherebot's (the hook is process-global): leave it alone
     if (mw[NQ] != 7 or mw[NV] != 6 or mw[NU] != 3 or mw[NNUMERIC] < 1
-            or mw[NNUMERICDATA] < {max(k, 1)} or mw[NUSERDATA] < 4):
+            or mw[NNUMERICDATA] < {max(k, 1)} or mw[NUSERDATA] < NUSER):
         return
     dw = numba.carray(d, (DLAST + 1,), dtype=np.uint64)
+    flag = numba.carray(as_doubles(dw[USER]), (NUSER,))
+    c = numba.carray(as_doubles(dw[CTRL]), (3,))
+    if flag[STATUS] != 0.0:  # the law failed in this run: no torque, until the loop stops the run
+        c[0] = 0.0
+        c[1] = 0.0
+        c[2] = 0.0
+        return
     q = numba.carray(as_doubles(dw[QPOS]), (7,))
     v = numba.carray(as_doubles(dw[QVEL]), (6,))
     u = numba.carray(as_doubles(mw[NUMERIC]), ({max(k, 1)},))
-    c = numba.carray(as_doubles(dw[CTRL]), (3,))
     R = entries(q[3], q[4], q[5], q[6])
-    t1, t2, t3 = law(q[0], q[1], R, (v[3], v[4], v[5]){args})
+    t1 = 0.0
+    t2 = 0.0
+    t3 = 0.0
+    status = 0.0
+    try:
+        t1, t2, t3 = law(q[0], q[1], R, (v[3], v[4], v[5]){args})
+    except Exception:
+        status = RAISED
+    if status == 0.0 and not (t1 - t1 == 0.0 and t2 - t2 == 0.0 and t3 - t3 == 0.0):
+        status = NOT_FINITE  # NaN or inf: x - x is not 0
+    if status != 0.0:
+        dd = numba.carray(d, (DLAST + 1,), dtype=np.float64)
+        flag[STATUS] = status
+        flag[FAIL_TIME] = dd[TIME]
+        flag[FAIL_OUT] = t1
+        flag[FAIL_OUT + 1] = t2
+        flag[FAIL_OUT + 2] = t3
+        flag[FAIL_STATE] = q[0]  # x, y, the quaternion, w: as failure() reads them
+        flag[FAIL_STATE + 1] = q[1]
+        for i in range(4):
+            flag[FAIL_STATE + 2 + i] = q[3 + i]
+        for i in range(3):
+            flag[FAIL_STATE + 6 + i] = v[3 + i]
+        t1 = 0.0
+        t2 = 0.0
+        t3 = 0.0
     c[0] = t1
     c[1] = t2
     c[2] = t3
-    flag = numba.carray(as_doubles(dw[USER]), (4,))
-    if flag[0] == 1.0:  # the sample's state: its step is about to run
-        flag[0] = 2.0
-    elif flag[0] == 2.0:  # one step on: qacc_warmstart is the sample's qacc
+    if flag[CAPTURE] == 1.0:  # the sample's state: its step is about to run
+        flag[CAPTURE] = 2.0
+    elif flag[CAPTURE] == 2.0:  # one step on: qacc_warmstart is the sample's qacc
         acc = numba.carray(as_doubles(dw[WARM]), (3,))
-        flag[1] = acc[0]
-        flag[2] = acc[1]
-        flag[3] = acc[2]
-        flag[0] = 0.0
+        flag[ACC] = acc[0]
+        flag[ACC + 1] = acc[1]
+        flag[ACC + 2] = acc[2]
+        flag[CAPTURE] = 0.0
 """
     scope = {"numba": numba, "np": np, "as_doubles": as_doubles, "entries": entries, "law": fn,
              "QPOS": dw_["qpos"], "QVEL": dw_["qvel"], "CTRL": dw_["ctrl"], "WARM": dw_["qacc_warmstart"],
-             "USER": dw_["userdata"], "DLAST": max(dw_.values()), "NU": mw_["nu"],
+             "USER": dw_["userdata"], "TIME": dw_["time"], "DLAST": max(dw_.values()), "NU": mw_["nu"],
              "NQ": mw_["nq"], "NV": mw_["nv"],
              "NNUMERIC": mw_["nnumeric"], "NNUMERICDATA": mw_["nnumericdata"],
-             "NUSERDATA": mw_["nuserdata"], "NUMERIC": mw_["numeric_data"], "MLAST": max(mw_.values())}
+             "NUSERDATA": mw_["nuserdata"], "NUMERIC": mw_["numeric_data"], "MLAST": max(mw_.values()),
+             "NUSER": NUSERDATA, "STATUS": STATUS, "FAIL_TIME": FAIL_TIME, "FAIL_OUT": FAIL_OUT,
+             "FAIL_STATE": FAIL_STATE, "RAISED": RAISED, "NOT_FINITE": NOT_FINITE, "CAPTURE": CAPTURE,
+             "ACC": ACC}
     exec(compile(source, f"<spherebot_mj compiled callback of {law.name}>", "exec"), scope)
     try:
         control: Any = scope["control"]
         cf = numba.cfunc(types.void(types.voidptr, types.voidptr), error_model="numpy")(control)
     except Exception as exc:  # noqa: BLE001
-        first = next((line for line in str(exc).splitlines() if line.strip()), type(exc).__name__)
-        raise CallbackError(f"numba cannot compile it ({first.strip()})") from None
+        raise CallbackError(_numba_reason(exc)) from None
     _ALIVE.append(cf)  # the machine code lives as long as the CFunc: keep it for the process
     return cf.ctypes

@@ -9,6 +9,7 @@ plant/model mismatch.
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 from typing import Any
 
@@ -111,12 +112,14 @@ def torque(
     return saturate(tau, gains)
 
 
-_ARRAYS: dict[int, bool] = {}
+_ARRAYS: weakref.WeakKeyDictionary[Law, bool] = weakref.WeakKeyDictionary()
 
 
 def _takes_arrays(law: Law) -> bool:
-    """Whether a user's law computes elementwise on arrays (probed once, on two states)."""
-    key = id(law)
+    """Whether a user's law computes elementwise on arrays (probed once per version of its
+    code, on two states; a law is a pure function of its arguments, so the probe changes
+    nothing)."""
+    key = law
     if key not in _ARRAYS:
         one, zero = np.ones(2), np.zeros(2)
         R = (one, zero, zero, zero, one, zero, zero, zero, one)

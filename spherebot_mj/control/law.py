@@ -21,9 +21,12 @@ from __future__ import annotations
 
 import inspect
 import math
+import numbers
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
+
+import numpy as np
 
 from ..errors import ScenarioError
 
@@ -49,6 +52,8 @@ class Param:
         """The value as a float, or a one-line ScenarioError naming the law and the key."""
         key = f"controller.{self.name}"
         about = f" ({self.help})" if self.help else ""
+        if isinstance(value, (numbers.Integral, numbers.Real)) and not isinstance(value, (bool, np.bool_)):
+            value = float(value)  # numpy's numbers too
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ScenarioError(f"{key} = {value!r}: must be a number{about}")
         v = float(value)
@@ -82,6 +87,11 @@ class Law:
       lyapunov: the law has the paper's V (``checks.metrics.lyapunov_function``).
       guarantees: the claims its design guarantees (a sweep's ``converged``); the paper's
         proof covers position and spin only.
+      fingerprint: SHA-256 (16 hex digits) of a user law's source; ``"builtin"`` otherwise.
+      source: a user law's source text (what stored runs keep to be reproduced), or None.
+
+    Pickled by name and code (``registry`` registers how): a worker process rebuilds the very
+    law that ran here, not whatever its file holds there.
     """
 
     name: str
@@ -94,6 +104,9 @@ class Law:
     vectorized: bool = True
     lyapunov: bool = False
     guarantees: tuple[str, ...] = ("position", "spin")
+    fingerprint: str = "builtin"
+    source: str | None = None
+
     @property
     def param_names(self) -> tuple[str, ...]:
         return tuple(p.name for p in self.params)
@@ -157,6 +170,71 @@ def three_torques(out: Any) -> tuple[float, float, float] | None:
     return None
 
 
+def failure_message(name: str, t: float, x: float, y: float, w: Any, *, exc: BaseException | None = None,
+                    out: Any = None, note: str = "") -> str:
+    """One line for a law that failed at time ``t`` (s) on the state (x, y, w): it raised
+    ``exc``, or returned ``out`` (not three finite torques). The same words on every path
+    (the idealized models, MuJoCo's Python and compiled callbacks, the batched engines)."""
+    try:
+        where = f"x = {x:.4g}, y = {y:.4g}, w = [{', '.join(f'{c:.4g}' for c in w)}]"
+    except (TypeError, ValueError):
+        where = f"x = {x!r}, y = {y!r}, w = {w!r}"
+    if exc is not None:
+        what = f"raised {type(exc).__name__}: {exc}"
+    elif note:
+        what = note
+    else:
+        shown = tuple(float(v) for v in out) if isinstance(out, tuple) and all(
+            isinstance(v, (int, float)) for v in out) else out
+        what = f"returned {shown!r}, not three finite torques,"
+    return f"law '{name}' {what} at t = {t:.4f} s ({where})"
+
+
+def checked_call(name: str, fn: Callable[..., Any], t: float, x: float, y: float, R: Any, w: Any,
+                 values: tuple[float, ...]) -> tuple[float, float, float]:
+    """``fn(x, y, R, w, *values)`` as three finite torques, or a ``LawError`` in the words of
+    :func:`failure_message`."""
+    from ..errors import LawError
+
+    try:
+        out = fn(x, y, R, w, *values)
+    except Exception as exc:  # noqa: BLE001 - the law's failure, said as every path says it
+        raise LawError(failure_message(name, t, x, y, w, exc=exc)) from exc
+    tau = three_torques(out)
+    if tau is None:
+        raise LawError(failure_message(name, t, x, y, w, out=out))
+    return tau
+
+
+def check_start(law: Law, scenario: Any) -> None:
+    """Call a user's law twice on the scenario's initial state, before a run starts: it must
+    answer with three finite torques, the same both times. A law is a pure function of its
+    arguments (every model calls it at states of its own choosing: the ODE solver's trial
+    stages, RK4's four stages a step, the compiled callback on the batch's threads), so a
+    law that keeps state is refused here, in one line, rather than run on every path
+    differently. Built-in laws are pure by construction and not probed."""
+    from ..errors import LawError
+
+    if law.builtin:
+        return
+    i = scenario.initial
+    R = tuple(float(v) for row in i.rotation for v in row)
+    w = tuple(float(v) for v in i.angular_velocity)
+    x, y = (float(v) for v in i.position)
+    values = scenario.law_values
+    import numpy as np
+
+    with np.errstate(all="ignore"):
+        first = checked_call(law.name, law.function, 0.0, x, y, R, w, values)
+        second = checked_call(law.name, law.function, 0.0, x, y, R, w, values)
+    same = all(a == b or (a != a and b != b) for a, b in zip(first, second))
+    if not same:
+        raise LawError(f"law '{law.name}' is not a pure function of its arguments: called twice on the "
+                       f"initial state it returned {first!r}, then {second!r}; a law must compute its "
+                       "torque from (x, y, R, w) and its parameters alone, since every model calls it at "
+                       "states of its own choosing (see docs/laws.md)")
+
+
 def unknown_param_error(key: str, law: Law) -> ScenarioError:
     import difflib
 
@@ -184,7 +262,7 @@ def from_function(name: str, fn: Callable[..., Any], **declared: Any) -> Law:
     if bad or len(ps) < 4:
         raise ScenarioError(
             f"controller.law = '{name}': the signature must be (x, y, R, w, p1, p2, ...) with named "
-            f"parameters only, got ({', '.join(str(p) for p in ps)})")
+            f"parameters only, got {sig}")
     taken = [p.name for p in ps[4:] if p.name in RESERVED]
     if taken:
         raise ScenarioError(

@@ -28,7 +28,8 @@ _SCALARS: dict[str, Any] = {
     "uintptr_t": ctypes.c_size_t,
 }
 # what the callback reads: mjData pointers, and mjModel sizes and pointers
-DATA_FIELDS = ("qpos", "qvel", "ctrl", "qacc_warmstart", "userdata")
+DATA_FIELDS = ("qpos", "qvel", "ctrl", "qacc_warmstart", "userdata", "time")
+DATA_POINTERS = DATA_FIELDS[:-1]  # ``time`` is a double in the struct itself
 MODEL_FIELDS = ("nq", "nv", "nu", "nnumeric", "nnumericdata", "nuserdata", "numeric_data")
 
 
@@ -95,7 +96,10 @@ def check(model: Any, data: Any = None) -> None:
     if data is not None:
         d_off = offsets("mjData", DATA_FIELDS)
         dgot = words(data._address, d_off, ctypes.sizeof(structure("mjData")))
-        bad += [f for f in DATA_FIELDS if dgot[f] != getattr(data, f).ctypes.data]
+        bad += [f for f in DATA_POINTERS if dgot[f] != getattr(data, f).ctypes.data]
+        if ctypes.c_uint64(dgot["time"]).value != ctypes.c_uint64.from_buffer_copy(
+                ctypes.c_double(data.time)).value:
+            bad.append("time")
     if bad:
         raise CallbackError("this MuJoCo's struct layout is not what mujoco.introspect describes "
                             f"(fields {', '.join(bad)} are elsewhere)")

@@ -7,17 +7,34 @@
 * ``"path/to/file.py:function"`` or ``"package.module:function"``: a user's law that
   follows the contract of ``law``.
 
-Loading is cached per process, so a sweep resolves a law once.
+One rule for relative paths: a law file named *in a file* (a scenario or a sweep spec) is
+found relative to that file's folder; named anywhere else (the command line, Python) it is
+found relative to the working directory. Either way the name is made absolute when the
+scenario is built, so a scenario means the same law whatever the working directory later.
+
+A user's law is identified by its code, not its name: :func:`resolve` reads the file each
+time and keys its cache on the SHA-256 of the source (``Law.fingerprint``), so an edited
+file is run as edited, in the same process too, and every stored digest that includes the
+fingerprint is the code that ran. The source travels with stored runs (``Law.source``):
+:func:`pinned` makes a stored run's law resolve to the code that produced it, even after
+the file has been edited or moved.
 """
 
 from __future__ import annotations
 
-import functools
+import contextlib
+import contextvars
+import copyreg
+import hashlib
 import importlib
 import importlib.util
 import inspect
+import os
 import sys
+import types
+from collections.abc import Iterator, Mapping
 from pathlib import Path
+from typing import Any
 
 from ..errors import ScenarioError
 from .law import Law, Param, from_function
@@ -47,24 +64,12 @@ BUILTIN: dict[str, Law] = {
     ),
 }
 
-
-def fingerprint(spec: str) -> str:
-    """A hash of a user's law code (its file, or its module's source), so stored results of
-    an edited law are not reused; built-in laws go with the package version."""
-    import hashlib
-
-    if spec in BUILTIN or ":" not in spec:
-        return "builtin"
-    where = spec.rpartition(":")[0]
-    try:
-        if where.endswith(".py"):
-            data = Path(where).read_bytes()
-        else:
-            found = importlib.util.find_spec(where)
-            data = Path(found.origin).read_bytes() if found and found.origin else where.encode()
-    except (OSError, ImportError, ValueError):
-        data = where.encode()
-    return hashlib.sha256(data).hexdigest()[:16]
+# (kind, where, function, sha256 of the source) -> Law: one Law (and one compiled callback)
+# per version of a law's code in this process
+_CACHE: dict[tuple[str, str, str, str], Law] = {}
+# stored sources that take precedence over the files (see :func:`pinned`)
+_PINNED: contextvars.ContextVar[Mapping[str, str] | None] = contextvars.ContextVar("spherebot_pinned",
+                                                                                 default=None)
 
 
 def names() -> tuple[str, ...]:
@@ -73,47 +78,164 @@ def names() -> tuple[str, ...]:
     return tuple(BUILTIN)
 
 
-def resolve(spec: str) -> Law:
-    """The ``Law`` named ``spec``: a built-in name, or a
-    user law ``"file.py:function"`` / ``"module:function"`` (loaded once, cached). Raises a
-    one-line ``ScenarioError`` when it cannot be had."""
+def canonical(spec: str, *, base: str | os.PathLike[str] | None = None) -> str:
+    """``spec`` with a relative law file made absolute: relative to ``base`` (the folder of
+    the file that names it) or, without one, the working directory. Other specs unchanged."""
+    if not isinstance(spec, str) or spec in BUILTIN or ":" not in spec:
+        return spec
+    where, _, func = spec.rpartition(":")
+    if not where.endswith(".py"):
+        return spec
+    path = Path(where).expanduser()
+    if not path.is_absolute():
+        path = Path(base if base is not None else os.getcwd()) / path
+    return f"{os.path.normpath(path.absolute())}:{func}"
+
+
+def resolve(spec: Any, *, base: str | os.PathLike[str] | None = None) -> Law:
+    """The ``Law`` named ``spec``: a built-in name, or a user law ``"file.py:function"`` /
+    ``"module:function"`` (a relative file from ``base``, else the working directory).
+
+    Raises a one-line ``ScenarioError`` when it cannot be had."""
+    if not isinstance(spec, str):
+        raise ScenarioError(f"controller.law = {spec!r}: must be a string naming a law: "
+                            f"{', '.join(BUILTIN)}, 'path/to/file.py:function' or 'module:function'")
     if spec in BUILTIN:
         return BUILTIN[spec]
-    return _load_user(spec)
-
-
-@functools.lru_cache(maxsize=64)
-def _load_user(spec: str) -> Law:
     if ":" not in spec:
         raise ScenarioError(
             f"controller.law = '{spec}': no such built-in law (built-ins: {', '.join(BUILTIN)}); "
             "a law of your own is 'path/to/file.py:function' or 'package.module:function'")
-    where, _, func = spec.rpartition(":")
+    full = canonical(spec, base=base)
+    where, _, func = full.rpartition(":")
     if not func.isidentifier():
         raise ScenarioError(f"controller.law = '{spec}': '{func}' is not a function name")
+    stored = (_PINNED.get() or {}).get(full)
+    if stored is not None:
+        return from_source(full, stored)
     if where.endswith(".py"):
         path = Path(where)
-        if not path.is_file():
-            raise ScenarioError(f"controller.law = '{spec}': no file {path}")
-        name = "spherebot_user_law_" + "".join(c if c.isalnum() else "_" for c in str(path.resolve()))
         try:
-            loader = importlib.util.spec_from_file_location(name, path)
-            assert loader is not None and loader.loader is not None
-            module = importlib.util.module_from_spec(loader)
-            sys.modules[name] = module  # numba and pickling find the module by name
-            loader.loader.exec_module(module)
-        except Exception as exc:  # noqa: BLE001 - any failure of the user's file: say it in one line
-            sys.modules.pop(name, None)
-            raise ScenarioError(
-                f"controller.law = '{spec}': importing {path} failed ({type(exc).__name__}: {exc})"
-            ) from None
-    else:
-        try:
-            module = importlib.import_module(where)
-        except Exception as exc:  # noqa: BLE001
-            raise ScenarioError(
-                f"controller.law = '{spec}': cannot import module '{where}' ({type(exc).__name__}: {exc})"
-            ) from None
+            data = path.read_bytes()
+        except OSError:
+            rel = "" if Path(spec.rpartition(":")[0]).is_absolute() else (
+                f", resolved from {base}" if base is not None else
+                f", resolved from the working directory {os.getcwd()}")
+            raise ScenarioError(f"controller.law = '{spec}': no file {path}{rel}") from None
+        return _from_bytes(full, data, "file")
+    return _from_module(full, where, func)
+
+
+def from_source(spec: str, source: str) -> Law:
+    """The law ``spec`` (``"…/file.py:function"`` or ``"module:function"``) built from its
+    stored ``source`` text, as it ran when the run was stored."""
+    return _from_bytes(spec, source.encode("utf-8"), "stored")
+
+
+def fingerprint(spec: str) -> str:
+    """The SHA-256 (16 hex digits) of a user law's code as it is now; ``"builtin"`` for the
+    built-in laws (they go with the package's own source digest)."""
+    return resolve(spec).fingerprint
+
+
+@contextlib.contextmanager
+def pinned(sources: Mapping[str, str] | None) -> Iterator[None]:
+    """Within the block, the laws named in ``sources`` (spec -> source text, as stored with a
+    run) resolve to that code, whatever the files hold now (edited, moved or gone)."""
+    token = _PINNED.set({**(_PINNED.get() or {}), **(sources or {})})
+    try:
+        yield
+    finally:
+        _PINNED.reset(token)
+
+
+def sources_of(laws: Any) -> dict[str, str]:
+    """``{spec: source}`` of the user laws among ``laws`` (Law objects), for storing."""
+    return {law.name: law.source for law in laws if law.source is not None}
+
+
+def _rebuild(name: str, source: str | None) -> Law:
+    return BUILTIN[name] if source is None else from_source(name, source)
+
+
+def _reduce(law: Law) -> tuple[Any, tuple[str, str | None]]:
+    return _rebuild, (law.name, None if law.builtin else law.source)
+
+
+copyreg.pickle(Law, _reduce)  # a Law pickles as its name and code (see Law)
+
+
+def _sha(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()[:16]
+
+
+def _from_bytes(spec: str, data: bytes, kind: str) -> Law:
+    where, _, func = spec.rpartition(":")
+    sha = _sha(data)
+    key = ("code", where, func, sha)
+    if key in _CACHE:
+        return _CACHE[key]
+    try:
+        source = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f"controller.law = '{spec}': {where} is not UTF-8 text ({exc})") from None
+    slug = "".join(c if c.isalnum() else "_" for c in where)[-80:]
+    name = f"spherebot_user_law_{sha}_{slug}"
+    module = types.ModuleType(name)
+    module.__file__ = where if where.endswith(".py") else f"<module {where}>"
+    sys.modules[name] = module  # numba and pickling find the module by name
+    try:
+        exec(compile(source, module.__file__, "exec"), module.__dict__)
+    except Exception as exc:  # noqa: BLE001 - any failure of the user's file: say it in one line
+        sys.modules.pop(name, None)
+        what = "importing" if kind == "file" else "loading the stored source of"
+        raise ScenarioError(
+            f"controller.law = '{spec}': {what} {where} failed ({type(exc).__name__}: {exc})") from None
+    law = _law(spec, module, func, where, source, sha)
+    _CACHE[key] = law
+    return law
+
+
+def _from_module(spec: str, where: str, func: str) -> Law:
+    try:
+        found = importlib.util.find_spec(where)
+    except (ImportError, ValueError):
+        found = None
+    here = Path.cwd() / (where.replace(".", os.sep) + ".py")
+    if found is None and here.is_file():
+        # A console script does not put the working directory on sys.path (python -m does):
+        # a module beside the user is what they mean
+        sys.path.insert(0, str(Path.cwd()))
+        importlib.invalidate_caches()
+        found = importlib.util.find_spec(where)
+    if found is None:
+        raise ScenarioError(
+            f"controller.law = '{spec}': cannot import module '{where}' (not on sys.path, and no "
+            f"{here.name} in the working directory): give the file instead, "
+            f"'path/to/{where.rsplit('.', 1)[-1]}.py:{func}', or add its folder to PYTHONPATH")
+    try:
+        data = Path(found.origin).read_bytes() if found.origin and found.has_location else where.encode()
+    except OSError:
+        data = where.encode()
+    sha = _sha(data)
+    key = ("module", where, func, sha)
+    if key in _CACHE:
+        return _CACHE[key]
+    try:
+        module = importlib.import_module(where)
+        if getattr(module, "__spherebot_sha__", sha) != sha:
+            module = importlib.reload(module)  # edited since it was imported in this process
+        module.__spherebot_sha__ = sha  # type: ignore[attr-defined]
+    except Exception as exc:  # noqa: BLE001
+        raise ScenarioError(
+            f"controller.law = '{spec}': cannot import module '{where}' ({type(exc).__name__}: {exc})"
+        ) from None
+    law = _law(spec, module, func, where, data.decode("utf-8", "replace"), sha)
+    _CACHE[key] = law
+    return law
+
+
+def _law(spec: str, module: Any, func: str, where: str, source: str, sha: str) -> Law:
     fn = getattr(module, func, None)
     if fn is None or not callable(fn):
         found = sorted(k for k, v in vars(module).items() if inspect.isfunction(v) and not k.startswith("_")
@@ -121,4 +243,5 @@ def _load_user(spec: str) -> Law:
         raise ScenarioError(
             f"controller.law = '{spec}': {where} has no function '{func}' "
             f"(functions there: {', '.join(found) or 'none'})")
-    return from_function(spec, fn, summary=(fn.__doc__ or "").strip().split("\n")[0], vectorized=False)
+    return from_function(spec, fn, summary=(fn.__doc__ or "").strip().split("\n")[0], vectorized=False,
+                         fingerprint=sha, source=source)

@@ -43,7 +43,10 @@ def build(out: Path) -> dict[str, Any]:
             "the ground), the exact <b>rolling model</b> (rolling without slip, mass m at the centre) "
             "and <b>MuJoCo</b> (soft contact, the controller in <code>mjcb_control</code>).</p>"]
     main_runs = {n: {m: T[f"{n}/main/{m}"] for m in MODELS if f"{n}/main/{m}" in T} for n in a["scenarios"]}
-    if len(set(a["laws"].values())) > 1 or "paper" not in a["laws"].values():
+    stopped = analysis.partials(out, manifest)  # failed runs, drawn up to where they stopped
+    shown = {n: {m: T.get(f"{n}/main/{m}") or stopped[f"{n}/main/{m}"] for m in MODELS
+                 if f"{n}/main/{m}" in T or f"{n}/main/{m}" in stopped} for n in a["scenarios"]}
+    if (len(set(a["laws"].values())) > 1 or "paper" not in a["laws"].values()) and any(main_runs.values()):
         body += ["<h2>The laws side by side</h2>", laws_table(a),
                  img(rel(fg.laws_tilt({n: r for n, r in main_runs.items() if r}, a["laws"],
                                       figdir / "laws-tilt.png")), "tilt under each law"),
@@ -51,13 +54,22 @@ def build(out: Path) -> dict[str, Any]:
     body += ["<h2>Summary</h2>", summary(a), findings(a)]
     q1, q2, q3, q4 = [], [], [], []
     for n in a["scenarios"]:
-        runs = main_runs[n]
+        runs = shown[n]
         checks = scen[n]["checks"]
         tol = {"position": checks["position_tolerance"], "spin": checks["spin_tolerance"]}
         paper_law = a["laws"][n] == "paper"
         direction = next((tr.scenario.los_direction for tr in runs.values()), checks["line_of_sight"])
+        failed = [f for f in a["failures"] if f["key"].startswith(f"{n}/main/")]
+        if failed:
+            q1 += [f"<h3>{esc(n)} <small>(law {esc(a['laws'][n])})</small></h3>",
+                   '<div class="note"><p><b>Runs that stopped</b> (their claims are not met; the figures '
+                   "draw them up to where they stopped):</p><ul>"
+                   + "".join(f"<li>{esc(f['key'].rsplit('/', 1)[-1])}: {esc(f['error'])}</li>"
+                             for f in failed)
+                   + "</ul></div>"]
         if runs:
-            q1 += [f"<h3>{esc(n)} <small>(law {esc(a['laws'][n])})</small></h3>", _video_html(out, n),
+            q1 += [] if failed else [f"<h3>{esc(n)} <small>(law {esc(a['laws'][n])})</small></h3>"]
+            q1 += [_video_html(out, n),
                    img(rel(fg.attitude_response(runs, n, figdir / f"{n}-attitude.png")), "attitude"),
                    img(rel(fg.xy_path(runs, n, figdir / f"{n}-xy.png")), "xy path"),
                    img(rel(fg.errors(runs, n, figdir / f"{n}-errors.png", tol)), "errors"),
@@ -81,9 +93,9 @@ def build(out: Path) -> dict[str, Any]:
             q3 += [f"<h4>Mass study ({esc(n)})</h4>", _mass_html(a["mass_study"][n]),
                    img(rel(fg.mass_study(a["mass_study"][n], n, figdir / f"{n}-mass.png")), "mass")]
         if n in a["numerics"]:
-            q4 += [f"<h3>{esc(n)}</h3>", _numerics_html(a["numerics"][n]),
-                   img(rel(fg.numerics(a["numerics"][n], n, figdir / f"{n}-numerics.png")),
-                       "numerics")]
+            q4 += [f"<h3>{esc(n)}</h3>", _numerics_html(a["numerics"][n])]
+            fig = fg.numerics(a["numerics"][n], n, figdir / f"{n}-numerics.png")
+            q4 += [img(rel(fig), "numerics")] if fig is not None else []
     body += ["<h2>1. Do the laws' claims hold?</h2>", *q1,
              "<h2>2. Does the no-slip assumption hold under contact physics?</h2>", *q2,
              "<h2>3. Is the controller robust under real contact, and where do the models part?</h2>",
@@ -190,10 +202,15 @@ def _numerics_html(study: dict[str, Any]) -> str:
                      num(r["final_position_error"], "m"), num(r["final_los_tilt_deg"], "deg"),
                      num(r.get("max_position_diff"), "m"), num(r.get("final_attitude_diff_deg"), "deg"),
                      verdicts + ("" if r["verdicts_match_reference"] else " (differs!)")])
-    lead = ("<p><b>The verdicts do not depend on the integrator or timestep.</b></p>"
-            if study["verdicts_independent"] else
-            "<p><b>Some verdicts change with the integrator or timestep</b>: see the rows marked.</p>")
-    return lead + f"<p>Reference: {esc(ref['integrator'])} at {ref['timestep'] * 1e3:g} ms.</p>" + table(
+    if ref is None:
+        lead = "<p><b>Every run of the study failed</b>, so there is no reference to compare with.</p>"
+    elif study["verdicts_independent"]:
+        lead = "<p><b>The verdicts do not depend on the integrator or timestep.</b></p>"
+    else:
+        lead = "<p><b>Some verdicts change with the integrator or timestep</b>: see the rows marked.</p>"
+    if ref is not None:
+        lead += f"<p>Reference: {esc(ref['integrator'])} at {ref['timestep'] * 1e3:g} ms.</p>"
+    return lead + table(
         ["integrator", "timestep", "final position error", "final tilt",
          "max position diff from ref.", "final attitude diff from ref.", "claims"], rows)
 

@@ -33,10 +33,14 @@ def _save(fig: plt.Figure, path: Path) -> Path:
 
 
 def _each(runs: Runs):
-    """(trajectory, line style) of each model present, in a fixed order."""
+    """(trajectory, line style) of each model present, in a fixed order; a run that stopped
+    early (its partial trajectory) says where in its label."""
     for m in ("paper", "rolling", "mujoco"):
         if m in runs:
-            yield runs[m], STYLE[m]
+            tr, st = runs[m], STYLE[m]
+            if tr.info.get("partial") and len(tr):
+                st = {**st, "label": f"{st['label']} (stopped at t = {tr.t[-1]:.3g} s)"}
+            yield tr, st
 
 
 def _time_axis(ax: Any, ylabel: str, *, legend: bool = True) -> None:
@@ -218,7 +222,10 @@ def mass_study(rows: list[dict[str, Any]], name: str, path: Path) -> Path:
     return _save(fig, path)
 
 
-def numerics(study: dict[str, Any], name: str, path: Path) -> Path:
+def numerics(study: dict[str, Any], name: str, path: Path) -> Path | None:
+    """The convergence plot of the numerics study; None when no run of it could be a reference."""
+    if study["reference"] is None:
+        return None
     fig, ax = plt.subplots(figsize=(7.5, 4.5))
     rows = [r for r in study["rows"] if r["status"] == "ok"]
     for integ in sorted({r["integrator"] for r in rows}):

@@ -145,11 +145,10 @@ def laws_note(a: dict[str, Any]) -> str:
             by_law.setdefault(a["laws"][c["scenario"]], []).append(c)
     items = []
     for law, cs in by_law.items():
-        held = sum(c["holds"] for c in cs)
-        lo, hi = min(c["final"] for c in cs), max(c["final"] for c in cs)
-        verdict = "meets" if held == len(cs) else "fails" if held == 0 else "partly meets"
-        items.append(f"Law <b>{esc(law)}</b> {verdict} the line-of-sight claim in {held} of {len(cs)} runs "
-                     f"(final error from the claimed direction {lo:.3g}° to {hi:.3g}°).")
+        items.append(law_sentence(law, sum(c["holds"] for c in cs), len(cs),
+                                  min(c["final"] for c in cs), max(c["final"] for c in cs)))
+    if "los" not in by_law:
+        return "<ul>" + "".join(f"<li>{i}</li>" for i in items) + "</ul>"
     return ("<ul>" + "".join(f"<li>{i}</li>" for i in items) + "</ul>"
             '<div class="note"><p><b>Why the paper\'s law cannot, and how <code>los</code> does.</b> The '
             "paper's proof ends in the set {x = y = 0, ω = Rᵀe3}, which fixes the position and the spin "
@@ -160,6 +159,19 @@ def laws_note(a: dict[str, Any]) -> str:
             "P' = U, A' = U + i s A (P the position, A the horizontal part of Z_b, U the commanded rolling "
             "rate), controllable when s ≠ 0; U = −k1 P − k2 A puts a double pole at −σ, and a computed "
             "torque on the rolling inertia M(n) = J + m r²(I − nnᵀ) tracks it.</p></div>")
+
+
+def law_sentence(law: str, held: int, runs: int, lo: float, hi: float) -> str:
+    """One law's line-of-sight record in words: in how many of its runs the claim holds."""
+    every = "its one run" if runs == 1 else "both runs" if runs == 2 else f"all {runs} runs"
+    if held == runs:
+        how = f"meets the line-of-sight claim in {every}"
+    elif held == 0:
+        how = f"fails the line-of-sight claim in {every}"
+    else:
+        how = f"meets the line-of-sight claim in {held} of {runs} runs and fails it in {runs - held}"
+    spread = f"{lo:.3g}°" if lo == hi else f"{lo:.3g}° to {hi:.3g}°"
+    return f"Law <b>{esc(law)}</b> {how} (final error from the claimed direction {spread})."
 
 
 def end_state(a: dict[str, Any], n: str) -> str:
@@ -197,7 +209,11 @@ def _claim_finding(law: str, cs: list[dict[str, Any]], claim: str) -> list[str]:
         held = [c for c in cs if c["holds"]]
         where = lambda group: ", ".join(sorted({f"{c['scenario']}/{c['model']}" for c in group}))  # noqa: E731
         who = f"Law {esc(law)}: claim {CLAIM_NAMES[claim]}"
-        if len(held) == len(cs):
+        stopped = [c for c in cs if c["value"] is None]
+        if len(stopped) == len(cs):
+            items.append(f"{who} <b>is not met</b>: every run stopped before its end (see the runs "
+                         "that stopped, below), so none could show it.")
+        elif len(held) == len(cs):
             items.append(f"{who} <b>holds</b> in every scenario and model.")
         elif not held:
             worst = min(c["value"] for c in cs if c["value"] is not None) if any(
@@ -206,16 +222,21 @@ def _claim_finding(law: str, cs: list[dict[str, Any]], claim: str) -> list[str]:
                      f"{cs[0]['tolerance']:g})") if worst is not None else ""
             items.append(f"{who} <b>fails</b> in every scenario and model, "
                          f"the paper's own model included{extra}.")
+        elif not held:
+            items.append(f"{who} <b>fails</b> in every run that ran to its end, and "
+                         f"{esc(where(stopped))} stopped before it.")
         else:
             items.append(f"{who} holds in {esc(where(held))} and "
-                         f"<b>fails</b> in {esc(where([c for c in cs if not c['holds']]))}.")
+                         f"<b>fails</b> in {esc(where([c for c in cs if not c['holds']]))}"
+                         + (f" ({esc(where(stopped))} stopped before the end)." if stopped else "."))
     return items
 
 
 def _other_findings(a: dict[str, Any], items: list[str]) -> str:
     for n, ns in a["no_slip"].items():
-        items.append(f"{esc(n)}: {esc(ns.get('verdict', ''))}; the rolling model needs at most "
-                     f"μ = {num(ns.get('mu_required_max'))}.")
+        need = ns.get("mu_required_max")
+        items.append(f"{esc(n)}: {esc(ns.get('verdict', ''))}"
+                     + (f"; the rolling model needs at most μ = {num(need)}." if need is not None else "."))
     for n, d in a["differences"].items():
         mr, mp = d.get("mujoco-rolling"), d.get("mujoco-paper")
         if mr and mp:
@@ -224,8 +245,12 @@ def _other_findings(a: dict[str, Any], items: list[str]) -> str:
                          f"{num(mp['max_position'], 'm')} and {num(mp['max_attitude_deg'], '°')} "
                          "from the paper's model, which omits the torque of the contact force.")
     for n, st in a["numerics"].items():
-        items.append(f"{esc(n)}: the verdicts {'do not depend' if st['verdicts_independent'] else 'DEPEND'}"
-                     " on the integrator and timestep.")
+        if st["reference"] is None:
+            items.append(f"{esc(n)}: every run of the numerics study stopped early; nothing to compare.")
+        else:
+            items.append(f"{esc(n)}: the verdicts "
+                         f"{'do not depend' if st['verdicts_independent'] else 'DEPEND'} on the integrator "
+                         "and timestep.")
     return "<h3>Findings</h3><ul>" + "".join(f"<li>{i}</li>" for i in items) + "</ul>"
 
 

@@ -54,6 +54,11 @@ def load_table(path: Path) -> dict[str, np.ndarray]:
     return cols
 
 
+def _law_failed(cols: dict[str, np.ndarray]) -> np.ndarray:
+    """The ``law_failed`` column (tables written before it: none)."""
+    return cols["law_failed"].astype(bool) if "law_failed" in cols else np.zeros(len(cols["run"]), bool)
+
+
 def fmt(value: Any) -> str:
     """A grid value as the report shows it: numbers with :g, lists bracketed, text as is."""
     if isinstance(value, bool):
@@ -181,9 +186,11 @@ def _failures_html(cols: dict[str, np.ndarray], spec: dict[str, Any],
     if not n_failed:
         out.append("<p>No run failed.</p>")
     else:
-        reasons = {"diverged": cols["diverged"].astype(bool)}
+        stopped = cols["diverged"].astype(bool) | _law_failed(cols)
+        reasons = {"diverged (the physics)": cols["diverged"].astype(bool),
+                   "the law failed (raised, or not three finite torques)": _law_failed(cols)}
         for c in guarantees:
-            reasons[f"{c} not within tolerance"] = ~cols[f"{c}_holds"].astype(bool) & ~reasons["diverged"]
+            reasons[f"{c} not within tolerance"] = ~cols[f"{c}_holds"].astype(bool) & ~stopped
         reasons["slipped (not slip-free)"] = ~cols["slip_free"].astype(bool)
         rows = [[esc(k), f"{int((m & failed).sum())} of {n_failed}",
                  f"{int((m & ~failed).sum())} of {len(failed) - n_failed}"] for k, m in reasons.items()]
@@ -248,7 +255,8 @@ def build(out: Path) -> Path:
     k = int(cols["converged"].sum())
     lo, hi = wilson(k, n)
     law = spec["base"].get("controller", {}).get("law", "paper")
-    guarantees = registry.resolve(law).guarantees
+    with registry.pinned(meta.get("laws")):  # the law that ran, whatever its file holds now
+        guarantees = registry.resolve(law).guarantees
     body = [f"<h1>Sweep {esc(meta['name'])}</h1>",
             f"<p>{n} runs of the base scenario <code>{esc(spec['base']['name'])}</code> "
             f"(its full text is in <code>spec.json</code>), as the spec says:</p>",
@@ -256,9 +264,10 @@ def build(out: Path) -> Path:
             _engine_html(meta.get("engine", C_ENGINE),
                          sorted({str(d) for d in cols["device"]}) if "device" in cols else []),
             table(["runs", f"converged ({esc(', '.join(guarantees))})", "95 % interval", "diverged",
-                   "slip-free"],
+                   "the law failed", "slip-free"],
                   [[str(n), f"{k} ({k / n:.1%})", f"{lo:.1%} – {hi:.1%}",
-                    str(int(cols["diverged"].sum())), str(int(cols["slip_free"].sum()))]])]
+                    str(int(cols["diverged"].sum())), str(int(_law_failed(cols).sum())),
+                    str(int(cols["slip_free"].sum()))]])]
     grid = list(spec["grid"])
     if len(grid) >= 2:
         body += ["<h2>Where the controller stops working</h2>",
@@ -291,7 +300,7 @@ def build(out: Path) -> Path:
                      num(float(r["final_position_error"]) if r["final_position_error"] else None, "m"),
                      num(float(r["max_slip_speed"]) if r["max_slip_speed"] else None, "m/s"),
                      f"<code>{esc(cmd)}</code>"])
-    body += ["<h2>Worst runs</h2>", table(["run", "converged", "diverged", "final position error",
+    body += ["<h2>Worst runs</h2>", table(["run", "converged", "stopped", "final position error",
                                           "max slip", "reproduce"], rows),
              "<p>The full table is <code>results.csv</code> (pandas: <code>pd.read_csv</code>); "
              "columns ending in <code>wall_time_s</code> are timings, everything else is "

@@ -4,17 +4,14 @@ TOML file into a validated :class:`~spherebot_mj.scenario.core.Scenario`."""
 from __future__ import annotations
 
 import math
-import sys
+import tomllib
 from pathlib import Path
 from typing import Any
 
+from ..control import registry
 from ..errors import ScenarioError
 from .core import Scenario, from_dict, slug
 
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
 
 def _paper(name: str, rotation: list[list[float]], los: str) -> dict[str, Any]:
     return {
@@ -76,9 +73,6 @@ def load(spec: str | Path) -> Scenario:
         raise ScenarioError(f"{spec}: cannot read the file ({exc})") from None
     data.setdefault("name", slug(path.stem))
     law = data.get("controller", {}).get("law") if isinstance(data.get("controller"), dict) else None
-    if isinstance(law, str) and ".py:" in law:  # a user's law file: relative to the scenario file
-        file, _, func = law.rpartition(":")
-        beside = path.parent / file
-        if not Path(file).is_absolute() and beside.is_file():
-            data["controller"]["law"] = f"{beside.resolve()}:{func}"
+    if isinstance(law, str):  # a user's law file: relative to the scenario file's folder
+        data["controller"]["law"] = registry.canonical(law, base=path.parent)
     return from_dict(data, source=spec)

@@ -124,8 +124,9 @@ class Scenario:
 
     @property
     def law(self) -> Law:
-        """The control law (``Law``) of ``controller.law``."""
-        return registry.resolve(self.controller.law)
+        """The control law (``Law``) of ``controller.law``, as resolved when the scenario was
+        built (its code and ``fingerprint``)."""
+        return self.controller.bound_law
 
     @property
     def law_values(self) -> tuple[float, ...]:
@@ -174,7 +175,7 @@ class Scenario:
         """
         data = to_dict(self)
         new_law = changes.get("controller.law", self.controller.law)
-        if new_law != self.controller.law:
+        if registry.canonical(new_law) != self.controller.law:
             for key in self.controller.law_params:
                 data["controller"].pop(key, None)
         for dotted, value in changes.items():

@@ -11,8 +11,11 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import math
+import numbers
 from dataclasses import dataclass
 from typing import Any
+
+import numpy as np
 
 from ..errors import ScenarioError
 
@@ -49,8 +52,22 @@ def _freeze(value: Any) -> Any:
     return value
 
 
+def _plain(value: Any) -> Any:
+    """A numpy array or scalar as the Python list or number it holds (``tolist``); a
+    numpy boolean becomes a bool, which stays refused where a number is meant."""
+    if isinstance(value, (np.ndarray, np.generic)):
+        return value.tolist()
+    return value
+
+
+def _is_number(value: Any) -> bool:
+    """An int or float (numpy's included), not a bool (numpy's included)."""
+    return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
+
+
 def _number(key: str, value: Any, spec: FieldSpec, want_int: bool = False) -> float | int:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
+    value = _plain(value)
+    if not _is_number(value):
         kind = "an integer" if want_int else "a number"
         raise ScenarioError(f"{key} = {value!r}: must be {kind} ({spec.help})")
     if want_int and not float(value).is_integer():
@@ -66,6 +83,7 @@ def _number(key: str, value: Any, spec: FieldSpec, want_int: bool = False) -> fl
 
 def coerce(key: str, value: Any, spec: FieldSpec) -> Any:
     """Return ``value`` converted to the field's canonical type, or raise ScenarioError."""
+    value = _plain(value)  # numpy scalars and arrays: the numbers and lists they hold
     if value is None:
         if spec.optional:
             return None
@@ -82,6 +100,8 @@ def coerce(key: str, value: Any, spec: FieldSpec) -> Any:
             raise ScenarioError(f"{key} = {value!r}: must be a list of {spec.n} numbers ({spec.help})")
         value = tuple(_number(f"{key}[{i}]", v, spec) for i, v in enumerate(value))
     elif spec.kind == "matrix":
+        if isinstance(value, (list, tuple)):
+            value = [_plain(r) for r in value]  # rows given as numpy arrays
         ok = isinstance(value, (list, tuple)) and len(value) == spec.n
         ok = ok and all(isinstance(r, (list, tuple)) and len(r) == spec.n for r in value)
         if not ok:

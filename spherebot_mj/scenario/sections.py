@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..control import registry
+from ..control.law import Law
 from ..errors import ScenarioError
 from .fields import check_section, field
 
@@ -19,6 +20,7 @@ SOLVERS = ("newton", "cg", "pgs")
 CLAIMS = ("position", "spin", "line_of_sight")
 REQUIRED_CHOICES = CLAIMS + ("no_warnings",)
 _IDENTITY = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+RADIUS_RANGE = (1e-6, 1e6)  # m: a micrometre to a thousand kilometres (robot.radius)
 
 
 @dataclass(frozen=True)
@@ -34,6 +36,10 @@ class Robot:
 
     def __post_init__(self) -> None:
         check_section(self, "robot")
+        if not RADIUS_RANGE[0] <= self.radius <= RADIUS_RANGE[1]:
+            raise ScenarioError(f"robot.radius = {self.radius!r}: must be between {RADIUS_RANGE[0]:g} "
+                                f"and {RADIUS_RANGE[1]:g} m (no robot is smaller or larger; beyond, "
+                                "r^2 and m r^2 leave the range the models compute in)")
         _check_inertia(self.inertia, "robot.inertia")
 
     @property
@@ -41,8 +47,9 @@ class Robot:
         """Smallest mass (kg) whose distribution inside the ball gives this inertia.
 
         J1 + J2 + J3 = 2 * integral |p|^2 dm <= 2 m r^2, so m >= sum(J) / (2 r^2).
+        Divided by r twice, not by r^2: r^2 neither underflows to 0 nor overflows.
         """
-        return sum(self.inertia) / (2.0 * self.radius**2)
+        return sum(self.inertia) / 2.0 / self.radius / self.radius
 
 
 @dataclass(frozen=True)
@@ -88,7 +95,10 @@ class Controller:
             given = tuple(given.items())
         if not isinstance(given, tuple) or not all(isinstance(p, tuple) and len(p) == 2 for p in given):
             raise ScenarioError(f"controller.params = {self.params!r}: must map parameter names to numbers")
-        object.__setattr__(self, "params", registry.resolve(self.law).resolve(dict(given)))
+        law = registry.resolve(self.law)  # a relative law file: from the working directory
+        object.__setattr__(self, "law", law.name)  # canonical: the absolute path of a law file
+        object.__setattr__(self, "_law", law)  # the code this scenario runs (see Scenario.law)
+        object.__setattr__(self, "params", law.resolve(dict(given)))
 
     def __getattr__(self, name: str) -> float:
         """A law parameter by name, e.g. ``controller.kp`` for the paper's law."""
@@ -98,6 +108,12 @@ class Controller:
                 if key == name:
                     return value
         raise AttributeError(f"Controller has no field or law parameter {name!r}")
+
+    @property
+    def bound_law(self) -> Law:
+        """The ``Law`` resolved when this controller was built: the code it runs (an edited
+        law file makes a new scenario, not a changed one)."""
+        return self.__dict__["_law"]
 
     @property
     def law_params(self) -> dict[str, float]:
@@ -242,8 +258,9 @@ class Checks:
         0.001, positive=True, help="m/s, contact slip speed counted as no-slip"
     )
     settle_time: float = field(
-        0.1, nonnegative=True,
-        help="s, ignored at the start by slip checks (contact take-up: ~5 solref time constants)",
+        0.0, nonnegative=True,
+        help="s, ignored at the start by slip checks (default 0: slip is judged over the whole run, "
+             "the start included, where the torque switches on)",
     )
     line_of_sight: str = field(
         "up", kind="str", choices=("up", "down"),

@@ -33,8 +33,8 @@ import numpy as np
 from .. import so3
 from ..control import compiled, sensing
 from ..control.gains import Gains
-from ..control.law import three_torques
-from ..errors import CallbackError, DivergenceError
+from ..control.law import check_start, failure_message, three_torques
+from ..errors import CallbackError, DivergenceError, LawError
 from ..scenario import Scenario
 from . import divergence
 from .diagnostics import DIAGNOSTICS as _DIAGNOSTICS
@@ -51,13 +51,16 @@ class Clock:
 
 
 def _checked(law: Callable[..., Any], name: str) -> Callable[..., Any]:
-    """``law`` with its output checked: three finite numbers, else a one-line ValueError."""
+    """``law`` with its output checked: three finite numbers, else :class:`LawError` (as is
+    an exception it raises), in the words of :func:`~spherebot_mj.control.law.failure_message`."""
 
-    def run(x: float, y: float, R: Any, w: Any, *values: float) -> Any:
-        out = law(x, y, R, w, *values)
+    def run(t: float, x: float, y: float, R: Any, w: Any, *values: float) -> Any:
+        try:
+            out = law(x, y, R, w, *values)
+        except Exception as exc:  # noqa: BLE001 - the law's failure, said as every path says it
+            raise LawError(failure_message(name, t, x, y, w, exc=exc)) from exc
         if three_torques(out) is None:
-            raise ValueError(f"law '{name}' returned {out!r}, not three finite torques, at x = {x:.4g}, "
-                             f"y = {y:.4g}, w = [{', '.join(f'{c:.4g}' for c in w)}]")
+            raise LawError(failure_message(name, t, x, y, w, out=out))
         return out
 
     return run
@@ -80,7 +83,7 @@ def make_callback(
         def callback(_m: mujoco.MjModel, d: mujoco.MjData) -> None:
             x, y, _z, qw, qx, qy, qz = d.qpos.tolist()
             _, _, _, w1, w2, w3 = d.qvel.tolist()
-            d.ctrl[:] = law(x, y, so3.quat_entries(qw, qx, qy, qz), (w1, w2, w3), *values)
+            d.ctrl[:] = law(d.time, x, y, so3.quat_entries(qw, qx, qy, qz), (w1, w2, w3), *values)
 
         return callback
 
@@ -98,7 +101,7 @@ def make_callback(
             q = (qw, qx, qy, qz)
             if noise is not None:
                 x, y, q, w = sensing.perturb(x, y, q, w, noise.next().tolist(), sigma)
-            last["tau"] = law(x, y, so3.quat_entries(*q), tuple(w), *values)
+            last["tau"] = law(d.time, x, y, so3.quat_entries(*q), tuple(w), *values)
             last["step"] = clock.step
         d.ctrl[:] = last["tau"]
 
@@ -130,6 +133,10 @@ def simulate(
       CallbackError: the controller raised (chained), or the hook is busy.
     """
     start = time.perf_counter()
+    try:
+        check_start(scenario.law, scenario)  # a law that cannot answer, or keeps state: one line, now
+    except LawError as exc:
+        raise LawError(f"{scenario.name}/mujoco: {exc}", partial=None) from exc.__cause__
     model = compile_model(scenario)  # before the hook: compiling fails while it is set
     data = mujoco.MjData(model)
     qpos0, qvel0 = initial_state(scenario, model)
@@ -159,8 +166,11 @@ def simulate(
     body = model.body(BODY).id
     rk4 = model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4  # its stages overwrite derived fields
 
+    status = compiled.STATUS
+
     def advance(nstep: int) -> bool:
-        """nstep physics steps; False on a divergence: a reset (time off) or any warning."""
+        """nstep physics steps; False on a divergence: a reset (time off) or any warning.
+        A law that failed (compiled: its status in userdata; Python: LawError) stops the run."""
         t_next = data.time
         for _ in range(nstep):
             t_next += dt  # as MuJoCo advances time
@@ -170,6 +180,8 @@ def simulate(
                 clock.step += 1
         else:
             mujoco.mj_step(model, data, nstep=nstep)
+        if use_compiled and data.userdata[status]:
+            raise LawError(compiled.failure(law, scenario.law_values, data.userdata))
         return data.time == t_next and not data.warning.number.any()
 
     def record(i: int, qvel: np.ndarray) -> None:
@@ -183,10 +195,10 @@ def simulate(
     next_report = 1.0
     setup_s = time.perf_counter() - start
     with control_hook(callback) as messages:
-        try:
-            for i in range(n):
-                rec["qpos"][i] = data.qpos
-                qvel, t_i = data.qvel.copy(), data.time
+        for i in range(n):
+            rec["qpos"][i] = data.qpos
+            qvel, t_i = data.qvel.copy(), data.time
+            try:
                 if i == n - 1 or rk4:
                     mujoco.mj_forward(model, data)
                     record(i, qvel)
@@ -208,19 +220,12 @@ def simulate(
                     filled = i + 1
                     if k > 1 and not advance(k - 1):
                         _diverged(scenario, _reason(data, messages), t_i + dt, k - 1, rec, filled)
-                if progress is not None and data.time >= next_report:
-                    progress(float(data.time))
-                    next_report = float(np.floor(data.time)) + 1.0
-        except (DivergenceError, CallbackError):
-            raise
-        except Exception as exc:
-            partial = _trajectory(scenario, rec, filled, {})
-            raise CallbackError(
-                f"{scenario.name}/mujoco: law '{law.name}' failed at t = {data.time:.4f} s: "
-                f"{type(exc).__name__}: {exc} (state qpos = ["
-                + ", ".join(f"{v:.4g}" for v in data.qpos) + "])",
-                partial=partial,
-            ) from exc
+            except LawError as exc:  # the run ends where the law failed; what came before is kept
+                raise LawError(f"{scenario.name}/mujoco: {exc}",
+                               partial=_trajectory(scenario, rec, filled, {})) from exc.__cause__
+            if progress is not None and data.time >= next_report:
+                progress(float(data.time))  # outside the law's try: the caller's own errors are theirs
+                next_report = float(np.floor(data.time)) + 1.0
     info = {"wall_time_s": time.perf_counter() - start, "setup_wall_time_s": setup_s,
             "rest_height": float(qpos0[2]),
             "compiled_controller": bool(use_compiled),

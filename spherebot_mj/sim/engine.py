@@ -41,6 +41,8 @@ from mujoco import batch as mjbatch
 from .. import measures, so3
 from ..control import compiled, sensing
 from ..control.gains import Gains, saturate
+from ..control.law import check_start, failure_message, three_torques
+from ..errors import LawError
 from ..scenario import Scenario
 from . import divergence
 from .hook import control_hook
@@ -67,10 +69,15 @@ class BatchResult:
     slip_speed: np.ndarray
     friction_utilization: np.ndarray
     final_angular_velocity: np.ndarray  # (N, 3)
-    diverged: list[str | None] = field(default_factory=list)  # reason, per robot
+    diverged: list[str | None] = field(default_factory=list)  # why it stopped, per robot (None: ran)
+    law_failed: list[bool] = field(default_factory=list)  # it stopped because its law failed
     wall_time_s: float = 0.0
     setup_s: float = 0.0  # compiling and settling the robots on the floor
     steps: int = 0  # physics steps per robot
+
+    def __post_init__(self) -> None:
+        if len(self.law_failed) != len(self.diverged):
+            self.law_failed = [False] * len(self.diverged)
 
 
 def sample_metrics(q: np.ndarray, v: np.ndarray, acc: np.ndarray, *, radius: np.ndarray,
@@ -125,11 +132,17 @@ def simulate_batch(
     if use_compiled and (controls is not None or not compiled.eligible(s0)):
         raise ValueError("the compiled controller runs a law without rate or noise, "
                          "and records no controls: pass use_compiled=False")
+    refused = {}  # robots whose law cannot answer at its start, or keeps state
+    for j, s in enumerate(scenarios):
+        try:
+            check_start(s.law, s)
+        except LawError as exc:
+            refused[j] = str(exc)
     models = [compile_model(s) for s in scenarios]
     scratch = mujoco.MjData(models[0])  # each robot's data is copied here to read its warnings
     first = 0
     if use_compiled is None:
-        use_compiled = controls is None and compiled.usable(s0, models[0], scratch)
+        use_compiled = controls is None and len(refused) < n and compiled.usable(s0, models[0], scratch)
         first = 1  # usable() checked the first model, and the data layout
     if use_compiled:
         for m in models[first:]:
@@ -157,6 +170,7 @@ def simulate_batch(
     rec_q = np.full((n, S, 7), np.nan) if record else None
     rec_v = np.full((n, S, 6), np.nan) if record else None
     diverged: list[str | None] = [None] * n
+    law_failed = np.zeros(n, bool)  # the reason is the law's failure, not the physics'
     active = np.ones(n, bool)
 
     held = sensing.held(s0)  # the same for every robot of a batch (structure_key)
@@ -186,17 +200,23 @@ def simulate_batch(
             tau, bad = np.zeros((3, n)), np.zeros(n, bool)
             for j in np.flatnonzero(active):
                 one = Gains(law=gains.law, values=tuple(np.atleast_1d(v)[j] for v in gains.values))
+                xj, yj, wj = float(x[j]), float(y[j]), tuple(float(c[j]) for c in w)
                 try:
-                    tau[:, j] = one.torque(float(x[j]), float(y[j]), tuple(float(r[j]) for r in R),
-                                           tuple(float(c[j]) for c in w))
+                    got = one.torque(xj, yj, tuple(float(r[j]) for r in R), wj)
                 except Exception as exc:  # noqa: BLE001
-                    fail(np.array([j]), f"law '{gains.law.name}' raised {type(exc).__name__}: {exc}",
-                         counter[0] * dt)
+                    fail(np.array([j]), failure_message(gains.law.name, counter[0] * dt, xj, yj, wj,
+                                                        exc=exc), law=True)
                     continue
-            bad = ~np.isfinite(tau).all(axis=0) & active
+                ok = three_torques(got)
+                if ok is None:
+                    fail(np.array([j]), failure_message(gains.law.name, counter[0] * dt, xj, yj, wj,
+                                                        out=got), law=True)
+                    continue
+                tau[:, j] = ok
         for j in np.flatnonzero(bad):
-            fail(np.array([j]), f"law '{gains.law.name}' returned {tau[:, j].tolist()}, not three finite "
-                 "torques", counter[0] * dt)
+            fail(np.array([j]), failure_message(gains.law.name, counter[0] * dt, float(x[j]), float(y[j]),
+                                                tuple(float(c[j]) for c in w), out=tuple(tau[:, j].tolist())),
+                 law=True)
         if not active.all():
             tau[:, ~active] = 0.0  # robots that failed stay put until the batch ends
         if int(active.sum()) != running:
@@ -232,11 +252,21 @@ def simulate_batch(
             out[name][:, idx] = arr.T
         buf_i.clear()
 
-    def fail(ids: np.ndarray, reason: str, t: float, *, by: bool = False) -> None:
+    def fail(ids: np.ndarray, reason: str, t: float = 0.0, *, by: bool = False, law: bool = False) -> None:
         for j in ids:
             if active[j]:
                 active[j] = False
-                diverged[j] = f"diverged {'by' if by else 'at'} t = {t:.4f} s ({reason})"
+                law_failed[j] = law
+                diverged[j] = reason if law else f"diverged {'by' if by else 'at'} t = {t:.4f} s ({reason})"
+
+    def law_status() -> None:
+        """Compiled: robots whose law failed inside the call (its status in userdata) stop here."""
+        if status is None:
+            return
+        for j in np.flatnonzero(active & (status[:, compiled.STATUS] != 0)):
+            values = tuple(float(np.atleast_1d(v)[j]) for v in gains.values)
+            fail(np.array([j]), compiled.failure(law, values, status[j]), law=True)
+        refresh()
 
     ids_now: list[np.ndarray | None] = [None]  # None: every robot is still running
 
@@ -293,7 +323,11 @@ def simulate_batch(
             b.step(ids=ids_now[0], nstep=nstep)
         except mjbatch.SimulationError as exc:
             errors(exc, t + nstep * dt, by=nstep > 1)
+        law_status()
 
+    for j, why in refused.items():  # a law that cannot answer, or keeps state: that robot, now
+        fail(np.array([j]), why, law=True)
+    refresh()
     counter = [0]
     t_ref = [0.0]
     next_warnings = [divergence.WARNING_EVERY]
@@ -305,6 +339,7 @@ def simulate_batch(
     forward_each = s0.simulation.integrator == "rk4"
     capture = use_compiled and not forward_each and k > 1
     userdata = b.bind("userdata") if capture else None
+    status = b.bind("userdata") if use_compiled else None  # the compiled law's status, per robot
     hook = (control_hook(compiled.callback(law), capture_warnings=False, wait=True)
             if use_compiled else contextlib.nullcontext())
     with hook, np.errstate(invalid="ignore", divide="ignore", over="ignore"):
@@ -341,6 +376,6 @@ def simulate_batch(
         flush()
     return BatchResult(
         t=s0.sample_times, qpos=rec_q, qvel=rec_v, final_angular_velocity=qvel[:, 3:6].copy(),
-        diverged=diverged, wall_time_s=time.perf_counter() - start, setup_s=setup_s,
-        steps=(S - 1) * k, **out,
+        diverged=diverged, law_failed=law_failed.tolist(), wall_time_s=time.perf_counter() - start,
+        setup_s=setup_s, steps=(S - 1) * k, **out,
     )

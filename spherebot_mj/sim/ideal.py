@@ -25,19 +25,20 @@ import time
 from collections.abc import Callable
 
 import numpy as np
-from scipy.integrate import solve_ivp
+from scipy.integrate import DOP853
 
 from .. import so3
 from ..control.gains import Gains, clip3, saturate
-from ..control.law import three_torques
-from ..errors import CallbackError, DivergenceError
+from ..control.law import check_start, failure_message, three_torques
+from ..errors import DivergenceError, LawError
 from ..scenario import Scenario
+from . import divergence
 from .trajectory import Trajectory
 
 RTOL = 1e-10
 ATOL = 1e-10
 IDEAL_MODELS = ("paper", "rolling")
-_CHUNKS = 20  # integration is split for progress reports
+_CHUNKS = 20  # progress reports a run
 
 
 def plant_mass(scenario: Scenario, model: str) -> float:
@@ -51,14 +52,15 @@ def solve_rolling(b, n, J, mr2):  # type: ignore[no-untyped-def]
     """w' solving (J + mr2 (I - n n^T)) w' = b, component-wise (floats or arrays): the one
     copy of the solve, for the right-hand side (floats) and the recorded runs (arrays).
 
-    Sherman-Morrison with D = J + mr2 I: M^-1 b = D^-1 b + mr2 D^-1 n (n.D^-1 b) / (1 - mr2 n.D^-1 n);
-    the denominator is >= min(J) / (min(J) + mr2) > 0 for |n| = 1.
+    Sherman-Morrison with D = J + mr2 I: M^-1 b = D^-1 b + mr2 D^-1 n (n.D^-1 b) / (1 - mr2 n.D^-1 n).
+    For |n| = 1 the denominator is sum_i n_i^2 J_i / (J_i + mr2) >= min(J) / (min(J) + mr2) > 0,
+    computed so (not as 1 - ...), so that it does not cancel to 0 when mr2 >> J.
     """
     (b1, b2, b3), (n1, n2, n3), (J1, J2, J3) = b, n, J
     D1, D2, D3 = 1.0 / (J1 + mr2), 1.0 / (J2 + mr2), 1.0 / (J3 + mr2)
     Db1, Db2, Db3 = D1 * b1, D2 * b2, D3 * b3
     Dn1, Dn2, Dn3 = D1 * n1, D2 * n2, D3 * n3
-    k = mr2 * (n1 * Db1 + n2 * Db2 + n3 * Db3) / (1.0 - mr2 * (n1 * Dn1 + n2 * Dn2 + n3 * Dn3))
+    k = mr2 * (n1 * Db1 + n2 * Db2 + n3 * Db3) / (n1 * J1 * Dn1 + n2 * J2 * Dn2 + n3 * J3 * Dn3)
     return Db1 + k * Dn1, Db2 + k * Dn2, Db3 + k * Dn3
 
 
@@ -77,25 +79,26 @@ def angular_acceleration(
 def rhs_factory(scenario: Scenario, model: str) -> Callable[[float, np.ndarray], np.ndarray]:
     """The ODE right-hand side f(t, y) on y = (x, y, R row-major (9), w (3)); floats inside.
 
-    The control is the scenario's law (``controller.law``); a law that returns anything
-    but three finite numbers raises :class:`CallbackError` naming the time and state.
+    The control is the scenario's law (``controller.law``); a law that raises, or returns
+    anything but three finite numbers, raises :class:`LawError` naming the time and state.
     """
     gains = Gains.from_scenario(scenario)
-    law, values = gains.law.function, gains.values
+    law, values, name = gains.law.function, gains.values, gains.law.name
     r = scenario.robot.radius
     J1, J2, J3 = scenario.robot.inertia
     mr2 = plant_mass(scenario, model) * r * r
     lim = gains.torque_limit
 
-    def rhs(_t: float, y: np.ndarray) -> np.ndarray:
+    def rhs(t: float, y: np.ndarray) -> np.ndarray:
         px, py, r11, r12, r13, r21, r22, r23, r31, r32, r33, w1, w2, w3 = y.tolist()
         R = (r11, r12, r13, r21, r22, r23, r31, r32, r33)
-        out = law(px, py, R, (w1, w2, w3), *values)
+        try:
+            out = law(px, py, R, (w1, w2, w3), *values)
+        except Exception as exc:  # noqa: BLE001 - the law's failure, in every path's words
+            raise LawError(failure_message(name, t, px, py, (w1, w2, w3), exc=exc)) from exc
         tau = three_torques(out)
         if tau is None:
-            raise CallbackError(f"law '{gains.law.name}' returned {out!r} at t = {_t:.4f} s, not three "
-                                f"finite torques (x = {px:.4g}, y = {py:.4g}, "
-                                f"w = [{w1:.4g}, {w2:.4g}, {w3:.4g}])")
+            raise LawError(failure_message(name, t, px, py, (w1, w2, w3), out=out))
         t1, t2, t3 = tau
         if lim is not None:
             t1, t2, t3 = clip3(t1, t2, t3, lim)
@@ -125,18 +128,23 @@ def simulate(
 ) -> Trajectory:
     """Integrate the ``paper`` or ``rolling`` model of ``scenario`` on its output grid.
 
-    The control is the scenario's law (``controller.law``), continuous in time.
+    The control is the scenario's law (``controller.law``), continuous in time: the solver
+    calls it at trial states of its own choosing, so a law must be a pure function of its
+    arguments (the torques recorded on the grid are the law at the recorded states).
 
     Args:
-      progress: called with the simulated time (s) as integration proceeds.
+      progress: called with the simulated time (s) as integration proceeds (about 20 times
+        a run); an exception it raises is the caller's and propagates unchanged.
     Returns:
       A Trajectory; extras ``angular_acceleration`` (N, 3) and, for rolling,
-      ``mu_required`` (N,). info: orthogonality_drift, nfev, wall_time_s.
+      ``mu_required`` (N,). info: orthogonality_drift, nfev, steps, wall_time_s.
     Raises:
-      DivergenceError: the solver failed or the state became non-finite; ``.partial``
-      holds the samples computed so far.
-      CallbackError: the law raised, or returned other than three finite numbers
-        (with the time and state; ``.partial`` as above).
+      DivergenceError: the state or its acceleration left MuJoCo's bounds
+        (:data:`~.divergence.MAX_VALUE`) or stopped being finite, the solver failed, or it
+        needed more than :data:`~.divergence.MAX_STEPS_PER_SECOND` steps per simulated
+        second; ``.partial`` holds the samples computed so far.
+      LawError: the law raised, or returned other than three finite numbers (with the time
+        and state; ``.partial`` as above).
     """
     mass = plant_mass(scenario, model)
     start = time.perf_counter()
@@ -145,54 +153,98 @@ def simulate(
     y0 = np.concatenate(
         [scenario.initial.position, np.ravel(scenario.initial.rotation), scenario.initial.angular_velocity]
     )
-    cuts = np.unique(np.linspace(0, len(t_grid) - 1, _CHUNKS + 1).astype(int))
-    ys, nfev = [y0[None, :]], 0
-    for i0, i1 in zip(cuts[:-1], cuts[1:]):
-        a, b = t_grid[i0], t_grid[i1]
+    who = f"{scenario.name}/{model}"
+    rows = [y0]
+    report = max(1, (len(t_grid) - 1) // _CHUNKS)  # samples between progress reports
+    budget = divergence.MAX_STEPS_PER_SECOND
+
+    def partial() -> Trajectory:
+        return _trajectory(scenario, model, mass, np.array(rows), t_grid, {}, strict=False)
+
+    def diverged(t: float, why: str) -> DivergenceError:
+        return DivergenceError(f"{who}: the {model} model diverged by t = {t:.4f} s ({why}); check "
+                               "the gains, the torque the law asks for and the initial state",
+                               partial=partial())
+
+    try:
+        check_start(scenario.law, scenario)  # a law that cannot answer, or keeps state: one line, now
+        solver = DOP853(rhs, 0.0, y0, float(t_grid[-1]), rtol=RTOL, atol=ATOL)
+        steps, i = 0, 1
+        while i < len(t_grid):
+            message = solver.step()
+            steps += 1
+            if solver.status == "failed":
+                raise diverged(solver.t, f"the solver failed: {message}")
+            if not np.isfinite(solver.y).all() or np.abs(solver.y).max() > divergence.MAX_VALUE:
+                raise diverged(solver.t, f"the state is beyond {divergence.MAX_VALUE:g} or not finite")
+            if steps > budget * (solver.t + 0.5):
+                raise diverged(solver.t, f"the solver needed {steps} steps for {solver.t:.3g} s, beyond its "
+                                         f"budget of {budget} steps per simulated second: the dynamics are "
+                                         "too fast or too stiff")
+            j = int(np.searchsorted(t_grid, solver.t, side="right"))
+            if j > i:
+                dense = solver.dense_output()
+                rows.extend(dense(t_grid[i:j]).T if j - i > 1 else [dense(t_grid[i])])
+                before, i = i, j
+                if progress is not None and (i - 1) // report > (before - 1) // report:
+                    progress(float(t_grid[i - 1]))
+    except LawError as exc:
+        raise LawError(f"{who}: {exc}", partial=partial()) from exc.__cause__
+    info = {"nfev": solver.nfev, "steps": steps, "rtol": RTOL, "atol": ATOL,
+            "wall_time_s": time.perf_counter() - start}
+    return _trajectory(scenario, model, mass, np.array(rows), t_grid, info)
+
+
+def recorded_torques(gains: Gains, x: np.ndarray, y: np.ndarray, R: np.ndarray, w: np.ndarray,
+                     t: np.ndarray, *, strict: bool = True) -> np.ndarray:
+    """The law's torque (N, 3), N m, at each recorded state, actuator limits applied.
+
+    Built-in laws are evaluated on the arrays at once; a user's law sample by sample on
+    floats, as the solver called it (so a law that only takes floats works). With
+    ``strict`` a failure raises :class:`LawError` at its sample; otherwise (a partial run,
+    whose last state may be what failed) its row is NaN.
+    """
+    n = len(x)
+    if gains.law.builtin:
+        entries = [R[:, i, j] for i in range(3) for j in range(3)]
+        with np.errstate(all="ignore"):
+            out = gains.torque(x, y, entries, [w[:, k] for k in range(3)])
+        tau = np.column_stack(np.broadcast_arrays(*out, x))[:, :3]
+        return saturate(tau, gains)
+    tau = np.full((n, 3), np.nan)
+    for i in range(n):
+        wi = tuple(w[i].tolist())
         try:
-            sol = solve_ivp(
-                rhs, (a, b), ys[-1][-1], method="DOP853", t_eval=t_grid[i0 + 1 : i1 + 1],
-                rtol=RTOL, atol=ATOL,
-            )
-        except Exception as exc:
-            partial = _trajectory(scenario, model, mass, np.concatenate(ys), t_grid, {})
-            if isinstance(exc, CallbackError):
-                raise CallbackError(f"{scenario.name}/{model}: {exc}", partial=partial) from None
-            raise CallbackError(
-                f"{scenario.name}/{model}: law '{scenario.law.name}' raised between t = {a:.3f} and "
-                f"{b:.3f} s: {type(exc).__name__}: {exc}", partial=partial) from exc
-        nfev += sol.nfev
-        chunk = sol.y.T
-        if sol.status != 0 or not np.all(np.isfinite(chunk)) or np.abs(chunk).max() > 1e8:
-            partial = _trajectory(scenario, model, mass, np.concatenate(ys), t_grid, {})
-            raise DivergenceError(
-                f"{scenario.name}/{model}: the {model} model diverged before t = {b:.3f} s "
-                f"({sol.message.strip() or 'state not finite'}); check gains and initial state",
-                partial=partial,
-            )
-        ys.append(chunk)
-        if progress is not None:
-            progress(float(b))
-    info = {"nfev": nfev, "rtol": RTOL, "atol": ATOL, "wall_time_s": time.perf_counter() - start}
-    return _trajectory(scenario, model, mass, np.concatenate(ys), t_grid, info)
+            with np.errstate(all="ignore"):
+                out = gains.torque(float(x[i]), float(y[i]), tuple(R[i].ravel().tolist()), wi)
+            ok = three_torques(out)
+        except Exception as exc:  # noqa: BLE001
+            if strict:
+                raise LawError(failure_message(gains.law.name, float(t[i]), float(x[i]), float(y[i]), wi,
+                                               exc=exc)) from exc
+            continue
+        if ok is None:
+            if strict:
+                raise LawError(failure_message(gains.law.name, float(t[i]), float(x[i]), float(y[i]), wi,
+                                               out=out))
+            continue
+        tau[i] = ok
+    return saturate(tau, gains)
 
 
 def _trajectory(
     scenario: Scenario, model: str, mass: float, Y: np.ndarray, t_grid: np.ndarray, info: dict,
+    *, strict: bool = True,
 ) -> Trajectory:
     n = len(Y)
     R_raw = Y[:, 2:11].reshape(n, 3, 3)
     info = dict(info, orthogonality_drift=float(so3.orthogonality_error(R_raw).max(initial=0.0)))
-    R = so3.orthonormalize(R_raw)
+    R = so3.orthonormalize(R_raw) if n else R_raw
     omega = Y[:, 11:14]
     gains = Gains.from_scenario(scenario)
     r, g = scenario.robot.radius, scenario.simulation.gravity
     position = np.column_stack([Y[:, 0], Y[:, 1], np.full(n, r)])
-    entries = [R[:, i, j] for i in range(3) for j in range(3)]
-    w = [omega[:, k] for k in range(3)]
-    with np.errstate(all="ignore"):  # a partial run's last state may be what failed
-        tau = np.column_stack(np.broadcast_arrays(*gains.torque_batch(Y[:, 0], Y[:, 1], entries, w), Y[:, 0]))
-    tau = saturate(tau[:, :3], gains)
+    tau = recorded_torques(gains, Y[:, 0], Y[:, 1], R, omega, t_grid[:n], strict=strict)
     wdot = angular_acceleration(R, omega, tau, np.asarray(scenario.robot.inertia), mass * r * r)
     extras = {"angular_acceleration": wdot}
     if model == "rolling":

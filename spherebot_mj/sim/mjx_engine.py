@@ -37,8 +37,8 @@ import numpy as np
 from .. import so3
 from ..control import sensing
 from ..control.gains import Gains
-from ..control.law import Law
-from ..errors import SpherebotError
+from ..control.law import Law, check_start
+from ..errors import LawError, SpherebotError
 from ..scenario import Scenario
 from .engine import BatchResult, sample_metrics, structure_key
 from .model import compile_model, initial_state, physics_key
@@ -88,6 +88,9 @@ def device() -> str:
 
 
 SUPPORTED = {"integrator": ("euler", "implicitfast", "rk4"), "solver": ("newton", "cg")}
+# the scenario keys check_supported reads (a sweep varying one is checked run by run)
+CHECKED_KEYS = ("simulation.integrator", "simulation.solver", "simulation.noslip_iterations",
+                "contact.condim", "contact.cone")
 
 
 def check_supported(s: Scenario) -> None:
@@ -152,21 +155,27 @@ def _block_function(law: Callable[..., Any], name: str, *, hold: int, noisy: boo
     jax, jnp, mjx = modules()
     dtype = jnp.float64 if precision == "float64" else jnp.float32
 
-    def robot_block(m: Any, d: Any, tau: Any, step0: Any, vals: Any, nz: Any, u0: Any, sg: Any) -> Any:
+    def robot_block(m: Any, d: Any, tau: Any, step0: Any, fail: Any, vals: Any, nz: Any, u0: Any,
+                    sg: Any) -> Any:
         """One robot, ``block`` samples of ``k`` steps: the state at each sample, the
-        acceleration of its first step, and the carry."""
+        acceleration of its first step, and the carry. ``fail`` (14,): the time (inf: never)
+        and the state (qpos, qvel) at which the law first returned a torque that is not
+        finite; from then on, as in the C engine, no torque is applied."""
 
         def one_step(carry: Any, _: Any) -> Any:
-            d, tau, i = carry
+            d, tau, i, fail = carry
             q, v = d.qpos, d.qvel
             x, y, quat, w = q[0], q[1], (q[3], q[4], q[5], q[6]), (v[3], v[4], v[5])
             if noisy:
                 x, y, quat, w = sensing.perturb(x, y, quat, w, nz[i // hold - u0], (sg[0], sg[1], sg[2]))
 
             new = jnp.stack(law(x, y, so3.quat_entries(*quat), w, *[vals[p] for p in range(nparams)]))
-            tau = jnp.where(i % hold == 0, new.astype(dtype), tau)
+            update = i % hold == 0
+            first = update & ~jnp.all(jnp.isfinite(new)) & ~(fail[0] < jnp.inf)
+            fail = jnp.where(first, jnp.concatenate([d.time[None], q, v]).astype(dtype), fail)
+            tau = jnp.where(fail[0] < jnp.inf, jnp.zeros_like(tau), jnp.where(update, new.astype(dtype), tau))
             d = mjx.step(m, d.replace(ctrl=tau))
-            return (d, tau, i + 1), None
+            return (d, tau, i + 1, fail), None
 
         def one_sample(carry: Any, _: Any) -> Any:
             d = carry[0]
@@ -179,15 +188,32 @@ def _block_function(law: Callable[..., Any], name: str, *, hold: int, noisy: boo
             carry, _ = jax.lax.scan(one_step, carry, None, length=k - 1)
             return carry, (q, v, acc)
 
-        (d, tau, i), out = jax.lax.scan(one_sample, (d, tau, step0), None, length=block)
-        return d, tau, i, out
+        (d, tau, i, fail), out = jax.lax.scan(one_sample, (d, tau, step0, fail), None, length=block)
+        return d, tau, i, fail, out
 
-    _BLOCKS[key] = fn = jax.jit(jax.vmap(robot_block, in_axes=(0, 0, 0, 0, 0, 0, None, 0)))
+    _BLOCKS[key] = fn = jax.jit(jax.vmap(robot_block, in_axes=(0, 0, 0, 0, 0, 0, 0, None, 0)))
     return fn
 
 
 PER_ROBOT = ("position_error", "spin_error", "los_tilt_deg", "slip_speed", "friction_utilization",
              "final_angular_velocity", "qpos", "qvel")  # BatchResult's arrays with a robot axis
+
+
+def _law_failure(law: Law, gains: Gains, j: int, fail: np.ndarray) -> str:
+    """The message of robot ``j`` whose law returned a torque that was not finite at the
+    time and state ``fail`` (t, qpos (7), qvel (6)): the law called again on that state."""
+    from ..control.law import failure_message
+
+    t, q, v = float(fail[0]), fail[1:8], fail[8:14]
+    values = tuple(float(np.atleast_1d(x)[j]) for x in gains.values)
+    w = tuple(float(c) for c in v[3:6])
+    try:
+        with np.errstate(all="ignore"):
+            out = law.function(float(q[0]), float(q[1]), so3.quat_entries(*(float(c) for c in q[3:7])), w,
+                               *values)
+    except Exception as exc:  # noqa: BLE001 - where JAX gave inf or NaN, Python floats may raise
+        return failure_message(law.name, t, float(q[0]), float(q[1]), w, exc=exc)
+    return failure_message(law.name, t, float(q[0]), float(q[1]), w, out=tuple(out))
 
 
 def _merge(n: int, parts: list[tuple[list[int], BatchResult]], start: float) -> BatchResult:
@@ -203,11 +229,13 @@ def _merge(n: int, parts: list[tuple[list[int], BatchResult]], start: float) -> 
             arr[ids] = getattr(r, name)
         out[name] = arr
     diverged: list[str | None] = [None] * n
+    law_failed = [False] * n
     for ids, r in parts:
-        for j, reason in zip(ids, r.diverged):
-            diverged[j] = reason
-    return BatchResult(t=first.t, diverged=diverged, wall_time_s=time.perf_counter() - start,
-                       setup_s=sum(r.setup_s for _, r in parts), steps=first.steps, **out)
+        for j, reason, lf in zip(ids, r.diverged, r.law_failed):
+            diverged[j], law_failed[j] = reason, lf
+    return BatchResult(t=first.t, diverged=diverged, law_failed=law_failed,
+                       wall_time_s=time.perf_counter() - start, setup_s=sum(r.setup_s for _, r in parts),
+                       steps=first.steps, **out)
 
 
 def _bucket(n: int) -> int:
@@ -233,7 +261,7 @@ def simulate_batch(
     jax, _, _ = modules()
     if len({structure_key(s) for s in scenarios}) != 1:
         raise ValueError("scenarios of one batch must share their structure key")
-    for s in scenarios[:1]:
+    for s in scenarios:  # every robot: a sweep may draw an option MJX lacks for some of them
         check_supported(s)
     n = len(scenarios)
     padded = scenarios + [scenarios[0]] * (_bucket(n) - n)
@@ -247,7 +275,7 @@ def simulate_batch(
     if len(padded) == n:
         return r
     cut: dict[str, Any] = {f: (None if getattr(r, f) is None else getattr(r, f)[:n]) for f in PER_ROBOT}
-    return dataclasses.replace(r, diverged=r.diverged[:n], **cut)
+    return dataclasses.replace(r, diverged=r.diverged[:n], law_failed=r.law_failed[:n], **cut)
 
 
 def _simulate(
@@ -326,21 +354,34 @@ def _simulate(
                                 rk4=s0.simulation.integrator == "rk4")
     tau = jnp.zeros((n, 3), dtype)
     step = jnp.zeros((n,), jnp.int32)
+    fail = jnp.full((n, 14), jnp.inf, dtype)
     # committed to the device as the compiled call's outputs are, so the second call of
     # the loop hits the cache instead of compiling again
-    mb, db, tau, step, values, sigma = jax.device_put((mb, db, tau, step, values, sigma),
-                                                      jax.devices()[0])
+    mb, db, tau, step, fail, values, sigma = jax.device_put((mb, db, tau, step, fail, values, sigma),
+                                                            jax.devices()[0])
     Q, V, A = np.full((n, S, 7), np.nan), np.full((n, S, 6), np.nan), np.full((n, S, 3), np.nan)
     diverged: list[str | None] = [None] * n
+    law_failed = [False] * n
+    for j, s in enumerate(scenarios):  # a law that cannot answer, or keeps state: that robot, now
+        try:
+            check_start(s.law, s)
+        except LawError as exc:
+            diverged[j], law_failed[j] = str(exc), True
     setup_s = time.perf_counter() - start
     dt = s0.simulation.timestep
     for b in range(nblocks):
         draws, u0 = jax.device_put(block_draws(b), jax.devices()[0])
-        db, tau, step, (q, v, a) = run_block(mb, db, tau, step, values, draws, u0, sigma)
+        db, tau, step, fail, (q, v, a) = run_block(mb, db, tau, step, fail, values, draws, u0, sigma)
         lo, hi = b * block, min(S, (b + 1) * block)
         Q[:, lo:hi] = np.asarray(q, float)[:, :hi - lo]
         V[:, lo:hi] = np.asarray(v, float)[:, :hi - lo]
         A[:, lo:hi] = np.asarray(a, float)[:, :hi - lo]
+        F = np.asarray(fail, float)
+        for j in map(int, np.flatnonzero(np.isfinite(F[:, 0]))):
+            if diverged[j] is None:  # the law's failure, in the words of every other path
+                diverged[j] = _law_failure(s0.law, gains, j, F[j])
+                law_failed[j] = True
+                Q[j, int(np.ceil(F[j, 0] / (k * dt) - 1e-9)) + 1:] = np.nan  # what came after is not a run
         for j in range(n):
             if diverged[j] is None:
                 bad = ~np.isfinite(Q[j, lo:hi]).all(axis=1) | ~np.isfinite(V[j, lo:hi]).all(axis=1)
@@ -361,4 +402,5 @@ def _simulate(
                 arr[j, ~np.isfinite(Q[j]).all(axis=1)] = np.nan
     return BatchResult(t=s0.sample_times, qpos=Q if record else None, qvel=V if record else None,
                        final_angular_velocity=V[:, -1, 3:6].copy(), diverged=diverged,
+                       law_failed=law_failed,
                        wall_time_s=time.perf_counter() - start, setup_s=setup_s, steps=total, **res)

@@ -30,13 +30,12 @@ import mujoco
 import numpy as np
 
 from .. import so3
+from ..control.compiled import NUSERDATA  # d->userdata: the compiled callback's capture and status
 from ..control.gains import CONTROLLER, Gains
 from ..errors import CallbackError
 from ..scenario import Scenario
 
 BODY, GEOM, FLOOR, SITE = "spherebot", "shell", "floor", "center"
-# d->userdata: the compiled callback's capture of the acceleration at a sample (flag, 3)
-NUSERDATA = 4
 ACTUATORS = ("torque_x", "torque_y", "torque_z")
 _INTEGRATORS = {
     "euler": mujoco.mjtIntegrator.mjINT_EULER,

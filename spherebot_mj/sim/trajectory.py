@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from .. import scenario as scenario_mod
+from ..control import registry
 from ..errors import SpherebotWarning, UsageError
 from ..scenario import Scenario
 
@@ -47,10 +48,11 @@ def versions() -> dict[str, str]:
     import mujoco
     import scipy
 
-    from .._version import __version__
+    from .._version import __version__, source_digest
 
     return {
         "spherebot_mj": __version__,
+        "spherebot_mj_source": source_digest(),
         "mujoco": mujoco.__version__,
         "numpy": np.__version__,
         "scipy": scipy.__version__,
@@ -134,11 +136,20 @@ class Trajectory:
             "info": self.info,
             "units": {k: UNITS[k] for k in (*self.CORE, *self.extras) if k in UNITS},
             "versions": versions(),
+            # a user law's source: the stored run reads, and reproduces, after the file is edited or gone
+            "laws": registry.sources_of([self.scenario.law]),
         }
 
     def save(self, path: str | Path) -> Path:
-        """Write ``path`` (.npz, atomically) and its ``.json`` sidecar; returns the NPZ path."""
-        path = Path(path).with_suffix(".npz")
+        """Write ``path`` (.npz, atomically) and its ``.json`` sidecar; returns the NPZ path.
+
+        ``path`` is the file (its suffix becomes ``.npz``), or an existing folder: then
+        ``folder/trajectory.npz`` (and ``trajectory.json``), the names ``simulate`` writes.
+        """
+        if not isinstance(path, (str, os.PathLike)):
+            raise UsageError(f"save({path!r}): give a file name (run.npz) or an existing folder")
+        path = Path(path)
+        path = (path / "trajectory.npz") if path.is_dir() else path.with_suffix(".npz")
         path.parent.mkdir(parents=True, exist_ok=True)
         meta = self.metadata()
         arrays = {k: np.asarray(getattr(self, k)) for k in self.CORE}
@@ -162,8 +173,8 @@ class Trajectory:
             raise UsageError(f"{path}: not a stored run of spherebot-mj ({type(exc).__name__}: "
                              f"{' '.join(str(exc).split())[:120]}); give the trajectory.npz or "
                              "runs/**.npz that simulate, validate or sweep wrote") from None
-        with warnings.catch_warnings():  # warned about when the run was made
-            warnings.simplefilter("ignore", SpherebotWarning)
+        with warnings.catch_warnings(), registry.pinned(meta.get("laws")):  # the law that ran
+            warnings.simplefilter("ignore", SpherebotWarning)  # warned about when the run was made
             scenario = scenario_mod.from_dict(meta["scenario"], source=str(path))
         return cls(**core, model=meta["model"], scenario=scenario, extras=extras, info=meta["info"])
 

@@ -15,13 +15,15 @@ __all__ = ["BUILTIN", "SpecError", "SweepError", "SweepSpec", "keep_runs", "load
 
 
 def worst(table: Path, k: int) -> list[dict[str, Any]]:
-    """The ``k`` worst rows: diverged first, then not converged, by final position error."""
+    """The ``k`` worst rows: stopped (diverged, or the law failed) first, then not converged, by
+    final position error."""
     with open(table, newline="") as f:
         rows = list(csv.DictReader(f))
 
     def badness(r: dict[str, Any]) -> tuple:
         err = float(r["final_position_error"]) if r["final_position_error"] else float("inf")
-        return (r["diverged"] == "True", r["converged"] != "True", err)
+        stopped = r["diverged"] == "True" or r.get("law_failed") == "True"
+        return (stopped, r["converged"] != "True", err)
 
     return sorted(rows, key=badness, reverse=True)[:k]
 

@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from ..checks import claims, metrics
+from ..control import registry
 from ..errors import SpherebotError
 from ..sim.trajectory import _atomic_write, write_json
 from .spec import SweepSpec
@@ -67,6 +68,8 @@ def rows_for(spec: SweepSpec, results: Any, order: list[int], scenarios: list[An
         slip = results.slip_speed[j]  # NaN where the ball is off the floor
         reason = results.diverged[j]
         ok = reason is None
+        law_failed = bool(results.law_failed[j])
+        loss, airborne = metrics.contact_loss(t, np.isnan(slip), s.contact.solref[0])
         pos_holds = ok and claims.judge(t, pe, ch.position_tolerance, ch)[0]
         spin_holds = ok and claims.judge(t, se, ch.spin_tolerance, ch)[0]
         los_holds = ok and claims.judge(t, claims.los_error(lt, s.los_direction), ch.los_tolerance_deg, ch)[0]
@@ -88,10 +91,12 @@ def rows_for(spec: SweepSpec, results: Any, order: list[int], scenarios: list[An
                               "line_of_sight": los_holds}[c] for c in s.law.guarantees),
             "max_slip_speed": _nanmax(slip[after]) if ok else None,
             "max_friction_utilization": _nanmax(results.friction_utilization[j]) if ok else None,
-            "airborne": bool(ok and np.isnan(slip[after]).any()),
-            "slip_free": bool(ok and not np.isnan(slip[after]).any()
+            "longest_contact_loss_s": loss if ok else None,
+            "airborne": bool(ok and airborne),
+            "slip_free": bool(ok and not airborne and np.isfinite(slip[after]).any()
                               and np.nanmax(slip[after]) <= ch.slip_tolerance),
-            "diverged": not ok, "diverged_reason": reason or "",
+            "diverged": not ok and not law_failed, "law_failed": law_failed,
+            "diverged_reason": reason or "",
             "wall_time_s": results.wall_time_s / len(order),
         })
         rows.append(row)
@@ -109,7 +114,9 @@ def _invalid_row(spec: SweepSpec, index: int, reason: str) -> dict[str, Any]:
                                   "final_los_tilt_deg", "final_spin_error", "settling_time",
                                   "max_slip_speed", "max_friction_utilization")})
     row.update({"position_holds": False, "spin_holds": False, "line_of_sight_holds": False,
+                "longest_contact_loss_s": None,
                 "converged": False, "airborne": False, "slip_free": False, "diverged": True,
+                "law_failed": False,
                 "diverged_reason": f"not a valid scenario: {reason}", "wall_time_s": 0.0})
     return row
 
@@ -230,7 +237,8 @@ def prepare(spec: SweepSpec, out: Path, *, overwrite: bool = False, chunk_size: 
     (out / "chunks").mkdir(exist_ok=True)
     write_json(meta_path, {"name": spec.name, "digest": digest, "spec_digest": spec.digest(),
                            "n_runs": spec.n_runs, "chunk_size": chunk_size, "versions": _versions(engine),
-                           "engine": engine or engine_info(), "spec": dataclasses.asdict(spec)})
+                           "engine": engine or engine_info(), "spec": dataclasses.asdict(spec),
+                           "laws": registry.sources_of(spec.laws())})
     return chunk_size
 
 
@@ -340,12 +348,13 @@ def merge(spec: SweepSpec, out: Path, size: int, *, digest: str | None = None) -
 
 
 def summarize(table: Path, **extra: Any) -> dict[str, Any]:
-    n = conv = div = slip_free = 0
+    n = conv = div = slip_free = law_failed = 0
     with open(table, newline="") as f:
         for row in csv.DictReader(f):
             n += 1
             conv += row["converged"] == "True"
             div += row["diverged"] == "True"
+            law_failed += row.get("law_failed") == "True"
             slip_free += row["slip_free"] == "True"
-    return {"runs": n, "converged": conv, "diverged": div, "slip_free": slip_free,
+    return {"runs": n, "converged": conv, "diverged": div, "law_failed": law_failed, "slip_free": slip_free,
             "table": str(table), **extra}

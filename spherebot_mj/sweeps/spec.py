@@ -34,7 +34,7 @@ import hashlib
 import itertools
 import json
 import math
-import sys
+import tomllib
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -46,11 +46,6 @@ from .. import scenario as sc
 from ..control import registry
 from ..errors import ScenarioError, SpherebotWarning
 from ..scenario.fields import unknown_key_error
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
 
 DISTRIBUTIONS = {
     "uniform": ("low", "high"),
@@ -116,13 +111,20 @@ class SweepSpec:
 
         spec = {k: v for k, v in dataclasses.asdict(self).items() if k not in ("keep", "keep_worst")}
         v = versions()
-        pinned = {k: v[k] for k in ("spherebot_mj", "mujoco", "numpy", "scipy")}
-        laws = {self.base["controller"].get("law", "paper")}
-        laws.update(x for x in (self.set.get("controller.law"), *self.grid.get("controller.law", []))
-                    if isinstance(x, str))
-        code = {law: registry.fingerprint(law) for law in sorted(laws)}  # a user's edited law file
+        pinned = {k: v[k] for k in ("spherebot_mj", "spherebot_mj_source", "mujoco", "numpy", "scipy")}
+        code = {law.name: law.fingerprint for law in self.laws()}  # a user's edited law file
         data = json.dumps({"spec": spec, "versions": pinned, "laws": code}, sort_keys=True, default=str)
         return hashlib.sha256(data.encode()).hexdigest()[:16]
+
+    def laws(self) -> list[Any]:
+        """The laws this sweep may run (the base's, and those [set] or [grid] choose), resolved
+        as they are now (``Law`` objects, sorted by name)."""
+        names = {self.base["controller"].get("law", "paper")}
+        drawn = self.random.get("controller.law", {})
+        names.update(x for x in (self.set.get("controller.law"), *self.grid.get("controller.law", []),
+                                 *(drawn.get("values", []) if drawn.get("dist") == "choice" else []))
+                     if isinstance(x, str))
+        return sorted((registry.resolve(n) for n in names), key=lambda law: law.name)
 
     def parameters(self, index: int) -> dict[str, Any]:
         """The dotted-key changes of run ``index`` (grid point, then its draws)."""
@@ -252,7 +254,33 @@ def _check_random(key: str, dist: Any) -> None:
         raise SpecError(f"[random] {key}: uniform_so3 draws rotations: use it for initial.rotation")
 
 
-def from_dict(data: dict[str, Any], *, source: str) -> SweepSpec:
+def _law_paths(data: dict[str, Any], base: Path | None) -> dict[str, Any]:
+    """``data`` with every law file that [set], [grid] or a [random] choice names made absolute:
+    relative to ``base`` (the spec file's folder), else the working directory. The base
+    scenario's own law follows the scenario file's rule (its folder)."""
+    data = dict(data)
+    for table in ("set", "grid", "random"):
+        t = data.get(table)
+        if not isinstance(t, dict) or "controller.law" not in t:
+            continue
+        t = dict(t)
+        v = t["controller.law"]
+        if isinstance(v, str):
+            t["controller.law"] = registry.canonical(v, base=base)
+        elif isinstance(v, list):
+            t["controller.law"] = [registry.canonical(x, base=base) for x in v]
+        elif isinstance(v, dict) and isinstance(v.get("values"), list):
+            t["controller.law"] = {**v, "values": [registry.canonical(x, base=base) for x in v["values"]]}
+        data[table] = t
+    return data
+
+
+def from_dict(data: dict[str, Any], *, source: str, folder: Path | None = None) -> SweepSpec:
+    """A validated spec from its tables (as TOML reads them); law files named relative to
+    ``folder`` (the spec file's), else the working directory."""
+    if not isinstance(data, dict):
+        raise SpecError(f"{source}: a sweep spec must be a table, got {data!r}")
+    data = _law_paths(data, folder)
     try:
         for key in data:
             if key not in TOP_KEYS:
@@ -406,4 +434,4 @@ def load(spec: str | Path) -> SweepSpec:
         beside = path.parent / base  # a base scenario file beside the spec, wherever it is run from
         if beside.is_file():
             data["base"] = str(beside.resolve())
-    return from_dict(data, source=text)
+    return from_dict(data, source=text, folder=path.parent)

@@ -14,6 +14,7 @@ import numpy as np
 from .. import scenario as sc
 from .. import so3
 from ..checks import claims, metrics
+from ..control import registry
 from ..sim.run import MODELS
 from ..sim.trajectory import Trajectory, versions
 from .study import MANIFEST
@@ -26,7 +27,8 @@ def load(out: Path) -> tuple[dict[str, Any], dict[str, Trajectory]]:
         from ..errors import SpherebotError
 
         raise SpherebotError(
-            f"{out} has no {MANIFEST}: it is not the output folder of 'spherebot-mj validate'"
+            f"{out} has no {MANIFEST}: it is not the output folder of 'spherebot-mj validate' (nor of "
+            "'spherebot-mj sweep', whose folder holds spec.json): give the folder --out named"
         )
     manifest = json.loads(path.read_text())
     if manifest.get("complete") is False:
@@ -40,6 +42,21 @@ def load(out: Path) -> tuple[dict[str, Any], dict[str, Trajectory]]:
         if rec["status"] == "ok":
             trajs[rec["key"]] = Trajectory.load(out / rec["file"])
     return manifest, trajs
+
+
+def partials(out: Path, manifest: dict[str, Any]) -> dict[str, Trajectory]:
+    """The partial trajectories of the runs that failed (up to where they stopped), by run key,
+    each with ``info["partial"] = True`` and ``info["error"]``: for the report's figures."""
+    found = {}
+    for rec in manifest["runs"]:
+        if rec["status"] != "ok" and rec.get("partial"):
+            try:
+                tr = Trajectory.load(out / rec["file"])
+            except Exception:  # noqa: BLE001 - an unreadable partial is only a figure less
+                continue
+            tr.info.update(partial=True, error=rec.get("error", ""))
+            found[rec["key"]] = tr
+    return found
 
 
 def gaps(a: Trajectory, b: Trajectory) -> dict[str, np.ndarray]:
@@ -70,7 +87,8 @@ def analyze(
     ``loaded``: the result of :func:`load`, when the caller has it already.
     """
     manifest, T = loaded if loaded is not None else load(out)
-    scenarios = [sc.from_dict(d, source=d["name"]) for d in manifest["scenarios"]]
+    with registry.pinned(manifest.get("laws")):  # the laws that ran, whatever their files hold now
+        scenarios = [sc.from_dict(d, source=d["name"]) for d in manifest["scenarios"]]
     recs = {r["key"]: r for r in manifest["runs"]}
     result: dict[str, Any] = {
         "scenarios": [s.name for s in scenarios], "claims": [], "checks": [], "runs": {},
@@ -140,7 +158,7 @@ def _no_slip(s, main, T, manifest) -> dict[str, Any]:
                                   "max_friction_utilization", "max_penetration",
                                   "min_contact_count")})
     slip = c["max_slip_speed_after_settle"]
-    slip_free = slip is not None and slip <= s.checks.slip_tolerance and c["airborne_samples"] == 0
+    slip_free = slip is not None and slip <= s.checks.slip_tolerance and not c["airborne"]
     in_cone = (c["max_friction_utilization"] or 0.0) < 1.0
     out["holds"] = bool(slip_free and in_cone and c["min_contact_count"] >= 1)
     if ro is not None:
@@ -163,12 +181,27 @@ def _no_slip(s, main, T, manifest) -> dict[str, Any]:
     verdict = "holds" if out["holds"] else "fails"
     out["verdict"] = (
         f"no-slip {verdict} at mu = {s.contact.friction:g}: max slip "
-        f"{(slip or 0.0) * 1e3:.3g} mm/s after {s.checks.settle_time:g} s "
+        f"{(slip or 0.0) * 1e3:.3g} mm/s {slip_window(s.checks.settle_time)} "
         f"(tolerance {s.checks.slip_tolerance * 1e3:g} mm/s), peak friction utilization "
-        f"{(c['max_friction_utilization'] or 0):.3f}"
-        + (f"; off the floor in {c['airborne_samples']} samples" if c["airborne_samples"] else "")
+        f"{(c['max_friction_utilization'] or 0):.3f}" + contact_gaps(c)
     )
     return out
+
+
+def slip_window(settle_time: float) -> str:
+    """Where slip was judged, in words."""
+    return "over the whole run" if settle_time == 0 else f"after {settle_time:g} s"
+
+
+def contact_gaps(c: dict[str, Any]) -> str:
+    """The contact losses of a run's contact summary, in words ("" when there were none)."""
+    if c["airborne"]:
+        return (f"; off the floor for {c['longest_contact_loss_s']:.3g} s (longer than "
+                f"{metrics.AIRBORNE_TIME_CONSTANTS:g} contact time constants)")
+    if c["contact_gap_samples"]:
+        return (f"; contact lost in {c['contact_gap_samples']} samples, at most "
+                f"{c['longest_contact_loss_s']:.3g} s at a time (soft-contact let-go, not flight)")
+    return ""
 
 
 def _mass_study(s, main, T, manifest) -> list[dict[str, Any]]:

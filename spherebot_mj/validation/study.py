@@ -29,6 +29,8 @@ from ..sim.run import MODELS
 from ..sim.trajectory import Trajectory, versions, write_json
 
 MANIFEST = "manifest.json"
+# what a stored result depends on, of versions(): reuse a run only if all of them are the same
+PINNED = ("spherebot_mj", "spherebot_mj_source", "mujoco", "numpy", "scipy")
 
 
 @dataclass(frozen=True)
@@ -126,7 +128,8 @@ def execute(
     done = 0
     previous = _previous_runs(out)  # an interrupted (or earlier) validate's runs, reused if the same
     head = {"scenarios": [sc.to_dict(s) for s in scenarios],
-            "options": {k: getattr(options, k) for k in Options.__dataclass_fields__}}
+            "options": {k: getattr(options, k) for k in Options.__dataclass_fields__},
+            "laws": registry.sources_of(s.law for s in scenarios)}  # what the report reads back
 
     def do(run: Run) -> Any:
         nonlocal done
@@ -183,11 +186,12 @@ def execute(
 
 
 def _digest(run: Run) -> str:
-    """What decides a run's result: its scenario, model and the versions that compute it."""
+    """What decides a run's result: its scenario, model, the code of its law and the versions
+    (the package's own source included) that compute it."""
     v = versions()
     data = json.dumps({"scenario": sc.to_dict(run.scenario), "model": run.model,
-                       "law": registry.fingerprint(run.scenario.controller.law),
-                       "versions": {k: v[k] for k in ("spherebot_mj", "mujoco", "numpy", "scipy")}},
+                       "law": run.scenario.law.fingerprint,
+                       "versions": {k: v[k] for k in PINNED}},
                       sort_keys=True, default=str)
     return hashlib.sha256(data.encode()).hexdigest()[:16]
 

@@ -1,20 +1,27 @@
 """Encode rendered frames: H.264 MP4 (yuv420p, plays in browsers) or GIF, via mediapy.
 
-mediapy drives the ffmpeg binary that the ``imageio-ffmpeg`` wheel ships, so no
-system ffmpeg is needed. :func:`choose_backend` is for command lines only: it picks
-a working ``MUJOCO_GL`` when none is set and there is no display (the library
-itself never sets it).
+No system ffmpeg is needed. The package's own videos are always encoded by the ffmpeg
+binary that the ``imageio-ffmpeg`` wheel ships (it has libx264; mediapy's setting is
+switched to it only while the encoder starts, then restored). For mediapy calls of
+your own (``mediapy.show_video`` after ``render_frames``), :func:`ensure_mediapy_ffmpeg`
+points mediapy at that binary only where mediapy finds no ffmpeg of its own: a path you
+gave ``mediapy.set_ffmpeg``, or an ``ffmpeg`` on ``PATH``, is kept.
+
+:func:`choose_backend` is for command lines only: it picks a working ``MUJOCO_GL`` when
+none is set and there is no display (the library itself never sets it).
 """
 
 from __future__ import annotations
 
+import contextlib
 import os
 import subprocess
 import sys
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from queue import Queue
+from typing import Any
 
 import numpy as np
 
@@ -27,12 +34,73 @@ VALID_GL = ("egl", "osmesa", "glfw", "cgl", "wgl")
 X264_ARGS = ["-preset", "ultrafast", "-threads", "1"]
 
 
-def _mediapy():
-    import imageio_ffmpeg
+_FFMPEG_LOCK = threading.Lock()  # mediapy's ffmpeg setting is one global: switch it in turn
+
+
+def bundled_ffmpeg() -> str:
+    """The path of the ffmpeg binary that the ``imageio-ffmpeg`` wheel ships."""
+    try:
+        import imageio_ffmpeg
+
+        return str(imageio_ffmpeg.get_ffmpeg_exe())
+    except (ImportError, RuntimeError) as exc:
+        msg = " ".join(str(exc).split()) or type(exc).__name__
+        raise RenderError(f"no ffmpeg to encode videos with ({msg}): pip install imageio-ffmpeg "
+                          "(it ships one), or install ffmpeg") from None
+
+
+def ensure_mediapy_ffmpeg() -> None:
+    """Let ``mediapy`` (``show_video``, ``write_video``) find an ffmpeg: where it finds none
+    of its own (neither the one given to ``mediapy.set_ffmpeg`` nor ``ffmpeg`` on ``PATH``),
+    point it at :func:`bundled_ffmpeg`. A working ffmpeg of the user's is left alone."""
+    try:
+        import mediapy
+    except ImportError:  # mediapy is a dependency; without it there is nothing to point
+        return
+    with _FFMPEG_LOCK:
+        if not mediapy.video_is_available():
+            mediapy.set_ffmpeg(bundled_ffmpeg())
+
+
+@contextlib.contextmanager
+def _bundled_ffmpeg(media: Any) -> Iterator[None]:
+    """Within the block, mediapy starts :func:`bundled_ffmpeg`; its setting is restored after
+    (mediapy reads it when it starts the encoder process)."""
+    exe = bundled_ffmpeg()
+    config = getattr(media, "_config", None)
+    with _FFMPEG_LOCK:
+        before = getattr(config, "ffmpeg_name_or_path", None)
+        media.set_ffmpeg(exe)
+        try:
+            yield
+        finally:
+            if before is not None:
+                media.set_ffmpeg(before)
+            if not media.video_is_available():  # the user's is gone: leave one that works
+                media.set_ffmpeg(exe)
+
+
+def _mediapy() -> Any:
     import mediapy
 
-    mediapy.set_ffmpeg(imageio_ffmpeg.get_ffmpeg_exe())
     return mediapy
+
+
+def poster_path(poster: Any, video: str | Path) -> Path | None:
+    """Where ``write_video``'s ``poster`` goes: None or False, nowhere; True, beside the
+    video with its name and ``.png``; a path (``.png``), there. Anything else: one line."""
+    if poster is None or poster is False:
+        return None
+    if poster is True:
+        return Path(video).with_suffix(".png")
+    if isinstance(poster, (str, os.PathLike)) and not isinstance(poster, bytes):
+        path = Path(poster)
+        if path.suffix.lower() != ".png":
+            raise RenderError(f"poster = {os.fspath(poster)!r}: the poster is a PNG; give a path "
+                              "ending in .png, or True for one beside the video")
+        return path
+    raise RenderError(f"poster = {poster!r}: give True (a PNG beside the video), a path ending "
+                      f"in .png, or None, not a {type(poster).__name__}")
 
 
 def write_video(
@@ -42,13 +110,15 @@ def write_video(
     *,
     ghost: Trajectory | None = None,
     side_by_side: bool = False,
-    poster: str | Path | None = None,
+    poster: str | Path | bool | None = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> Path:
     """Render ``tr`` (with an optional ghost) to ``path`` (.mp4 or .gif), frames streamed.
 
     Args:
-      poster: also write the first frame as a PNG here.
+      poster: also write the cover image (the first frame without the legend, and without
+        the status text where it would cover the ball) as a PNG: True beside the
+        video (its name, ``.png``), or a path ending in ``.png``.
       progress: called with (frames done, total frames).
     Returns the written path. Writes through a temporary file renamed at the end.
     """
@@ -58,6 +128,7 @@ def write_video(
     suffix = path.suffix.lower()
     if suffix not in (".mp4", ".gif"):
         raise RenderError(f"{path}: the video must end in .mp4 or .gif")
+    poster_file = poster_path(poster, path)
     path.parent.mkdir(parents=True, exist_ok=True)
     if suffix == ".gif" and abs(100.0 / opts.fps - round(100.0 / opts.fps)) > 1e-9:
         import warnings
@@ -72,10 +143,19 @@ def write_video(
     width = opts.width * (2 if side_by_side and ghost is not None else 1)
     tmp = path.with_name(f".{path.stem}.partial{suffix}")
     codec = "gif" if suffix == ".gif" else "h264"
+
+    def write_poster(img: np.ndarray) -> None:
+        assert poster_file is not None
+        poster_file.parent.mkdir(parents=True, exist_ok=True)
+        media.write_image(poster_file, img)
+
     try:
-        with media.VideoWriter(tmp, shape=(opts.height, width), fps=opts.fps, codec=codec,
-                               encoded_format="yuv420p" if codec == "h264" else None,
-                               ffmpeg_args=X264_ARGS if codec == "h264" else []) as writer:
+        with contextlib.ExitStack() as stack:
+            with _bundled_ffmpeg(media):  # mediapy starts its ffmpeg on entering the writer
+                writer = stack.enter_context(media.VideoWriter(
+                    tmp, shape=(opts.height, width), fps=opts.fps, codec=codec,
+                    encoded_format="yuv420p" if codec == "h264" else None,
+                    ffmpeg_args=X264_ARGS if codec == "h264" else []))
             _tune_encoder(writer)
             # A frame is far larger than a pipe's buffer: hand frames to ffmpeg from a thread,
             # so that rendering the next frame overlaps encoding this one.
@@ -93,11 +173,10 @@ def write_video(
             feeder = threading.Thread(target=feed, daemon=True)
             feeder.start()
             try:
-                for k, img in enumerate(frames(tr, opts, ghost=ghost, side_by_side=side_by_side)):
+                for k, img in enumerate(frames(tr, opts, ghost=ghost, side_by_side=side_by_side,
+                                               poster=None if poster_file is None else write_poster)):
                     if failure:
                         break
-                    if k == 0 and poster is not None:
-                        media.write_image(poster, img)
                     queue.put(img)
                     if progress is not None:
                         progress(k + 1, total)
@@ -134,7 +213,9 @@ def _tune_encoder(writer: object) -> None:
 
 
 def render_frames(tr: Trajectory, opts: VideoOptions, **kw) -> np.ndarray:  # type: ignore[no-untyped-def]
-    """All frames as one array (F, H, W, 3), for tests and notebooks."""
+    """All frames as one array (F, H, W, 3), for tests and notebooks (where mediapy is
+    then pointed at an ffmpeg if it has none: :func:`ensure_mediapy_ffmpeg`)."""
+    ensure_mediapy_ffmpeg()
     return np.stack(list(frames(tr, opts, **kw)))
 
 
@@ -206,7 +287,7 @@ def report_videos(
         tr = Trajectory.load(run / "mujoco.npz")
         ghost = Trajectory.load(run / "paper.npz") if (run / "paper.npz").exists() else None
         path = out / "videos" / f"{n}.mp4"
-        write_video(tr, path, opts, ghost=ghost, poster=path.with_suffix(".png"))
+        write_video(tr, path, opts, ghost=ghost, poster=True)
         log(f"        {n}: video {path.relative_to(out)}")
         written.append(path)
     return written

@@ -73,16 +73,20 @@ def status_layout(width: int, height: int, label: str) -> tuple[TextPainter, str
     return p, layout, (width - 2 * p.PAD) // p.cw
 
 
+MAX_LEGEND_HEIGHT = 0.3  # of the frame: the most the legend may cover
+
+
 def fit_legend(p: TextPainter, entries: list[tuple[str, tuple[float, ...]]], width: int,
-               height: int) -> np.ndarray:
-    """The legend patch in one column, or two where one would cover over 30 % of the
-    height and two fit the width; in ``p``'s font, or the smallest if that fits better."""
+               height: int) -> np.ndarray | None:
+    """The legend patch in one column, or two where one would cover over
+    :data:`MAX_LEGEND_HEIGHT` of the height and two fit the width; in ``p``'s font, or the
+    smallest if that fits better. None where none fits: no legend (e.g. at 160 x 120)."""
     for q in (p, painter(MIN_FONT)):
         for columns in (1, 2):
             patch = q.legend(entries, columns=columns)
-            if patch.shape[0] <= 0.3 * height and patch.shape[1] <= width:
+            if patch.shape[0] <= MAX_LEGEND_HEIGHT * height and patch.shape[1] <= width:
                 return patch
-    return painter(MIN_FONT).legend(entries, columns=2)
+    return None
 
 
 def simplify(xy: np.ndarray, tolerance: float) -> np.ndarray:

@@ -11,8 +11,10 @@ of 1 m squares (a darker line every 2 m), the marked shell, the line of sight Z_
 target disc at the origin (bluish green), a trail of the centre's path (blue), a
 translucent sky-blue *ghost* ball replaying another model with its own Z_b (reddish
 purple), a status text (time, position error, line-of-sight tilt, spin error) and, over
-the first seconds, a legend. The ``top`` and ``overview`` cameras frame the whole
-stored path (:mod:`.framing`); ``track`` follows the ball.
+the first seconds, a legend: in the bottom corner away from the ball, only where it fits
+(within 30 % of the height, below the text) and covers no ball; not at all in frames as
+small as 160 x 120. Sizes run from 16 to :data:`MAX_SIZE` pixels a side. The ``top`` and
+``overview`` cameras frame the whole stored path (:mod:`.framing`); ``track`` follows the ball.
 
 The OpenGL backend comes from ``MUJOCO_GL``, which this module reads and never sets.
 """
@@ -21,9 +23,10 @@ from __future__ import annotations
 
 import functools
 import math
+import numbers
 import os
 import warnings
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -39,6 +42,9 @@ from .scene_overlays import SceneOverlays
 
 OVERLAYS = ("axes", "ghost", "target", "text", "trail")
 CAMERAS = ("track", "top", "overview")
+MAX_SIZE = 8192  # px, per side of a pane: within H.264's largest level (8192 x 4320) and the
+# offscreen framebuffer GL contexts make (llvmpipe: up to 16384; the scene asks 1920 x 1080
+# and FrameRenderer raises it to the video's size)
 GL_HINT = ("set MUJOCO_GL=egl (Debian packages libegl1 and libgl1-mesa-dri) or MUJOCO_GL=osmesa "
            "(Debian package libosmesa6)")
 
@@ -47,9 +53,17 @@ class RenderError(SpherebotError):
     """No OpenGL context, or bad rendering options."""
 
 
+def _is_number(v: Any) -> bool:
+    return isinstance(v, numbers.Real) and not isinstance(v, (bool, np.bool_))
+
+
 @dataclass(frozen=True)
 class VideoOptions:
-    """What to render. Sizes in pixels; ``speed`` is simulated seconds per video second."""
+    """What to render. Sizes in pixels; ``speed`` is simulated seconds per video second.
+
+    A bad option raises ``RenderError`` naming the parameter as the API spells it, then
+    the command line's flag: ``width = 161 (--width): ...``.
+    """
 
     width: int = 640
     height: int = 480
@@ -65,15 +79,34 @@ class VideoOptions:
     def __post_init__(self) -> None:
         for name in ("width", "height"):
             v = getattr(self, name)
-            if not isinstance(v, int) or v < 16 or v % 2:
-                raise RenderError(f"--{name} = {v}: must be an even number of pixels >= 16 (H.264)")
-        if not self.fps > 0 or not self.speed > 0:
-            raise RenderError(f"--fps = {self.fps}, --speed = {self.speed}: both must be > 0")
-        if self.camera not in CAMERAS:
-            raise RenderError(f"--camera {self.camera!r}: cameras are {', '.join(CAMERAS)}")
-        bad = set(self.overlays) - set(OVERLAYS)
+            whole = isinstance(v, numbers.Integral) and not isinstance(v, (bool, np.bool_))
+            if not whole or int(v) < 16 or int(v) % 2:
+                raise RenderError(f"{name} = {v!r} (--{name}): must be an even number of pixels "
+                                  f"from 16 to {MAX_SIZE} (H.264)")
+            if int(v) > MAX_SIZE:
+                raise RenderError(f"{name} = {v} (--{name}): above {MAX_SIZE} px, the largest frame "
+                                  f"rendered (H.264's largest level, and what offscreen GL buffers "
+                                  f"hold): choose at most {MAX_SIZE}")
+            object.__setattr__(self, name, int(v))
+        for name, what in (("fps", "frames per second of video"),
+                           ("speed", "simulated seconds per video second")):
+            v = getattr(self, name)
+            if not _is_number(v) or not math.isfinite(v) or not v > 0:
+                raise RenderError(f"{name} = {v!r} (--{name}): must be > 0 and finite ({what})")
+            object.__setattr__(self, name, float(v))
+        for name in ("start", "end"):
+            v = getattr(self, name)
+            if v is None and name == "end":
+                continue
+            if not _is_number(v) or not math.isfinite(v):
+                raise RenderError(f"{name} = {v!r} (--{name}): must be a finite time, s")
+            object.__setattr__(self, name, float(v))
+        if not isinstance(self.camera, str) or self.camera not in CAMERAS:
+            raise RenderError(f"camera = {self.camera!r} (--camera): cameras are {', '.join(CAMERAS)}")
+        bad = sorted(str(x) for x in set(self.overlays) - set(OVERLAYS))
         if bad:
-            raise RenderError(f"unknown overlay {sorted(bad)[0]!r}: overlays are {', '.join(OVERLAYS)}")
+            raise RenderError(f"overlays: unknown overlay {bad[0]!r} (--overlays): overlays are "
+                              f"{', '.join(OVERLAYS)}")
 
 
 @dataclass
@@ -106,7 +139,8 @@ def frame_times(tr: Trajectory, opts: VideoOptions) -> np.ndarray:
     end = tr.t[-1] if opts.end is None else min(opts.end, tr.t[-1])
     if not tr.t[0] <= opts.start < end:
         raise RenderError(
-            f"time span {opts.start:g} .. {end:g} s is empty or outside the run (0 .. {tr.t[-1]:g} s)"
+            f"time span {opts.start:g} .. {end:g} s is empty or outside the run (0 .. {tr.t[-1]:g} s): "
+            "choose start and end (--start, --end) within it"
         )
     n = int(np.floor((end - opts.start) * opts.fps / opts.speed + 1e-9)) + 1
     return opts.start + np.arange(n) * opts.speed / opts.fps
@@ -179,7 +213,7 @@ class FrameRenderer:
                       radius=self.radius, aspect=opts.width / opts.height, reserve_top=reserve)
         self._legend = legend(ghost=ghost, overlays=opts.overlays)
         self._legend_frames = int(round(LEGEND_SECONDS * opts.fps))
-        self._legend_patch: np.ndarray | None = None
+        self._legend_patches: dict[str, np.ndarray | None] = {}  # per label (its font); None: no fit
         self.option = mujoco.MjvOption()
         self.option.sitegroup[3] = int("target" in opts.overlays)
         try:
@@ -205,17 +239,21 @@ class FrameRenderer:
     def close(self) -> None:
         self.renderer.close()
 
-    def frame(self, p: Poses, k: int, *, ghost: Poses | None = None, label: str = "") -> np.ndarray:
-        """The image (height, width, 3) uint8 of frame ``k``."""
+    def frame(self, p: Poses, k: int, *, ghost: Poses | None = None, label: str = "",
+              poster: bool = False) -> np.ndarray:
+        """The image (height, width, 3) uint8 of frame ``k``. ``poster``: the video's cover
+        image: no legend, and no status text where it would cover a ball (small frames
+        followed by the ``track`` camera, e.g. 160 x 120)."""
         mj, d, ov, r = self._mj, self.data, self.opts.overlays, self.radius
         d.qpos[0:3], d.qpos[3:7] = p.position[k], p.quat[k]
         mj.mj_kinematics(self.model, d)
         mj.mj_comPos(self.model, d)  # the tracking camera follows the subtree centre of mass
         mj.mj_camlight(self.model, d)
         self.renderer.update_scene(d, camera=self.opts.camera, scene_option=self.option)
-        c = p.position[k]
         SceneOverlays(self.renderer.scene, radius=r, px=self._px).draw(p, k, ghost=ghost, overlays=ov)
         img = self.renderer.render()
+        top = 0
+        balls = [p.position[k]] + ([ghost.position[k]] if ghost is not None and "ghost" in ov else [])
         if "text" in ov:
             every = max(1, int(round(self.opts.fps / self.opts.text_rate)))
             pane = (id(p), label)  # side by side, each pane shows its own model's numbers
@@ -226,30 +264,66 @@ class FrameRenderer:
                 cached = self._text_cache[pane] = (k // every, painter.patch(text))
             patch = cached[1]
             h, w = min(patch.shape[0], img.shape[0]), min(patch.shape[1], img.shape[1])
-            img[:h, :w] = patch[:h, :w]
-        if k < self._legend_frames and self._legend:  # the legend, with or without the text
-            self._draw_legend(img, label, c, top=h if "text" in ov else 0)
+            if not (poster and _covers(self.ball_boxes(balls), 0, 0, w, h)):
+                img[:h, :w] = patch[:h, :w]
+                top = h
+        if not poster and k < self._legend_frames and self._legend:  # with or without the text
+            self._draw_legend(img, label, balls, top=top)
         return img
 
-    def _draw_legend(self, img: np.ndarray, label: str, centre: np.ndarray, *, top: int) -> None:
-        """The legend in a bottom corner of ``img``, the one away from the ball, below ``top`` px."""
+    def legend_patch(self, label: str = "") -> np.ndarray | None:
+        """The legend as drawn in a pane labelled ``label``, or None where it does not fit
+        (:func:`~.overlay.fit_legend`: within 30 % of the height and the width; at 160 x 120
+        it does not)."""
+        if label not in self._legend_patches:
+            W, H = self.opts.width, self.opts.height
+            self._legend_patches[label] = fit_legend(status_layout(W, H, label)[0], self._legend, W, H)
+        return self._legend_patches[label]
+
+    def ball_boxes(self, centres: list[np.ndarray]) -> list[tuple[float, float, float, float]]:
+        """(left, top, right, bottom) px of each ball (centre, the ball's radius) in the current
+        image, a pixel of margin around it; balls behind the camera are left out."""
+        W, H, r = self.opts.width, self.opts.height, self.radius
+        cam = self._mj.mj_name2id(self.model, self._mj.mjtObj.mjOBJ_CAMERA, self.opts.camera)
+        axes = self.data.cam_xmat[cam].reshape(3, 3)[:, :2].T  # the image's right and up, world
+        boxes = []
+        for c in centres:
+            pts = np.vstack([c, c + r * axes[0], c - r * axes[0], c + r * axes[1], c - r * axes[1]])
+            px = project(self.model, self.data, self.opts.camera, pts, width=W, height=H)
+            if np.all(np.isfinite(px)):
+                (u0, v0), (u1, v1) = px.min(axis=0), px.max(axis=0)
+                boxes.append((u0 - 2.0, v0 - 2.0, u1 + 2.0, v1 + 2.0))
+        return boxes
+
+    def _draw_legend(self, img: np.ndarray, label: str, balls: list[np.ndarray], *, top: int) -> None:
+        """The legend in a bottom corner of ``img`` below ``top`` px, the one away from the
+        ball, where it covers no ball (else none in this frame)."""
         H, W = img.shape[:2]
-        if self._legend_patch is None:
-            self._legend_patch = fit_legend(status_layout(W, H, label)[0], self._legend, W, H)
-        patch = self._legend_patch
-        h, w = min(patch.shape[0], H - top), min(patch.shape[1], W)
-        if h <= 0:
+        patch = self.legend_patch(label)
+        if patch is None or patch.shape[0] > H - top:
             return
-        u = project(self.model, self.data, self.opts.camera, centre[None], width=W, height=H)[0, 0]
-        x = W - w if np.isfinite(u) and u < W / 2 else 0  # the ball on the left: legend right
-        img[H - h:, x:x + w] = patch[patch.shape[0] - h:, :w]
+        h, w = patch.shape[:2]
+        boxes = self.ball_boxes(balls)
+        u = 0.5 * (boxes[0][0] + boxes[0][2]) if boxes else W / 2
+        for x in ((W - w, 0) if u < W / 2 else (0, W - w)):  # the ball on the left: legend right
+            if not _covers(boxes, x, H - h, x + w, H):
+                img[H - h:, x:x + w] = patch
+                return
+
+
+def _covers(boxes: list[tuple[float, float, float, float]], x0: float, y0: float, x1: float,
+            y1: float) -> bool:
+    """Whether the rectangle [x0, x1) x [y0, y1) px overlaps any of ``boxes`` (l, t, r, b)."""
+    return any(b[0] < x1 and b[2] > x0 and b[1] < y1 and b[3] > y0 for b in boxes)
 
 
 def frames(
     tr: Trajectory, opts: VideoOptions, *, ghost: Trajectory | None = None,
-    side_by_side: bool = False,
+    side_by_side: bool = False, poster: Callable[[np.ndarray], None] | None = None,
 ) -> Iterator[np.ndarray]:
-    """Yield every frame (height, width or 2 width, 3) uint8 of the video of ``tr``."""
+    """Yield every frame (height, width or 2 width, 3) uint8 of the video of ``tr``;
+    ``poster`` is called first with the cover image: the first frame drawn as
+    ``FrameRenderer.frame(..., poster=True)`` draws it (no legend)."""
     times = frame_times(tr, opts)
     p = poses(tr, times, trail_points=opts.trail_points if "trail" in opts.overlays else 0)
     g = (poses(ghost, times, trail_points=opts.trail_points if side_by_side and "trail" in
@@ -264,9 +338,14 @@ def frames(
     shown = (label, glabel) if side_by_side else (label if g is None else f"{label} (ghost: {glabel})",)
     with FrameRenderer(tr, opts, frame=paths, ghost=None if side_by_side else glabel or None,
                        labels=shown) as fr:
-        for k in range(len(times)):
+
+        def draw(k: int, cover: bool = False) -> np.ndarray:
             if side_by_side and g is not None:
-                yield np.hstack([fr.frame(p, k, label=label), fr.frame(g, k, label=glabel)])
-            else:
-                text = label if g is None else f"{label} (ghost: {glabel})"
-                yield fr.frame(p, k, ghost=g, label=text)
+                return np.hstack([fr.frame(p, k, label=label, poster=cover),
+                                  fr.frame(g, k, label=glabel, poster=cover)])
+            return fr.frame(p, k, ghost=g, label=shown[0], poster=cover)
+
+        if poster is not None:
+            poster(draw(0, cover=True))
+        for k in range(len(times)):
+            yield draw(k)

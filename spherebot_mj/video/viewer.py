@@ -16,6 +16,7 @@ headless) and GLFW, which MuJoCo's wheel brings.
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 import sys
 import threading
@@ -26,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import SpherebotError
+from ..errors import CallbackError, DivergenceError, SimulationError, SpherebotError
 from ..scenario import Scenario
 from ..sim.trajectory import Trajectory
 
@@ -94,20 +95,29 @@ def view(source: str | os.PathLike[str] | Scenario | Trajectory, *, speed: float
       How many frames were drawn, the simulated time reached (s) and the wall time (s).
 
     Raises:
-      ViewerError: no display (``DISPLAY`` unset), a non-positive speed, or the window
-        could not open; a live run that diverges.
+      ScenarioError, UsageError: the source is not a scenario or a stored run (checked
+        first, with or without a display).
+      ViewerError: a non-positive speed or close_after, no display (``DISPLAY`` unset),
+        or the window could not open or run.
+      SimulationError: a live run whose law failed (``CallbackError``: it raised, or
+        returned other than three finite torques) or that diverged (``DivergenceError``).
     """
-    check_display()
-    if not speed > 0:
-        raise ViewerError(f"speed = {speed}: must be > 0")
-    import mujoco
-    import mujoco.viewer
+    import numbers
 
-    from ..sim.model import compile_model, initial_state
-
-    if isinstance(source, (str, os.PathLike)):
+    for name, value, what in (("speed", speed, "> 0, simulated s per wall-clock s"),
+                              ("close_after", close_after, ">= 0, s of simulated time")):
+        if value is None and name == "close_after":
+            continue
+        if (not isinstance(value, numbers.Real) or isinstance(value, bool) or not math.isfinite(value)
+                or not (value > 0 if name == "speed" else value >= 0)):
+            raise ViewerError(f"{name} = {value!r} (--{name.replace('_', '-')}): must be {what}")
+    if isinstance(source, (str, os.PathLike)):  # what to show, checked before the display
         path = os.fspath(source)
         if path.endswith(".npz"):
+            if not os.path.exists(path):
+                from ..errors import UsageError
+
+                raise UsageError(f"stored run {path} does not exist")
             source = Trajectory.load(path)
         else:
             from ..scenario import load
@@ -117,6 +127,14 @@ def view(source: str | os.PathLike[str] | Scenario | Trajectory, *, speed: float
     scenario = tr.scenario if tr is not None else source
     if not isinstance(scenario, Scenario):
         raise ViewerError(f"view takes a scenario, a stored run or a path, not {type(source).__name__}")
+    if tr is not None and len(tr) < 2:
+        raise ViewerError(f"the stored run has {len(tr)} sample(s): nothing to replay")
+    check_display()
+    import mujoco
+    import mujoco.viewer
+
+    from ..sim.model import compile_model, initial_state
+
     model = compile_model(scenario)
     data = mujoco.MjData(model)
     data.qpos[:], data.qvel[:] = initial_state(scenario, model)
@@ -126,14 +144,29 @@ def view(source: str | os.PathLike[str] | Scenario | Trajectory, *, speed: float
         if tr is not None:
             return _replay(mujoco, model, data, tr, speed, close_after, overlays, say)
         return _live(mujoco, model, data, scenario, speed, close_after, overlays, say)
-    except ViewerError:
-        raise
-    except Exception as exc:  # noqa: BLE001 - GLFW failures become one line
-        if isinstance(exc, SpherebotError):
-            raise
+    except SpherebotError:
+        raise  # the law's failure, a divergence (SimulationError), a ViewerError: as they are
+    except Exception as exc:  # noqa: BLE001 - only the window's (GLFW's) failures are left here
         msg = " ".join(str(exc).split()) or type(exc).__name__
         raise ViewerError(f"the viewer could not run: {msg}; without a window, use "
                           "spherebot-mj render SCENARIO --out a.mp4") from None
+
+
+def _guarded(callback: Callable[[Any, Any], None], law: str) -> Callable[[Any, Any], None]:
+    """``callback`` whose exceptions are the law's: a ``CallbackError`` naming it (the
+    package's own errors, e.g. a ``LawError``, pass as they are), never the viewer's."""
+
+    def run(m: Any, d: Any) -> None:
+        try:
+            callback(m, d)
+        except SpherebotError:
+            raise
+        except Exception as exc:  # noqa: BLE001 - whatever the law raised, said as its failure
+            msg = " ".join(str(exc).split())
+            raise CallbackError(f"law '{law}' raised {type(exc).__name__}: {msg} at t = "
+                                f"{float(d.time):.4f} s (in the viewer)") from exc
+
+    return run
 
 
 @contextlib.contextmanager
@@ -171,28 +204,39 @@ def _live(mujoco: Any, model: Any, data: Any, scenario: Scenario, speed: float,
     from .render import Poses
 
     clock = Clock()
-    callback = make_callback(Gains.from_scenario(scenario), scenario=scenario, clock=clock)
+    law = scenario.controller.law
+    callback = _guarded(make_callback(Gains.from_scenario(scenario), scenario=scenario, clock=clock),
+                        law)
     duration = scenario.simulation.duration
     stop = duration if close_after is None else min(close_after, duration)
     path: list[list[float]] = [[*data.qpos[0:2], 0.01]]
     path_t = [0.0]
     frames, start = 0, time.perf_counter()
     with control_hook(callback) as messages, _window(mujoco, model, data) as handle:
-        say(f"viewer: {scenario.name}, live (MuJoCo, law {scenario.controller.law}); close the window to end")
+        say(f"viewer: {scenario.name}, live (MuJoCo, law {law}); close the window to end")
         handle.sync()
         start = time.perf_counter()  # the window is up: real time starts now
         while handle.is_running():
-            goal = min((time.perf_counter() - start) * speed, duration)
+            # real time (times speed), never past where the viewing stops: it ends there exactly
+            goal = min((time.perf_counter() - start) * speed, stop)
             with handle.lock():
                 while data.time < goal - 0.5 * model.opt.timestep:
-                    mujoco.mj_step(model, data)
+                    try:
+                        mujoco.mj_step(model, data)  # the law runs in here: its failures are its own
+                    except SpherebotError:
+                        raise
+                    except Exception as exc:  # noqa: BLE001 - MuJoCo's own failure: the run's
+                        raise SimulationError(f"{scenario.name}/mujoco: MuJoCo failed at t = "
+                                              f"{data.time:.3f} s in the viewer: "
+                                              f"{' '.join(str(exc).split())}") from exc
                     clock.step += 1
                     if data.time - path_t[-1] >= TRAIL_EVERY:
                         path.append([*data.qpos[0:2], 0.01])
                         path_t.append(data.time)
                 if data.warning.number.any():
-                    raise ViewerError(f"the simulation diverged at t = {data.time:.3f} s: "
-                                      f"{'; '.join(messages) or 'MuJoCo warning'}")
+                    raise DivergenceError(
+                        f"{scenario.name}/mujoco (law '{law}') diverged at t = {data.time:.3f} s in the "
+                        f"viewer: {'; '.join(messages) or 'MuJoCo warning'}")
             q = data.qpos[3:7] / np.linalg.norm(data.qpos[3:7])
             p = Poses(np.array([0.0, data.time]), np.array([data.qpos[0:3]] * 2),
                       np.array([q, q]), np.array([data.qvel[3:6]] * 2),
@@ -220,7 +264,7 @@ def _replay(mujoco: Any, model: Any, data: Any, tr: Trajectory, speed: float,
         start = time.perf_counter()
         shown = 0.0
         while handle.is_running():
-            shown = min((time.perf_counter() - start) * speed, float(tr.t[-1]))
+            shown = min((time.perf_counter() - start) * speed, end)  # never past where it stops
             k = min(int(np.searchsorted(times, shown, side="right")) - 1, len(times) - 1)
             with handle.lock():
                 data.qpos[0:3], data.qpos[3:7] = P.position[k], P.quat[k]

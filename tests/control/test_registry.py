@@ -34,7 +34,7 @@ def test_the_default_law_is_the_papers_and_old_files_keep_running(tmp_path):
 
 @pytest.mark.parametrize("law, message", [
     ("pid", r"no such built-in law \(built-ins: paper, los\)"),
-    ("nowhere/missing.py:f", "no file nowhere/missing.py"),
+    ("nowhere/missing.py:f", "no file .*nowhere/missing.py, resolved from the working directory"),
     (f"{laws.HERE}:absent", r"has no function 'absent' \(functions there: broken, damping,"),
     ("no_such_module_xyz:f", "cannot import module 'no_such_module_xyz'"),
     (f"{laws.HERE}:needs_value", "controller.gain is missing: law .* needs a value"),
@@ -168,3 +168,100 @@ def test_laws_command_lists_the_laws_and_their_parameters():
     assert "paper:" in res.stdout and "los:" in res.stdout and "sigma" in res.stdout
     assert "file.py:function" in res.stdout
     assert set(registry.names()) == {"paper", "los"}
+
+
+# --- no stale law, ever: a law is its code, and a relative path has one meaning -----------------
+
+DAMP = "def f(x, y, R, w, k=1.0):\n    return {g} * w[0], {g} * w[1], {g} * w[2]\n"
+
+
+def test_an_edited_law_file_runs_as_edited_in_the_same_process(tmp_path):
+    """It used to keep running its old code (the cache was keyed by the spec string), compiled
+    callback included, while its fingerprint (in every digest) was the new file's."""
+    f = tmp_path / "law.py"
+    f.write_text(DAMP.format(g="-20.0"))
+    s = with_law(f"{f}:f", **{"simulation.duration": 0.3, "initial.angular_velocity": [0.0, 0.0, 1.0]})
+    first = closed_loop.simulate(s)
+    f.write_text(DAMP.format(g="-0.5"))
+    t = with_law(f"{f}:f", **{"simulation.duration": 0.3, "initial.angular_velocity": [0.0, 0.0, 1.0]})
+    second = closed_loop.simulate(t)
+    assert s.law.fingerprint != t.law.fingerprint and s.law is not t.law
+    assert first.info["controller"]["path"] == second.info["controller"]["path"] == "compiled"
+    assert second.torque[0, 2] == pytest.approx(-0.5) and first.torque[0, 2] == pytest.approx(-20.0)
+    assert s.law.source != t.law.source  # each scenario keeps the code it was built with
+    assert closed_loop.simulate(s).torque[0, 2] == pytest.approx(-20.0)
+
+
+def test_a_relative_law_means_one_file_whatever_the_working_directory_later(tmp_path, monkeypatch):
+    for name, g in (("a", "-1.0"), ("b", "-2.0")):
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "law.py").write_text(DAMP.format(g=g))
+    monkeypatch.chdir(tmp_path / "a")
+    s = with_law("law.py:f")
+    assert s.controller.law == f"{tmp_path / 'a' / 'law.py'}:f"  # made absolute where it was named
+    monkeypatch.chdir(tmp_path / "b")
+    assert s.law.function(0, 0, (), (1.0, 1.0, 1.0)) == (-1.0, -1.0, -1.0)
+    assert with_law("law.py:f").law.function(0, 0, (), (1.0, 1.0, 1.0)) == (-2.0, -2.0, -2.0)
+
+
+def test_a_relative_law_in_a_scenario_file_is_found_from_that_files_folder_or_refused(tmp_path,
+                                                                                     monkeypatch):
+    """It used to fall back silently to the working directory when not beside the scenario."""
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "law.py").write_text(DAMP.format(g="-1.0"))  # in the working directory only
+    (tmp_path / "sub" / "s.toml").write_text('[controller]\nlaw = "law.py:f"\n')
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(ScenarioError, match=r"no file .*sub/law\.py"):
+        scenario.load(tmp_path / "sub" / "s.toml")
+
+
+def test_a_stored_run_reads_and_reproduces_after_its_law_file_is_edited_or_gone(tmp_path):
+    from spherebot_mj.sim.trajectory import Trajectory
+
+    f = tmp_path / "law.py"
+    f.write_text(DAMP.format(g="-3.0"))
+    s = with_law(f"{f}:f", **{"simulation.duration": 0.2})
+    path = ideal.simulate(s, "rolling").save(tmp_path / "run.npz")
+    f.write_text(DAMP.format(g="-7.0") + "\ndef g(x, y, R, w):\n    return 0.0, 0.0, 0.0\n")
+    edited = Trajectory.load(path)
+    assert edited.scenario.law.source == s.law.source  # the code that ran, not the file's
+    f.unlink()
+    gone = Trajectory.load(path)
+    again = ideal.simulate(gone.scenario, "rolling")
+    assert np.array_equal(again.angular_velocity, gone.angular_velocity)
+
+
+def test_a_module_law_in_the_working_directory_imports_from_the_command_line(tmp_path):
+    """A console script does not put the working directory on sys.path."""
+    (tmp_path / "mylaws.py").write_text(DAMP.format(g="-1.0"))
+    (tmp_path / "s.toml").write_text('[controller]\nlaw = "mylaws:f"\n[simulation]\nduration = 0.2\n')
+    res = subprocess.run([str(__import__("pathlib").Path(sys.executable).parent / "spherebot-mj"),
+                          "simulate", "s.toml", "--model", "rolling", "--out", "o"],
+                         cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    with pytest.raises(ScenarioError, match=r"cannot import module 'nowhere_xyz' \(not on sys.path, and no "
+                                            r"nowhere_xyz.py in the working directory\): give the file"):
+        with_law("nowhere_xyz:f")
+
+
+def test_helper_functions_of_a_law_file_compile_with_it_and_failures_say_where(tmp_path, monkeypatch):
+    from spherebot_mj.control import compiled
+    from spherebot_mj.errors import SpherebotWarning
+
+    (tmp_path / "helped.py").write_text(
+        "def _damp(v, k):\n    return -k * v\n\n"
+        "def f(x, y, R, w, k=2.0):\n    return _damp(w[0], k), _damp(w[1], k), _damp(w[2], k)\n\n"
+        "_TABLE = {'k': 2.0}\n\n"
+        "def g(x, y, R, w):\n    return -_TABLE['k'] * w[0], 0.0, 0.0\n")
+    s = with_law(f"{tmp_path / 'helped.py'}:f", **{"simulation.duration": 0.2})
+    assert closed_loop.simulate(s).info["controller"]["path"] == "compiled"
+    monkeypatch.setattr(compiled, "_WARNED", set())
+    t = with_law(f"{tmp_path / 'helped.py'}:g", **{"simulation.duration": 0.2})
+    with pytest.warns(SpherebotWarning, match=r"numba cannot compile it: .*_TABLE.*\(helped\.py, line 10\)"):
+        assert closed_loop.simulate(t).info["controller"]["path"] == "python"
+
+
+def test_a_keyword_only_parameter_keeps_its_star_in_the_message(tmp_path):
+    (tmp_path / "kw.py").write_text("def f(x, y, R, w, *, k=1.0):\n    return 0.0, 0.0, 0.0\n")
+    with pytest.raises(ScenarioError, match=r"got \(x, y, R, w, \*, k=1\.0\)"):
+        with_law(f"{tmp_path / 'kw.py'}:f")

@@ -4,6 +4,7 @@ package's one-line error, never another exception."""
 import math
 import warnings
 
+import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -108,3 +109,51 @@ def test_any_sweep_spec_loads_or_gives_one_line(doc):
         return
     for i in range(min(spec.n_runs, 3)):
         spec.scenario(i)
+
+
+NUMPY_FLOATS = (np.float64, np.float32, np.float16)
+NUMPY_INTS = (np.int64, np.int32, np.int16, np.uint8)
+
+
+def _as_numpy(value, kind):
+    """``value`` (a Python number or list) as numpy would hand it over: a scalar or an array."""
+    if kind == "array":
+        return np.asarray(value)
+    return kind(value)
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(mass=st.floats(1.0, 50.0), mass_kind=st.sampled_from(NUMPY_FLOATS + NUMPY_INTS),
+       rate=st.sampled_from([10, 20, 25, 50, 100, 200]), rate_kind=st.sampled_from(NUMPY_INTS + NUMPY_FLOATS),
+       xy=st.lists(st.floats(-8.0, 8.0), min_size=2, max_size=2),
+       xy_kind=st.sampled_from(("array", "scalars")), yaw=st.floats(-3.0, 3.0))
+def test_numpy_numbers_and_arrays_load_as_the_numbers_they_hold(mass, mass_kind, rate, rate_kind, xy,
+                                                                 xy_kind, yaw):
+    """np.int64(3) and np.float32(3.0) were 'not a number', np.array([1.0, 2.0]) 'not a list'."""
+    m = mass_kind(mass)
+    if not math.isfinite(float(m)) or float(m) <= 0:
+        return  # np.uint8(300) wraps, np.float16 rounds: what numpy holds is what is meant
+    c, s = math.cos(yaw), math.sin(yaw)
+    R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    position = np.asarray(xy) if xy_kind == "array" else [np.float32(v) for v in xy]
+    changes = {"robot.mass": m, "simulation.sample_rate": rate_kind(rate), "initial.position": position,
+               "initial.rotation": R if xy_kind == "array" else list(R)}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SpherebotWarning)
+        got = scenario.load("paper-a").replace(**changes)
+        plain = scenario.load("paper-a").replace(**{
+            "robot.mass": float(m), "simulation.sample_rate": float(rate_kind(rate)),
+            "initial.position": [float(v) for v in position], "initial.rotation": R.tolist()})
+    assert got == plain
+    assert all(type(v) is float for v in (got.robot.mass, *got.initial.position, *got.initial.rotation[0]))
+
+
+@given(flag=st.sampled_from([np.bool_(True), np.bool_(False), True, np.array(True), np.array([True, False])]))
+def test_booleans_stay_refused_where_a_number_is_meant(flag):
+    key = "initial.position" if np.ndim(flag) == 1 else "robot.mass"
+    try:
+        scenario.load("paper-a").replace(**{key: flag})
+    except ScenarioError as exc:
+        assert "must be a number" in str(exc) or "must be a list" in str(exc)
+    else:
+        raise AssertionError(f"{flag!r} accepted as a number")

@@ -1,12 +1,14 @@
 """The MuJoCo closed loop against the rolling and paper models; callback hygiene; divergence."""
 
+import warnings
+
 import mujoco
 import numpy as np
 import pytest
 
 from spherebot_mj import scenario, so3
 from spherebot_mj.checks import metrics
-from spherebot_mj.errors import CallbackError, DivergenceError, SpherebotWarning
+from spherebot_mj.errors import CallbackError, DivergenceError, LawError
 from spherebot_mj.sim import closed_loop, ideal, model
 
 from .. import laws
@@ -88,8 +90,10 @@ def test_initial_state_rolls_without_slip():
 def test_controller_exception_removes_the_callback_and_compiling_works():
     s = scenario.load("paper-a").replace(**{"simulation.duration": 0.1,
                                             "controller.law": laws.spec("broken")})
-    with pytest.raises(CallbackError, match="law '.*broken' failed at t = 0.0000 s.*controller bug") as info:
-        with pytest.warns(SpherebotWarning, match="runs as a Python callback"):  # numba cannot type it
+    with pytest.raises(LawError, match="law '.*broken' raised ZeroDivisionError: controller bug at "
+                                       "t = 0.0000 s") as info:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")  # its real error first, not "runs as a Python callback"
             closed_loop.simulate(s)
     assert isinstance(info.value.__cause__, ZeroDivisionError)
     assert mujoco.get_mjcb_control() is None

@@ -135,3 +135,44 @@ def test_a_folder_never_mixes_the_rows_of_two_engines(tmp_path):
                                                                            "JAX_PLATFORMS": "cpu"})
     assert res.returncode == 2 and res.stderr.strip().count("\n") == 0, res.stderr
     assert "holds rows of engine mujoco" in res.stderr and "--overwrite" in res.stderr
+
+
+def test_a_law_returning_nan_is_its_failure_on_mjx_too(tmp_path):
+    """MJX's traced law cannot raise; a torque that is not finite stops that robot as the law's
+    failure (the C engine's words), and the other robot of the batch runs on."""
+    (tmp_path / "late.py").write_text(
+        "import numpy as np\n\n"
+        "def late(x, y, R, w):\n"
+        "    bad = np.where(x > 4.05, np.nan, 0.0)  # traceable: no branch on the state\n"
+        "    return 0.5 * R[3] + bad, 0.5 * R[4], 0.5 * R[5]\n")
+    spec = {"name": "late", "base": "paper-a", "set": {"simulation.duration": 2.0,
+                                                       "simulation.integrator": "implicitfast",
+                                                       "controller.law": f"{tmp_path / 'late.py'}:late"},
+            "grid": {"initial.position": [[4.0, 3.0], [-4.0, 3.0]]}}
+    res = in_a_subprocess(
+        "import json, sys, spherebot_mj as sb; "
+        "t = sb.sweep(json.loads(sys.argv[1]), sys.argv[2], engine='mjx', precision='float64', keep=False, "
+        "report=False)", json.dumps(spec), str(tmp_path / "out"))
+    assert res.returncode == 0, res.stderr[-3000:]
+    rows = pd.read_csv(tmp_path / "out" / "results.csv")
+    assert list(rows["law_failed"]) == [True, False] and list(rows["diverged"]) == [False, False]
+    reason = rows["diverged_reason"][0]
+    assert "late' returned (nan, " in reason and "not three finite torques, at t = " in reason
+    c = sb.sweep(spec, tmp_path / "c", keep=False, report=False).to_pandas()  # the C engine: the same
+    assert list(c["law_failed"]) == [True, False]
+    t_mjx, t_c = (float(r.split("at t = ")[1].split(" s")[0]) for r in (reason, c["diverged_reason"][0]))
+    assert abs(t_mjx - t_c) < 0.01
+
+
+def test_an_option_mjx_lacks_is_refused_for_any_run_not_only_the_first(tmp_path):
+    """MJX checked the first robot of a batch only: a sweep drawing noslip_iterations ran the
+    others without the no-slip pass, silently. (Seed 1: run 0 draws 0, run 5 draws 5.)"""
+    (tmp_path / "spec.toml").write_text(
+        'name = "noslip"\nbase = "paper-a"\nseed = 1\n[set]\n"simulation.duration" = 0.5\n'
+        '[random]\nn = 6\n"simulation.noslip_iterations" = { dist = "choice", values = [0, 0, 0, 5] }\n')
+    res = subprocess.run([sys.executable, "-m", "spherebot_mj.cli", "sweep", str(tmp_path / "spec.toml"),
+                          "--engine", "mjx", "--out", str(tmp_path / "o")],
+                         capture_output=True, text=True, timeout=300,
+                         env={**__import__("os").environ, "JAX_PLATFORMS": "cpu"})
+    assert res.returncode == 2 and res.stderr.strip().count("\n") == 0, res.stderr
+    assert "noslip_iterations = 5" in res.stderr and "MJX-JAX has no no-slip pass" in res.stderr

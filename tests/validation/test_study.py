@@ -178,3 +178,77 @@ def _untimed(x):
     if isinstance(x, list):
         return [_untimed(v) for v in x]
     return x
+
+
+def test_runs_of_other_code_are_not_reused(tmp_path, monkeypatch):
+    """The package's own source is in every digest: an edited clone recomputes (it used to be
+    identified by __version__ alone), and so does an edited law file."""
+    from spherebot_mj import _version
+    from spherebot_mj.sim import trajectory
+
+    law = tmp_path / "law.py"
+    law.write_text("def f(x, y, R, w, k=1.0):\n    return -k * w[0], -k * w[1], -k * w[2]\n")
+    s = scenario.load("paper-a").replace(**{"simulation.duration": 0.5, "controller.law": f"{law}:f"})
+    tiny = study.Options(masses=(), timesteps=(), integrators=())
+    study.execute([s], tmp_path / "out", tiny, log=lambda _s: None)
+    again = []
+    study.execute([s], tmp_path / "out", tiny, log=again.append)
+    assert sum("reused" in x for x in again) == 5  # nothing changed: everything reused
+    real = trajectory.versions
+
+    def edited():
+        return {**real(), "spherebot_mj_source": "0" * 16}
+
+    monkeypatch.setattr(trajectory, "versions", edited)
+    monkeypatch.setattr(study, "versions", edited)
+    third = []
+    study.execute([s], tmp_path / "out", tiny, log=third.append)
+    assert not any("reused" in x for x in third)  # other code: recomputed
+    monkeypatch.undo()
+    law.write_text("def f(x, y, R, w, k=2.0):\n    return -k * w[0], -k * w[1], -k * w[2]\n")
+    t = scenario.load("paper-a").replace(**{"simulation.duration": 0.5, "controller.law": f"{law}:f"})
+    fourth = []
+    study.execute([t], tmp_path / "out", tiny, log=fourth.append)
+    assert not any("reused" in x for x in fourth)  # an edited law: recomputed
+    assert _version.source_digest() == real()["spherebot_mj_source"]
+
+
+def test_the_source_digest_changes_with_any_file_of_the_package(tmp_path):
+    import shutil
+
+    from spherebot_mj import _version
+
+    root = __import__("pathlib").Path(_version.__file__).resolve().parent
+    copy = tmp_path / "spherebot_mj"
+    shutil.copytree(root, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    shutil.copytree(root.parent / "models", tmp_path / "models")
+    before = _version.digest_of(copy)
+    assert before == _version.digest_of(root)  # the same files, wherever they are
+    (copy / "checks" / "claims.py").write_text((copy / "checks" / "claims.py").read_text() + "\n# edited\n")
+    assert _version.digest_of(copy) != before
+    (tmp_path / "models" / "scene.xml").write_text("<mujoco/>")
+    assert _version.digest_of(copy) not in (before,)
+
+
+def test_a_failing_law_is_in_the_report_with_its_partial_runs(tmp_path):
+    """validate used to crash building the report (None formatted), and report DIR too."""
+    law = tmp_path / "late.py"
+    law.write_text("def f(x, y, R, w):\n    if x > 4.1:\n        raise ValueError('x above 4.1')\n"
+                   "    return 0.5 * R[3], 0.5 * R[4], 0.5 * R[5]\n")
+    (tmp_path / "s.toml").write_text('name = "late"\n[controller]\nlaw = "late.py:f"\n'
+                                     '[simulation]\nduration = 4.0\n')
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "spherebot_mj.cli"]
+    res = subprocess.run([*cmd, "validate", str(tmp_path / "s.toml"), "--out", str(out), "--no-videos",
+                          "--no-robustness"], capture_output=True, text=True, timeout=600)
+    assert res.returncode == 1, res.stderr[-2000:]
+    assert "Traceback" not in res.stderr and "FAILED: a required check does not hold" in res.stdout
+    page = (out / "report.html").read_text()
+    assert "Runs that stopped" in page and "raised ValueError: x above 4.1 at t = " in page
+    assert (out / "figures" / "late-attitude.png").exists()  # the partial runs, drawn
+    assert "is not met</b>: every run stopped before its end" in page
+    res = subprocess.run([*cmd, "report", str(out)], capture_output=True, text=True, timeout=600)
+    assert res.returncode == 1 and "Traceback" not in res.stderr
+    law.unlink()  # the stored runs keep the law's source: the report still rebuilds
+    res = subprocess.run([*cmd, "report", str(out)], capture_output=True, text=True, timeout=600)
+    assert res.returncode == 1 and "Traceback" not in res.stderr, res.stderr

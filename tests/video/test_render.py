@@ -12,7 +12,7 @@ import pytest
 from spherebot_mj import scenario
 from spherebot_mj.sim import closed_loop, ideal
 from spherebot_mj.video import encode as video
-from spherebot_mj.video import render
+from spherebot_mj.video import overlay, palette, render
 from spherebot_mj.video.render import RenderError, VideoOptions
 
 SHORT = """
@@ -74,10 +74,10 @@ def test_ghost_coincides_first_then_parts(runs, monkeypatch):
     seen = []
     original = render.FrameRenderer.frame
 
-    def spy(self, p, k, *, ghost=None, label=""):
+    def spy(self, p, k, *, ghost=None, label="", **kw):
         seen.append((p.t[k], p.position[k].copy(), ghost.position[k].copy(), p.quat[k].copy(),
                      ghost.quat[k].copy()))
-        return original(self, p, k, ghost=ghost, label=label)
+        return original(self, p, k, ghost=ghost, label=label, **kw)
 
     monkeypatch.setattr(render.FrameRenderer, "frame", spy)
     opts = VideoOptions(width=96, height=64, fps=5, speed=1.0)
@@ -192,3 +192,62 @@ def test_side_by_side_panes_each_show_their_own_model_and_numbers(monkeypatch):
     p_mj, p_pa = render.poses(mj, times), render.poses(paper, times)
     assert texts["MuJoCo"][0] == original(p_mj, last, "MuJoCo", **texts["MuJoCo"][1])
     assert texts["paper model"][0] == original(p_pa, last, "paper model", **texts["paper model"][1])
+
+
+def _paper_pixels(img):
+    return int(np.sum(np.all(img == overlay.TextPainter.PAPER, axis=2)))
+
+
+def test_the_legend_shows_only_where_it_fits_and_never_over_a_ball():
+    """At 160x120 the legend (two columns in the smallest font) covered most of the frame, the
+    ball included: it shows only where it fits, in a bottom corner that leaves the ball free."""
+    label = "MuJoCo (ghost: paper model)"
+    s = scenario.load("paper-a").replace(**{"simulation.duration": 3.0,
+                                            "initial.position": [-4.0, -3.0]})
+    tr = ideal.simulate(s, "paper")
+    small = VideoOptions(width=160, height=120)
+    with render.FrameRenderer(tr, small, ghost="paper model", labels=(label,)) as fr:
+        assert fr.legend_patch(label) is None  # it would cover over 30 % of the height
+    shown = 0
+    for (w, h), camera in [((640, 480), "track"), ((320, 240), "top"), ((640, 480), "top")]:
+        opts = VideoOptions(width=w, height=h, camera=camera, fps=5, speed=1.0)
+        times = render.frame_times(tr, opts)
+        p = render.poses(tr, times, trail_points=opts.trail_points)
+        with render.FrameRenderer(tr, opts, ghost="paper model", labels=(label,)) as fr:
+            patch = fr.legend_patch(label)
+            assert patch is not None and patch.shape[0] <= 0.3 * h
+            for k in range(int(palette.LEGEND_SECONDS * opts.fps)):
+                with_legend = fr.frame(p, k, ghost=p, label=label)
+                boxes = fr.ball_boxes([p.position[k]])
+                plain = fr.frame(p, k, ghost=p, label=label, poster=True)
+                rows = slice(h - patch.shape[0], h)
+                cols = np.flatnonzero(np.any(with_legend[rows] != plain[rows], axis=(0, 2)))
+                if camera == "track":  # the ball in the middle: a corner is always free
+                    assert cols.size, (w, h, camera, k)
+                if cols.size:
+                    shown += 1
+                    x0, x1 = cols.min(), cols.max() + 1
+                    for b in boxes:  # the legend's box and the ball's do not meet
+                        assert b[2] <= x0 or b[0] >= x1 or b[3] <= h - patch.shape[0], (w, h, camera, k)
+    assert shown > 10
+
+
+def test_the_poster_is_the_first_frame_without_the_legend_and_shows_the_ball(tmp_path):
+    """The poster was the first frame, legend and all: at 160x120 legend and text hid the ball."""
+    from PIL import Image
+
+    s = scenario.load("paper-a").replace(**{"simulation.duration": 1.0})
+    tr, ghost = closed_loop.simulate(s), ideal.simulate(s, "paper")
+    opts = VideoOptions(width=320, height=240, fps=5, speed=1.0)
+    video.write_video(tr, tmp_path / "a.mp4", opts, ghost=ghost, poster=True)
+    poster = np.asarray(Image.open(tmp_path / "a.png").convert("RGB"))
+    first = video.render_frames(tr, opts, ghost=ghost)[0]
+    lower = slice(first.shape[0] // 2, None)  # the legend's half: the status text is on top
+    assert _paper_pixels(first[lower]) > 500 and _paper_pixels(poster[lower]) == 0
+    assert np.array_equal(poster[: first.shape[0] // 4], first[: first.shape[0] // 4])  # the text
+    small = VideoOptions(width=160, height=120, fps=5, speed=1.0)
+    video.write_video(tr, tmp_path / "b.mp4", small, ghost=ghost, poster=tmp_path / "b.png")
+    poster = np.asarray(Image.open(tmp_path / "b.png").convert("RGB"))
+    assert _paper_pixels(poster) == 0  # neither legend nor text over the ball in the middle
+    centre = poster[50:70, 70:90].astype(int)
+    assert np.abs(centre - np.median(poster, axis=(0, 1))).max() > 60  # the ball, not floor

@@ -13,7 +13,7 @@ Names are imported on first use, so ``import spherebot_mj`` stays light and does
 import MuJoCo (whose OpenGL backend is chosen by ``MUJOCO_GL`` before that import).
 
 Layers, each importing only from those before it (``tests/test_layers.py``):
-base (``errors``, ``so3``, ``paths``, ``measures``) -> ``control`` -> ``scenario`` ->
+base (``errors``, ``so3``, ``paths``, ``measures``) -> ``actuation`` -> ``control`` -> ``scenario`` ->
 ``sim`` -> ``checks`` -> ``validation``, ``sweeps`` -> ``report``, ``video`` -> ``api`` -> ``cli``.
 """
 

@@ -10,9 +10,9 @@ ROOT = Path(spherebot_mj.__file__).parent
 # bottom to top; a module may import from its own layer and from those before it
 LAYERS = [
     {"_version", "errors", "so3", "paths", "measures"},
+    {"actuation"},  # where the torque comes from (body torques, reaction wheels): plain physics
     {"control"},  # laws are plain functions; a scenario names one and validates its parameters
     {"scenario"},
-    {"actuation"},  # where the torque comes from: body torques, reaction wheels
     {"sim"},
     {"checks"},
     {"validation", "sweeps"},

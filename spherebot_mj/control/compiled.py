@@ -54,6 +54,8 @@ from typing import TYPE_CHECKING, Any
 import mujoco
 import numpy as np
 
+from .. import actuation
+from ..actuation import wheels_math
 from ..errors import CallbackError, SpherebotWarning
 from . import layout, sensing
 from .gains import CONTROLLER
@@ -65,19 +67,30 @@ if TYPE_CHECKING:
 _ALIVE: list[Any] = []
 
 
-def check(model: mujoco.MjModel, data: mujoco.MjData | None = None, *, nvalues: int | None = None) -> None:
+def sizes(plan: tuple[str, int]) -> tuple[int, int, int]:
+    """(nq, nv, nu) of a spherebot model whose actuation is ``plan``: ``("body", 3)`` (three
+    body torques) or ``("wheels", k)`` (k reaction wheels, one hinge and motor each)."""
+    kind, k = plan
+    return (7, 6, 3) if kind == "body" else (7 + k, 6 + k, k)
+
+
+def check(model: mujoco.MjModel, data: mujoco.MjData | None = None, *, nvalues: int | None = None,
+          plan: tuple[str, int] = ("body", 3), ndata: int = 0) -> None:
     """Raise CallbackError unless the callback reads the right memory of this model and data
-    (:func:`.layout.check`), the model is a spherebot's, and, given ``nvalues``, it carries
-    that many law parameters."""
+    (:func:`.layout.check`), the model is a spherebot's with the actuation ``plan``, and,
+    given ``nvalues``, it carries that many law parameters and ``ndata`` numbers of the
+    actuation's drive."""
     names = [model.numeric(k).name for k in range(model.nnumeric)]
-    if (model.nq, model.nv, model.nu, model.nuserdata) != (7, 6, 3, NUSERDATA) or CONTROLLER not in names:
-        raise CallbackError("the compiled controller needs a spherebot model (free joint, 3 motors, "
+    want = sizes(plan)
+    if (model.nq, model.nv, model.nu) != want or model.nuserdata != NUSERDATA or CONTROLLER not in names:
+        raise CallbackError(f"the compiled controller needs a spherebot model (nq, nv, nu = {want}, "
                             f"{NUSERDATA} userdata, custom numeric '{CONTROLLER}'): "
                             "build it with spherebot_mj.sim.model")
     i = names.index(CONTROLLER)
-    if model.numeric_adr[i] != 0 or (nvalues is not None and model.numeric_size[i] != max(nvalues, 1)):
+    if model.numeric_adr[i] != 0 or (nvalues is not None
+                                     and model.numeric_size[i] != max(nvalues + ndata, 1)):
         raise CallbackError(f"custom numeric '{CONTROLLER}' must come first and hold the law's "
-                            f"{nvalues} parameter values")
+                            f"{nvalues} parameter values and the drive's {ndata} numbers")
     layout.check(model, data)
 
 
@@ -98,8 +111,10 @@ def usable(scenario: Scenario, model: mujoco.MjModel, data: mujoco.MjData | None
     if not _answers(scenario):
         return False  # it fails at its first call: the Python path says how, without a warning first
     try:
-        callback(law)
-        check(model, data, nvalues=len(law.params))
+        plan = actuation.of(scenario).plan(scenario)
+        callback(law, plan)
+        check(model, data, nvalues=len(law.params), plan=plan,
+              ndata=len(actuation.of(scenario).data(scenario)))
     except Exception as exc:  # noqa: BLE001 - any failure here means: use the Python paths
         if (law.name, law.fingerprint) not in _WARNED:
             _WARNED.add((law.name, law.fingerprint))
@@ -198,11 +213,14 @@ def _numba_reason(exc: BaseException) -> str:
 
 
 @functools.lru_cache(maxsize=16)
-def callback(law: Law) -> Any:
-    """The compiled ``mjcb_control`` of ``law`` (one version of its code): a ctypes function
-    pointer, compiled once per law and process (about 0.6 s; not cached on disk, since the
-    struct offsets are compiled in). Raises CallbackError when numba cannot compile the law,
-    saying what and where."""
+def callback(law: Law, plan: tuple[str, int] = ("body", 3)) -> Any:
+    """The compiled ``mjcb_control`` of ``law`` (one version of its code) driving the actuation
+    ``plan`` (:func:`sizes`): a ctypes function pointer, compiled once per law, plan and
+    process (about 0.6 s; not cached on disk, since the struct offsets are compiled in).
+    With wheels the law's body torque goes through the drive of
+    :func:`spherebot_mj.actuation.wheels_math.command` (compiled with it), which reads its
+    data from the numeric field after the law's values. Raises CallbackError when numba
+    cannot compile the law, saying what and where."""
     import numba  # lazily: 0.2 s to import
     from numba import types
     from numba.extending import intrinsic
@@ -231,66 +249,73 @@ def callback(law: Law) -> Any:
     except Exception as exc:  # noqa: BLE001 - numba's errors are many; the message says it
         raise CallbackError(_numba_reason(exc)) from None
     entries = numba.njit(so3.quat_entries, error_model="numpy")
-    # the law's arity is known only now: the callback is written out for it
+    nq, nv, nu = sizes(plan)
+    nwheel = plan[1] if plan[0] == "wheels" else 0
+    ndata = 1 + wheels_math.WHEEL * nwheel if nwheel else 0
+    nnum = max(k + ndata, 1)
+    W = wheels_math.WHEEL
+    if nwheel:  # the law's body torque through the drive; no torque: each motor's zero-torque voltage
+        drive = [f"command(t1, t2, t3, v[3], v[4], v[5], v[6:], u[{k}:], {nwheel}, c)"]
+        idle = [f"for i in range({nwheel}):", f"    c[i] = v[6 + i] * u[{k} + 1 + {W} * i + 9]"]
+    else:
+        drive = ["c[0] = t1", "c[1] = t2", "c[2] = t3"]
+        idle = ["c[0] = 0.0", "c[1] = 0.0", "c[2] = 0.0"]
+    # the law's arity and the actuation are known only now: the callback is written out for them
     args = "".join(f", u[{i}]" for i in range(k))
-    source = f"""
-def control(m, d):
-    mw = numba.carray(m, (MLAST + 1,), dtype=np.uint64)
-    # a model that is not a spherebot's (the hook is process-global): leave it alone
-    if (mw[NQ] != 7 or mw[NV] != 6 or mw[NU] != 3 or mw[NNUMERIC] < 1
-            or mw[NNUMERICDATA] < {max(k, 1)} or mw[NUSERDATA] < NUSER):
-        return
-    dw = numba.carray(d, (DLAST + 1,), dtype=np.uint64)
-    flag = numba.carray(as_doubles(dw[USER]), (NUSER,))
-    c = numba.carray(as_doubles(dw[CTRL]), (3,))
-    if flag[STATUS] != 0.0:  # the law failed in this run: no torque, until the loop stops the run
-        c[0] = 0.0
-        c[1] = 0.0
-        c[2] = 0.0
-        return
-    q = numba.carray(as_doubles(dw[QPOS]), (7,))
-    v = numba.carray(as_doubles(dw[QVEL]), (6,))
-    u = numba.carray(as_doubles(mw[NUMERIC]), ({max(k, 1)},))
-    R = entries(q[3], q[4], q[5], q[6])
-    t1 = 0.0
-    t2 = 0.0
-    t3 = 0.0
-    status = 0.0
-    try:
-        t1, t2, t3 = law(q[0], q[1], R, (v[3], v[4], v[5]){args})
-    except Exception:
-        status = RAISED
-    if status == 0.0 and not (t1 - t1 == 0.0 and t2 - t2 == 0.0 and t3 - t3 == 0.0):
-        status = NOT_FINITE  # NaN or inf: x - x is not 0
-    if status != 0.0:
-        dd = numba.carray(d, (DLAST + 1,), dtype=np.float64)
-        flag[STATUS] = status
-        flag[FAIL_TIME] = dd[TIME]
-        flag[FAIL_OUT] = t1
-        flag[FAIL_OUT + 1] = t2
-        flag[FAIL_OUT + 2] = t3
-        flag[FAIL_STATE] = q[0]  # x, y, the quaternion, w: as failure() reads them
-        flag[FAIL_STATE + 1] = q[1]
-        for i in range(4):
-            flag[FAIL_STATE + 2 + i] = q[3 + i]
-        for i in range(3):
-            flag[FAIL_STATE + 6 + i] = v[3 + i]
-        t1 = 0.0
-        t2 = 0.0
-        t3 = 0.0
-    c[0] = t1
-    c[1] = t2
-    c[2] = t3
-    if flag[CAPTURE] == 1.0:  # the sample's state: its step is about to run
-        flag[CAPTURE] = 2.0
-    elif flag[CAPTURE] == 2.0:  # one step on: qacc_warmstart is the sample's qacc
-        acc = numba.carray(as_doubles(dw[WARM]), (3,))
-        flag[ACC] = acc[0]
-        flag[ACC + 1] = acc[1]
-        flag[ACC + 2] = acc[2]
-        flag[CAPTURE] = 0.0
-"""
+    body = [
+        "mw = numba.carray(m, (MLAST + 1,), dtype=np.uint64)",
+        "# a model that is not a spherebot's (the hook is process-global): leave it alone",
+        f"if (mw[NQ] != {nq} or mw[NV] != {nv} or mw[NU] != {nu} or mw[NNUMERIC] < 1",
+        f"        or mw[NNUMERICDATA] < {nnum} or mw[NUSERDATA] < NUSER):",
+        "    return",
+        "dw = numba.carray(d, (DLAST + 1,), dtype=np.uint64)",
+        "flag = numba.carray(as_doubles(dw[USER]), (NUSER,))",
+        f"c = numba.carray(as_doubles(dw[CTRL]), ({nu},))",
+        f"q = numba.carray(as_doubles(dw[QPOS]), ({nq},))",
+        f"v = numba.carray(as_doubles(dw[QVEL]), ({nv},))",
+        f"u = numba.carray(as_doubles(mw[NUMERIC]), ({nnum},))",
+        "if flag[STATUS] != 0.0:  # the law failed in this run: no torque, until the loop stops it",
+        *("    " + line for line in idle),
+        "    return",
+        "R = entries(q[3], q[4], q[5], q[6])",
+        "t1 = 0.0",
+        "t2 = 0.0",
+        "t3 = 0.0",
+        "status = 0.0",
+        "try:",
+        f"    t1, t2, t3 = law(q[0], q[1], R, (v[3], v[4], v[5]){args})",
+        "except Exception:",
+        "    status = RAISED",
+        "if status == 0.0 and not (t1 - t1 == 0.0 and t2 - t2 == 0.0 and t3 - t3 == 0.0):",
+        "    status = NOT_FINITE  # NaN or inf: x - x is not 0",
+        "if status != 0.0:",
+        "    dd = numba.carray(d, (DLAST + 1,), dtype=np.float64)",
+        "    flag[STATUS] = status",
+        "    flag[FAIL_TIME] = dd[TIME]",
+        "    flag[FAIL_OUT] = t1",
+        "    flag[FAIL_OUT + 1] = t2",
+        "    flag[FAIL_OUT + 2] = t3",
+        "    flag[FAIL_STATE] = q[0]  # x, y, the quaternion, w: as failure() reads them",
+        "    flag[FAIL_STATE + 1] = q[1]",
+        "    for i in range(4):",
+        "        flag[FAIL_STATE + 2 + i] = q[3 + i]",
+        "    for i in range(3):",
+        "        flag[FAIL_STATE + 6 + i] = v[3 + i]",
+        *("    " + line for line in idle),
+        "    return",
+        *drive,
+        "if flag[CAPTURE] == 1.0:  # the sample's state: its step is about to run",
+        "    flag[CAPTURE] = 2.0",
+        "elif flag[CAPTURE] == 2.0:  # one step on: qacc_warmstart is the sample's qacc",
+        "    acc = numba.carray(as_doubles(dw[WARM]), (3,))",
+        "    flag[ACC] = acc[0]",
+        "    flag[ACC + 1] = acc[1]",
+        "    flag[ACC + 2] = acc[2]",
+        "    flag[CAPTURE] = 0.0",
+    ]
+    source = "def control(m, d):\n" + "".join(f"    {line}\n" for line in body)
     scope = {"numba": numba, "np": np, "as_doubles": as_doubles, "entries": entries, "law": fn,
+             "command": _jitted(wheels_math.command, numba, {}),
              "QPOS": dw_["qpos"], "QVEL": dw_["qvel"], "CTRL": dw_["ctrl"], "WARM": dw_["qacc_warmstart"],
              "USER": dw_["userdata"], "TIME": dw_["time"], "DLAST": max(dw_.values()), "NU": mw_["nu"],
              "NQ": mw_["nq"], "NV": mw_["nv"],

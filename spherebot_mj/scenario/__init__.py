@@ -23,10 +23,11 @@ from .sections import (
     Initial,
     Robot,
     Simulation,
+    Wheels,
 )
 
 __all__ = [
     "BUILTIN", "CLAIMS", "INTEGRATORS", "REQUIRED_CHOICES", "SECTIONS", "SOLVERS",
-    "Actuators", "Checks", "Contact", "Controller", "Initial", "Robot", "Scenario", "Simulation",
+    "Actuators", "Checks", "Contact", "Controller", "Initial", "Robot", "Scenario", "Simulation", "Wheels",
     "builtin", "check_name", "from_dict", "load", "slug", "to_dict", "to_toml",
 ]

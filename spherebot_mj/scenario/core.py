@@ -35,6 +35,7 @@ from .sections import (  # the package re-exports the sections' constants from s
     Initial,
     Robot,
     Simulation,
+    Wheels,
 )
 
 SECTIONS: dict[str, type] = {
@@ -43,9 +44,11 @@ SECTIONS: dict[str, type] = {
     "initial": Initial,
     "contact": Contact,
     "actuators": Actuators,
+    "wheels": Wheels,
     "simulation": Simulation,
     "checks": Checks,
 }
+OPTIONAL_SECTIONS = ("wheels",)  # None unless the scenario has them (and then not written out)
 
 
 # What recording one run takes per output sample, at most (MuJoCo's: state, torque, contact
@@ -87,14 +90,19 @@ class Scenario:
     initial: Initial = dataclasses.field(default_factory=Initial)
     contact: Contact = dataclasses.field(default_factory=Contact)
     actuators: Actuators = dataclasses.field(default_factory=Actuators)
+    wheels: Wheels | None = None  # with actuators.kind = "wheels" (default wheels if not given)
     simulation: Simulation = dataclasses.field(default_factory=Simulation)
     checks: Checks = dataclasses.field(default_factory=Checks)
 
     def __post_init__(self) -> None:
         check_name(self.name, "name")
+        if self.actuators.kind == "wheels" and self.wheels is None:
+            object.__setattr__(self, "wheels", Wheels())
         for key, cls in SECTIONS.items():
-            if not isinstance(getattr(self, key), cls):
-                raise ScenarioError(f"[{key}] must be a {cls.__name__}, got {getattr(self, key)!r}")
+            value = getattr(self, key)
+            if not isinstance(value, cls) and not (value is None and key in OPTIONAL_SECTIONS):
+                raise ScenarioError(f"[{key}] must be a {cls.__name__}, got {value!r}")
+        self._check_actuation()
         rate, dt = self.controller.rate, self.simulation.timestep
         if rate is not None:
             hold = 1.0 / (rate * dt)
@@ -113,6 +121,42 @@ class Scenario:
                 f"run (this machine has {have / 2**30:.3g} GiB): shorten simulation.duration or lower "
                 "simulation.sample_rate")
 
+    def _check_actuation(self) -> None:
+        """The actuators against the robot, the start and the integrator (one line each)."""
+        w, rob = self.wheels, self.robot
+        W0 = self.initial.wheel_speeds
+        if self.actuators.kind != "wheels":
+            if w is not None:
+                raise ScenarioError("a [wheels] table needs [actuators] kind = \"wheels\" (now "
+                                    f"{self.actuators.kind!r}): set it, or remove [wheels]")
+            if W0:
+                raise ScenarioError("initial.wheel_speeds needs [actuators] kind = \"wheels\"")
+            return
+        assert w is not None
+        k = len(w.axes)
+        if k * w.mass >= rob.mass:
+            raise ScenarioError(f"wheels.mass = {w.mass:g} kg: {k} wheels weigh {k * w.mass:g} kg, not less "
+                                f"than robot.mass = {rob.mass:g} kg (the wheels are part of the robot): "
+                                "lighter wheels, or a heavier robot")
+        A = np.array(w.axes)
+        axial, transverse = w.inertia
+        rotors = sum(transverse * (np.eye(3) - np.outer(a, a)) + axial * np.outer(a, a) for a in A)
+        shell = np.diag(rob.inertia) - rotors
+        moments = np.linalg.eigvalsh(shell)
+        if moments[0] <= 0 or moments[0] + moments[1] < moments[2] * (1 - 1e-9):
+            raise ScenarioError(
+                f"wheels.inertia = {list(w.inertia)}: {k} rotors leave the shell the moments "
+                f"{', '.join(f'{m:.4g}' for m in moments)} kg m^2 (robot.inertia less the rotors'), "
+                "which no body has (each must be > 0, and no more than the sum of the other two): "
+                "smaller wheels, or a robot with more inertia")
+        if W0 is not None and len(W0) != k:
+            raise ScenarioError(f"initial.wheel_speeds = {list(W0)}: {len(W0)} speeds for {k} wheels")
+        if self.simulation.integrator == "implicitfast":
+            raise ScenarioError(
+                "simulation.integrator = \"implicitfast\" drops the gyroscopic derivatives that spinning "
+                "wheels make (energy drifts 1e-3 in 20 s at 600 rad/s): use \"rk4\" (the default) or "
+                "\"implicit\" with wheels")
+
     # Derived quantities used by every consumer: computed here, never copied.
     @property
     def controller_radius(self) -> float:
@@ -129,10 +173,22 @@ class Scenario:
         return self.controller.bound_law
 
     @property
+    def plant_inertia(self) -> tuple[float, float, float]:
+        """(J1, J2, J3), kg m^2: the principal moments a law's torque acts on. The robot's own
+        (``robot.inertia``); with wheels, the shell's with the rotors free about their axes,
+        I - sum_i I_a a_i a_i^T (its diagonal, where the wheels' axes are not the body axes)."""
+        if self.wheels is None:
+            return self.robot.inertia
+        ia = self.wheels.inertia[0]
+        free = np.diag(self.robot.inertia) - ia * sum(np.outer(a, a) for a in np.array(self.wheels.axes))
+        return (float(free[0, 0]), float(free[1, 1]), float(free[2, 2]))
+
+    @property
     def law_values(self) -> tuple[float, ...]:
-        """The numbers the law takes after ``w``, in its order: its parameters and beliefs."""
+        """The numbers the law takes after ``w``, in its order: its parameters and beliefs
+        (by default the robot's own, and with wheels the shell's inertia a torque acts on)."""
         c, rob = self.controller, self.robot
-        robot = {"radius": rob.radius, "mass": rob.mass, **dict(zip(("J1", "J2", "J3"), rob.inertia))}
+        robot = {"radius": rob.radius, "mass": rob.mass, **dict(zip(("J1", "J2", "J3"), self.plant_inertia))}
         given = {k: v for k, v in (("radius", c.radius), ("mass", c.mass)) if v is not None}
         if c.inertia is not None:
             given.update(zip(("J1", "J2", "J3"), c.inertia))
@@ -155,7 +211,7 @@ class Scenario:
     @property
     def controller_inertia(self) -> tuple[float, float, float]:
         c = self.controller.inertia
-        return c if c is not None else self.robot.inertia
+        return c if c is not None else self.plant_inertia
 
     @property
     def n_samples(self) -> int:
@@ -262,6 +318,8 @@ def to_dict(scenario: Scenario) -> dict[str, Any]:
     out: dict[str, Any] = {"name": scenario.name}
     for key in SECTIONS:
         section = getattr(scenario, key)
+        if section is None:  # an optional section the scenario does not have
+            continue
         out[key] = {
             f.name: plain(getattr(section, f.name))
             for f in dataclasses.fields(section)

@@ -24,7 +24,8 @@ from ..errors import ScenarioError
 class FieldSpec:
     """What a scenario field may hold.
 
-    kind: "float", "int", "str", "vector" (n floats), "matrix" (n x n floats).
+    kind: "float", "int", "str", "bool", "vector" (n floats), "matrix" (n x n floats),
+    "list" (any number of floats), "vectors" (one or more vectors of n floats).
     positive / nonnegative: bounds on each number. choices: allowed values.
     optional: None is allowed (meaning "use the default rule" documented in help).
     help: the unit and meaning, quoted in error messages.
@@ -36,6 +37,7 @@ class FieldSpec:
     nonnegative: bool = False
     choices: tuple[Any, ...] = ()
     optional: bool = False
+    infinite: bool = False  # +inf allowed (a limit that is not there: "unlimited")
     help: str = ""
 
 
@@ -72,7 +74,7 @@ def _number(key: str, value: Any, spec: FieldSpec, want_int: bool = False) -> fl
         raise ScenarioError(f"{key} = {value!r}: must be {kind} ({spec.help})")
     if want_int and not float(value).is_integer():
         raise ScenarioError(f"{key} = {value!r}: must be an integer ({spec.help})")
-    if not math.isfinite(value):
+    if not math.isfinite(value) and not (spec.infinite and value == math.inf):
         raise ScenarioError(f"{key} = {value!r}: must be finite ({spec.help})")
     if spec.positive and value <= 0:
         raise ScenarioError(f"{key} = {value!r}: must be > 0 ({spec.help})")
@@ -95,6 +97,24 @@ def coerce(key: str, value: Any, spec: FieldSpec) -> Any:
     elif spec.kind == "str":
         if not isinstance(value, str):
             raise ScenarioError(f"{key} = {value!r}: must be a string ({spec.help})")
+    elif spec.kind == "bool":
+        if not isinstance(value, (bool, np.bool_)):
+            raise ScenarioError(f"{key} = {value!r}: must be true or false ({spec.help})")
+        value = bool(value)
+    elif spec.kind == "list":
+        if not isinstance(value, (list, tuple)):
+            raise ScenarioError(f"{key} = {value!r}: must be a list of numbers ({spec.help})")
+        value = tuple(_number(f"{key}[{i}]", v, spec) for i, v in enumerate(value))
+    elif spec.kind == "vectors":
+        if isinstance(value, (list, tuple)):
+            value = [_plain(r) for r in value]
+        ok = isinstance(value, (list, tuple)) and len(value) >= 1
+        ok = ok and all(isinstance(r, (list, tuple)) and len(r) == spec.n for r in value)
+        if not ok:
+            raise ScenarioError(f"{key} = {value!r}: must be a list of vectors of {spec.n} numbers "
+                                f"({spec.help})")
+        value = tuple(tuple(_number(f"{key}[{i}][{j}]", v, spec) for j, v in enumerate(row))
+                      for i, row in enumerate(value))
     elif spec.kind == "vector":
         if not isinstance(value, (list, tuple)) or len(value) != spec.n:
             raise ScenarioError(f"{key} = {value!r}: must be a list of {spec.n} numbers ({spec.help})")

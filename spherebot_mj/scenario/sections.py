@@ -6,6 +6,7 @@ Units are SI: m, kg, s, rad, N m.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -134,6 +135,9 @@ class Initial:
     angular_velocity: tuple[float, float, float] = field(
         [0.0, 0.0, 0.0], kind="vector", n=3, help="rad/s, body frame"
     )
+    wheel_speeds: tuple[float, ...] | None = field(
+        None, kind="list", optional=True,
+        help="rad/s, each wheel's speed relative to the shell (wheels only; default 0)")
 
     def __post_init__(self) -> None:
         check_section(self, "initial")
@@ -190,13 +194,20 @@ class Contact:
             )
 
 
+ACTUATOR_KINDS = ("body-torque", "wheels")
+
+
 @dataclass(frozen=True)
 class Actuators:
-    """Torque limits per body axis (N m); None: unlimited. A scalar applies to all three."""
+    """Where the torque comes from: ``body-torque`` (three torques on the shell from nowhere,
+    the paper's robot; ``torque_limit`` per body axis, N m, None: unlimited, a scalar for all
+    three) or ``wheels`` (reaction wheels inside the shell: the ``[wheels]`` table)."""
 
+    kind: str = field("body-torque", kind="str", choices=ACTUATOR_KINDS,
+                      help="body-torque (torques on the shell from nowhere) or wheels (reaction wheels)")
     torque_limit: tuple[float, float, float] | None = field(
         None, kind="vector", n=3, positive=True, optional=True,
-        help="N m, |tau_i| <= limit_i about body x, y, z",
+        help="N m, |tau_i| <= limit_i about body x, y, z (body-torque only)",
     )
 
     def __post_init__(self) -> None:
@@ -204,6 +215,62 @@ class Actuators:
         if isinstance(lim, (int, float)) and not isinstance(lim, bool):
             object.__setattr__(self, "torque_limit", (lim, lim, lim))
         check_section(self, "actuators")
+        if self.kind == "wheels" and self.torque_limit is not None:
+            raise ScenarioError("actuators.torque_limit is the body-torque actuators' limit: with "
+                                "kind = \"wheels\" the motors' limits are wheels.max_torque and "
+                                "wheels.max_speed")
+
+
+@dataclass(frozen=True)
+class Wheels:
+    """Reaction wheels inside the shell (``[actuators] kind = "wheels"``), each a rotor at the
+    centre on a hinge about its body-fixed axis, driven by a DC motor pushing against the
+    shell. Their mass and inertia are part of ``robot.mass`` and ``robot.inertia`` (the robot
+    with the rotors locked). Defaults: the Cubli's wheels (Gajamohan et al., IROS 2012:
+    0.57e-3 kg m^2, 0.126 N m, 549 rad/s) scaled to the paper's 4 kg ball of radius 0.4 m."""
+
+    axes: tuple[tuple[float, float, float], ...] = field(
+        [list(r) for r in _IDENTITY], kind="vectors", n=3,
+        help="the wheels' axes in the body frame: three or more that span (made unit length)")
+    mass: float = field(0.2, nonnegative=True, help="kg, each wheel (part of robot.mass)")
+    inertia: tuple[float, float] = field(
+        [0.005, 0.0025], kind="vector", n=2, positive=True,
+        help="kg m^2, each wheel's axial and transverse inertia (part of robot.inertia)")
+    max_torque: float = field(0.5, positive=True, infinite=True,
+                              help="N m, the motor's stall torque (inf: ideal motors)")
+    max_speed: float = field(600.0, positive=True, infinite=True,
+                             help="rad/s, no-load speed: the motor's torque falls linearly to 0 there "
+                                  "(inf: no back-EMF)")
+    friction: float = field(0.0, nonnegative=True, help="N m s, viscous friction of each bearing")
+    gyroscopic_compensation: bool = field(
+        True, kind="bool", help="the drive adds the wheels' gyroscopic torque w x h and their "
+                                "friction to the torque the law asks for (false: u = -A^+ tau)")
+
+    def __post_init__(self) -> None:
+        check_section(self, "wheels")
+        A = np.array(self.axes, dtype=float)
+        norms = np.linalg.norm(A, axis=1)
+        if (norms < 1e-9).any():
+            i = int(np.argmin(norms))
+            raise ScenarioError(f"wheels.axes[{i}] = {list(self.axes[i])}: an axis must be a non-zero "
+                                "vector (its direction is the wheel's axis)")
+        A = A / norms[:, None]
+        object.__setattr__(self, "axes", tuple(tuple(float(v) for v in a) for a in A))
+        spread = float(np.linalg.svd(A.T, compute_uv=False)[-1]) if len(A) >= 3 else 0.0
+        if spread < 0.05:
+            raise ScenarioError(
+                f"wheels.axes: {len(A)} axes that do not span all three directions (the smallest "
+                f"singular value of [a_1 ... a_k] is {spread:.3g}, below 0.05): the wheels could not "
+                "make every body torque; give three or more axes that span, e.g. the body axes")
+        axial, transverse = self.inertia
+        if axial > 2.0 * transverse * (1 + 1e-12):
+            raise ScenarioError(
+                f"wheels.inertia = {list(self.inertia)}: the axial inertia exceeds twice the "
+                "transverse one, which no rotor has (a thin disc has exactly twice): check the order, "
+                "[axial, transverse]")
+        if self.max_torque == math.inf and self.max_speed != math.inf:
+            raise ScenarioError("wheels.max_speed needs a motor with a stall torque: set "
+                                "wheels.max_torque too, or max_speed = inf")
 
 
 @dataclass(frozen=True)

@@ -30,7 +30,8 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from .. import so3
+from .. import actuation, so3
+from ..actuation import body_torque, wheels
 from ..control import compiled, sensing
 from ..control.gains import Gains
 from ..control.law import check_start, failure_message, three_torques
@@ -78,12 +79,14 @@ def make_callback(
     counts steps) and held otherwise.
     """
     law, values = _checked(gains.law.function, gains.law.name), gains.values
+    drive = (actuation.of(scenario) if scenario is not None else body_torque).drive(scenario)
     if scenario is None or not sensing.held(scenario):
 
         def callback(_m: mujoco.MjModel, d: mujoco.MjData) -> None:
-            x, y, _z, qw, qx, qy, qz = d.qpos.tolist()
-            _, _, _, w1, w2, w3 = d.qvel.tolist()
-            d.ctrl[:] = law(d.time, x, y, so3.quat_entries(qw, qx, qy, qz), (w1, w2, w3), *values)
+            x, y, _z, qw, qx, qy, qz = d.qpos.tolist()[:7]
+            _, _, _, w1, w2, w3 = d.qvel.tolist()[:6]
+            t1, t2, t3 = law(d.time, x, y, so3.quat_entries(qw, qx, qy, qz), (w1, w2, w3), *values)
+            drive(t1, t2, t3, d.qvel, d.ctrl)
 
         return callback
 
@@ -92,18 +95,20 @@ def make_callback(
     c = scenario.controller
     sigma = (c.noise_position, c.noise_attitude, c.noise_angular_velocity)
     noise = sensing.Noise(c.noise_seed) if sensing.noisy(scenario) else None
-    last = {"step": -1, "tau": (0.0, 0.0, 0.0)}
+    last: dict[str, Any] = {"step": -1, "ctrl": None}
 
     def held_callback(_m: mujoco.MjModel, d: mujoco.MjData) -> None:
         if clock.step % hold == 0 and last["step"] != clock.step:
-            x, y, _z, qw, qx, qy, qz = d.qpos.tolist()
+            x, y, _z, qw, qx, qy, qz = d.qpos.tolist()[:7]
             w = d.qvel.tolist()[3:6]
             q = (qw, qx, qy, qz)
             if noise is not None:
                 x, y, q, w = sensing.perturb(x, y, q, w, noise.next().tolist(), sigma)
-            last["tau"] = law(d.time, x, y, so3.quat_entries(*q), tuple(w), *values)
+            t1, t2, t3 = law(d.time, x, y, so3.quat_entries(*q), tuple(w), *values)
+            drive(t1, t2, t3, d.qvel, d.ctrl)  # the motors' commands, held until the next update
+            last["ctrl"] = d.ctrl.copy()
             last["step"] = clock.step
-        d.ctrl[:] = last["tau"]
+        d.ctrl[:] = last["ctrl"]
 
     return held_callback
 
@@ -145,21 +150,23 @@ def simulate(
     n, k, dt = scenario.n_samples, sim.steps_per_sample, model.opt.timestep
     rec = {
         "qpos": np.empty((n, model.nq)), "qvel": np.empty((n, model.nv)),
-        "torque": np.empty((n, 3)),
+        "torque": np.empty((n, model.nu)),  # what the actuators deliver (body torques or motors)
         **{name: np.empty(n) for name in _DIAGNOSTICS},
     }
     mu = scenario.contact.friction
     clock = Clock()
     law = scenario.law
+    act = actuation.of(scenario)
+    plan = act.plan(scenario)
     if use_compiled is None:
         use_compiled = compiled.usable(scenario, model, data)  # checks model and data
     elif use_compiled:
         if sensing.held(scenario):
             raise CallbackError("use_compiled=True: the compiled callback runs no controller rate or "
                                 "noise; pass use_compiled=None or False")
-        compiled.check(model, data, nvalues=len(law.params))
+        compiled.check(model, data, nvalues=len(law.params), plan=plan, ndata=len(act.data(scenario)))
     if use_compiled:
-        callback: Any = compiled.callback(law)
+        callback: Any = compiled.callback(law, plan)
     else:
         callback = make_callback(Gains.from_scenario(scenario), scenario=scenario, clock=clock)
     per_step = sensing.held(scenario) and not use_compiled  # the held callback reads the clock
@@ -260,9 +267,15 @@ def _trajectory(scenario: Scenario, rec: dict, n: int, info: dict) -> Trajectory
     qpos, qvel = rec["qpos"][:n], rec["qvel"][:n]
     extras = {name: rec[name][:n] for name in _DIAGNOSTICS}
     extras.update(qpos=qpos, qvel=qvel, linear_velocity=qvel[:, 0:3])
+    delivered = rec["torque"][:n].copy()
+    torque = delivered
+    if scenario.wheels is not None:  # the motors' torques, and what they give the shell
+        W = qvel[:, 6:]
+        extras.update(wheel_speed=W.copy(), motor_torque=delivered)
+        torque = wheels.equivalent_torque(qvel[:, 3:6], W, delivered, scenario)
     return Trajectory(
         t=scenario.sample_times[:n], position=qpos[:, 0:3].copy(),
         rotation=so3.quat_to_matrix(qpos[:, 3:7]) if n else np.empty((0, 3, 3)),
-        angular_velocity=qvel[:, 3:6].copy(), torque=rec["torque"][:n].copy(),
+        angular_velocity=qvel[:, 3:6].copy(), torque=torque,
         model="mujoco", scenario=scenario, extras=extras, info=info,
     )

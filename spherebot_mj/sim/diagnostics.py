@@ -36,7 +36,7 @@ def contact_diagnostics(
     if body is None:
         body = model.body(BODY).id
     cx, cy, cz = data.xpos[body].tolist()
-    v1, v2, v3, b1, b2, b3 = (data.qvel if qvel is None else qvel).tolist()
+    v1, v2, v3, b1, b2, b3 = (data.qvel if qvel is None else qvel).tolist()[:6]
     r = data.xmat[body].tolist()  # row-major body-to-world: spatial w = R w_body
     w1 = r[0] * b1 + r[1] * b2 + r[2] * b3
     w2 = r[3] * b1 + r[4] * b2 + r[5] * b3

@@ -32,7 +32,7 @@ from ..control.gains import Gains, clip3, saturate
 from ..control.law import check_start, failure_message, three_torques
 from ..errors import DivergenceError, LawError
 from ..scenario import Scenario
-from . import divergence
+from . import divergence, ideal_wheels
 from .trajectory import Trajectory
 
 RTOL = 1e-10
@@ -148,10 +148,12 @@ def simulate(
     """
     mass = plant_mass(scenario, model)
     start = time.perf_counter()
-    rhs = rhs_factory(scenario, model)
+    wheeled = scenario.wheels is not None
+    rhs = ideal_wheels.rhs_factory(scenario, mass) if wheeled else rhs_factory(scenario, model)
     t_grid = scenario.sample_times
     y0 = np.concatenate(
-        [scenario.initial.position, np.ravel(scenario.initial.rotation), scenario.initial.angular_velocity]
+        [scenario.initial.position, np.ravel(scenario.initial.rotation), scenario.initial.angular_velocity,
+         ideal_wheels.initial_state(scenario) if wheeled else []]
     )
     who = f"{scenario.name}/{model}"
     rows = [y0]
@@ -244,9 +246,15 @@ def _trajectory(
     gains = Gains.from_scenario(scenario)
     r, g = scenario.robot.radius, scenario.simulation.gravity
     position = np.column_stack([Y[:, 0], Y[:, 1], np.full(n, r)])
-    tau = recorded_torques(gains, Y[:, 0], Y[:, 1], R, omega, t_grid[:n], strict=strict)
-    wdot = angular_acceleration(R, omega, tau, np.asarray(scenario.robot.inertia), mass * r * r)
-    extras = {"angular_acceleration": wdot}
+    if scenario.wheels is not None:
+        got = ideal_wheels.record(scenario, mass, R, omega, Y[:, 14:], Y[:, 0], Y[:, 1], t_grid[:n],
+                                  strict=strict)
+        tau, wdot = got.pop("torque"), got.pop("angular_acceleration")
+        extras = {"angular_acceleration": wdot, **got}
+    else:
+        tau = recorded_torques(gains, Y[:, 0], Y[:, 1], R, omega, t_grid[:n], strict=strict)
+        wdot = angular_acceleration(R, omega, tau, np.asarray(scenario.robot.inertia), mass * r * r)
+        extras = {"angular_acceleration": wdot}
     if model == "rolling":
         spatial = np.einsum("nij,nj->ni", R, wdot)
         extras["mu_required"] = r * np.linalg.norm(spatial[:, :2], axis=1) / g

@@ -29,14 +29,13 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from .. import so3
+from .. import actuation, so3
 from ..control.compiled import NUSERDATA  # d->userdata: the compiled callback's capture and status
 from ..control.gains import CONTROLLER, Gains
 from ..errors import CallbackError
 from ..scenario import Scenario
 
 BODY, GEOM, FLOOR, SITE = "spherebot", "shell", "floor", "center"
-ACTUATORS = ("torque_x", "torque_y", "torque_z")
 _INTEGRATORS = {
     "euler": mujoco.mjtIntegrator.mjINT_EULER,
     "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
@@ -64,10 +63,9 @@ def build_spec(scenario: Scenario, *, scene: str = "scene.xml") -> mujoco.MjSpec
     rob, con, sim = scenario.robot, scenario.contact, scenario.simulation
     body = spec.body(BODY)
     body.pos = [0.0, 0.0, rob.radius]
-    body.mass = rob.mass
-    body.inertia = list(rob.inertia)
     body.ipos = [0.0, 0.0, 0.0]
     body.iquat = [1.0, 0.0, 0.0, 0.0]
+    actuation.of(scenario).build(spec, scenario)  # the shell's inertial and the motors
     shell = spec.geom(GEOM)
     shell.size = [rob.radius, 0.0, 0.0]
     for geom in (shell, spec.geom(FLOOR)):  # the same values on both: no combination rule applies
@@ -85,16 +83,9 @@ def build_spec(scenario: Scenario, *, scene: str = "scene.xml") -> mujoco.MjSpec
     opt.iterations = sim.iterations
     opt.tolerance = sim.tolerance
     opt.noslip_iterations = sim.noslip_iterations
-    limits = scenario.actuators.torque_limit
-    for i, name in enumerate(ACTUATORS):
-        act = spec.actuator(name)
-        if limits is None:
-            act.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
-        else:
-            act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
-            act.ctrlrange = [-limits[i], limits[i]]
     g = Gains.from_scenario(scenario)
-    spec.add_numeric(name=CONTROLLER, data=g.numeric() or [0.0])  # see control.gains (never empty)
+    # the law's values, then what the actuation's drive reads (see control.gains; never empty)
+    spec.add_numeric(name=CONTROLLER, data=(g.numeric() + actuation.of(scenario).data(scenario)) or [0.0])
     spec.nuserdata = NUSERDATA
     return spec
 
@@ -142,12 +133,25 @@ def rest_height(model: mujoco.MjModel, radius: float) -> float:
     zero torque for 2 s or 40 contact time constants, whichever is longer.
     """
     data = mujoco.MjData(model)
-    data.qpos[:] = [0.0, 0.0, radius, 1.0, 0.0, 0.0, 0.0]
+    data.qpos[:7] = [0.0, 0.0, radius, 1.0, 0.0, 0.0, 0.0]
     timeconst = float(model.geom_solref[model.geom(GEOM).id][0])
     steps = int(np.ceil(max(2.0, 40.0 * timeconst) / model.opt.timestep))
-    for _ in range(steps):
-        mujoco.mj_step(model, data)
-    return float(data.qpos[2])
+    messages: list[str] = []
+    previous = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(lambda msg: messages.append(" ".join(str(msg).split())))
+    try:
+        mujoco.mj_step(model, data, nstep=steps)
+    finally:
+        mujoco.set_mju_user_warning(previous)
+    z = float(data.qpos[2])
+    if messages or data.warning.number.any() or not np.isfinite(z) or not 0 < z <= radius:
+        from ..errors import DivergenceError
+
+        why = messages[0].rstrip(".") if messages else f"the centre ended at z = {z:g} m"
+        raise DivergenceError(f"the ball at rest on the floor, before the run, does not settle ({why}): "
+                              "check robot.mass, robot.inertia, the contact's solref and solimp, and "
+                              "simulation.timestep")
+    return z
 
 
 _REST: dict[tuple, float] = {}
@@ -158,8 +162,8 @@ def _rest_key(s: Scenario) -> tuple:
     every physics option (not the initial pose, the controller, the duration or the output
     grid). A sweep over any of these then settles each robot in its own model."""
     sim = s.simulation
-    return (s.robot, s.contact, sim.timestep, sim.integrator, sim.gravity, sim.solver, sim.iterations,
-            sim.tolerance, sim.noslip_iterations)
+    return (s.robot, s.contact, s.actuators.kind, s.wheels, sim.timestep, sim.integrator, sim.gravity,
+            sim.solver, sim.iterations, sim.tolerance, sim.noslip_iterations)
 
 
 def physics_key(s: Scenario) -> tuple:
@@ -169,7 +173,8 @@ def physics_key(s: Scenario) -> tuple:
 
 
 def initial_state(scenario: Scenario, model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
-    """(qpos (7,), qvel (6,)) of the idealized models' start, resting on the floor.
+    """(qpos (nq,), qvel (nv,)) of the idealized models' start, resting on the floor: the free
+    joint's 7 and 6, then the actuation's own joints (the wheels' angles, 0, and speeds).
 
     The centre moves as rolling requires: v(0) = l (R(0) w(0)) x e3, where l is the
     distance from the centre to the contact point (r less half the penetration).
@@ -181,7 +186,8 @@ def initial_state(scenario: Scenario, model: mujoco.MjModel) -> tuple[np.ndarray
     z = _REST[key]
     R0 = np.array(scenario.initial.rotation)
     w0 = np.array(scenario.initial.angular_velocity)
-    qpos = np.concatenate([scenario.initial.position, [z], so3.quat_from_matrix(R0)])
+    extra_q, extra_v = actuation.of(scenario).initial(scenario)
+    qpos = np.concatenate([scenario.initial.position, [z], so3.quat_from_matrix(R0), extra_q])
     data = mujoco.MjData(model)
     data.qpos[:] = qpos
     mujoco.mj_kinematics(model, data)
@@ -189,4 +195,4 @@ def initial_state(scenario: Scenario, model: mujoco.MjModel) -> tuple[np.ndarray
     lever = z - float(data.contact[0].pos[2]) if data.ncon else r
     spatial = R0 @ w0
     v0 = lever * np.array([spatial[1], -spatial[0], 0.0])
-    return qpos, np.concatenate([v0, w0])
+    return qpos, np.concatenate([v0, w0, extra_v])

@@ -28,7 +28,9 @@ UNITS = {
     "position": "m, centre (x, y, z), world frame",
     "rotation": "body-to-world rotation matrix",
     "angular_velocity": "rad/s, body frame",
-    "torque": "N m, applied, body frame",
+    "torque": "N m, applied, body frame (wheels: what they give the shell, -sum (q_i - b W_i) a_i - w x h)",
+    "wheel_speed": "rad/s, each wheel's speed relative to the shell",
+    "motor_torque": "N m, each motor's torque on its wheel, as delivered (after the motor curve)",
     "mu_required": "1, |F_horizontal| / (m g) for rolling without slip",
     "angular_acceleration": "rad/s^2, body frame",
     "normal_force": "N, sum over contacts",
@@ -90,6 +92,16 @@ class Trajectory:
 
     def __len__(self) -> int:
         return len(self.t)
+
+    @property
+    def wheel_speed(self) -> np.ndarray:
+        """(N, k) rad/s: each reaction wheel's speed relative to the shell ((N, 0) without)."""
+        return self.extras.get("wheel_speed", np.zeros((len(self.t), 0)))
+
+    @property
+    def motor_torque(self) -> np.ndarray:
+        """(N, k) N m: each wheel motor's torque, as delivered after its curve ((N, 0) without)."""
+        return self.extras.get("motor_torque", np.zeros((len(self.t), 0)))
 
     def truncated(self, n: int) -> Trajectory:
         """The first ``n`` samples (for partial results of a failed run)."""

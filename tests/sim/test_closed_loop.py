@@ -110,7 +110,9 @@ def test_control_hook_is_exclusive_and_restored():
 
 
 def test_divergence_is_reported_not_returned():
-    s = scenario.load("paper-a").replace(**{"simulation.timestep": 1.0, "simulation.sample_rate": 1.0})
+    """An explicit damping gain too stiff for a 50 ms step: it diverges after a few steps."""
+    s = scenario.load("paper-a").replace(**{"simulation.timestep": 0.05, "simulation.sample_rate": 20.0,
+                                            "controller.kv": 50.0})
     with pytest.raises(DivergenceError, match=r"diverged at t = .*simulation\.timestep") as info:
         closed_loop.simulate(s)
     assert "\n" not in str(info.value)
@@ -143,3 +145,12 @@ def test_torque_limits_are_applied_by_mujoco():
     mj = closed_loop.simulate(s)
     assert np.abs(mj.torque).max() <= 0.2 + 1e-12
     assert np.isclose(np.abs(mj.torque).max(), 0.2)  # the limit binds for the paper's gains
+
+
+def test_a_ball_that_cannot_rest_on_the_floor_is_one_line_before_the_run():
+    """A timestep of 1 s: the ball falls through the floor while settling, before the run (the
+    run used to start from that bogus height)."""
+    s = scenario.load("paper-a").replace(**{"simulation.timestep": 1.0, "simulation.sample_rate": 1.0})
+    with pytest.raises(DivergenceError, match="does not settle .*simulation.timestep") as info:
+        closed_loop.simulate(s)
+    assert "\n" not in str(info.value)

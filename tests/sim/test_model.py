@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from spherebot_mj import scenario, so3
+from spherebot_mj.actuation.body_torque import ACTUATORS
 from spherebot_mj.sim import model
-from spherebot_mj.sim.model import ACTUATORS
 
 S = scenario.load("paper-a")
 

@@ -212,3 +212,34 @@ def test_a_huge_ball_rolls_in_the_rolling_model_as_in_mujoco():
         s = scenario.load("paper-a").replace(**{"robot.radius": 1e6, "simulation.duration": 1.0})
     a, b = ideal.simulate(s, "rolling"), closed_loop.simulate(s)
     assert np.abs(a.position[:, :2] - b.position[:, :2]).max() < 1e-4
+
+
+def test_a_compiled_law_failing_at_the_last_samples_state_is_caught(tmp_path):
+    """The status was read after steps only: a law failing in the final forward (or an RK4
+    sample's) passed with a recorded torque of 0."""
+    base = scenario.load("paper-a").replace(**{"simulation.duration": 0.5,
+                                               "simulation.integrator": "implicitfast"})
+    final_x = float(closed_loop.simulate(base.replace(**{"controller.law": law_file(tmp_path, "raise", 99.0)}))
+                    .position[-1, 0])
+    spec = law_file(tmp_path, "raise", final_x - 1e-12)  # fails exactly at the final state
+    s = base.replace(**{"controller.law": spec})
+    with pytest.raises(LawError, match="raised ValueError: the law gave up at t = 0.5000 s"):
+        closed_loop.simulate(s)
+    res = engine.simulate_batch([s])
+    assert res.law_failed == [True] and "at t = 0.5000 s" in res.diverged[0]
+
+
+def test_validate_fails_when_the_law_fails_in_any_run_of_its_study(tmp_path):
+    from spherebot_mj.validation import analysis, study
+
+    (tmp_path / "light.py").write_text(
+        "def f(x, y, R, w, mass):\n    if mass < 3.0:\n        raise ValueError('too light')\n"
+        "    return -w[0], -w[1], -w[2]\n")
+    s = scenario.load("paper-a").replace(**{"simulation.duration": 0.5,
+                                            "controller.law": f"{tmp_path / 'light.py'}:f",
+                                            "checks.required": ["no_warnings"]})
+    study.execute([s], tmp_path / "out", study.Options(masses=(1.0,), timesteps=(), integrators=()),
+                  log=lambda _l: None)
+    a = analysis.analyze(tmp_path / "out")
+    check = next(c for c in a["checks"] if c["check"] == "law_answered")
+    assert not a["passed"] and not check["holds"] and "too light" in check["detail"]

@@ -78,7 +78,9 @@ class SweepTable:
         ``diverged``, ``slip_free``, final errors in m, deg and rad/s, ...); None when the
         sweep ran in a temporary folder (``out=None``): the table is then held in memory.
       out: the sweep's folder (chunks, spec, kept runs, ``report.html``), or None.
-      runs, converged, diverged, slip_free: counts.
+      runs, converged, diverged, slip_free: counts (``diverged``: the physics blew up).
+      law_failed: runs stopped because the law raised or returned other than three finite
+        torques.
       kept: the kept runs' scenario TOML files (their trajectories beside them), the
         worst first.
       report: ``report.html`` when one was written.
@@ -90,6 +92,7 @@ class SweepTable:
     converged: int
     diverged: int
     slip_free: int
+    law_failed: int = 0
     kept: list[Path] = field(default_factory=list)
     report: Path | None = None
     summary: dict[str, Any] = field(default_factory=dict, repr=False)
@@ -185,7 +188,8 @@ def sweep(
             text = Path(table.path).read_text()  # type: ignore[arg-type]
         summary = {k: v for k, v in table.summary.items() if k != "table"}
         return SweepTable(path=None, out=None, runs=table.runs, converged=table.converged,
-                          diverged=table.diverged, slip_free=table.slip_free, summary=summary,
+                          diverged=table.diverged, slip_free=table.slip_free,
+                          law_failed=table.law_failed, summary=summary,
                           csv_text=text)
     return _sweep(s, writable(out, "out", "--out"), eng, threads=threads,
                   scheduler=scheduler, overwrite=overwrite, chunk_size=chunk_size, report=report,
@@ -218,5 +222,6 @@ def _sweep(s: SweepSpec, folder: Path, eng: dict[str, str], *, threads: int, sch
 
         page = sweep_report.build(folder)
     return SweepTable(path=table, out=folder, runs=summary["runs"], converged=summary["converged"],
-                      diverged=summary["diverged"], slip_free=summary["slip_free"], kept=kept,
+                      diverged=summary["diverged"], slip_free=summary["slip_free"],
+                      law_failed=summary.get("law_failed", 0), kept=kept,
                       report=page, summary=summary)

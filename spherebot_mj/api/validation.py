@@ -22,7 +22,9 @@ class Verdict:
     """One claim or check of one model on one scenario.
 
     ``check``: ``position``, ``spin``, ``line_of_sight`` (the paper's claims, judged on
-    the run's tail) or ``no_warnings`` (ran to the end without divergence or warnings).
+    the run's tail), ``no_warnings`` (ran to the end without divergence or warnings) or
+    ``law_answered`` (model ``"every run"``: the law answered with three finite torques in
+    every run of the study; always required).
     ``value``: the largest error over the tail, in ``unit`` (None when not evaluated).
     ``required``: whether it decides ``ValidationResult.passed``.
     """

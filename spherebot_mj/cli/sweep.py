@@ -41,7 +41,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     summary = table.summary
     print(f"{spec.name}: {table.runs} runs ({summary['computed']} of {summary['chunks']} chunks "
           f"computed now, {summary['wall']:.1f} s); converged {table.converged}/{table.runs}, "
-          f"diverged {table.diverged}, slip-free {table.slip_free}/{table.runs}")
+          f"diverged {table.diverged}, the law failed {table.law_failed}, "
+          f"slip-free {table.slip_free}/{table.runs}")
     print(f"table: {table.path}")
     print(f"report: {table.report}")
     return 0

@@ -40,6 +40,10 @@ def _verdict_table(a: dict[str, Any]) -> str:
                      + " ".join(f"{x:>22s}" for x in cells))
         ns = a["no_slip"].get(n, {})
         lines.append(f"{n:10s} {'no-slip':16s} {ns.get('verdict', '')}")
+        law = next((c for c in a["checks"] if c["scenario"] == n and c["check"] == "law_answered"), None)
+        if law is not None:
+            lines.append(f"{n:10s} {'law answered *':16s} " + ("ok in every run" if law["holds"] else
+                                                              "FAIL: " + law["detail"]))
     lines.append("(* required: decides the exit status)")
     lines.append("PASSED: every required check holds" if a["passed"] else
                  "FAILED: a required check does not hold")

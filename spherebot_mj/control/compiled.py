@@ -166,14 +166,15 @@ def failure(law: Law, values: tuple[float, ...], userdata: Any) -> str:
     u = [float(v) for v in userdata]
     x, y, qw, qx, qy, qz, w1, w2, w3 = u[FAIL_STATE:FAIL_STATE + 9]
     R, w = so3.quat_entries(qw, qx, qy, qz), (w1, w2, w3)
-    if u[STATUS] == NOT_FINITE:
-        return failure_message(law.name, u[FAIL_TIME], x, y, w, out=tuple(u[FAIL_OUT:FAIL_OUT + 3]))
-    try:
+    got = tuple(u[FAIL_OUT:FAIL_OUT + 3])
+    try:  # the same state in Python: its words (math.sqrt(-1) raises there, is NaN compiled)
         out = law.function(x, y, R, w, *values)
     except Exception as exc:  # noqa: BLE001 - the law's own exception, now with its text
         return failure_message(law.name, u[FAIL_TIME], x, y, w, exc=exc)
-    if three_torques(out) is None:  # e.g. None, which compiled code cannot unpack
+    if three_torques(out) is None:  # NaN in Python too, or None, which compiled code cannot unpack
         return failure_message(law.name, u[FAIL_TIME], x, y, w, out=out)
+    if u[STATUS] == NOT_FINITE:
+        return failure_message(law.name, u[FAIL_TIME], x, y, w, out=got)
     return failure_message(law.name, u[FAIL_TIME], x, y, w,
                            note=f"raised inside the compiled callback; called again in Python on "
                                 f"the same state it returned {out!r}")

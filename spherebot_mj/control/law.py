@@ -180,14 +180,20 @@ def failure_message(name: str, t: float, x: float, y: float, w: Any, *, exc: Bas
     except (TypeError, ValueError):
         where = f"x = {x!r}, y = {y!r}, w = {w!r}"
     if exc is not None:
-        what = f"raised {type(exc).__name__}: {exc}"
+        what = f"raised {type(exc).__name__}: {_short(str(exc))}"
     elif note:
         what = note
     else:
         shown = tuple(float(v) for v in out) if isinstance(out, tuple) and all(
             isinstance(v, (int, float)) for v in out) else out
-        what = f"returned {shown!r}, not three finite torques,"
+        what = f"returned {_short(repr(shown))}, not three finite torques,"
     return f"law '{name}' {what} at t = {t:.4f} s ({where})"
+
+
+def _short(text: str, limit: int = 200) -> str:
+    """``text`` on one line, at most ``limit`` characters (an exception's text, a numpy repr)."""
+    one = " ".join(text.split())
+    return one if len(one) <= limit else one[: limit - 4] + " ..."
 
 
 def checked_call(name: str, fn: Callable[..., Any], t: float, x: float, y: float, R: Any, w: Any,

@@ -128,7 +128,8 @@ def resolve(spec: Any, *, base: str | os.PathLike[str] | None = None) -> Law:
 
 def from_source(spec: str, source: str) -> Law:
     """The law ``spec`` (``"…/file.py:function"`` or ``"module:function"``) built from its
-    stored ``source`` text, as it ran when the run was stored."""
+    stored ``source`` text, as it ran when the run was stored (a module law keeps its package
+    for its relative imports)."""
     return _from_bytes(spec, source.encode("utf-8"), "stored")
 
 
@@ -169,7 +170,10 @@ def _sha(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()[:16]
 
 
-def _from_bytes(spec: str, data: bytes, kind: str) -> Law:
+def _from_bytes(spec: str, data: bytes, kind: str, *, file: str | None = None) -> Law:
+    """The law ``spec`` from source bytes, run in a fresh module named after their SHA-256 (so
+    every version of a law's code is its own module, never reloaded in place). A module law
+    (``pkg.mod:fn``) keeps its package, so its relative imports resolve."""
     where, _, func = spec.rpartition(":")
     sha = _sha(data)
     key = ("code", where, func, sha)
@@ -182,15 +186,18 @@ def _from_bytes(spec: str, data: bytes, kind: str) -> Law:
     slug = "".join(c if c.isalnum() else "_" for c in where)[-80:]
     name = f"spherebot_user_law_{sha}_{slug}"
     module = types.ModuleType(name)
-    module.__file__ = where if where.endswith(".py") else f"<module {where}>"
+    module.__file__ = file or (where if where.endswith(".py") else f"<module {where}>")
+    if not where.endswith(".py"):
+        module.__package__ = where.rpartition(".")[0]  # `from . import helpers` finds its package
     sys.modules[name] = module  # numba and pickling find the module by name
     try:
         exec(compile(source, module.__file__, "exec"), module.__dict__)
     except Exception as exc:  # noqa: BLE001 - any failure of the user's file: say it in one line
         sys.modules.pop(name, None)
         what = "importing" if kind == "file" else "loading the stored source of"
+        msg = " ".join(str(exc).split())[:300]
         raise ScenarioError(
-            f"controller.law = '{spec}': {what} {where} failed ({type(exc).__name__}: {exc})") from None
+            f"controller.law = '{spec}': {what} {where} failed ({type(exc).__name__}: {msg})") from None
     law = _law(spec, module, func, where, source, sha)
     _CACHE[key] = law
     return law
@@ -213,26 +220,16 @@ def _from_module(spec: str, where: str, func: str) -> Law:
             f"controller.law = '{spec}': cannot import module '{where}' (not on sys.path, and no "
             f"{here.name} in the working directory): give the file instead, "
             f"'path/to/{where.rsplit('.', 1)[-1]}.py:{func}', or add its folder to PYTHONPATH")
-    try:
-        data = Path(found.origin).read_bytes() if found.origin and found.has_location else where.encode()
-    except OSError:
-        data = where.encode()
-    sha = _sha(data)
-    key = ("module", where, func, sha)
-    if key in _CACHE:
-        return _CACHE[key]
-    try:
-        module = importlib.import_module(where)
-        if getattr(module, "__spherebot_sha__", sha) != sha:
-            module = importlib.reload(module)  # edited since it was imported in this process
-        module.__spherebot_sha__ = sha  # type: ignore[attr-defined]
-    except Exception as exc:  # noqa: BLE001
+    origin = found.origin if found.has_location else None
+    if not origin or not origin.endswith(".py"):
         raise ScenarioError(
-            f"controller.law = '{spec}': cannot import module '{where}' ({type(exc).__name__}: {exc})"
-        ) from None
-    law = _law(spec, module, func, where, data.decode("utf-8", "replace"), sha)
-    _CACHE[key] = law
-    return law
+            f"controller.law = '{spec}': module '{where}' has no Python source ({origin or 'built in'}): "
+            "a law is identified by its source, which stored runs keep; give a .py module or file")
+    try:
+        data = Path(origin).read_bytes()
+    except OSError as exc:
+        raise ScenarioError(f"controller.law = '{spec}': cannot read {origin} ({exc.strerror})") from None
+    return _from_bytes(spec, data, "file", file=origin)
 
 
 def _law(spec: str, module: Any, func: str, where: str, source: str, sha: str) -> Law:

@@ -59,12 +59,12 @@ def build(out: Path) -> dict[str, Any]:
         tol = {"position": checks["position_tolerance"], "spin": checks["spin_tolerance"]}
         paper_law = a["laws"][n] == "paper"
         direction = next((tr.scenario.los_direction for tr in runs.values()), checks["line_of_sight"])
-        failed = [f for f in a["failures"] if f["key"].startswith(f"{n}/main/")]
+        failed = [f for f in a["failures"] if f["key"].startswith(f"{n}/")]
         if failed:
             q1 += [f"<h3>{esc(n)} <small>(law {esc(a['laws'][n])})</small></h3>",
                    '<div class="note"><p><b>Runs that stopped</b> (their claims are not met; the figures '
                    "draw them up to where they stopped):</p><ul>"
-                   + "".join(f"<li>{esc(f['key'].rsplit('/', 1)[-1])}: {esc(f['error'])}</li>"
+                   + "".join(f"<li>{esc(f['key'].split('/', 1)[1])}: {esc(f['error'])}</li>"
                              for f in failed)
                    + "</ul></div>"]
         if runs:

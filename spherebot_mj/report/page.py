@@ -103,6 +103,11 @@ def summary(a: dict[str, Any]) -> str:
         rows.append([esc(n), "no-slip under contact", "–", "–",
                      ("✔ " if ns.get("holds") else "✘ ") + esc(ns.get("verdict", ""))])
         classes.append(["", "", "", "", "ok" if ns.get("holds") else "info"])
+        law = next((c for c in a["checks"] if c["scenario"] == n and c["check"] == "law_answered"), None)
+        if law is not None and not law["holds"]:
+            rows.append([esc(n), "the law answered in every run",
+                         f'✘ {esc(law["detail"][:300])} <span class="req">required</span>', "", ""])
+            classes.append(["", "", "bad", "", ""])
     verdict = ("<p><b>Every required check passed</b> (exit status 0).</p>" if a["passed"] else
                "<p><b>A required check failed</b> (exit status 1).</p>")
     return verdict + table(["scenario", "check", *[MODEL_NAMES[m] for m in MODELS]], rows, classes)
@@ -215,16 +220,14 @@ def _claim_finding(law: str, cs: list[dict[str, Any]], claim: str) -> list[str]:
                          "that stopped, below), so none could show it.")
         elif len(held) == len(cs):
             items.append(f"{who} <b>holds</b> in every scenario and model.")
-        elif not held:
-            worst = min(c["value"] for c in cs if c["value"] is not None) if any(
-                c["value"] is not None for c in cs) else None
-            extra = (f" (the closest run stays {worst:.3g} {cs[0]['unit']} away, tolerance "
-                     f"{cs[0]['tolerance']:g})") if worst is not None else ""
-            items.append(f"{who} <b>fails</b> in every scenario and model, "
-                         f"the paper's own model included{extra}.")
-        elif not held:
+        elif not held and stopped:
             items.append(f"{who} <b>fails</b> in every run that ran to its end, and "
                          f"{esc(where(stopped))} stopped before it.")
+        elif not held:
+            worst = min(c["value"] for c in cs)
+            items.append(f"{who} <b>fails</b> in every scenario and model, the paper's own model "
+                         f"included (the closest run stays {worst:.3g} {cs[0]['unit']} away, tolerance "
+                         f"{cs[0]['tolerance']:g}).")
         else:
             items.append(f"{who} holds in {esc(where(held))} and "
                          f"<b>fails</b> in {esc(where([c for c in cs if not c['holds']]))}"

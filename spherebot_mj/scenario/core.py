@@ -227,7 +227,8 @@ class Scenario:
         """A copy with dotted keys changed, e.g. ``replace(**{"robot.mass": 1.0})``.
 
         Changing ``controller.law`` drops the old law's parameters (set the new law's
-        in the same call, e.g. ``**{"controller.law": "los", "controller.s": 2.0}``).
+        in the same call, e.g. ``**{"controller.law": "los", "controller.s": 2.0}``). Keeping
+        it keeps the very code this scenario runs, even if its file has been edited since.
         """
         data = to_dict(self)
         new_law = changes.get("controller.law", self.controller.law)
@@ -238,7 +239,9 @@ class Scenario:
             section, _, key = dotted.rpartition(".")
             target = data.setdefault(section, {}) if section else data
             target[key] = value
-        return from_dict(data, source=self.name)
+        same = registry.canonical(new_law) == self.controller.law
+        with registry.pinned(registry.sources_of([self.law]) if same else None):  # the code it runs
+            return from_dict(data, source=self.name)
 
     def warnings(self) -> list[str]:
         """Legal but unusual choices, as one-line messages (also emitted by ``from_dict``)."""

@@ -187,9 +187,13 @@ def simulate(
                 clock.step += 1
         else:
             mujoco.mj_step(model, data, nstep=nstep)
+        law_answered()
+        return data.time == t_next and not data.warning.number.any()
+
+    def law_answered() -> None:
+        """The compiled law's status, after every call that ran it (steps and forwards)."""
         if use_compiled and data.userdata[status]:
             raise LawError(compiled.failure(law, scenario.law_values, data.userdata))
-        return data.time == t_next and not data.warning.number.any()
 
     def record(i: int, qvel: np.ndarray) -> None:
         rec["qvel"][i] = qvel
@@ -208,6 +212,7 @@ def simulate(
             try:
                 if i == n - 1 or rk4:
                     mujoco.mj_forward(model, data)
+                    law_answered()  # the law at this sample's state, before it is recorded
                     record(i, qvel)
                     filled = i + 1
                     if i == n - 1:
@@ -221,6 +226,7 @@ def simulate(
                         reason = _reason(data, messages)
                         data.qpos[:], data.qvel[:], data.time = rec["qpos"][i], qvel, t_i
                         mujoco.mj_forward(model, data)
+                        law_answered()
                         record(i, qvel)
                         _diverged(scenario, reason, t_i, 1, rec, i + 1)
                     record(i, qvel)

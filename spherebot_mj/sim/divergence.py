@@ -8,9 +8,9 @@ A run has diverged when, after a call that stepped it,
 * any MuJoCo warning counter rose (a bad control from the law, a full contact or
   constraint buffer, an unstable state: each means the run is not to be trusted).
 
-The idealized models (:mod:`.ideal`) apply the same rule to their ODE: a state or an
-acceleration beyond :data:`MAX_VALUE` (MuJoCo's bound) or not finite, and, for the
-adaptive solver, more than :data:`MAX_STEPS_PER_SECOND` steps per simulated second.
+The idealized models (:mod:`.ideal`) apply the same rule to their ODE: a state beyond
+:data:`MAX_VALUE` (MuJoCo's bound) or not finite, and, for the adaptive solver, more than
+:data:`MAX_STEPS_PER_SECOND` steps per simulated second.
 
 :mod:`.closed_loop` checks after every call (a whole sample interval); :mod:`.engine` checks
 time and finiteness at every sample and the warning counters every :data:`WARNING_EVERY`

@@ -38,7 +38,7 @@ import mujoco
 import numpy as np
 from mujoco import batch as mjbatch
 
-from .. import measures, so3
+from .. import actuation, measures, so3
 from ..control import compiled, sensing
 from ..control.gains import Gains, saturate
 from ..control.law import check_start, failure_message, three_torques
@@ -53,7 +53,8 @@ def structure_key(s: Scenario) -> tuple:
     """Scenarios with equal keys can share one batch (same step count and MjData layout)."""
     sim, con = s.simulation, s.contact
     return (sim.timestep, sim.integrator, s.n_samples, sim.steps_per_sample, con.condim, con.cone,
-            sensing.held(s), sensing.hold_steps(s), sensing.noisy(s), s.controller.law)
+            sensing.held(s), sensing.hold_steps(s), sensing.noisy(s), s.controller.law, s.law.fingerprint,
+            actuation.of(s).plan(s))
 
 
 @dataclass
@@ -358,6 +359,7 @@ def simulate_batch(
                     control()  # the control of the coming step, computed once (noise draws)
                     pending[0] = True
                 b.forward(ids=ids_now[0])
+                law_status()  # the law at this sample's state (compiled): a failure stops it here
                 sample(i, q_i, v_i, qacc[:, 0:3])
                 if i == S - 1:
                     break

@@ -190,11 +190,11 @@ def simulate(
                 before, i = i, j
                 if progress is not None and (i - 1) // report > (before - 1) // report:
                     progress(float(t_grid[i - 1]))
+        info = {"nfev": solver.nfev, "steps": steps, "rtol": RTOL, "atol": ATOL,
+                "wall_time_s": time.perf_counter() - start}
+        return _trajectory(scenario, model, mass, np.array(rows), t_grid, info)  # the law at each sample
     except LawError as exc:
         raise LawError(f"{who}: {exc}", partial=partial()) from exc.__cause__
-    info = {"nfev": solver.nfev, "steps": steps, "rtol": RTOL, "atol": ATOL,
-            "wall_time_s": time.perf_counter() - start}
-    return _trajectory(scenario, model, mass, np.array(rows), t_grid, info)
 
 
 def recorded_torques(gains: Gains, x: np.ndarray, y: np.ndarray, R: np.ndarray, w: np.ndarray,

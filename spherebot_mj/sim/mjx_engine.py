@@ -142,14 +142,13 @@ def _stack(jax: Any, jnp: Any, trees: list[Any]) -> Any:
 _BLOCKS: dict[tuple, Callable[..., Any]] = {}
 
 
-def _block_function(law: Callable[..., Any], name: str, *, hold: int, noisy: bool, k: int, block: int,
+def _block_function(law: Callable[..., Any], name: str, fingerprint: str, *, hold: int, noisy: bool,
+                    k: int, block: int,
                     precision: str, nparams: int, rk4: bool) -> Callable[..., Any]:
     """The compiled step of ``block`` samples for all robots (vmapped), made once per law
     (its code's fingerprint) and batch layout in this process (compiling costs seconds on
     a CPU; jax.jit then keeps one executable per batch shape)."""
-    from ..control.registry import fingerprint
-
-    key = (name, fingerprint(name), hold, noisy, k, block, precision, nparams, rk4)
+    key = (name, fingerprint, hold, noisy, k, block, precision, nparams, rk4)
     if key in _BLOCKS:
         return _BLOCKS[key]
     jax, jnp, mjx = modules()
@@ -202,7 +201,7 @@ PER_ROBOT = ("position_error", "spin_error", "los_tilt_deg", "slip_speed", "fric
 def _law_failure(law: Law, gains: Gains, j: int, fail: np.ndarray) -> str:
     """The message of robot ``j`` whose law returned a torque that was not finite at the
     time and state ``fail`` (t, qpos (7), qvel (6)): the law called again on that state."""
-    from ..control.law import failure_message
+    from ..control.law import failure_message, three_torques
 
     t, q, v = float(fail[0]), fail[1:8], fail[8:14]
     values = tuple(float(np.atleast_1d(x)[j]) for x in gains.values)
@@ -213,6 +212,10 @@ def _law_failure(law: Law, gains: Gains, j: int, fail: np.ndarray) -> str:
                                *values)
     except Exception as exc:  # noqa: BLE001 - where JAX gave inf or NaN, Python floats may raise
         return failure_message(law.name, t, float(q[0]), float(q[1]), w, exc=exc)
+    if three_torques(tuple(out)) is not None:  # finite in float64: JAX's precision overflowed
+        return failure_message(law.name, t, float(q[0]), float(q[1]), w,
+                               note=f"returned a torque that is not finite in the engine's precision "
+                                    f"(float64 arithmetic gives {tuple(float(v) for v in out)!r})")
     return failure_message(law.name, t, float(q[0]), float(q[1]), w, out=tuple(out))
 
 
@@ -349,7 +352,8 @@ def _simulate(
                                    ("noise_position", "noise_attitude", "noise_angular_velocity")]
                                   for s in scenarios]), dtype)
 
-    run_block = _block_function(law, s0.law.name, hold=hold, noisy=noisy, k=k, block=block,
+    run_block = _block_function(law, s0.law.name, s0.law.fingerprint, hold=hold, noisy=noisy, k=k,
+                                block=block,
                                 precision=precision, nparams=len(s0.law.params),
                                 rk4=s0.simulation.integrator == "rk4")
     tau = jnp.zeros((n, 3), dtype)

@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Any
 
 from .. import scenario as sc
+from ..control import registry
 from ..paths import under
 from .runner import SweepError, run
 from .spec import BUILTIN, SpecError, SweepSpec, load
@@ -40,8 +41,10 @@ def keep_runs(spec: SweepSpec, out: Path, indices: list[int], *, log: Any = prin
     folder = out / "runs"
     folder.mkdir(parents=True, exist_ok=True)
     written = []
+    laws = registry.sources_of(spec.laws())
     for i in indices:
-        s = spec.scenario(i)
+        with registry.pinned(laws):  # the code the sweep's rows were computed with
+            s = spec.scenario(i)
         toml = under(folder, f"{s.name}.toml")
         toml.write_text(sc.to_toml(s))
         try:

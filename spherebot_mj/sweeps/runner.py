@@ -122,18 +122,22 @@ def _invalid_row(spec: SweepSpec, index: int, reason: str) -> dict[str, Any]:
 
 
 def run_chunk(spec_data: dict[str, Any], start: int, stop: int, nthread: int = 0,
-              engine_name: str = "mujoco", precision: str = "float32") -> list[dict]:
+              engine_name: str = "mujoco", precision: str = "float32",
+              laws: dict[str, str] | None = None) -> list[dict]:
     """Rows of runs ``start..stop``: one batch per structure kind, on the C engine
-    (``"mujoco"``) or MJX (``"mjx"``, in ``precision``). Pure: for local or Dask use."""
+    (``"mujoco"``) or MJX (``"mjx"``, in ``precision``). Pure: for local or Dask use.
+    ``laws``: the user laws' sources (spec -> source) the sweep started with, which every
+    run uses (a Dask worker needs neither the files nor the same paths)."""
     from ..sim import engine
 
     spec = SweepSpec(**{**spec_data, "keep": tuple(spec_data["keep"])})
     scenarios, rows = {}, []
-    for i in range(start, stop):
-        try:
-            scenarios[i] = spec.scenario(i)
-        except SpherebotError as exc:  # a draw that makes no valid robot: a row that says so
-            rows.append(_invalid_row(spec, i, str(exc)))
+    with registry.pinned(laws):
+        for i in range(start, stop):
+            try:
+                scenarios[i] = spec.scenario(i)
+            except SpherebotError as exc:  # a draw that makes no valid robot: a row that says so
+                rows.append(_invalid_row(spec, i, str(exc)))
     groups: dict[tuple, list[int]] = {}
     for i, s in scenarios.items():
         groups.setdefault(engine.structure_key(s), []).append(i)
@@ -264,12 +268,12 @@ def _write_chunk(out: Path, c: int, digest: str, rows: list[dict]) -> None:
     _atomic_write(_chunk_path(out, c), lambda f: f.write(text.encode()))
 
 
-def _local(spec_data, todo, nthread, eng) -> Iterator[tuple[int, list[dict]]]:  # type: ignore[no-untyped-def]
+def _local(spec_data, todo, nthread, eng, laws) -> Iterator[tuple[int, list[dict]]]:  # type: ignore[no-untyped-def]
     for c, a, b in todo:
-        yield c, run_chunk(spec_data, a, b, nthread, eng["name"], eng["precision"])
+        yield c, run_chunk(spec_data, a, b, nthread, eng["name"], eng["precision"], laws)
 
 
-def _dask(spec_data, todo, nthread, address, eng) -> Iterator[tuple[int, list[dict]]]:  # type: ignore[no-untyped-def]
+def _dask(spec_data, todo, nthread, address, eng, laws) -> Iterator[tuple[int, list[dict]]]:  # type: ignore[no-untyped-def]
     try:
         from dask.distributed import Client, as_completed
     except ImportError:
@@ -279,7 +283,7 @@ def _dask(spec_data, todo, nthread, address, eng) -> Iterator[tuple[int, list[di
     except OSError as exc:
         raise SweepError(f"cannot reach the Dask scheduler at {address}: {exc}") from None
     with client:
-        futures = {client.submit(run_chunk, spec_data, a, b, nthread, eng["name"], eng["precision"],
+        futures = {client.submit(run_chunk, spec_data, a, b, nthread, eng["name"], eng["precision"], laws,
                                  pure=False, retries=3,
                                  key=f"spherebot-chunk-{spec_data['name']}-{c}-{os.getpid()}"): c
                    for c, a, b in todo}
@@ -298,14 +302,15 @@ def run(
     eng = engine or engine_info()
     size = prepare(spec, out, overwrite=overwrite, chunk_size=chunk_size, engine=eng)
     digest = run_digest(spec, eng)
+    laws = registry.sources_of(spec.laws())  # the code the digest describes, for every chunk
     plan = chunks(spec, size)
     todo = [(c, a, b) for c, a, b in plan if read_chunk(out, c, digest, b - a) is None]
     done_runs = spec.n_runs - sum(b - a for _, a, b in todo)
     if progress is not None:
         progress(done_runs, spec.n_runs)
     spec_data = dataclasses.asdict(spec)
-    source = _local(spec_data, todo, nthread, eng) if scheduler is None else _dask(
-        spec_data, todo, nthread, scheduler, eng)
+    source = _local(spec_data, todo, nthread, eng, laws) if scheduler is None else _dask(
+        spec_data, todo, nthread, scheduler, eng, laws)
     sizes = {c: b - a for c, a, b in plan}
     for c, rows in source:
         _write_chunk(out, c, digest, rows)

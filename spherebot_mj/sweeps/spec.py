@@ -431,7 +431,6 @@ def load(spec: str | Path) -> SweepSpec:
     data.setdefault("name", sc.slug(path.stem))
     base = data.get("base")
     if isinstance(base, str) and base.endswith(".toml") and not Path(base).is_absolute():
-        beside = path.parent / base  # a base scenario file beside the spec, wherever it is run from
-        if beside.is_file():
-            data["base"] = str(beside.resolve())
+        # a base scenario file named in the spec: from the spec's folder, wherever it is run from
+        data["base"] = str((path.parent / base).resolve())
     return from_dict(data, source=text, folder=path.parent)

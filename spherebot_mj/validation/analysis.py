@@ -139,6 +139,16 @@ def analyze(
             result["mass_study"][n] = _mass_study(s, main, T, manifest)
         if any(r["group"] == "numerics" and r["scenario"] == n for r in manifest["runs"]):
             result["numerics"][n] = _numerics(s, main, T, manifest)
+    for s in scenarios:  # a law that failed in any run of the study (its mass or numerics runs
+        # too) never passes: required whatever checks.required says
+        bad = [r for r in manifest["runs"] if r["scenario"] == s.name and r.get("kind") == "LawError"]
+        result["checks"].append({
+            "scenario": s.name, "model": "every run", "check": "law_answered", "holds": not bad,
+            "required": True,
+            "detail": "the law answered with three finite torques in every run of the study" if not bad
+            else f"the law failed in {len(bad)} of the study's runs, first {bad[0]['key']}: "
+                 f"{bad[0]['error']}",
+        })
     result["passed"] = all(c["holds"] for c in result["claims"] + result["checks"] if c["required"])
     return result
 

@@ -111,9 +111,9 @@ def test_warnings_are_one_line_and_do_not_stop_the_run(tmp_path):
 
 def test_divergence_exits_1_and_keeps_the_partial_run(tmp_path):
     p = tmp_path / "d.toml"
-    p.write_text("[simulation]\ntimestep = 1.0\nsample_rate = 1.0\n")
+    p.write_text("[controller]\nkv = 50.0\n[simulation]\ntimestep = 0.05\nsample_rate = 20.0\n")
     out = tmp_path / "o"
-    res = run("simulate", str(p), "--out", str(out))
+    res = run("simulate", str(p), "--out", str(out))  # a damping gain too stiff for 50 ms
     assert res.returncode == 1
     assert res.stderr.count("\n") == 1 and "diverged at t =" in res.stderr
     assert "Traceback" not in res.stderr and "WARNING" not in res.stderr

@@ -265,3 +265,71 @@ def test_a_keyword_only_parameter_keeps_its_star_in_the_message(tmp_path):
     (tmp_path / "kw.py").write_text("def f(x, y, R, w, *, k=1.0):\n    return 0.0, 0.0, 0.0\n")
     with pytest.raises(ScenarioError, match=r"got \(x, y, R, w, \*, k=1\.0\)"):
         with_law(f"{tmp_path / 'kw.py'}:f")
+
+
+def test_a_module_law_is_its_code_too_imported_edited_and_reverted(tmp_path, monkeypatch):
+    """A module law was reloaded in place (earlier Law objects then read the new globals) or,
+    once imported by the user, never reloaded while its new source went into the digests."""
+    import importlib
+
+    pkg = tmp_path / "mylawpkg"
+    pkg.mkdir()
+    (pkg / "__init__.py").write_text("")
+    (pkg / "helpers.py").write_text("def gain():\n    return 3.0\n")
+    law = pkg / "laws.py"
+    law.write_text("from . import helpers\nG = 1.0\n\ndef f(x, y, R, w):\n"
+                   "    return -G * helpers.gain() * w[0], 0.0, 0.0\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    importlib.import_module("mylawpkg.laws")  # the user imported it (a notebook), then edits it
+    first = with_law("mylawpkg.laws:f").law
+    law.write_text(law.read_text().replace("G = 1.0", "G = 2.0"))
+    second = with_law("mylawpkg.laws:f").law
+    law.write_text(law.read_text().replace("G = 2.0", "G = 1.0"))
+    third = with_law("mylawpkg.laws:f").law
+    w = (1.0, 0.0, 0.0)
+    assert first.function(0, 0, (), w)[0] == -3.0 and second.function(0, 0, (), w)[0] == -6.0
+    assert third is first and third.function(0, 0, (), w)[0] == -3.0  # v1's Law still computes v1
+    import copy
+    import pickle
+
+    assert pickle.loads(pickle.dumps(second)).function(0, 0, (), w)[0] == -6.0  # relative import too
+    assert copy.deepcopy(first) is first
+
+
+def test_scenario_replace_keeps_the_code_it_was_built_with(tmp_path):
+    f = tmp_path / "law.py"
+    f.write_text(DAMP.format(g="-1.0"))
+    s = with_law(f"{f}:f")
+    f.write_text(DAMP.format(g="-9.0"))
+    derived = s.replace(**{"simulation.duration": 1.0})  # a study's variant of a validated scenario
+    assert derived.law is s.law and derived.law.function(0, 0, (), (1.0, 1.0, 1.0))[0] == -1.0
+    fresh = with_law(f"{f}:f")  # named afresh: the file as it is now
+    assert fresh.law.function(0, 0, (), (1.0, 1.0, 1.0))[0] == -9.0
+
+
+def test_a_sweep_runs_the_code_it_started_with_on_every_worker(tmp_path):
+    from spherebot_mj.sweeps import runner
+
+    f = tmp_path / "law.py"
+    f.write_text(DAMP.format(g="-1.0"))
+    spec = __import__("spherebot_mj").load_sweep({
+        "name": "pin", "base": "paper-a",
+        "set": {"simulation.duration": 0.3, "simulation.integrator": "implicitfast",
+                "controller.law": f"{f}:f", "initial.angular_velocity": [0.0, 0.0, 1.0]}})
+    laws = registry.sources_of(spec.laws())
+    import dataclasses
+
+    data = dataclasses.asdict(spec)
+    before = runner.run_chunk(data, 0, 1, laws=laws)
+    f.write_text(DAMP.format(g="-9.0"))  # edited while the sweep runs
+    after = runner.run_chunk(data, 0, 1, laws=laws)
+    assert before[0]["final_spin_error"] == after[0]["final_spin_error"]
+
+
+def test_a_law_failure_message_is_one_line_whatever_the_law_raises():
+    from spherebot_mj.control.law import failure_message
+
+    text = failure_message("f", 1.0, 0.0, 0.0, (0.0, 0.0, 0.0), exc=ValueError("two\nlines " + "x" * 500))
+    assert "\n" not in text and len(text) < 400
+    text = failure_message("f", 1.0, 0.0, 0.0, (0.0, 0.0, 0.0), out=np.full((3, 40), np.nan))
+    assert "\n" not in text and "not three finite torques" in text

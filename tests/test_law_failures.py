@@ -219,8 +219,8 @@ def test_a_compiled_law_failing_at_the_last_samples_state_is_caught(tmp_path):
     sample's) passed with a recorded torque of 0."""
     base = scenario.load("paper-a").replace(**{"simulation.duration": 0.5,
                                                "simulation.integrator": "implicitfast"})
-    final_x = float(closed_loop.simulate(base.replace(**{"controller.law": law_file(tmp_path, "raise", 99.0)}))
-                    .position[-1, 0])
+    probe = base.replace(**{"controller.law": law_file(tmp_path, "raise", 99.0)})
+    final_x = float(closed_loop.simulate(probe).position[-1, 0])
     spec = law_file(tmp_path, "raise", final_x - 1e-12)  # fails exactly at the final state
     s = base.replace(**{"controller.law": spec})
     with pytest.raises(LawError, match="raised ValueError: the law gave up at t = 0.5000 s"):

@@ -127,12 +127,11 @@ def build(spec: Any, scenario: Scenario) -> None:
     gain, bias, limit = motors(scenario)
     r = scenario.robot.radius
     for i, a in enumerate(axes(scenario)):
-        T = rotor_tensor(a, *w.inertia)
         rotor = body.add_body(name=f"wheel_{i}", pos=[0.0, 0.0, 0.0])
         rotor.mass = w.mass
         rotor.ipos = [0.0, 0.0, 0.0]
-        rotor.inertia = [0.0, 0.0, 0.0]
-        rotor.fullinertia = [T[0, 0], T[1, 1], T[2, 2], T[0, 1], T[0, 2], T[1, 2]]
+        rotor.iquat = _z_to(a)  # its principal axes: the transverse pair, and a_i (exact, so a
+        rotor.inertia = [w.inertia[1], w.inertia[1], w.inertia[0]]  # thin disc's I_a = 2 I_t passes)
         rotor.explicitinertial = True
         rotor.add_joint(name=f"wheel_{i}", type=mujoco.mjtJoint.mjJNT_HINGE, axis=a.tolist(),
                         damping=w.friction)
@@ -183,29 +182,32 @@ def wheel_momenta(w: np.ndarray, W: np.ndarray, scenario: Scenario) -> np.ndarra
     return _w(scenario).inertia[0] * (np.einsum("...j,kj->...k", w, axes(scenario)) + W)
 
 
-def contact_momentum(R: np.ndarray, w: np.ndarray, W: np.ndarray, scenario: Scenario,
-                     lever: np.ndarray | float) -> np.ndarray:
-    """R M (..., 3), N m s, world frame: the angular momentum about the contact point,
-    M = (I_c + m l^2 (E - n n^T)) w + h, with l the centre's height over the contact."""
+def contact_momentum(R: np.ndarray, w: np.ndarray, W: np.ndarray, v: np.ndarray, z: np.ndarray | float,
+                     scenario: Scenario, mass: float) -> np.ndarray:
+    """(..., 3) N m s, world frame: the angular momentum about the contact point below the
+    centre, R (I_c w + h) + m z e3 x v, for the centre's height z (m) and velocity v
+    (..., 3, m/s, world); ``mass`` is the model's rolling mass (0 for the paper's model)."""
     Ic = free_inertia(scenario)
-    m = scenario.robot.mass
-    n = R[..., 2, :]
-    l2 = np.asarray(lever, dtype=float)[..., None] ** 2
-    Mw = w @ Ic.T + m * l2 * (w - n * np.sum(n * w, axis=-1, keepdims=True))
-    return np.einsum("...ij,...j->...i", R, Mw + momentum_vector(w, W, scenario))
+    body = w @ Ic.T + momentum_vector(w, W, scenario)
+    zz = np.asarray(z, dtype=float)[..., None]
+    e3xv = np.stack([-v[..., 1], v[..., 0], np.zeros_like(v[..., 0])], axis=-1)
+    return np.einsum("...ij,...j->...i", R, body) + mass * zz * e3xv
 
 
-def kinetic_energy(R: np.ndarray, w: np.ndarray, W: np.ndarray, scenario: Scenario,
-                   lever: np.ndarray | float) -> np.ndarray:
-    """T (...,), J: the shell rolling (about the contact point) and the wheels spinning."""
+def kinetic_energy(w: np.ndarray, W: np.ndarray, v: np.ndarray, scenario: Scenario,
+                   mass: float) -> np.ndarray:
+    """T (...,), J: the centre's translation (``mass``: 0 for the paper's model), the shell's
+    rotation with the rotors' free axes, and the wheels' spin sum_i h_i^2 / (2 I_a)."""
     Ic = free_inertia(scenario)
-    m = scenario.robot.mass
-    n = R[..., 2, :]
-    l2 = np.asarray(lever, dtype=float) ** 2
-    wn = np.sum(n * w, axis=-1)
-    shell = 0.5 * (np.einsum("...i,ij,...j->...", w, Ic, w) + m * l2 * (np.sum(w * w, axis=-1) - wn * wn))
     h = wheel_momenta(w, W, scenario)
-    return shell + np.sum(h * h, axis=-1) / (2.0 * _w(scenario).inertia[0])
+    return (0.5 * mass * np.sum(v * v, axis=-1) + 0.5 * np.einsum("...i,ij,...j->...", w, Ic, w)
+            + np.sum(h * h, axis=-1) / (2.0 * _w(scenario).inertia[0]))
+
+
+def rolling_velocity(R: np.ndarray, w: np.ndarray, lever: float) -> np.ndarray:
+    """(..., 3) m/s: the centre's velocity when rolling without slip, lever (R w) x e3."""
+    spatial = np.einsum("...ij,...j->...i", R, w)
+    return lever * np.stack([spatial[..., 1], -spatial[..., 0], np.zeros_like(spatial[..., 0])], axis=-1)
 
 
 def equivalent_torque(w: np.ndarray, W: np.ndarray, q: np.ndarray, scenario: Scenario) -> np.ndarray:
@@ -230,3 +232,55 @@ def drive(scenario: Scenario) -> Any:
         wm.command(t1, t2, t3, v[3], v[4], v[5], v[6:6 + k], p, k, ctrl)
 
     return apply
+
+
+# --- what a run of a wheeled robot shows: one formula for single runs and sweep rows ----------
+
+AT_LIMIT = 1e-3  # a motor is at its limit within this fraction of the torque its curve allows
+NEAR_NO_LOAD = 0.95  # a wheel "saturates" at this fraction of its no-load speed, where its motor
+# has 5 % of its torque left: it approaches the no-load speed only asymptotically, never reaches it
+
+
+def limits(scenarios: Any) -> tuple[np.ndarray, np.ndarray]:
+    """(stall torque (N,), no-load speed (N,)) of each scenario's motors (inf: unlimited)."""
+    return (np.array([_w(s).max_torque for s in scenarios], dtype=float),
+            np.array([_w(s).max_speed for s in scenarios], dtype=float))
+
+
+def at_limit(q: np.ndarray, W: np.ndarray, tau_s: np.ndarray | float, w0: np.ndarray | float) -> np.ndarray:
+    """(..., k) bool: motor torque ``q`` (N m) at wheel speed ``W`` (rad/s) is at the edge of
+    what the motor can give in that direction, tau_s (1 - W / W0) speeding up or tau_s
+    braking (``tau_s``, ``w0`` broadcast, e.g. (N, 1); inf: never at a limit)."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        hi = np.minimum(tau_s, tau_s * (1.0 - W / w0))
+        lo = np.maximum(-tau_s, -tau_s * (1.0 + W / w0))
+        slack = AT_LIMIT * tau_s
+        return ((q > 0) & (q >= hi - slack)) | ((q < 0) & (q <= lo + slack))
+
+
+def power(q: np.ndarray, W: np.ndarray) -> np.ndarray:
+    """(...,) W: the motors' mechanical power, sum_i q_i W_i (positive: they drive the wheels)."""
+    return np.sum(q * W, axis=-1)
+
+
+def summary(t: np.ndarray, W: np.ndarray, q: np.ndarray, tau_s: float, w0: float) -> dict[str, Any]:
+    """What the wheels of one run did, from samples t (N,), speeds W (N, k), motor torques q
+    (N, k): peak and final speeds (rad/s), peak motor torque (N m), the fraction of samples
+    with any motor at its limit, the energy drawn (J, the positive power integrated on the
+    sample grid: none is recovered when braking) and the peak power (W)."""
+    finite = np.isfinite(q).all(axis=1) & np.isfinite(W).all(axis=1)
+    if not finite.any():
+        return {"peak_wheel_speed": None, "final_wheel_speed": None, "peak_motor_torque": None,
+                "saturated_fraction": None, "energy_drawn": None, "peak_power": None,
+                "peak_speed_fraction": None}
+    W, q, tt = W[finite], q[finite], t[finite]
+    P = power(q, W)
+    dt = float(tt[1] - tt[0]) if len(tt) > 1 else 0.0
+    peak = float(np.abs(W).max())
+    return {
+        "peak_wheel_speed": peak, "final_wheel_speed": W[-1].tolist(),
+        "peak_speed_fraction": peak / w0 if np.isfinite(w0) else 0.0,
+        "peak_motor_torque": float(np.abs(q).max()),
+        "saturated_fraction": float(at_limit(q, W, tau_s, w0).any(axis=1).mean()),
+        "energy_drawn": float(np.maximum(P, 0.0).sum() * dt), "peak_power": float(np.abs(P).max()),
+    }

@@ -142,6 +142,10 @@ def summarize(tr: Trajectory) -> dict[str, Any]:
         "max_torque": float(np.max(np.abs(tr.torque))) if len(tr) else None,
         "info": dict(tr.info),
     }
+    if tr.scenario.wheels is not None:
+        from .wheels import assess
+
+        out["wheels"] = assess(tr)
     ex = tr.extras
     if "mu_required" in ex:
         out["max_mu_required"] = float(np.max(ex["mu_required"]))

@@ -30,14 +30,16 @@ def _verdict_table(a: dict[str, Any]) -> str:
                     cells.append(f"{'ok  ' if c['holds'] else 'FAIL'} {c['value']:9.3g} {c['unit']}")
             lines.append(f"{n:10s} {claim + (' *' if req else ''):16s} "
                          + " ".join(f"{x:>22s}" for x in cells))
-        cells = []
-        req = False
-        for m in models:
-            ch = next(c for c in a["checks"] if c["scenario"] == n and c["model"] == m)
-            cells.append("ok" if ch["holds"] else "FAIL")
-            req = req or ch["required"]
-        lines.append(f"{n:10s} {'no warnings' + (' *' if req else ''):16s} "
-                     + " ".join(f"{x:>22s}" for x in cells))
+        for check in ("no_warnings", "wheels", "momentum", "energy"):
+            found = [next((c for c in a["checks"] if c["scenario"] == n and c["model"] == m
+                           and c["check"] == check), None) for m in models]
+            if not any(found):
+                continue
+            cells = ["-" if ch is None else "ok" if ch["holds"] else "FAIL" for ch in found]
+            req = any(ch is not None and ch["required"] for ch in found)
+            label = check.replace("_", " ")
+            lines.append(f"{n:10s} {label + (' *' if req else ''):16s} "
+                         + " ".join(f"{x:>22s}" for x in cells))
         ns = a["no_slip"].get(n, {})
         lines.append(f"{n:10s} {'no-slip':16s} {ns.get('verdict', '')}")
         law = next((c for c in a["checks"] if c["scenario"] == n and c["check"] == "law_answered"), None)

@@ -194,9 +194,12 @@ def _jitted(fn: Any, numba: Any, seen: dict[Any, Any]) -> Any:
     seen[fn] = jit
     for name in fn.__code__.co_names:
         v = glob.get(name)
-        if inspect.isfunction(v) and v.__module__ == fn.__module__:
+        if inspect.isfunction(v) and (v.__module__ == fn.__module__ or v.__module__.startswith(_LAWS)):
             glob[name] = _jitted(v, numba, seen)
     return jit
+
+
+_LAWS = "spherebot_mj.control."  # the built-in laws' helpers (los_budget calls los.line_of_sight)
 
 
 def _numba_reason(exc: BaseException) -> str:
@@ -243,8 +246,7 @@ def callback(law: Law, plan: tuple[str, int] = ("body", 3)) -> Any:
         return sig, codegen
 
     try:
-        fn = _jitted(law.function, numba, {}) if not law.builtin else numba.njit(law.function,
-                                                                                   error_model="numpy")
+        fn = _jitted(law.function, numba, {})  # with the helpers of its module (los_budget's core)
         fn.compile((types.float64, types.float64, types.UniTuple(types.float64, 9),
                     types.UniTuple(types.float64, 3), *([types.float64] * k)))
     except Exception as exc:  # noqa: BLE001 - numba's errors are many; the message says it

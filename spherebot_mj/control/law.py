@@ -30,7 +30,9 @@ import numpy as np
 
 from ..errors import ScenarioError
 
-BELIEFS = ("radius", "mass", "J1", "J2", "J3")  # filled from what the controller believes
+# filled from what the controller believes: the robot's radius, mass and inertia, and what its
+# actuators can give (torque_budget N m, momentum_budget N m s: see Scenario.law_values)
+BELIEFS = ("radius", "mass", "J1", "J2", "J3", "torque_budget", "momentum_budget")
 # [controller] keys common to every law: no law parameter may take one of these names
 RESERVED = ("law", "params", "inertia", "rate", "noise_position", "noise_attitude",
             "noise_angular_velocity", "noise_seed")

@@ -48,6 +48,17 @@ def los_law(x, y, R, w, radius, mass, J1, J2, J3,  # type: ignore[no-untyped-def
         loop's double pole (1/s). kw: inner-loop gain (1/s). u_max: bound on the
         commanded horizontal angular velocity (rad/s). direction: +1 (Z_b up) or -1.
     """
+    return line_of_sight(x, y, R, w, radius, mass, J1, J2, J3, s, sigma, kw, u_max, direction, 0.0)
+
+
+def line_of_sight(x, y, R, w, radius, mass, J1, J2, J3,  # type: ignore[no-untyped-def]
+                  s, sigma, kw, u_max, direction, qp):
+    """The line-of-sight law's arithmetic, for :func:`los_law` and the budgeted variant
+    (:mod:`.los_budget`): ``qp`` = 1 / p_max^2 bounds the position error the outer loop sees,
+    P_s = P / sqrt(1 + |P|^2 qp) (0: not bounded, exactly P), so that far from the target the
+    loop stays linear, with real poles, and rolls home at about sigma p_max / 2 instead of
+    circling at the bound of U; the rest is the module docstring's.
+    """
     r11, r12, r13, r21, r22, r23, r31, r32, r33 = R
     w1, w2, w3 = w
     d = direction
@@ -56,10 +67,14 @@ def los_law(x, y, R, w, radius, mass, J1, J2, J3,  # type: ignore[no-untyped-def
     o2 = r21 * w1 + r22 * w2 + r23 * w3
     o3 = r31 * w1 + r32 * w2 + r33 * w3
     # P, A and their exact rates: x' = r Omega_y, y' = -r Omega_x; (R b)' = Omega x (R b)
-    pr, pi = x / radius, y / radius
+    pr0, pi0 = x / radius, y / radius
     z1, z2, z3 = d * r13, d * r23, d * r33
     ar, ai = z1, z2
-    dpr, dpi = o2, -o1
+    # the bounded position error P_s = fp P and its exact rate (fp = 1, dfp = 0 for qp = 0)
+    fp = 1.0 / np.sqrt(1.0 + (pr0 * pr0 + pi0 * pi0) * qp)
+    dfp = -fp * fp * fp * (pr0 * o2 - pi0 * o1) * qp
+    pr, pi = fp * pr0, fp * pi0
+    dpr, dpi = fp * o2 + dfp * pr0, fp * -o1 + dfp * pi0
     dar, dai = o2 * z3 - o3 * z2, o3 * z1 - o1 * z3
     # U = -k1 P - k2 A, k1 = i g, k2 = 2 sigma + i h (g = sigma^2 / s, h = s - g)
     g = sigma * sigma / s

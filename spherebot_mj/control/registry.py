@@ -4,6 +4,8 @@
 
 * ``"paper"`` (the default): the paper's feedforward PD law (``paper``);
 * ``"los"``: the line-of-sight law (``los``);
+* ``"los-budget"``: the line-of-sight law within the actuators' torque and momentum
+  (``los_budget``);
 * ``"path/to/file.py:function"`` or ``"package.module:function"``: a user's law that
   follows the contract of ``law``.
 
@@ -39,6 +41,7 @@ from typing import Any
 from ..errors import ScenarioError
 from .law import Law, Param, from_function
 from .los import los_law
+from .los_budget import los_budget
 from .paper import torque_law
 
 BUILTIN: dict[str, Law] = {
@@ -60,6 +63,18 @@ BUILTIN: dict[str, Law] = {
                 Param("sigma", 0.5, "1/s, double pole of the outer loop", positive=True),
                 Param("kw", 8.0, "1/s, inner-loop gain on w - w_d", positive=True),
                 Param("u_max", 2.0, "rad/s, bound on the commanded rolling rate", positive=True),
+                Param("direction", 1.0, "+1: Z_b onto +Z_i; -1: onto -Z_i", choices=(1.0, -1.0))),
+    ),
+    "los-budget": Law(
+        name="los-budget", function=los_budget, builtin=True, spin="s", direction="direction",
+        guarantees=("position", "spin", "line_of_sight"),
+        summary="the line-of-sight law within the actuators' budget: its rolling rate, outer pole "
+                "and position bound chosen from their torque and momentum (reaction wheels)",
+        params=(Param("radius"), Param("mass"), Param("J1"), Param("J2"), Param("J3"),
+                Param("torque_budget"), Param("momentum_budget"),
+                Param("s", 1.0, "rad/s, spin about the vertical at rest (sign: sense)", nonzero=True),
+                Param("sigma_max", 1.0, "1/s, the outer loop's fastest double pole", positive=True),
+                Param("kw", 8.0, "1/s, inner-loop gain on w - w_d", positive=True),
                 Param("direction", 1.0, "+1: Z_b onto +Z_i; -1: onto -Z_i", choices=(1.0, -1.0))),
     ),
 }

@@ -26,6 +26,8 @@ code{background:#f2f2f2;padding:0 .2em}
 
 
 MODEL_NAMES = {"paper": "paper model", "rolling": "rolling model", "mujoco": "MuJoCo"}
+CHECK_NAMES = {"no_warnings": "no warnings or divergence", "wheels": "wheels within their limits",
+               "momentum": "momentum about the contact point kept", "energy": "energy balance"}
 CLAIM_NAMES = {"position": "(a) position → origin", "spin": "(b) spin R ω → s e3",
                "line_of_sight": "(c) line of sight"}
 
@@ -90,15 +92,24 @@ def summary(a: dict[str, Any]) -> str:
                 cells.append((text, cls))
             rows.append([esc(n), CLAIM_NAMES[claim]] + [c[0] for c in cells])
             classes.append(["", ""] + [c[1] for c in cells])
-        cells = []
-        for m in MODELS:
-            ch = next(c for c in a["checks"] if c["scenario"] == n and c["model"] == m)
-            t = ("✔ ran clean" if ch["holds"] else "✘ " + esc(ch["detail"][:200]))
-            if ch["required"]:
-                t += ' <span class="req">required</span>'
-            cells.append((t, "ok" if ch["holds"] else "bad"))
-        rows.append([esc(n), "no warnings or divergence"] + [c[0] for c in cells])
-        classes.append(["", ""] + [c[1] for c in cells])
+        for check, label in CHECK_NAMES.items():
+            found = {m: next((c for c in a["checks"] if c["scenario"] == n and c["model"] == m
+                              and c["check"] == check), None) for m in MODELS}
+            if not any(found.values()):
+                continue
+            cells = []
+            for m in MODELS:
+                ch = found[m]
+                if ch is None:
+                    cells.append(("–", ""))
+                    continue
+                ok_text = "✔ ran clean" if check == "no_warnings" else "✔ " + esc(ch["detail"][:160])
+                t = ok_text if ch["holds"] else "✘ " + esc(ch["detail"][:200])
+                if ch["required"]:
+                    t += ' <span class="req">required</span>'
+                cells.append((t, "ok" if ch["holds"] else ("bad" if ch["required"] else "info")))
+            rows.append([esc(n), label] + [c[0] for c in cells])
+            classes.append(["", ""] + [c[1] for c in cells])
         ns = a["no_slip"].get(n, {})
         rows.append([esc(n), "no-slip under contact", "–", "–",
                      ("✔ " if ns.get("holds") else "✘ ") + esc(ns.get("verdict", ""))])

@@ -184,11 +184,24 @@ class Scenario:
         return (float(free[0, 0]), float(free[1, 1]), float(free[2, 2]))
 
     @property
+    def actuator_budget(self) -> dict[str, float]:
+        """What the actuators can give, as a law believes it: ``torque_budget`` (N m, the
+        wheels' stall torque, or the smallest body-torque limit; inf without a limit) and
+        ``momentum_budget`` (N m s, what one wheel holds at its no-load speed; inf for body
+        torques)."""
+        w = self.wheels
+        if w is not None:
+            return {"torque_budget": w.max_torque, "momentum_budget": w.inertia[0] * w.max_speed}
+        lim = self.actuators.torque_limit
+        return {"torque_budget": min(lim) if lim is not None else math.inf, "momentum_budget": math.inf}
+
+    @property
     def law_values(self) -> tuple[float, ...]:
         """The numbers the law takes after ``w``, in its order: its parameters and beliefs
         (by default the robot's own, and with wheels the shell's inertia a torque acts on)."""
         c, rob = self.controller, self.robot
-        robot = {"radius": rob.radius, "mass": rob.mass, **dict(zip(("J1", "J2", "J3"), self.plant_inertia))}
+        robot = {"radius": rob.radius, "mass": rob.mass, **dict(zip(("J1", "J2", "J3"), self.plant_inertia)),
+                 **self.actuator_budget}
         given = {k: v for k, v in (("radius", c.radius), ("mass", c.mass)) if v is not None}
         if c.inertia is not None:
             given.update(zip(("J1", "J2", "J3"), c.inertia))

@@ -105,7 +105,8 @@ def make_callback(
             if noise is not None:
                 x, y, q, w = sensing.perturb(x, y, q, w, noise.next().tolist(), sigma)
             t1, t2, t3 = law(d.time, x, y, so3.quat_entries(*q), tuple(w), *values)
-            drive(t1, t2, t3, d.qvel, d.ctrl)  # the motors' commands, held until the next update
+            measured = [0.0, 0.0, 0.0, *w, *d.qvel.tolist()[6:]]  # the law's w (noise included)
+            drive(t1, t2, t3, measured, d.ctrl)  # the motors' commands, held until the next update
             last["ctrl"] = d.ctrl.copy()
             last["step"] = clock.step
         d.ctrl[:] = last["ctrl"]

@@ -39,6 +39,7 @@ import numpy as np
 from mujoco import batch as mjbatch
 
 from .. import actuation, measures, so3
+from ..actuation import wheels, wheels_math
 from ..control import compiled, sensing
 from ..control.gains import Gains, saturate
 from ..control.law import check_start, failure_message, three_torques
@@ -72,6 +73,7 @@ class BatchResult:
     final_angular_velocity: np.ndarray  # (N, 3)
     diverged: list[str | None] = field(default_factory=list)  # why it stopped, per robot (None: ran)
     law_failed: list[bool] = field(default_factory=list)  # it stopped because its law failed
+    wheels: list[dict] = field(default_factory=list)  # per robot, its wheels' summary (wheeled robots)
     wall_time_s: float = 0.0
     setup_s: float = 0.0  # compiling and settling the robots on the floor
     steps: int = 0  # physics steps per robot
@@ -145,12 +147,15 @@ def simulate_batch(
     if use_compiled is None:
         use_compiled = controls is None and len(refused) < n and compiled.usable(s0, models[0], scratch)
         first = 1  # usable() checked the first model, and the data layout
+    act = actuation.of(s0)
+    plan = act.plan(s0)  # the same for every robot of a batch (structure_key)
     if use_compiled:
-        for m in models[first:]:
-            compiled.check(m, scratch if first == 0 else None, nvalues=len(law.params))
+        for s, m in zip(scenarios[first:], models[first:]):
+            compiled.check(m, scratch if first == 0 else None, nvalues=len(law.params), plan=plan,
+                           ndata=len(act.data(s)))
     states = [initial_state(s, m) for s, m in zip(scenarios, models)]
     if use_compiled:
-        compiled.callback(law)  # compiled once per law and process (about 0.6 s), part of the set-up
+        compiled.callback(law, plan)  # compiled once per law and process (about 0.6 s), part of the set-up
     setup_s = time.perf_counter() - start
     # persistent: one MjData per robot, no state-row copies on every call (much faster here)
     b = mjbatch.Batch(models[0], nsim=n, nthread=nthread, persistent=True)
@@ -168,8 +173,16 @@ def simulate_batch(
     dt = s0.simulation.timestep
     out = {name: np.full((n, S), np.nan) for name in
            ("position_error", "spin_error", "los_tilt_deg", "slip_speed", "friction_utilization")}
-    rec_q = np.full((n, S, 7), np.nan) if record else None
-    rec_v = np.full((n, S, 6), np.nan) if record else None
+    nq, nv, nu = models[0].nq, models[0].nv, models[0].nu
+    wheeled = s0.wheels is not None
+    k_w = nu if wheeled else 0
+    rec_q = np.full((n, S, nq), np.nan) if record else None
+    rec_v = np.full((n, S, nv), np.nan) if record else None
+    if wheeled:  # the drive's data per robot (rows of numbers, as the numpy drive takes them)
+        wheel_data = list(np.array([act.data(s) for s in scenarios]).T)
+        tau_s, w0 = wheels.limits(scenarios)
+        wheel_q = np.full((n, S, k_w), np.nan)  # the motors' torques at the samples
+        wheel_W = np.full((n, S, k_w), np.nan)
     diverged: list[str | None] = [None] * n
     law_failed = np.zeros(n, bool)  # the reason is the law's failure, not the physics'
     active = np.ones(n, bool)
@@ -223,14 +236,22 @@ def simulate_batch(
         if int(active.sum()) != running:
             refresh()  # only when this step failed a robot (fail() already updated active)
         c = ctrl.T
-        c[0], c[1], c[2] = tau
+        if wheeled:  # the law's torque through the drive, as the compiled callback runs it
+            cmd = np.empty((k_w, n))
+            # the measured state: the law's w (noise included), the wheels' speeds
+            wheels_math.command(tau[0], tau[1], tau[2], w[0], w[1], w[2], v[6:6 + k_w], wheel_data, k_w, cmd)
+            cmd[:, ~active] = 0.0
+            c[:] = cmd
+        else:
+            c[0], c[1], c[2] = tau
         if gains.torque_limit is not None:
             ctrl[:] = saturate(ctrl, gains)
 
     block = max(1, min(S, 64))  # samples whose metrics are computed together (few numpy calls)
-    buf_q, buf_v, buf_a = np.empty((block, n, 7)), np.empty((block, n, 6)), np.empty((block, n, 3))
+    buf_q, buf_v, buf_a = np.empty((block, n, nq)), np.empty((block, n, nv)), np.empty((block, n, 3))
     buf_dead = np.empty((block, n), bool)
     buf_i: list[int] = []
+    force = b.bind("actuator_force")
 
     def sample(i: int, q: np.ndarray, v: np.ndarray, acc: np.ndarray) -> None:
         j = len(buf_i)
@@ -238,6 +259,9 @@ def simulate_batch(
         buf_i.append(i)
         if rec_q is not None and rec_v is not None:
             rec_q[:, i], rec_v[:, i] = q, v
+        if wheeled:  # forwarded at the sample (see forward_each): the motors' torques there
+            wheel_q[:, i], wheel_W[:, i] = force, v[:, 6:6 + k_w]
+            wheel_q[~active, i] = np.nan
         if len(buf_i) == block:
             flush()
 
@@ -337,11 +361,11 @@ def simulate_batch(
     # RK4's stages overwrite the derived fields (and call the callback 4 times a step):
     # forward at each sample. Otherwise the compiled callback captures the sample's
     # acceleration inside the call that steps the whole interval (see compiled.py).
-    forward_each = s0.simulation.integrator == "rk4"
+    forward_each = s0.simulation.integrator == "rk4" or wheeled  # wheels: the motors' torques too
     capture = use_compiled and not forward_each and k > 1
     userdata = b.bind("userdata") if capture else None
     status = b.bind("userdata") if use_compiled else None  # the compiled law's status, per robot
-    hook = (control_hook(compiled.callback(law), capture_warnings=False, wait=True)
+    hook = (control_hook(compiled.callback(law, plan), capture_warnings=False, wait=True)
             if use_compiled else contextlib.nullcontext())
     with hook, np.errstate(invalid="ignore", divide="ignore", over="ignore"):
         for i in range(S):
@@ -376,8 +400,10 @@ def simulate_batch(
                 progress(t_i + k * dt)
                 next_report += 1.0
         flush()
+    wheel_rows = ([wheels.summary(s0.sample_times, wheel_W[j], wheel_q[j], float(tau_s[j]), float(w0[j]))
+                   for j in range(n)] if wheeled else [])
     return BatchResult(
         t=s0.sample_times, qpos=rec_q, qvel=rec_v, final_angular_velocity=qvel[:, 3:6].copy(),
         diverged=diverged, law_failed=law_failed.tolist(), wall_time_s=time.perf_counter() - start,
-        setup_s=setup_s, steps=(S - 1) * k, **out,
+        setup_s=setup_s, steps=(S - 1) * k, wheels=wheel_rows, **out,
     )

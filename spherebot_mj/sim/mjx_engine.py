@@ -90,12 +90,15 @@ def device() -> str:
 SUPPORTED = {"integrator": ("euler", "implicitfast", "rk4"), "solver": ("newton", "cg")}
 # the scenario keys check_supported reads (a sweep varying one is checked run by run)
 CHECKED_KEYS = ("simulation.integrator", "simulation.solver", "simulation.noslip_iterations",
-                "contact.condim", "contact.cone")
+                "contact.condim", "contact.cone", "actuators.kind")
 
 
 def check_supported(s: Scenario) -> None:
     """A one-line EngineError for a scenario MJX-JAX cannot simulate as asked."""
     sim = s.simulation
+    if s.wheels is not None:
+        raise EngineError(f"{s.name}: reaction wheels are not in the MJX engine (its controller applies "
+                          "body torques): use --engine mujoco")
     for key, allowed in SUPPORTED.items():
         if getattr(sim, key) not in allowed:
             raise EngineError(f"{s.name}: simulation.{key} = {getattr(sim, key)!r} is not in MJX-JAX "
@@ -112,15 +115,9 @@ def traced_law(law: Law) -> Callable[..., Any]:
     """``law.function`` with the numpy and math modules it names bound to ``jax.numpy``,
     checked to trace; a one-line EngineError names the law and why it does not."""
     jax, jnp, _ = modules()
-    fn = law.function
     shim = types.SimpleNamespace(**{k: getattr(jnp, k) for k in dir(jnp) if not k.startswith("_")})
     shim.pi, shim.e = math.pi, math.e  # type: ignore[attr-defined]
-    glob = dict(fn.__globals__)
-    for name, value in fn.__globals__.items():
-        if value is np or value is math:
-            glob[name] = shim
-    f = types.FunctionType(fn.__code__, glob, fn.__name__, fn.__defaults__, fn.__closure__)
-    f.__kwdefaults__ = fn.__kwdefaults__
+    f = _rebound(law.function, shim, {})
     z = jax.ShapeDtypeStruct((), jnp.float32)
     try:
         out = jax.eval_shape(lambda x, y, R, w, *v: f(x, y, R, w, *v), z, z, (z,) * 9, (z,) * 3,
@@ -132,6 +129,26 @@ def traced_law(law: Law) -> Callable[..., Any]:
         raise EngineError(f"law '{law.name}' cannot be traced by JAX ({type(exc).__name__}: {msg}); "
                           "write it in plain arithmetic (+ - * /, np.sqrt, no branches on the "
                           "state) or run the sweep with --engine mujoco") from None
+    return f
+
+
+def _rebound(fn: Any, shim: Any, seen: dict[Any, Any]) -> Any:
+    """``fn`` with ``np`` and ``math`` bound to ``shim`` (jax.numpy), and so the helpers of its
+    module it calls (and the built-in laws' helpers, as los_budget's ``line_of_sight``)."""
+    import inspect
+
+    if fn in seen:
+        return seen[fn]
+    glob = dict(fn.__globals__)
+    f = types.FunctionType(fn.__code__, glob, fn.__name__, fn.__defaults__, fn.__closure__)
+    f.__kwdefaults__ = fn.__kwdefaults__
+    seen[fn] = f
+    for name, value in fn.__globals__.items():
+        if value is np or value is math:
+            glob[name] = shim
+        elif inspect.isfunction(value) and name in fn.__code__.co_names and (
+                value.__module__ == fn.__module__ or value.__module__.startswith("spherebot_mj.control.")):
+            glob[name] = _rebound(value, shim, seen)
     return f
 
 
@@ -407,4 +424,5 @@ def _simulate(
     return BatchResult(t=s0.sample_times, qpos=Q if record else None, qvel=V if record else None,
                        final_angular_velocity=V[:, -1, 3:6].copy(), diverged=diverged,
                        law_failed=law_failed,
-                       wall_time_s=time.perf_counter() - start, setup_s=setup_s, steps=total, **res)
+                       wall_time_s=time.perf_counter() - start, setup_s=setup_s, steps=total,
+                       **res)  # type: ignore[arg-type]

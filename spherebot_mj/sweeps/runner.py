@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from ..actuation import wheels
 from ..checks import claims, metrics
 from ..control import registry
 from ..errors import SpherebotError
@@ -97,10 +98,27 @@ def rows_for(spec: SweepSpec, results: Any, order: list[int], scenarios: list[An
                               and np.nanmax(slip[after]) <= ch.slip_tolerance),
             "diverged": not ok and not law_failed, "law_failed": law_failed,
             "diverged_reason": reason or "",
+            **_wheel_columns(results, j, ok),
             "wall_time_s": results.wall_time_s / len(order),
         })
         rows.append(row)
     return rows
+
+
+WHEEL_COLUMNS = ("peak_wheel_speed", "peak_speed_fraction", "saturated_fraction", "peak_motor_torque",
+                 "energy_drawn", "peak_power")
+
+
+def _wheel_columns(results: Any, j: int, ok: bool) -> dict[str, Any]:
+    """A wheeled robot's columns (checks/wheels.py's formulas): peaks, time at a limit, energy,
+    and ``wheels_within_limits``; none for body torques."""
+    if not results.wheels:
+        return {}
+    w = results.wheels[j]
+    row = {k: (w[k] if ok else None) for k in WHEEL_COLUMNS}
+    frac = w["peak_speed_fraction"]
+    row["wheels_within_limits"] = bool(ok and frac is not None and frac <= wheels.NEAR_NO_LOAD)
+    return row
 
 
 def _invalid_row(spec: SweepSpec, index: int, reason: str) -> dict[str, Any]:

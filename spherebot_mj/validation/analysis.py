@@ -44,6 +44,10 @@ def load(out: Path) -> tuple[dict[str, Any], dict[str, Trajectory]]:
     return manifest, trajs
 
 
+# the wheels' checks (checks/wheels.py) by the names validate's verdicts give them
+WHEEL_CHECKS = {"within_limits": "wheels", "momentum": "momentum", "energy": "energy"}
+
+
 def partials(out: Path, manifest: dict[str, Any]) -> dict[str, Trajectory]:
     """The partial trajectories of the runs that failed (up to where they stopped), by run key,
     each with ``info["partial"] = True`` and ``info["error"]``: for the report's figures."""
@@ -124,10 +128,18 @@ def analyze(
                         "final": None, "tolerance": None, "unit": "", "required": name in req,
                         "statement": "not evaluated: the run failed",
                     })
+                if s.wheels is not None:
+                    result["checks"].append({"scenario": n, "model": m, "check": "wheels", "holds": False,
+                                             "required": True, "detail": "not evaluated: the run failed"})
                 continue
             assert tr is not None
-            result["runs"][n][m] = metrics.summarize(tr)
+            result["runs"][n][m] = summary = metrics.summarize(tr)
             result["claims"] += [c.as_dict() for c in claims.check_all(tr, req)]
+            for name, c in summary.get("wheels", {}).get("checks", {}).items():
+                # the wheels within their limits decide the exit status of a wheeled scenario
+                result["checks"].append({"scenario": n, "model": m, "check": WHEEL_CHECKS[name],
+                                         "holds": c["holds"], "required": name == "within_limits",
+                                         "detail": c["detail"]})
         main = {m: T.get(f"{n}/main/{m}") for m in MODELS}
         result["differences"][n] = {
             f"{a}-{b}": _max_gaps(ta, tb)

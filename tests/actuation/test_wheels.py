@@ -1,0 +1,189 @@
+"""Reaction wheels: the physics keeps its invariants in every model, the models agree, the
+drive realizes the law's torque exactly until a limit, and bad wheels are one line."""
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+from spherebot_mj import scenario
+from spherebot_mj.actuation import wheels
+from spherebot_mj.checks import wheels as wheel_checks
+from spherebot_mj.errors import ScenarioError, SpherebotWarning
+from spherebot_mj.sim import closed_loop, engine, ideal
+
+from .. import laws
+
+INF = math.inf
+
+
+def wheeled(name="paper-a", **changes):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SpherebotWarning)
+        return scenario.load(name).replace(**{"actuators.kind": "wheels", **changes})
+
+
+def free_gyrostat(**changes):
+    """Motors off (a zero law, no compensation), a tumbling, rolling start, wheels spinning."""
+    return wheeled(**{"controller.law": laws.spec("zero"), "wheels.gyroscopic_compensation": False,
+                      "initial.angular_velocity": [0.5, -0.3, 0.8],
+                      "initial.wheel_speeds": [50.0, -80.0, 60.0], "simulation.duration": 20.0, **changes})
+
+
+def invariants(tr):
+    """(|R M(t) - R M(0)|, | |M| - |M(0)| |, |M.n - M(0).n| (N m s), |T - T(0)| / T(0)), max over the run."""
+    s = tr.scenario
+    mass = 0.0 if tr.model == "paper" else s.robot.mass
+    if tr.model == "mujoco":
+        v, z = tr.extras["linear_velocity"], tr.position[:, 2]
+    else:
+        v, z = wheels.rolling_velocity(tr.rotation, tr.angular_velocity, s.robot.radius), s.robot.radius
+    M = wheels.contact_momentum(tr.rotation, tr.angular_velocity, tr.wheel_speed, v, z, s, mass)
+    T = wheels.kinetic_energy(tr.angular_velocity, tr.wheel_speed, v, s, mass)
+    norm = np.linalg.norm(M, axis=1)
+    return (np.linalg.norm(M - M[0], axis=1).max(), np.abs(norm - norm[0]).max(),
+            np.abs(M[:, 2] - M[0, 2]).max(), np.abs(T - T[0]).max() / T[0])
+
+
+@pytest.mark.parametrize("model", ["rolling", "paper"])
+def test_the_free_gyrostat_keeps_energy_and_momentum_in_the_idealized_models(model):
+    """With the motors off each wheel's momentum is constant, and so are the energy and the world
+    vector of the momentum about the contact point: to 1e-8 (the integration tolerance 1e-10
+    accumulated over 20 s)."""
+    tr = ideal.simulate(free_gyrostat(), model)
+    dM, dnorm, dMn, dT = invariants(tr)
+    assert dM < 1e-8 and dnorm < 1e-8 and dMn < 1e-8 and dT < 1e-8, (dM, dnorm, dMn, dT)
+    h = wheels.wheel_momenta(tr.angular_velocity, tr.wheel_speed, tr.scenario)
+    assert np.abs(h - h[0]).max() < 1e-8  # each wheel's own momentum, with no motor torque
+    assert np.abs(tr.motor_torque).max() == 0.0
+
+
+def test_the_free_gyrostat_keeps_them_in_mujoco_to_its_contact_tolerance_and_agrees_with_rolling():
+    """MuJoCo's soft contact (the ball 0.4 mm into the floor, creeping) keeps the momentum to
+    1e-3 N m s and the energy to 1e-5 over 20 s (measured 7e-5 and 1.4e-7); it follows the
+    rolling model with rotors within 1 cm (measured 3.5 mm)."""
+    s = free_gyrostat()
+    mj, ro = closed_loop.simulate(s), ideal.simulate(s, "rolling")
+    dM, dnorm, dMn, dT = invariants(mj)
+    assert dM < 1e-3 and dnorm < 1e-3 and dMn < 1e-3 and dT < 1e-5, (dM, dnorm, dMn, dT)
+    assert np.linalg.norm(mj.position[:, :2] - ro.position[:, :2], axis=1).max() < 0.01
+    assert np.abs(mj.wheel_speed - ro.wheel_speed).max() < 0.5  # rad/s, of 50-80
+
+
+def test_the_drive_makes_the_shell_move_as_a_body_torque_robot_until_a_limit():
+    """Ideal motors, the compensation on: the shell of the wheeled robot moves as a body-torque
+    robot of inertia I_c (the shell with the rotors' axes free) under the same law, to rounding."""
+    s = wheeled("los-a", **{"wheels.max_torque": INF, "wheels.max_speed": INF, "simulation.duration": 10.0})
+    body = scenario.load("los-a").replace(**{"robot.inertia": list(s.plant_inertia),
+                                             "simulation.duration": 10.0})
+    a, b = closed_loop.simulate(s), closed_loop.simulate(body)
+    assert np.abs(a.position - b.position).max() < 1e-9
+    assert np.abs(a.angular_velocity - b.angular_velocity).max() < 1e-9
+    assert np.abs(a.torque - b.torque).max() < 1e-8  # what the wheels give the shell: the law's
+    r = ideal.simulate(s, "rolling")
+    assert np.abs(r.torque - ideal.simulate(body, "rolling").torque).max() < 1e-6
+    # and with real motors it parts from the body-torque robot as soon as they saturate
+    real = closed_loop.simulate(s.replace(**{"wheels.max_torque": 0.5, "wheels.max_speed": 600.0}))
+    first = np.flatnonzero(np.abs(real.motor_torque).max(axis=1) >= 0.5 * (1 - 1e-3))
+    assert first.size and np.abs(real.position[first[0]] - b.position[first[0]]).max() < 1e-6
+
+
+def test_the_los_law_brings_a_wheeled_robot_home_and_the_wheels_hold_the_spin():
+    """Ideal motors: the ball converges as with body torques, and since the momentum about the
+    contact point stays 0, the z wheel ends holding the spin's: h_z = -I_c3 s, W_z = -(I_c3 / I_a + 1) s."""
+    s = wheeled("los-a", **{"wheels.max_torque": INF, "wheels.max_speed": INF})
+    tr = closed_loop.simulate(s)
+    from spherebot_mj.checks import metrics
+
+    assert metrics.position_error(tr)[-1] < 1e-6 and metrics.los_tilt_deg(tr)[-1] < 1e-4
+    Ic3 = s.plant_inertia[2]
+    expect = -(Ic3 / s.wheels.inertia[0] + 1.0) * s.controller.s
+    np.testing.assert_allclose(tr.wheel_speed[-1], [0.0, 0.0, expect], atol=1e-3)
+
+
+def test_the_motor_curve_bounds_what_the_motors_deliver():
+    """Every motor torque recorded lies within its DC curve: |q| <= tau_s, and speeding up no
+    more than tau_s (1 - |W| / W0), in MuJoCo (its affine actuator) and the rolling model."""
+    s = wheeled("los-a", **{"simulation.duration": 15.0})
+    for tr in (closed_loop.simulate(s), ideal.simulate(s, "rolling")):
+        q, W = tr.motor_torque, tr.wheel_speed
+        assert np.abs(q).max() <= 0.5 + 1e-9
+        speeding = q * W > 0
+        assert (np.abs(q[speeding]) <= 0.5 * (1 - np.abs(W[speeding]) / 600.0) + 1e-9).all()
+        assert wheels.at_limit(q, W, 0.5, 600.0).any()  # and they do reach it
+
+
+def test_four_wheels_on_a_pyramid_and_a_light_robot_converge_and_keep_the_bookkeeping():
+    """A robot not in the repo: 5 kg, four 0.15 kg wheels on a pyramid (redundant), another
+    start, already turning; the los law with ideal motors brings it home in MuJoCo and the
+    rolling model, and the wheels end holding what the momentum bookkeeping says: at rest on
+    the target, R h = M(0) - R I_c w (M about the contact point is constant in space)."""
+    c, t = math.cos(math.radians(54.7356)), math.sin(math.radians(54.7356))
+    axes = [[t, 0, c], [0, t, c], [-t, 0, c], [0, -t, c]]
+    s = wheeled("los-b", **{"robot.mass": 5.0, "robot.inertia": [0.35, 0.42, 0.47], "wheels.axes": axes,
+                            "wheels.mass": 0.15, "wheels.inertia": [0.004, 0.002], "wheels.max_torque": INF,
+                            "wheels.max_speed": INF, "initial.position": [-2.0, 3.5],
+                            "initial.angular_velocity": [0.2, 0.0, -0.3]})
+    from spherebot_mj.checks import metrics
+
+    r = s.robot.radius
+    v0 = wheels.rolling_velocity(np.array(s.initial.rotation), np.array(s.initial.angular_velocity), r)
+    h0 = wheels.momentum_vector(np.array(s.initial.angular_velocity), np.zeros(4), s)
+    M0 = wheels.contact_momentum(np.array(s.initial.rotation), np.array(s.initial.angular_velocity),
+                                 np.zeros(4), v0, r, s, s.robot.mass)
+    assert np.linalg.norm(M0) > 0.1 and np.linalg.norm(h0) > 0.001  # not a start at rest
+    Ic = wheels.free_inertia(s)
+    for tr in (closed_loop.simulate(s), ideal.simulate(s, "rolling")):
+        assert metrics.position_error(tr)[-1] < 1e-4 and metrics.los_tilt_deg(tr)[-1] < 0.01
+        h = wheels.momentum_vector(tr.angular_velocity[-1], tr.wheel_speed[-1], s)
+        R, w = tr.rotation[-1], tr.angular_velocity[-1]
+        np.testing.assert_allclose(R @ h, M0 - R @ Ic @ w, atol=2e-3)
+
+
+def test_the_batched_engine_runs_the_wheels_as_the_single_run_does():
+    s = wheeled("los-a", **{"simulation.duration": 3.0})
+    t = s.replace(**{"wheels.max_torque": 1.0})
+    single = closed_loop.simulate(s)
+    res = engine.simulate_batch([s, t], record=True)
+    assert np.array_equal(res.qpos[0], single.extras["qpos"])
+    assert res.wheels[0]["peak_wheel_speed"] == pytest.approx(float(np.abs(single.wheel_speed).max()))
+    held = s.replace(**{"controller.rate": 100.0})
+    res = engine.simulate_batch([held], record=True)
+    assert np.array_equal(res.qpos[0], closed_loop.simulate(held).extras["qpos"])
+
+
+@pytest.mark.parametrize("changes, message", [
+    ({"wheels.axes": [[1, 0, 0], [0, 1, 0], [1, 1, 0]]}, "do not span all three directions"),
+    ({"wheels.axes": [[1, 0, 0], [0, 0, 0], [0, 0, 1]]}, r"wheels.axes\[1\] .*non-zero"),
+    ({"wheels.mass": 2.0}, "3 wheels weigh 6 kg, not less than robot.mass = 4 kg"),
+    ({"wheels.inertia": [0.1, 0.06]}, "rotors leave the shell the moments"),
+    ({"wheels.inertia": [0.01, 0.002]}, "axial inertia exceeds twice the transverse"),
+    ({"wheels.max_torque": -0.5}, r"wheels.max_torque = -0.5: must be > 0"),
+    ({"wheels.max_speed": 0.0}, r"wheels.max_speed = 0.0: must be > 0"),
+    ({"simulation.integrator": "implicitfast"}, "drops the gyroscopic derivatives"),
+    ({"initial.wheel_speeds": [1.0, 2.0]}, "2 speeds for 3 wheels"),
+    ({"actuators.torque_limit": [1.0, 1.0, 1.0]}, "the motors' limits are wheels.max_torque"),
+])
+def test_bad_wheels_are_one_line(changes, message):
+    with pytest.raises(ScenarioError, match=message) as info:
+        wheeled(**changes)
+    assert "\n" not in str(info.value)
+
+
+def test_wheels_need_the_wheels_kind():
+    with pytest.raises(ScenarioError, match='a \\[wheels\\] table needs \\[actuators\\] kind = "wheels"'):
+        scenario.from_dict({"wheels": {"mass": 0.1}})
+    with pytest.raises(ScenarioError, match="initial.wheel_speeds needs"):
+        scenario.from_dict({"initial": {"wheel_speeds": [1.0, 2.0, 3.0]}})
+
+
+def test_the_checks_of_a_wheeled_run():
+    s = wheeled("los-a", **{"simulation.duration": 10.0})
+    tr = ideal.simulate(s, "rolling")
+    out = wheel_checks.assess(tr)
+    assert set(out["checks"]) == {"within_limits", "momentum", "energy"}
+    assert all(c["holds"] for c in out["checks"].values()), out["checks"]
+    assert out["saturated_fraction"] > 0.5  # the realistic motors saturate at once
+    small = wheel_checks.assess(ideal.simulate(s.replace(**{"wheels.max_speed": 150.0}), "rolling"))
+    assert not small["checks"]["within_limits"]["holds"]  # 150 rad/s wheels run into their limit

@@ -64,7 +64,8 @@ class Controller:
     ``inertia`` are what every law believes (None: the robot's own).
     """
 
-    law: str = field("paper", kind="str", help="control law: paper, los, los-budget, file.py:function or module:function")
+    law: str = field("paper", kind="str",
+                     help="control law: paper, los, los-budget, file.py:function or module:function")
     params: tuple[tuple[str, float], ...] = ()
     radius: float | None = field(
         None, positive=True, optional=True, help="m, radius the controller assumes"

@@ -59,3 +59,8 @@ def drive(scenario: Scenario) -> Any:
         ctrl[0], ctrl[1], ctrl[2] = t1, t2, t3
 
     return apply
+
+
+def momentum(scenario: Scenario) -> Any:
+    """``momentum(qvel)``: the wheels' momentum a law may ask for: none here (zeros)."""
+    return lambda qvel: (0.0, 0.0, 0.0)

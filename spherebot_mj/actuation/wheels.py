@@ -284,3 +284,16 @@ def summary(t: np.ndarray, W: np.ndarray, q: np.ndarray, tau_s: float, w0: float
         "saturated_fraction": float(at_limit(q, W, tau_s, w0).any(axis=1).mean()),
         "energy_drawn": float(np.maximum(P, 0.0).sum() * dt), "peak_power": float(np.abs(P).max()),
     }
+
+
+def momentum(scenario: Scenario) -> Any:
+    """``momentum(qvel)``: the wheels' axial momentum h (3, N m s, body frame) from MuJoCo's
+    qvel (or a list laid out as it), the arithmetic the compiled callback runs."""
+    p = [float(v) for v in data(scenario)]
+    k = len(_w(scenario).axes)
+
+    def h(qvel: Any) -> tuple[float, float, float]:
+        v = qvel.tolist() if hasattr(qvel, "tolist") else list(qvel)
+        return wm.momentum(v[3], v[4], v[5], v[6:6 + k], p, k)
+
+    return h

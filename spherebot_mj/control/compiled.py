@@ -134,7 +134,8 @@ def _answers(scenario: Scenario) -> bool:
     R = tuple(float(v) for v in np.ravel(i.rotation))
     try:
         with np.errstate(all="ignore"):
-            out = scenario.law.function(*i.position, R, tuple(i.angular_velocity), *scenario.law_values)
+            out = scenario.law(*i.position, R, tuple(i.angular_velocity), scenario.law_values,
+                               scenario.initial_momentum)
         return three_torques(out) is not None
     except Exception:  # noqa: BLE001 - the run reports it
         return False
@@ -146,7 +147,7 @@ _WARNED: set[tuple[str, str]] = set()
 CAPTURE, ACC = 0, 1  # the engine's capture flag, and the acceleration it captured (3)
 STATUS, FAIL_TIME, FAIL_OUT, FAIL_STATE = 4, 5, 6, 9  # the law's status; when, what, on what (9)
 RAISED, NOT_FINITE = 1.0, 2.0  # status values (0: the law has answered every call)
-NUSERDATA = FAIL_STATE + 9  # x, y, quaternion (w, x, y, z), body angular velocity
+NUSERDATA = FAIL_STATE + 12  # x, y, quaternion (w, x, y, z), body angular velocity, wheels' momentum
 
 
 @functools.lru_cache(maxsize=1)
@@ -164,11 +165,11 @@ def failure(law: Law, values: tuple[float, ...], userdata: Any) -> str:
     from .law import failure_message, three_torques
 
     u = [float(v) for v in userdata]
-    x, y, qw, qx, qy, qz, w1, w2, w3 = u[FAIL_STATE:FAIL_STATE + 9]
+    x, y, qw, qx, qy, qz, w1, w2, w3, h1, h2, h3 = u[FAIL_STATE:FAIL_STATE + 12]
     R, w = so3.quat_entries(qw, qx, qy, qz), (w1, w2, w3)
     got = tuple(u[FAIL_OUT:FAIL_OUT + 3])
     try:  # the same state in Python: its words (math.sqrt(-1) raises there, is NaN compiled)
-        out = law.function(x, y, R, w, *values)
+        out = law(x, y, R, w, values, (h1, h2, h3))
     except Exception as exc:  # noqa: BLE001 - the law's own exception, now with its text
         return failure_message(law.name, u[FAIL_TIME], x, y, w, exc=exc)
     if three_torques(out) is None:  # NaN in Python too, or None, which compiled code cannot unpack
@@ -247,8 +248,9 @@ def callback(law: Law, plan: tuple[str, int] = ("body", 3)) -> Any:
 
     try:
         fn = _jitted(law.function, numba, {})  # with the helpers of its module (los_budget's core)
-        fn.compile((types.float64, types.float64, types.UniTuple(types.float64, 9),
-                    types.UniTuple(types.float64, 3), *([types.float64] * k)))
+        state = [types.UniTuple(types.float64, 3)] * (2 if law.uses_momentum else 1)  # w (and h)
+        fn.compile((types.float64, types.float64, types.UniTuple(types.float64, 9), *state,
+                    *([types.float64] * k)))
     except Exception as exc:  # noqa: BLE001 - numba's errors are many; the message says it
         raise CallbackError(_numba_reason(exc)) from None
     entries = numba.njit(so3.quat_entries, error_model="numpy")
@@ -265,6 +267,9 @@ def callback(law: Law, plan: tuple[str, int] = ("body", 3)) -> Any:
         idle = ["c[0] = 0.0", "c[1] = 0.0", "c[2] = 0.0"]
     # the law's arity and the actuation are known only now: the callback is written out for them
     args = "".join(f", u[{i}]" for i in range(k))
+    if law.uses_momentum:  # the wheels' momentum h, what the drive computes too (zeros without)
+        args = (f", momentum(v[3], v[4], v[5], v[6:], u[{k}:], {nwheel})" if nwheel else
+                ", (0.0, 0.0, 0.0)") + args
     body = [
         "mw = numba.carray(m, (MLAST + 1,), dtype=np.uint64)",
         "# a model that is not a spherebot's (the hook is process-global): leave it alone",
@@ -304,6 +309,9 @@ def callback(law: Law, plan: tuple[str, int] = ("body", 3)) -> Any:
         "        flag[FAIL_STATE + 2 + i] = q[3 + i]",
         "    for i in range(3):",
         "        flag[FAIL_STATE + 6 + i] = v[3 + i]",
+        *([f"    hh = momentum(v[3], v[4], v[5], v[6:], u[{k}:], {nwheel})",
+           "    flag[FAIL_STATE + 9] = hh[0]", "    flag[FAIL_STATE + 10] = hh[1]",
+           "    flag[FAIL_STATE + 11] = hh[2]"] if nwheel else []),
         *("    " + line for line in idle),
         "    return",
         *drive,
@@ -319,6 +327,7 @@ def callback(law: Law, plan: tuple[str, int] = ("body", 3)) -> Any:
     source = "def control(m, d):\n" + "".join(f"    {line}\n" for line in body)
     scope = {"numba": numba, "np": np, "as_doubles": as_doubles, "entries": entries, "law": fn,
              "command": _jitted(wheels_math.command, numba, {}),
+             "momentum": _jitted(wheels_math.momentum, numba, {}),
              "QPOS": dw_["qpos"], "QVEL": dw_["qvel"], "CTRL": dw_["ctrl"], "WARM": dw_["qacc_warmstart"],
              "USER": dw_["userdata"], "TIME": dw_["time"], "DLAST": max(dw_.values()), "NU": mw_["nu"],
              "NQ": mw_["nq"], "NV": mw_["nv"],

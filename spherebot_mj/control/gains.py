@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .law import Law
+from .law import NO_MOMENTUM, Law
 
 # The custom numeric field of the MJCF model that carries the law's parameter values,
 # in the law's order, to the compiled ``mjcb_control`` (:mod:`spherebot_mj.control.compiled`);
@@ -51,20 +51,22 @@ class Gains:
         """The value of the parameter ``name``, e.g. ``gains["kp"]``."""
         return self.values[self.law.param_names.index(name)]
 
-    def torque(self, x: Any, y: Any, R: Any, w: Any) -> Any:
-        """(t1, t2, t3), N m, body frame, before actuator limits; floats or arrays."""
-        return self.law.function(x, y, R, w, *self.values)
+    def torque(self, x: Any, y: Any, R: Any, w: Any, h: Any = NO_MOMENTUM) -> Any:
+        """(t1, t2, t3), N m, body frame, before actuator limits; floats or arrays. ``h``: the
+        wheels' momentum (3), for a law that asks for it (``Law.uses_momentum``)."""
+        return self.law(x, y, R, w, self.values, h)
 
-    def torque_batch(self, x: Any, y: Any, R: Any, w: Any) -> tuple[Any, Any, Any]:
+    def torque_batch(self, x: Any, y: Any, R: Any, w: Any, h: Any = NO_MOMENTUM) -> tuple[Any, Any, Any]:
         """:meth:`torque` on arrays (N,): at once where the law takes arrays, else robot
         by robot (a user's law with branches or math calls), with the same numbers."""
         if self.law.vectorized or _takes_arrays(self.law):
-            return self.torque(x, y, R, w)
+            return self.torque(x, y, R, w, h)
         n = len(np.atleast_1d(x))
         col = lambda v, i: v[i] if np.ndim(v) else v  # noqa: E731
-        rows = [self.law.function(float(col(x, i)), float(col(y, i)),
-                                  tuple(float(col(r, i)) for r in R), tuple(float(col(c, i)) for c in w),
-                                  *(float(col(v, i)) for v in self.values))
+        rows = [self.law(float(col(x, i)), float(col(y, i)),
+                         tuple(float(col(r, i)) for r in R), tuple(float(col(c, i)) for c in w),
+                         tuple(float(col(v, i)) for v in self.values),
+                         tuple(float(col(c, i)) for c in h))
                 for i in range(n)]
         out = np.array(rows, dtype=float).reshape(n, 3)
         return out[:, 0], out[:, 1], out[:, 2]
@@ -125,7 +127,8 @@ def _takes_arrays(law: Law) -> bool:
         R = (one, zero, zero, zero, one, zero, zero, zero, one)
         try:
             with np.errstate(all="ignore"):
-                out = law.function(one, 2 * one, R, (zero, zero, one), *([one] * len(law.params)))
+                out = law(one, 2 * one, R, (zero, zero, one), tuple([one] * len(law.params)),
+                          (zero, zero, zero))
             ok = len(out) == 3 and all(np.shape(t) == (2,) for t in out)
         except Exception:  # noqa: BLE001 - a law that cannot take arrays runs robot by robot
             ok = False

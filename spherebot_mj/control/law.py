@@ -35,8 +35,12 @@ from ..errors import ScenarioError
 BELIEFS = ("radius", "mass", "J1", "J2", "J3", "torque_budget", "momentum_budget")
 # [controller] keys common to every law: no law parameter may take one of these names
 RESERVED = ("law", "params", "inertia", "rate", "noise_position", "noise_attitude",
-            "noise_angular_velocity", "noise_seed")
+            "noise_angular_velocity", "noise_wheel_speed", "noise_seed")
 STATE_ARGS = ("x", "y", "R", "w")
+# what a law may ask for by name, right after w: the wheels' axial momentum h (3, N m s, body
+# frame; zeros for a robot without wheels), to manage the momentum its torque costs them
+MOMENTUM = "wheel_momentum"
+NO_MOMENTUM = (0.0, 0.0, 0.0)
 
 
 @dataclass(frozen=True)
@@ -91,6 +95,8 @@ class Law:
         proof covers position and spin only.
       fingerprint: SHA-256 (16 hex digits) of a user law's source; ``"builtin"`` otherwise.
       source: a user law's source text (what stored runs keep to be reproduced), or None.
+      uses_momentum: the function takes ``wheel_momentum`` (the wheels' axial momentum h,
+        body frame, N m s) right after ``w``: ``f(x, y, R, w, wheel_momentum, *values)``.
 
     Pickled by name and code (``registry`` registers how): a worker process rebuilds the very
     law that ran here, not whatever its file holds there.
@@ -108,6 +114,7 @@ class Law:
     guarantees: tuple[str, ...] = ("position", "spin")
     fingerprint: str = "builtin"
     source: str | None = None
+    uses_momentum: bool = False  # its signature asks for wheel_momentum right after w
 
     @property
     def param_names(self) -> tuple[str, ...]:
@@ -156,8 +163,18 @@ class Law:
                 out.append(robot[p.name])
         return tuple(out)
 
-    def __call__(self, x: Any, y: Any, R: Any, w: Any, values: tuple[Any, ...]) -> Any:
+    def __call__(self, x: Any, y: Any, R: Any, w: Any, values: tuple[Any, ...],
+                 h: Any = NO_MOMENTUM) -> Any:
+        if self.uses_momentum:
+            return self.function(x, y, R, w, h, *values)
         return self.function(x, y, R, w, *values)
+
+    def bound(self, h: Any) -> Callable[..., Any]:
+        """``f(x, y, R, w, *values)``: the function with the wheels' momentum ``h`` given."""
+        if not self.uses_momentum:
+            return self.function
+        fn = self.function
+        return lambda x, y, R, w, *values: fn(x, y, R, w, h, *values)
 
 
 def three_torques(out: Any) -> tuple[float, float, float] | None:
@@ -230,11 +247,12 @@ def check_start(law: Law, scenario: Any) -> None:
     w = tuple(float(v) for v in i.angular_velocity)
     x, y = (float(v) for v in i.position)
     values = scenario.law_values
+    fn = law.bound(scenario.initial_momentum)
     import numpy as np
 
     with np.errstate(all="ignore"):
-        first = checked_call(law.name, law.function, 0.0, x, y, R, w, values)
-        second = checked_call(law.name, law.function, 0.0, x, y, R, w, values)
+        first = checked_call(law.name, fn, 0.0, x, y, R, w, values)
+        second = checked_call(law.name, fn, 0.0, x, y, R, w, values)
     same = all(a == b or (a != a and b != b) for a, b in zip(first, second))
     if not same:
         raise LawError(f"law '{law.name}' is not a pure function of its arguments: called twice on the "
@@ -276,12 +294,16 @@ def from_function(name: str, fn: Callable[..., Any], **declared: Any) -> Law:
         raise ScenarioError(
             f"controller.law = '{name}': parameter {taken[0]} is also a [controller] key of every law "
             f"({', '.join(RESERVED)}): rename it in the function")
+    uses_momentum = len(ps) > 4 and ps[4].name == MOMENTUM
+    if any(p.name == MOMENTUM for p in ps[5 if uses_momentum else 4:]):
+        raise ScenarioError(f"controller.law = '{name}': {MOMENTUM} must come right after w in the "
+                            f"signature, (x, y, R, w, {MOMENTUM}, p1, ...), got {sig}")
     params = []
-    for p in ps[4:]:
+    for p in ps[5 if uses_momentum else 4:]:
         default = None if p.default is inspect.Parameter.empty else p.default
         if default is not None and (isinstance(default, bool) or not isinstance(default, (int, float))):
             raise ScenarioError(
                 f"controller.law = '{name}': parameter {p.name} has the default {default!r}; "
                 "parameters are floats")
         params.append(Param(p.name, None if default is None else float(default)))
-    return Law(name=name, function=fn, params=tuple(params), **declared)
+    return Law(name=name, function=fn, params=tuple(params), uses_momentum=uses_momentum, **declared)

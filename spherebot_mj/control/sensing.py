@@ -13,6 +13,10 @@ same numbers:
   2 atan(|phi| / 2) ~ |phi| about phi in the body frame (no trigonometry, so scalar and
   vectorized paths agree bit for bit); body angular velocity += noise_angular_velocity
   n[5:8] (rad/s).
+* Wheel speeds (reaction wheels): += noise_wheel_speed m (rad/s), m the k normals of the
+  update drawn from their own stream, ``default_rng([noise_seed, 1])`` (so the draws above
+  are those of a robot without wheels). The drive and a law asking for the wheels' momentum
+  see the measured speeds.
 """
 
 from __future__ import annotations
@@ -40,7 +44,24 @@ def held(s: Scenario) -> bool:
 
 def noisy(s: Scenario) -> bool:
     c = s.controller
-    return (c.noise_position, c.noise_attitude, c.noise_angular_velocity) != (0.0, 0.0, 0.0)
+    return (c.noise_position, c.noise_attitude, c.noise_angular_velocity, c.noise_wheel_speed) != (
+        0.0, 0.0, 0.0, 0.0)
+
+
+class WheelNoise:
+    """The wheel-speed noise of one run: :meth:`next` gives the k normals of the next update."""
+
+    def __init__(self, seed: int, k: int):
+        self._rng = np.random.default_rng([seed, 1])
+        self._k = k
+        self._block = np.empty((0, k))
+        self._i = 0
+
+    def next(self) -> np.ndarray:
+        if self._i == len(self._block):
+            self._block, self._i = self._rng.standard_normal((BLOCK, self._k)), 0
+        self._i += 1
+        return self._block[self._i - 1]
 
 
 class Noise:

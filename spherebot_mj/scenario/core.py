@@ -184,6 +184,17 @@ class Scenario:
         return (float(free[0, 0]), float(free[1, 1]), float(free[2, 2]))
 
     @property
+    def initial_momentum(self) -> tuple[float, float, float]:
+        """The wheels' axial momentum h (N m s, body frame) at the start: sum_i I_a (a_i . w(0) +
+        W_i(0)) a_i; zeros without wheels."""
+        if self.wheels is None:
+            return (0.0, 0.0, 0.0)
+        A = np.array(self.wheels.axes)
+        W0 = np.array(self.initial.wheel_speeds or [0.0] * len(A))
+        h = self.wheels.inertia[0] * (A @ np.array(self.initial.angular_velocity) + W0) @ A
+        return (float(h[0]), float(h[1]), float(h[2]))
+
+    @property
     def actuator_budget(self) -> dict[str, float]:
         """What the actuators can give, as a law believes it: ``torque_budget`` (N m, the
         wheels' stall torque, or the smallest body-torque limit; inf without a limit) and

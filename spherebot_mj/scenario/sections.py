@@ -86,6 +86,8 @@ class Controller:
     noise_angular_velocity: float = field(
         0.0, nonnegative=True, help="rad/s, std of the measured body angular velocity"
     )
+    noise_wheel_speed: float = field(
+        0.0, nonnegative=True, help="rad/s, std of the measured wheel speeds (wheels only)")
     noise_seed: int = field(0, kind="int", nonnegative=True, help="seed of the measurement noise")
 
     def __post_init__(self) -> None:

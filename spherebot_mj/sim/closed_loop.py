@@ -51,13 +51,14 @@ class Clock:
     step = 0
 
 
-def _checked(law: Callable[..., Any], name: str) -> Callable[..., Any]:
-    """``law`` with its output checked: three finite numbers, else :class:`LawError` (as is
-    an exception it raises), in the words of :func:`~spherebot_mj.control.law.failure_message`."""
+def _checked(law: Any, name: str) -> Callable[..., Any]:
+    """``law`` (a ``Law``) with its output checked: three finite numbers, else
+    :class:`LawError` (as is an exception it raises), in the words of
+    :func:`~spherebot_mj.control.law.failure_message`."""
 
-    def run(t: float, x: float, y: float, R: Any, w: Any, *values: float) -> Any:
+    def run(t: float, x: float, y: float, R: Any, w: Any, values: tuple[float, ...], h: Any) -> Any:
         try:
-            out = law(x, y, R, w, *values)
+            out = law(x, y, R, w, values, h)
         except Exception as exc:  # noqa: BLE001 - the law's failure, said as every path says it
             raise LawError(failure_message(name, t, x, y, w, exc=exc)) from exc
         if three_torques(out) is None:
@@ -78,14 +79,16 @@ def make_callback(
     torque is computed only at the first call of every ``hold``-th step (``clock``
     counts steps) and held otherwise.
     """
-    law, values = _checked(gains.law.function, gains.law.name), gains.values
-    drive = (actuation.of(scenario) if scenario is not None else body_torque).drive(scenario)
+    law, values = _checked(gains.law, gains.law.name), gains.values
+    act = actuation.of(scenario) if scenario is not None else body_torque
+    drive, momentum = act.drive(scenario), act.momentum(scenario)
     if scenario is None or not sensing.held(scenario):
 
         def callback(_m: mujoco.MjModel, d: mujoco.MjData) -> None:
             x, y, _z, qw, qx, qy, qz = d.qpos.tolist()[:7]
             _, _, _, w1, w2, w3 = d.qvel.tolist()[:6]
-            t1, t2, t3 = law(d.time, x, y, so3.quat_entries(qw, qx, qy, qz), (w1, w2, w3), *values)
+            t1, t2, t3 = law(d.time, x, y, so3.quat_entries(qw, qx, qy, qz), (w1, w2, w3), values,
+                             momentum(d.qvel))
             drive(t1, t2, t3, d.qvel, d.ctrl)
 
         return callback
@@ -95,6 +98,8 @@ def make_callback(
     c = scenario.controller
     sigma = (c.noise_position, c.noise_attitude, c.noise_angular_velocity)
     noise = sensing.Noise(c.noise_seed) if sensing.noisy(scenario) else None
+    k_w = len(scenario.wheels.axes) if scenario.wheels is not None else 0
+    wheel_noise = (sensing.WheelNoise(c.noise_seed, k_w) if noise is not None and k_w else None)
     last: dict[str, Any] = {"step": -1, "ctrl": None}
 
     def held_callback(_m: mujoco.MjModel, d: mujoco.MjData) -> None:
@@ -104,8 +109,11 @@ def make_callback(
             q = (qw, qx, qy, qz)
             if noise is not None:
                 x, y, q, w = sensing.perturb(x, y, q, w, noise.next().tolist(), sigma)
-            t1, t2, t3 = law(d.time, x, y, so3.quat_entries(*q), tuple(w), *values)
-            measured = [0.0, 0.0, 0.0, *w, *d.qvel.tolist()[6:]]  # the law's w (noise included)
+            W = d.qvel.tolist()[6:]
+            if wheel_noise is not None:
+                W = [a + c.noise_wheel_speed * b for a, b in zip(W, wheel_noise.next().tolist())]
+            measured = [0.0, 0.0, 0.0, *w, *W]  # what the controller measures (noise included)
+            t1, t2, t3 = law(d.time, x, y, so3.quat_entries(*q), tuple(w), values, momentum(measured))
             drive(t1, t2, t3, measured, d.ctrl)  # the motors' commands, held until the next update
             last["ctrl"] = d.ctrl.copy()
             last["step"] = clock.step

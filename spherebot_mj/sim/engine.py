@@ -33,6 +33,7 @@ import contextlib
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -192,20 +193,31 @@ def simulate_batch(
     noises = [sensing.Noise(s.controller.noise_seed) for s in scenarios] if sensing.noisy(s0) else None
     sigma = tuple(np.array([getattr(s.controller, f) for s in scenarios]) for f in
                   ("noise_position", "noise_attitude", "noise_angular_velocity"))
+    wheel_noises = ([sensing.WheelNoise(s.controller.noise_seed, k_w) for s in scenarios]
+                    if noises is not None and wheeled else [])
+    sigma_w = np.array([s.controller.noise_wheel_speed for s in scenarios])
 
     def control() -> None:
         if held and counter[0] % hold:
             return  # zero-order hold: ctrl keeps the last update's torque
         q, v = qpos.T, qvel.T
         x, y, quat, w = q[0], q[1], (q[3], q[4], q[5], q[6]), (v[3], v[4], v[5])
+        Wm = v[6:6 + k_w]  # the wheels' speeds as measured
         if noises is not None:
             n_ = np.stack([nz.next() for nz in noises], axis=1)  # (8, N)
             x, y, quat, w = sensing.perturb(x, y, quat, w, n_, sigma)
+            if wheel_noises:
+                m_ = np.stack([nz.next() for nz in wheel_noises], axis=1)  # (k, N)
+                Wm = Wm + sigma_w * m_
         R = so3.quat_entries(*quat)
         running = int(active.sum())
+        zero = np.zeros(n)
+        h: tuple[Any, Any, Any] = (zero, zero, zero)
         try:
             with np.errstate(all="ignore"):
-                out = gains.torque_batch(x, y, R, w)
+                h = (wheels_math.momentum(w[0], w[1], w[2], Wm, wheel_data, k_w) if wheeled
+                     else (zero, zero, zero))
+                out = gains.torque_batch(x, y, R, w, h)
                 if len(out) != 3:
                     raise ValueError(f"{len(out)} torques")
                 tau = np.stack([np.broadcast_to(np.asarray(t, dtype=float), (n,)) for t in out])
@@ -216,7 +228,7 @@ def simulate_batch(
                 one = Gains(law=gains.law, values=tuple(np.atleast_1d(v)[j] for v in gains.values))
                 xj, yj, wj = float(x[j]), float(y[j]), tuple(float(c[j]) for c in w)
                 try:
-                    got = one.torque(xj, yj, tuple(float(r[j]) for r in R), wj)
+                    got = one.torque(xj, yj, tuple(float(r[j]) for r in R), wj, tuple(float(c[j]) for c in h))
                 except Exception as exc:  # noqa: BLE001
                     fail(np.array([j]), failure_message(gains.law.name, counter[0] * dt, xj, yj, wj,
                                                         exc=exc), law=True)
@@ -239,7 +251,7 @@ def simulate_batch(
         if wheeled:  # the law's torque through the drive, as the compiled callback runs it
             cmd = np.empty((k_w, n))
             # the measured state: the law's w (noise included), the wheels' speeds
-            wheels_math.command(tau[0], tau[1], tau[2], w[0], w[1], w[2], v[6:6 + k_w], wheel_data, k_w, cmd)
+            wheels_math.command(tau[0], tau[1], tau[2], w[0], w[1], w[2], Wm, wheel_data, k_w, cmd)
             cmd[:, ~active] = 0.0
             c[:] = cmd
         else:

@@ -29,7 +29,7 @@ from scipy.integrate import DOP853
 
 from .. import so3
 from ..control.gains import Gains, clip3, saturate
-from ..control.law import check_start, failure_message, three_torques
+from ..control.law import NO_MOMENTUM, check_start, failure_message, three_torques
 from ..errors import DivergenceError, LawError
 from ..scenario import Scenario
 from . import divergence, ideal_wheels
@@ -83,7 +83,7 @@ def rhs_factory(scenario: Scenario, model: str) -> Callable[[float, np.ndarray],
     anything but three finite numbers, raises :class:`LawError` naming the time and state.
     """
     gains = Gains.from_scenario(scenario)
-    law, values, name = gains.law.function, gains.values, gains.law.name
+    law, values, name = gains.law.bound(NO_MOMENTUM), gains.values, gains.law.name  # no wheels: h = 0
     r = scenario.robot.radius
     J1, J2, J3 = scenario.robot.inertia
     mr2 = plant_mass(scenario, model) * r * r

@@ -50,6 +50,10 @@ class Plant:
         self.G = self.Dinv @ self.Ic  # n . G n = 1 - mr2 n . D^-1 n for |n| = 1
         self.r = r
 
+    def momentum(self, w: tuple[float, float, float], W: list[float]) -> tuple[float, float, float]:
+        """h (3), N m s, body frame: what a law asking for ``wheel_momentum`` gets."""
+        return wm.momentum(w[0], w[1], w[2], W, self.p, self.k)
+
     def speeds(self, w: tuple[float, float, float], h: list[float]) -> list[float]:
         """W (k), rad/s, relative to the shell."""
         return [h[i] / self.Ia - (self.axes[i, 0] * w[0] + self.axes[i, 1] * w[1] + self.axes[i, 2] * w[2])
@@ -77,7 +81,7 @@ class Plant:
 def rhs_factory(scenario: Scenario, mass: float) -> Callable[[float, np.ndarray], np.ndarray]:
     """f(t, y) on y = (x, y, R row-major (9), w (3), h (k)); a law that fails raises LawError."""
     gains = Gains.from_scenario(scenario)
-    law, values, name = gains.law.function, gains.values, gains.law.name
+    law, values, name = gains.law, gains.values, gains.law.name
     plant = Plant(scenario, mass)
     r = scenario.robot.radius
 
@@ -88,7 +92,7 @@ def rhs_factory(scenario: Scenario, mass: float) -> Callable[[float, np.ndarray]
         w = (v[11], v[12], v[13])
         W = plant.speeds(w, v[14:])
         try:
-            out = law(px, py, R, w, *values)
+            out = law(px, py, R, w, values, plant.momentum(w, W))
         except Exception as exc:  # noqa: BLE001 - the law's failure, in every path's words
             raise LawError(failure_message(name, t, px, py, w, exc=exc)) from exc
         tau = three_torques(out)
@@ -134,7 +138,7 @@ def record(scenario: Scenario, mass: float, R: np.ndarray, omega: np.ndarray, h:
         Ri = tuple(R[i].ravel().tolist())
         try:
             with np.errstate(all="ignore"):
-                out = gains.torque(float(x[i]), float(y[i]), Ri, w)
+                out = gains.torque(float(x[i]), float(y[i]), Ri, w, plant.momentum(w, Wi))
             tau = three_torques(out)
         except Exception as exc:  # noqa: BLE001
             if strict:

@@ -120,7 +120,8 @@ def traced_law(law: Law) -> Callable[..., Any]:
     f = _rebound(law.function, shim, {})
     z = jax.ShapeDtypeStruct((), jnp.float32)
     try:
-        out = jax.eval_shape(lambda x, y, R, w, *v: f(x, y, R, w, *v), z, z, (z,) * 9, (z,) * 3,
+        extra = [(z,) * 3] if law.uses_momentum else []
+        out = jax.eval_shape(lambda x, y, R, w, *v: f(x, y, R, w, *v), z, z, (z,) * 9, (z,) * 3, *extra,
                              *([z] * len(law.params)))
         if len(out) != 3:
             raise ValueError(f"it returns {len(out)} values, not three torques")
@@ -160,12 +161,12 @@ _BLOCKS: dict[tuple, Callable[..., Any]] = {}
 
 
 def _block_function(law: Callable[..., Any], name: str, fingerprint: str, *, hold: int, noisy: bool,
-                    k: int, block: int,
+                    k: int, block: int, momentum: bool = False,
                     precision: str, nparams: int, rk4: bool) -> Callable[..., Any]:
     """The compiled step of ``block`` samples for all robots (vmapped), made once per law
     (its code's fingerprint) and batch layout in this process (compiling costs seconds on
     a CPU; jax.jit then keeps one executable per batch shape)."""
-    key = (name, fingerprint, hold, noisy, k, block, precision, nparams, rk4)
+    key = (name, fingerprint, hold, noisy, k, block, precision, nparams, rk4, momentum)
     if key in _BLOCKS:
         return _BLOCKS[key]
     jax, jnp, mjx = modules()
@@ -185,7 +186,8 @@ def _block_function(law: Callable[..., Any], name: str, fingerprint: str, *, hol
             if noisy:
                 x, y, quat, w = sensing.perturb(x, y, quat, w, nz[i // hold - u0], (sg[0], sg[1], sg[2]))
 
-            new = jnp.stack(law(x, y, so3.quat_entries(*quat), w, *[vals[p] for p in range(nparams)]))
+            extra = [(0.0 * x, 0.0 * x, 0.0 * x)] if momentum else []  # no wheels in MJX: h = 0
+            new = jnp.stack(law(x, y, so3.quat_entries(*quat), w, *extra, *[vals[p] for p in range(nparams)]))
             update = i % hold == 0
             first = update & ~jnp.all(jnp.isfinite(new)) & ~(fail[0] < jnp.inf)
             fail = jnp.where(first, jnp.concatenate([d.time[None], q, v]).astype(dtype), fail)
@@ -225,8 +227,7 @@ def _law_failure(law: Law, gains: Gains, j: int, fail: np.ndarray) -> str:
     w = tuple(float(c) for c in v[3:6])
     try:
         with np.errstate(all="ignore"):
-            out = law.function(float(q[0]), float(q[1]), so3.quat_entries(*(float(c) for c in q[3:7])), w,
-                               *values)
+            out = law(float(q[0]), float(q[1]), so3.quat_entries(*(float(c) for c in q[3:7])), w, values)
     except Exception as exc:  # noqa: BLE001 - where JAX gave inf or NaN, Python floats may raise
         return failure_message(law.name, t, float(q[0]), float(q[1]), w, exc=exc)
     if three_torques(tuple(out)) is not None:  # finite in float64: JAX's precision overflowed
@@ -370,7 +371,7 @@ def _simulate(
                                   for s in scenarios]), dtype)
 
     run_block = _block_function(law, s0.law.name, s0.law.fingerprint, hold=hold, noisy=noisy, k=k,
-                                block=block,
+                                block=block, momentum=s0.law.uses_momentum,
                                 precision=precision, nparams=len(s0.law.params),
                                 rk4=s0.simulation.integrator == "rk4")
     tau = jnp.zeros((n, 3), dtype)

@@ -187,3 +187,37 @@ def test_the_checks_of_a_wheeled_run():
     assert out["saturated_fraction"] > 0.5  # the realistic motors saturate at once
     small = wheel_checks.assess(ideal.simulate(s.replace(**{"wheels.max_speed": 150.0}), "rolling"))
     assert not small["checks"]["within_limits"]["holds"]  # 150 rad/s wheels run into their limit
+
+
+def test_a_law_can_ask_for_the_wheels_momentum_on_every_path(tmp_path):
+    """``wheel_momentum`` right after w: h (body frame, N m s), the same on the compiled and
+    Python callbacks, the batched engine and the rolling model (zeros without wheels)."""
+    (tmp_path / "bleed.py").write_text(
+        "def bleed(x, y, R, w, wheel_momentum, k=0.3):\n"
+        "    h1, h2, h3 = wheel_momentum\n"
+        "    return -k * w[0] + 0.1 * h1, -k * w[1] + 0.1 * h2, -k * w[2] + 0.1 * h3\n")
+    s = wheeled(**{"controller.law": f"{tmp_path / 'bleed.py'}:bleed", "simulation.duration": 3.0,
+                   "initial.wheel_speeds": [50.0, 0.0, -30.0]})
+    assert s.law.uses_momentum and s.law.param_names == ("k",)
+    a = closed_loop.simulate(s)
+    assert a.info["controller"]["path"] == "compiled"
+    b = closed_loop.simulate(s, use_compiled=False)
+    assert np.array_equal(a.extras["qpos"], b.extras["qpos"])
+    assert np.array_equal(engine.simulate_batch([s], record=True).qpos[0], a.extras["qpos"])
+    r = ideal.simulate(s, "rolling")
+    assert np.abs(a.wheel_speed - r.wheel_speed).max() < 0.01
+    h = wheels.momentum_vector(a.angular_velocity[0], a.wheel_speed[0], s)
+    tau0 = (-0.3 * a.angular_velocity[0] + 0.1 * h)
+    np.testing.assert_allclose(a.torque[0], tau0, atol=1e-9)  # what the wheels gave: the law's torque
+    with pytest.raises(ScenarioError, match="wheel_momentum must come right after w"):
+        (tmp_path / "late.py").write_text("def late(x, y, R, w, k, wheel_momentum):\n    return 0.0, 0.0, 0.0\n")
+        wheeled(**{"controller.law": f"{tmp_path / 'late.py'}:late"})
+
+
+def test_measured_wheel_speeds_are_noisy_the_same_way_on_both_held_paths():
+    s = wheeled("los-a", **{"controller.law": "los-budget", "simulation.duration": 2.0,
+                            "controller.rate": 100.0, "controller.noise_wheel_speed": 2.0})
+    clean = s.replace(**{"controller.noise_wheel_speed": 0.0})
+    a, b = closed_loop.simulate(s), closed_loop.simulate(clean)
+    assert not np.array_equal(a.extras["qpos"], b.extras["qpos"])
+    assert np.array_equal(engine.simulate_batch([s], record=True).qpos[0], a.extras["qpos"])

@@ -209,8 +209,8 @@ def test_a_law_can_ask_for_the_wheels_momentum_on_every_path(tmp_path):
     h = wheels.momentum_vector(a.angular_velocity[0], a.wheel_speed[0], s)
     tau0 = (-0.3 * a.angular_velocity[0] + 0.1 * h)
     np.testing.assert_allclose(a.torque[0], tau0, atol=1e-9)  # what the wheels gave: the law's torque
+    (tmp_path / "late.py").write_text("def late(x, y, R, w, k, wheel_momentum):\n    return 0.0, 0.0, 0.0\n")
     with pytest.raises(ScenarioError, match="wheel_momentum must come right after w"):
-        (tmp_path / "late.py").write_text("def late(x, y, R, w, k, wheel_momentum):\n    return 0.0, 0.0, 0.0\n")
         wheeled(**{"controller.law": f"{tmp_path / 'late.py'}:late"})
 
 

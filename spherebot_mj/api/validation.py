@@ -12,9 +12,11 @@ from typing import Any
 from ..errors import UsageError
 from ..scenario import Scenario
 
-DEFAULT_SCENARIOS = ("paper-a", "paper-b", "los-a", "los-b")
-"""What ``validate`` runs by default: the paper's two simulations under its own law,
-and the same starts under the law that meets its line-of-sight claim."""
+DEFAULT_SCENARIOS = ("paper-a", "paper-b", "los-a", "los-b", "wheels-paper-a", "wheels-paper-b",
+                     "wheels-los-a", "wheels-los-b")
+"""What ``validate`` runs by default: the paper's two simulations under its own law, the same
+starts under the law that meets its line-of-sight claim, and both again through reaction
+wheels (the paper's law, and the line-of-sight law within the wheels' budget)."""
 
 
 @dataclass(frozen=True)

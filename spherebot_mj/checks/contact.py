@@ -21,6 +21,7 @@ friction over that time). No Python callback is involved (controls are constant)
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import asdict, dataclass
 
@@ -64,6 +65,11 @@ class CheckResult:
 
 
 def _uniform_ball(scenario: Scenario, gravity: tuple[float, float, float] | None = None):
+    if scenario.wheels is not None:  # the contact's checks are of a solid ball: no rotors inside
+        from ..scenario import Actuators
+
+        scenario = dataclasses.replace(scenario, actuators=Actuators(), wheels=None,
+                                       initial=dataclasses.replace(scenario.initial, wheel_speeds=None))
     spec = build_spec(scenario)
     m, r = scenario.robot.mass, scenario.robot.radius
     inertia = 0.4 * m * r * r

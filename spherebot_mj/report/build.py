@@ -13,6 +13,7 @@ from ..video import palette
 from . import figures as fg
 from .page import (
     CSS,
+    MODEL_NAMES,
     end_state,
     esc,
     explain_line_of_sight,
@@ -96,18 +97,85 @@ def build(out: Path) -> dict[str, Any]:
             q4 += [f"<h3>{esc(n)}</h3>", _numerics_html(a["numerics"][n])]
             fig = fg.numerics(a["numerics"][n], n, figdir / f"{n}-numerics.png")
             q4 += [img(rel(fig), "numerics")] if fig is not None else []
-    body += ["<h2>1. Do the laws' claims hold?</h2>", *q1,
-             "<h2>2. Does the no-slip assumption hold under contact physics?</h2>", *q2,
-             "<h2>3. Is the controller robust under real contact, and where do the models part?</h2>",
-             *q3, _robustness_html(out), "<h2>4. Are the numerics converged?</h2>", *q4,
-             "<h2>5. Is the contact model trustworthy?</h2>", _contact_checks_html(a),
-             "<h2>Run information</h2>", _info_html(a)]
+    qw = []
+    for n in a["scenarios"]:
+        if n in a["wheels"]:
+            qw += [f"<h3>{esc(n)} <small>(law {esc(a['laws'][n])})</small></h3>", _wheels_html(a, n, scen[n])]
+            fig = fg.wheels(shown[n], n, figdir / f"{n}-wheels.png")
+            qw += [img(rel(fig), "wheels")] if fig is not None else []
+    sections = [("Do the laws' claims hold?", q1)]
+    if qw:
+        sections.append(("Can real wheels make the torque?", [_WHEELS_LEAD, *qw]))
+    sections += [("Does the no-slip assumption hold under contact physics?", q2),
+                 ("Is the controller robust under real contact, and where do the models part?",
+                  [*q3, _robustness_html(out)]),
+                 ("Are the numerics converged?", q4),
+                 ("Is the contact model trustworthy?", [_contact_checks_html(a)])]
+    for i, (title, part) in enumerate(sections, 1):
+        body += [f"<h2>{i}. {title}</h2>", *part]
+    body += ["<h2>Run information</h2>", _info_html(a)]
     page = (f"<!doctype html><html><head><meta charset='utf-8'><title>spherebot-mj validation</title>"
             f"<style>{CSS}</style></head><body>{''.join(body)}</body></html>")
     (out / "report.html").write_text(page, encoding="utf-8")
     a["report_wall_time_s"] = time.perf_counter() - start
     write_json(out / "metrics.json", a)
     return a
+
+
+_WHEELS_LEAD = (
+    "<p>A built robot makes its torque with motors inside the shell that push against reaction wheels. "
+    "Those torques are internal: the angular momentum about the contact point stays constant in space "
+    "whatever the motors do (gravity and the contact force act through the contact point), so every bit "
+    "of momentum the shell needs to roll or to spin, the wheels must hold, within their top speed; and "
+    "the motors' torque falls linearly to nothing at their no-load speed (back-EMF). Each wheel below is "
+    "drawn against its limits; the table says how much of them the law used, and what the momentum "
+    "bookkeeping says the wheels must hold at the end.</p>")
+
+
+def _wheels_html(a: dict[str, Any], n: str, scen: dict[str, Any]) -> str:
+    """The wheels of one scenario: their summary per model and the end state's bookkeeping."""
+    wh = scen.get("wheels", {})
+    rows, classes = [], []
+    for m in MODELS:
+        run = a["runs"].get(n, {}).get(m)
+        if run is None or not run.get("wheels"):
+            continue
+        w = run["wheels"]
+        c = w.get("checks", {})
+        lim = c.get("within_limits", {})
+        peak = f"{num(w['peak_wheel_speed'], 'rad/s')} ({w['peak_speed_fraction']:.0%})"
+        rows.append([MODEL_NAMES[m], peak,
+                     f"{w['saturated_fraction']:.1%}", num(w["peak_motor_torque"], "N m"),
+                     num(w["energy_drawn"], "J"), num(w["peak_power"], "W"),
+                     num(c.get("momentum", {}).get("value"), "N m s"),
+                     num(c.get("energy", {}).get("value"), "J"),
+                     "✔" if lim.get("holds") else "✘"])
+        classes.append([""] * 8 + ["ok" if lim.get("holds") else "bad"])
+    text = (f"<p>Wheels: {len(wh.get('axes', []))} on the axes {esc(wh.get('axes'))}, axial inertia "
+            f"{num(wh.get('inertia', [None])[0], 'kg m²')}, motors of {num(wh.get('max_torque'), 'N m')} "
+            f"stall torque and {num(wh.get('max_speed'), 'rad/s')} no-load speed; the gyroscopic "
+            f"compensation {'on' if wh.get('gyroscopic_compensation', True) else 'off'}.</p>")
+    text += table(["model", "peak wheel speed (of no-load)", "time with a motor at its limit",
+                   "peak motor torque", "energy drawn", "peak power", "momentum drift",
+                   "energy balance residual", "within limits"], rows, classes)
+    books = a["wheels"].get(n, {})
+    items = []
+    for m, b in books.items():
+        up = ", ".join(f"{v:+.3f}" for v in b["final_up_axis"])
+        held = ", ".join(f"{v:+.3f}" for v in b["final_momentum"])
+        pred = ", ".join(f"{v:+.3f}" for v in b["predicted_momentum"])
+        speeds = ", ".join(f"{v:+.1f}" for v in b["final_wheel_speed"])
+        items.append(f"<li>{MODEL_NAMES[m]}: the body axis up at the end is ({up}); the wheels hold "
+                     f"h = ({held}) N m s (wheel speeds {speeds} rad/s), the bookkeeping says ({pred}): "
+                     f"{num(b['bookkeeping_gap'], 'N m s')} apart.</li>")
+    law = a["laws"].get(n, "")
+    why = ("The paper's law ends spinning at 1 rad/s about the vertical with whichever body axis its "
+           "transient left up, so the wheels end holding the spin's momentum along that axis: "
+           "h = −I_c n, split among the wheels by the direction n, a different set of wheel speeds for "
+           "every start." if law == "paper" else
+           "Spinning at s about Z_b up, the wheels end holding h = −I_c3 s e3: the z wheel alone, at "
+           "−(I_c3 / I_a + 1) s relative to the shell." if law.startswith("los") else "")
+    return text + f"<p>At the end of the run: {esc(why)}</p><ul>{''.join(items)}</ul>"
 
 
 def _robustness_html(out: Path) -> str:

@@ -241,3 +241,40 @@ def numerics(study: dict[str, Any], name: str, path: Path) -> Path | None:
     ax.set_title(f"{name}: convergence (reference {ref['integrator']} at "
                  f"{ref['timestep'] * 1e3:g} ms)", fontsize=10)
     return _save(fig, path)
+
+
+WHEEL_COLORS = ("#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9")
+
+
+def wheels(runs: Runs, name: str, path: Path) -> Path | None:
+    """Wheel speeds and motor torques over time against their limits (MuJoCo solid, the
+    rolling model dashed): can real wheels make the torque the law asks for?"""
+    runs = {m: tr for m, tr in runs.items() if tr.scenario.wheels is not None and len(tr)}
+    if not runs:
+        return None
+    w = next(iter(runs.values())).scenario.wheels
+    assert w is not None
+    fig, axes = plt.subplots(1, 2, figsize=(13, 4.2), sharex=True)
+    for m, ls, lw in (("mujoco", "-", 1.3), ("rolling", "--", 1.0)):
+        tr = runs.get(m)
+        if tr is None:
+            continue
+        for i in range(tr.wheel_speed.shape[1]):
+            color = WHEEL_COLORS[i % len(WHEEL_COLORS)]
+            label = f"wheel {i}" if m == "mujoco" or "mujoco" not in runs else None
+            axes[0].plot(tr.t, tr.wheel_speed[:, i], color=color, ls=ls, lw=lw, label=label)
+            axes[1].plot(tr.t, tr.motor_torque[:, i], color=color, ls=ls, lw=lw, label=label)
+    if np.isfinite(w.max_speed):
+        for sign in (1, -1):
+            axes[0].axhline(sign * w.max_speed, color="k", lw=1.0,
+                            label="no-load speed" if sign > 0 else None)
+            axes[0].axhline(sign * 0.95 * w.max_speed, color="k", lw=0.8, ls=":",
+                            label="95 %: saturated" if sign > 0 else None)
+    if np.isfinite(w.max_torque):
+        for sign in (1, -1):
+            axes[1].axhline(sign * w.max_torque, color="k", lw=1.0,
+                            label="stall torque" if sign > 0 else None)
+    _time_axis(axes[0], "wheel speed relative to the shell (rad/s)")
+    _time_axis(axes[1], "motor torque (N m)")
+    fig.suptitle(f"{name}: the wheels against their limits (MuJoCo solid, rolling model dashed)")
+    return _save(fig, path)

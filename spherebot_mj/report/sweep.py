@@ -24,6 +24,7 @@ from ..control import registry  # noqa: E402
 from ..sweeps import worst  # noqa: E402
 from ..sweeps.runner import C_ENGINE  # noqa: E402
 from ..sweeps.spec import spec_toml  # noqa: E402
+from . import sizing  # noqa: E402
 from .page import CSS, esc, img, num, table  # noqa: E402
 
 
@@ -289,6 +290,7 @@ def build(out: Path) -> Path:
                          f"{a:.0%} – {b:.0%}", num(median, "m")])
         body += ["<h2>Convergence per grid point (95 % Wilson intervals)</h2>",
                  table(["grid point", "converged", "95 % interval", "median final position error"], rows)]
+    body += sizing.section(cols, spec, figdir, out, grid_index, wilson)
     body += _failures_html(cols, spec, guarantees)
     body += ["<h2>Region of attraction</h2>", img(str(_attraction(cols, figdir).relative_to(out)), "ROA")]
     rows = []

@@ -43,6 +43,24 @@ for _k in ("a", "b"):
     }
 
 
+# The paper's robot with a built robot's actuator: three reaction wheels on the body axes with
+# the default motors ([wheels]: 0.5 N m stall, 600 rad/s no-load, I_a = 0.005 kg m^2), from the
+# paper's two starts, under the paper's law and under the line-of-sight law within the wheels'
+# budget (los-budget); 60 s, the wheels staying within their limits required too.
+for _k in ("a", "b"):
+    BUILTIN[f"wheels-paper-{_k}"] = {
+        **BUILTIN[f"paper-{_k}"], "name": f"wheels-paper-{_k}",
+        "actuators": {"kind": "wheels"},
+        "simulation": {"duration": 60.0},
+    }
+    BUILTIN[f"wheels-los-{_k}"] = {
+        **BUILTIN[f"los-{_k}"], "name": f"wheels-los-{_k}",
+        "controller": {"law": "los-budget"},
+        "actuators": {"kind": "wheels"},
+        "simulation": {"duration": 60.0},
+    }
+
+
 def builtin(name: str) -> Scenario:
     """A built-in scenario by name (see :data:`BUILTIN`)."""
     if name not in BUILTIN:

@@ -415,6 +415,21 @@ BUILTIN: dict[str, dict[str, Any]] = {
 }
 
 
+# Which wheels does the line-of-sight law need? Wheel inertia x top speed x motor torque, from
+# random starts within 5 m, the law within the wheels' budget (los-budget): 36 kinds of wheel, 20
+# runs of 60 s each (about 9 minutes on 2 cores); its report names the smallest wheels that meet
+# the claims, within their limits, in at least 95 % of runs.
+BUILTIN["wheel-sizing"] = {
+    "name": "wheel-sizing", "base": "wheels-los-a", "seed": 0,
+    "grid": {"wheels.inertia": [[0.002, 0.001], [0.003, 0.0015], [0.005, 0.0025], [0.008, 0.004]],
+             "wheels.max_speed": [300.0, 450.0, 600.0],
+             "wheels.max_torque": [0.2, 0.35, 0.5]},
+    "random": {"n": 20, "initial.rotation": {"dist": "uniform_so3"},
+               "initial.position": {"dist": "uniform", "low": [-5.0, -5.0], "high": [5.0, 5.0]}},
+    "keep_worst": 3,
+}
+
+
 def load(spec: str | Path) -> SweepSpec:
     """A built-in sweep name or a TOML path."""
     text = str(spec)

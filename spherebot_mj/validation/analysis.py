@@ -97,7 +97,7 @@ def analyze(
     result: dict[str, Any] = {
         "scenarios": [s.name for s in scenarios], "claims": [], "checks": [], "runs": {},
         "laws": {s.name: s.controller.law for s in scenarios},
-        "differences": {}, "no_slip": {}, "mass_study": {}, "numerics": {},
+        "differences": {}, "no_slip": {}, "mass_study": {}, "numerics": {}, "wheels": {},
         "contact_checks": manifest["contact_checks"], "failures": [],
         "options": manifest["options"], "versions": versions(),
         "simulation_wall_time_s": manifest["wall_time_s"],
@@ -147,6 +147,8 @@ def analyze(
             if (ta := main[a]) is not None and (tb := main[b]) is not None
         }
         result["no_slip"][n] = _no_slip(s, main, T, manifest)
+        if s.wheels is not None:
+            result["wheels"][n] = {m: _wheel_books(tr) for m, tr in main.items() if tr is not None}
         if any(r["group"] == "mass" and r["scenario"] == n for r in manifest["runs"]):
             result["mass_study"][n] = _mass_study(s, main, T, manifest)
         if any(r["group"] == "numerics" and r["scenario"] == n for r in manifest["runs"]):
@@ -208,6 +210,25 @@ def _no_slip(s, main, T, manifest) -> dict[str, Any]:
         f"{(c['max_friction_utilization'] or 0):.3f}" + contact_gaps(c)
     )
     return out
+
+
+def _wheel_books(tr: Trajectory) -> dict[str, Any]:
+    """What the momentum bookkeeping says of a wheeled run's end: the momentum about the contact
+    point is constant in space, so at rest (the centre still, spinning at w about the vertical)
+    the wheels must hold h = R^T M(0) - I_c w; against what they hold."""
+    from ..actuation import wheels
+    from ..checks.wheels import _plant_mass, _velocity
+
+    s = tr.scenario
+    v, z = _velocity(tr)
+    M = wheels.contact_momentum(tr.rotation, tr.angular_velocity, tr.wheel_speed, v, z, s, _plant_mass(tr))
+    R, w = tr.rotation[-1], tr.angular_velocity[-1]
+    predicted = R.T @ M[0] - wheels.free_inertia(s) @ w
+    held = wheels.momentum_vector(w, tr.wheel_speed[-1], s)
+    return {"final_wheel_speed": tr.wheel_speed[-1].tolist(), "final_momentum": held.tolist(),
+            "predicted_momentum": predicted.tolist(),
+            "bookkeeping_gap": float(np.linalg.norm(held - predicted)),
+            "final_up_axis": (R.T @ np.array([0.0, 0.0, 1.0])).tolist()}
 
 
 def slip_window(settle_time: float) -> str:

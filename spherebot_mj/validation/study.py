@@ -22,7 +22,7 @@ from typing import Any
 from .. import scenario as sc
 from ..checks import contact as contact_checks
 from ..control import registry
-from ..errors import SimulationError, SpherebotWarning
+from ..errors import ScenarioError, SimulationError, SpherebotWarning
 from ..scenario import Scenario
 from ..sim import run as sim_run
 from ..sim.run import MODELS
@@ -82,7 +82,10 @@ def plan(scenarios: list[Scenario], options: Options) -> list[Run]:
         for mass in options.masses:
             if mass == s.robot.mass:
                 continue  # the main runs are this point of the study
-            ms = _quiet_replace(s, **{"robot.mass": mass})
+            try:
+                ms = _quiet_replace(s, **{"robot.mass": mass})
+            except ScenarioError:  # e.g. lighter than its own wheels
+                continue
             for m in MODELS:
                 runs.append(Run(f"{n}/mass/{mass:g}/{m}", "mass", ms, m, {"mass": mass}))
         for integ in options.integrators:
@@ -94,7 +97,10 @@ def plan(scenarios: list[Scenario], options: Options) -> list[Run]:
                 rate = s.controller.rate
                 if rate is not None and (rate * dt > 1 + 1e-9 or round(1.0 / (rate * dt), 6) % 1):
                     continue  # and so must the controller's updates
-                ns = s.replace(**{"simulation.integrator": integ, "simulation.timestep": dt})
+                try:
+                    ns = s.replace(**{"simulation.integrator": integ, "simulation.timestep": dt})
+                except ScenarioError:  # e.g. implicitfast with wheels (it drops their gyroscopic terms)
+                    continue
                 runs.append(Run(f"{n}/numerics/{integ}-{dt:g}/mujoco", "numerics", ns, "mujoco",
                                 {"integrator": integ, "timestep": dt}))
     return runs

@@ -1,8 +1,10 @@
 """Benchmark: sweep engine and single-run path against open-loop mujoco.rollout, per law.
 
-For each built-in law (paper-a under ``paper`` and under ``los``), in one run, on the
-same model, integrator (implicitfast: one controller call per step) and thread count,
-it prints robot-steps per second of
+For each built-in law (paper-a under ``paper`` and under ``los``), and for a robot with
+reaction wheels (``wheels``: wheels-los-a, the los-budget law and its drive compiled into the
+callback), in one run, on the same model, integrator (one controller call per step:
+implicitfast; euler for the wheels, which refuse implicitfast) and thread count, it prints
+robot-steps per second of
 
 * the sweep engine (``spherebot_mj.sim.engine``: mujoco.batch with the compiled controller
   as mjcb_control), stepping only (set-up printed apart);
@@ -14,7 +16,7 @@ it prints robot-steps per second of
   recording included, set-up excluded), against open-loop rollout of one robot on one
   thread.
 
-    python scripts/bench_throughput.py [--robots 256] [--seconds 2] [--threads 2] [--laws paper,los]
+    python scripts/bench_throughput.py [--robots 256] [--seconds 2] [--threads 2] [--laws paper,los,wheels]
 
 The rounds interleave the laws, and within a round each path and its open-loop reference
 run twice in mirrored order (A B B A), so a slow spell of the shared machine hits both
@@ -39,8 +41,12 @@ from spherebot_mj.sim.model import compile_model, initial_state
 
 
 def scenarios(n: int, seconds: float, law: str) -> list[scenario.Scenario]:
-    base = scenario.load("paper-a").replace(**{"simulation.integrator": "implicitfast",
-                                               "simulation.duration": seconds, "controller.law": law})
+    if law == "wheels":  # the wheels' drive in the callback; euler: one controller call a step
+        base = scenario.load("wheels-los-a").replace(**{"simulation.integrator": "euler",
+                                                        "simulation.duration": seconds})
+    else:
+        base = scenario.load("paper-a").replace(**{"simulation.integrator": "implicitfast",
+                                                   "simulation.duration": seconds, "controller.law": law})
     rng = np.random.default_rng(0)
     return [base.replace(**{"initial.position": rng.uniform(-4, 4, 2).tolist()}) for _ in range(n)]
 
@@ -65,7 +71,7 @@ def open_loop(scs: list[scenario.Scenario], control: np.ndarray, nthread: int) -
 
 def one_round(scs: list[scenario.Scenario], nstep: int, threads: int) -> dict[str, float]:
     """Robot-steps/s of the four paths on ``scs``; checks the replay reproduces the engine."""
-    controls = np.zeros((len(scs), nstep, 3))
+    controls = np.zeros((len(scs), nstep, compile_model(scs[0]).nu))
     # the torques to replay, recorded by the numpy controller (bit-identical arithmetic)
     engine.simulate_batch(scs, nthread=threads, controls=controls, use_compiled=False)
     # A B B A: each pair timed in mirrored order, so a drift of the machine's speed within
@@ -81,7 +87,8 @@ def one_round(scs: list[scenario.Scenario], nstep: int, threads: int) -> dict[st
             else:
                 rate, state = open_loop(scs, controls, threads)
                 t_open += len(scs) * nstep / rate
-        same = same and np.array_equal(state[:, -1, 1:8], res.qpos[:, -1])  # row: time, qpos, ...
+        nq = res.qpos.shape[2]
+        same = same and np.array_equal(state[:, -1, 1:1 + nq], res.qpos[:, -1])  # row: time, qpos, ...
     for order in ((0, 1), (1, 0)):
         for k in order:
             if k == 0:
@@ -102,7 +109,8 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=2.0, help="simulated time per robot")
     ap.add_argument("--threads", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--rounds", type=int, default=7)
-    ap.add_argument("--laws", default="paper,los", help="comma-separated built-in laws")
+    ap.add_argument("--laws", default="paper,los,wheels",
+                    help="comma-separated: built-in laws, and wheels (wheels-los-a, los-budget)")
     args = ap.parse_args()
     laws = [x.strip() for x in args.laws.split(",") if x.strip()]
     scs = {law: scenarios(args.robots, args.seconds, law) for law in laws}
@@ -117,7 +125,7 @@ def main() -> None:
                   f"robot-steps/s (replay reproduces the engine: {bool(r['same'])});  single-run "
                   f"{r['single']:8.0f}  open-loop x1 {r['open1']:8.0f};  "
                   f"ratios {ratios[law]['sweep'][-1]:.2f}, {ratios[law]['single'][-1]:.2f}", flush=True)
-    print(f"{args.robots} robots, {nstep} steps each, implicitfast, {args.threads} threads, "
+    print(f"{args.robots} robots, {nstep} steps each, implicitfast (wheels: euler), {args.threads} threads, "
           f"{args.rounds} interleaved rounds; per-round ratios, median (range):")
     for law in laws:
         sw, si = np.array(ratios[law]["sweep"]), np.array(ratios[law]["single"])

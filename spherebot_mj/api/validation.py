@@ -94,6 +94,7 @@ def validate(
     scenarios: Sequence[str | Path | Scenario] = DEFAULT_SCENARIOS, *,
     out: str | Path | None = None, full: bool = False, require: Sequence[str] | str | None = None,
     videos: bool = False, robustness: bool = False, log: Callable[[str], None] | None = None,
+    jobs: int | None = None,
 ) -> ValidationResult:
     """Run the paper, rolling and MuJoCo models on ``scenarios`` and judge the claims.
 
@@ -109,6 +110,8 @@ def validate(
       videos: render the report's videos (needs an OpenGL backend, ``MUJOCO_GL``).
       robustness: run the built-in robustness sweep into the report.
       log: called with one line per step (default: silent).
+      jobs: runs simulated at once, each in its own process (default: every CPU this process
+        may use; 1: one after another, in this process). The results do not depend on it.
     """
     from ..scenario import REQUIRED_CHOICES
     from ..validation import study
@@ -140,42 +143,55 @@ def validate(
             if not isinstance(x, str) or x not in REQUIRED_CHOICES:
                 raise UsageError(f"require = {short_repr(x)} (--require): valid checks are "
                                  f"{', '.join(REQUIRED_CHOICES)}")
+    if jobs is not None and (isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1):
+        raise UsageError(f"jobs = {short_repr(jobs)} (--jobs): must be a whole number >= 1 (1: serial)")
     opts = study.Options.full(require=require) if full else study.Options(require=require)
     if out is None:
         with tempfile.TemporaryDirectory(prefix="spherebot-validate-") as tmp:
             return _validate(loaded, Path(tmp), opts, keep=False, videos=False,
-                             robustness=robustness, say=say)
+                             robustness=robustness, say=say, jobs=jobs)
     from .runs import writable
 
     return _validate(loaded, writable(out, "out", "--out"), opts, keep=True, videos=videos,
-                     robustness=robustness, say=say)
+                     robustness=robustness, say=say, jobs=jobs)
 
 
 def _validate(scenarios: list[Scenario], out: Path, opts: Any, *, keep: bool, videos: bool,
-              robustness: bool, say: Callable[[str], None]) -> ValidationResult:
+              robustness: bool, say: Callable[[str], None], jobs: int | None) -> ValidationResult:
+    import time
+
     from ..errors import SpherebotError
     from ..validation import analysis, study
 
-    say(f"validating {', '.join(s.name for s in scenarios)} into {out}/")
-    study.execute(scenarios, out, opts, log=say)
+    jobs = study.available_cpus() if jobs is None else jobs
+    say(f"validating {', '.join(s.name for s in scenarios)} into {out}/ ({jobs} at a time)")
+    t0 = time.perf_counter()
+    study.execute(scenarios, out, opts, log=say, jobs=jobs)
+    say(f"        simulations {time.perf_counter() - t0:5.1f} s")
     if robustness:
         from .sweeps import load_sweep, sweep
 
         spec = load_sweep("robustness")
+        t0 = time.perf_counter()
         say(f"robustness sweep '{spec.name}': {spec.n_runs} runs (batched) ...")
         sweep(spec, out / "robustness", overwrite=True, report=False, keep=False, log=say)
+        say(f"        robustness sweep {time.perf_counter() - t0:5.1f} s")
     if videos:
         from ..video import encode
 
+        t0 = time.perf_counter()
         try:
-            encode.report_videos(out, [s.name for s in scenarios], log=say)
+            encode.report_videos(out, [s.name for s in scenarios], log=say, jobs=jobs)
         except SpherebotError as exc:
             say(f"warning: no videos in the report: {exc}")
+        say(f"        videos {time.perf_counter() - t0:5.1f} s")
     if keep:
         from .. import report
 
+        t0 = time.perf_counter()
         say("building the report ...")
-        a = report.build(out)
+        a = report.build(out, jobs=jobs)
+        say(f"        report {time.perf_counter() - t0:5.1f} s")
     else:
         a = analysis.analyze(out)
     return ValidationResult(passed=a["passed"], verdicts=_verdicts(a), metrics=a["runs"],

@@ -67,7 +67,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
 
     result = validate(args.scenario or DEFAULT_SCENARIOS, out=args.out, full=args.full,
                       require=_parse_require(args.require), videos=videos,
-                      robustness=not args.no_robustness, log=log)
+                      robustness=not args.no_robustness, log=log, jobs=args.jobs)
     assert result.out is not None
     print(_verdict_table(result.analysis))
     print(f"report: {result.report}  data: {result.out / 'metrics.json'}")
@@ -104,6 +104,9 @@ def add(sub: Any) -> None:
                    help="enlarged mass and timestep studies on every scenario (about 3 minutes "
                         "for the four defaults on 2 cores)")
     v.add_argument("--no-videos", action="store_true", help="skip the report's videos")
+    v.add_argument("--jobs", type=int, default=None, metavar="N",
+                   help="runs, videos and figures made at once, each in a process of its own "
+                        "(default: every CPU; 1: one after another); the results do not depend on it")
     v.add_argument("--no-robustness", action="store_true",
                    help="skip the built-in robustness sweep section")
     v.add_argument("--require", metavar="CHECKS",

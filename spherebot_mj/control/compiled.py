@@ -67,6 +67,11 @@ if TYPE_CHECKING:
 _ALIVE: list[Any] = []
 
 
+def nuserdata(plan: tuple[str, int]) -> int:
+    """The userdata words of a spherebot model with the actuation ``plan``."""
+    return NUSERDATA + (plan[1] if plan[0] == "wheels" else 0)
+
+
 def sizes(plan: tuple[str, int]) -> tuple[int, int, int]:
     """(nq, nv, nu) of a spherebot model whose actuation is ``plan``: ``("body", 3)`` (three
     body torques) or ``("wheels", k)`` (k reaction wheels, one hinge and motor each)."""
@@ -82,9 +87,10 @@ def check(model: mujoco.MjModel, data: mujoco.MjData | None = None, *, nvalues: 
     actuation's drive."""
     names = [model.numeric(k).name for k in range(model.nnumeric)]
     want = sizes(plan)
-    if (model.nq, model.nv, model.nu) != want or model.nuserdata != NUSERDATA or CONTROLLER not in names:
+    nuser = nuserdata(plan)
+    if (model.nq, model.nv, model.nu) != want or model.nuserdata != nuser or CONTROLLER not in names:
         raise CallbackError(f"the compiled controller needs a spherebot model (nq, nv, nu = {want}, "
-                            f"{NUSERDATA} userdata, custom numeric '{CONTROLLER}'): "
+                            f"{nuser} userdata, custom numeric '{CONTROLLER}'): "
                             "build it with spherebot_mj.sim.model")
     i = names.index(CONTROLLER)
     if model.numeric_adr[i] != 0 or (nvalues is not None
@@ -147,7 +153,9 @@ _WARNED: set[tuple[str, str]] = set()
 CAPTURE, ACC = 0, 1  # the engine's capture flag, and the acceleration it captured (3)
 STATUS, FAIL_TIME, FAIL_OUT, FAIL_STATE = 4, 5, 6, 9  # the law's status; when, what, on what (9)
 RAISED, NOT_FINITE = 1.0, 2.0  # status values (0: the law has answered every call)
-NUSERDATA = FAIL_STATE + 12  # x, y, quaternion (w, x, y, z), body angular velocity, wheels' momentum
+CTRL_AT = FAIL_STATE + 12  # after x, y, quaternion (w, x, y, z), body angular velocity, wheels' momentum:
+# the motors' commands at the captured sample's state (one per motor of a wheeled model)
+NUSERDATA = CTRL_AT  # the words every spherebot model has; a wheeled one has one more per motor
 
 
 @functools.lru_cache(maxsize=1)
@@ -274,10 +282,10 @@ def callback(law: Law, plan: tuple[str, int] = ("body", 3)) -> Any:
         "mw = numba.carray(m, (MLAST + 1,), dtype=np.uint64)",
         "# a model that is not a spherebot's (the hook is process-global): leave it alone",
         f"if (mw[NQ] != {nq} or mw[NV] != {nv} or mw[NU] != {nu} or mw[NNUMERIC] < 1",
-        f"        or mw[NNUMERICDATA] < {nnum} or mw[NUSERDATA] < NUSER):",
+        f"        or mw[NNUMERICDATA] < {nnum} or mw[NUSERDATA] < {NUSERDATA + nwheel}):",
         "    return",
         "dw = numba.carray(d, (DLAST + 1,), dtype=np.uint64)",
-        "flag = numba.carray(as_doubles(dw[USER]), (NUSER,))",
+        f"flag = numba.carray(as_doubles(dw[USER]), ({NUSERDATA + nwheel},))",
         f"c = numba.carray(as_doubles(dw[CTRL]), ({nu},))",
         f"q = numba.carray(as_doubles(dw[QPOS]), ({nq},))",
         f"v = numba.carray(as_doubles(dw[QVEL]), ({nv},))",
@@ -317,6 +325,7 @@ def callback(law: Law, plan: tuple[str, int] = ("body", 3)) -> Any:
         *drive,
         "if flag[CAPTURE] == 1.0:  # the sample's state: its step is about to run",
         "    flag[CAPTURE] = 2.0",
+        *([f"    for i in range({nwheel}):", "        flag[CTRL_AT + i] = c[i]"] if nwheel else []),
         "elif flag[CAPTURE] == 2.0:  # one step on: qacc_warmstart is the sample's qacc",
         "    acc = numba.carray(as_doubles(dw[WARM]), (3,))",
         "    flag[ACC] = acc[0]",
@@ -335,7 +344,7 @@ def callback(law: Law, plan: tuple[str, int] = ("body", 3)) -> Any:
              "NUSERDATA": mw_["nuserdata"], "NUMERIC": mw_["numeric_data"], "MLAST": max(mw_.values()),
              "NUSER": NUSERDATA, "STATUS": STATUS, "FAIL_TIME": FAIL_TIME, "FAIL_OUT": FAIL_OUT,
              "FAIL_STATE": FAIL_STATE, "RAISED": RAISED, "NOT_FINITE": NOT_FINITE, "CAPTURE": CAPTURE,
-             "ACC": ACC}
+             "ACC": ACC, "CTRL_AT": CTRL_AT}
     exec(compile(source, f"<spherebot_mj compiled callback of {law.name}>", "exec"), scope)
     try:
         control: Any = scope["control"]

@@ -28,8 +28,9 @@ from .page import (
 )
 
 
-def build(out: Path) -> dict[str, Any]:
-    """Analyze the stored runs of ``out`` and write the report; returns the analysis."""
+def build(out: Path, *, jobs: int = 1) -> dict[str, Any]:
+    """Analyze the stored runs of ``out`` and write the report; returns the analysis.
+    ``jobs``: figures drawn at once (processes); the page and its data do not depend on it."""
     start = time.perf_counter()
     manifest, T = loaded = analysis.load(out)  # every trajectory read once
     a = analysis.analyze(out, loaded)
@@ -47,10 +48,15 @@ def build(out: Path) -> dict[str, Any]:
     stopped = analysis.partials(out, manifest)  # failed runs, drawn up to where they stopped
     shown = {n: {m: T.get(f"{n}/main/{m}") or stopped[f"{n}/main/{m}"] for m in MODELS
                  if f"{n}/main/{m}" in T or f"{n}/main/{m}" in stopped} for n in a["scenarios"]}
+    figures: dict[str, list[tuple[str, str, tuple[Any, ...]]]] = {}  # drawn after the page is laid out
+
+    def draw(n: str, kind: str, path: Path, *args: Any) -> Path:
+        figures.setdefault(n, []).append((kind, str(path), args))
+        return path
     if (len(set(a["laws"].values())) > 1 or "paper" not in a["laws"].values()) and any(main_runs.values()):
         body += ["<h2>The laws side by side</h2>", laws_table(a),
-                 img(rel(fg.laws_tilt({n: r for n, r in main_runs.items() if r}, a["laws"],
-                                      figdir / "laws-tilt.png")), "tilt under each law"),
+                 img(rel(draw("*", "laws_tilt", figdir / "laws-tilt.png",
+                              [n for n, r in main_runs.items() if r], a["laws"])), "tilt under each law"),
                  laws_note(a)]
     body += ["<h2>Summary</h2>", summary(a), findings(a)]
     q1, q2, q3, q4 = [], [], [], []
@@ -71,38 +77,37 @@ def build(out: Path) -> dict[str, Any]:
         if runs:
             q1 += [] if failed else [f"<h3>{esc(n)} <small>(law {esc(a['laws'][n])})</small></h3>"]
             q1 += [_video_html(out, n),
-                   img(rel(fg.attitude_response(runs, n, figdir / f"{n}-attitude.png")), "attitude"),
-                   img(rel(fg.xy_path(runs, n, figdir / f"{n}-xy.png")), "xy path"),
-                   img(rel(fg.errors(runs, n, figdir / f"{n}-errors.png", tol)), "errors"),
-                   img(rel(fg.line_of_sight(runs, n, figdir / f"{n}-los.png",
-                                            direction, checks["los_tolerance_deg"])),
-                       "line of sight"),
+                   img(rel(draw(n, "attitude_response", figdir / f"{n}-attitude.png")), "attitude"),
+                   img(rel(draw(n, "xy_path", figdir / f"{n}-xy.png")), "xy path"),
+                   img(rel(draw(n, "errors", figdir / f"{n}-errors.png", tol)), "errors"),
+                   img(rel(draw(n, "line_of_sight", figdir / f"{n}-los.png", direction,
+                                checks["los_tolerance_deg"])), "line of sight"),
                    explain_line_of_sight(a, n) if paper_law else end_state(a, n)]
             if paper_law:
-                q1 += [img(rel(fg.lyapunov(runs, n, figdir / f"{n}-lyapunov.png")), "V(t)"),
+                q1 += [img(rel(draw(n, "lyapunov", figdir / f"{n}-lyapunov.png")), "V(t)"),
                        lyapunov_rows(a, n)]
-            q1.append(img(rel(fg.torques(runs, n, figdir / f"{n}-torques.png")), "torques"))
+            q1.append(img(rel(draw(n, "torques", figdir / f"{n}-torques.png")), "torques"))
         q2 += [f"<h3>{esc(n)}</h3>", _no_slip_html(a["no_slip"][n])]
         if "mujoco" in runs:
-            q2.append(img(rel(fg.contact(runs, n, figdir / f"{n}-contact.png",
-                                         scen[n]["contact"]["friction"],
-                                         checks["slip_tolerance"])), "contact"))
+            q2.append(img(rel(draw(n, "contact", figdir / f"{n}-contact.png", scen[n]["contact"]["friction"],
+                                   checks["slip_tolerance"])), "contact"))
         q3 += [f"<h3>{esc(n)}</h3>", _differences_html(a["differences"].get(n, {}))]
         if len(runs) > 1:
-            q3.append(img(rel(fg.differences(runs, n, figdir / f"{n}-differences.png")), "gaps"))
+            q3.append(img(rel(draw(n, "differences", figdir / f"{n}-differences.png")), "gaps"))
         if n in a["mass_study"]:
             q3 += [f"<h4>Mass study ({esc(n)})</h4>", _mass_html(a["mass_study"][n]),
-                   img(rel(fg.mass_study(a["mass_study"][n], n, figdir / f"{n}-mass.png")), "mass")]
+                   img(rel(draw(n, "mass_study", figdir / f"{n}-mass.png", a["mass_study"][n])), "mass")]
         if n in a["numerics"]:
             q4 += [f"<h3>{esc(n)}</h3>", _numerics_html(a["numerics"][n])]
-            fig = fg.numerics(a["numerics"][n], n, figdir / f"{n}-numerics.png")
-            q4 += [img(rel(fig), "numerics")] if fig is not None else []
+            if a["numerics"][n]["reference"] is not None:
+                q4.append(img(rel(draw(n, "numerics", figdir / f"{n}-numerics.png", a["numerics"][n])),
+                              "numerics"))
     qw = []
     for n in a["scenarios"]:
         if n in a["wheels"]:
             qw += [f"<h3>{esc(n)} <small>(law {esc(a['laws'][n])})</small></h3>", _wheels_html(a, n, scen[n])]
-            fig = fg.wheels(shown[n], n, figdir / f"{n}-wheels.png")
-            qw += [img(rel(fig), "wheels")] if fig is not None else []
+            if shown[n]:
+                qw.append(img(rel(draw(n, "wheels", figdir / f"{n}-wheels.png")), "wheels"))
     sections = [("Do the laws' claims hold?", q1)]
     if qw:
         sections.append(("Can real wheels make the torque?", [_WHEELS_LEAD, *qw]))
@@ -114,12 +119,76 @@ def build(out: Path) -> dict[str, Any]:
     for i, (title, part) in enumerate(sections, 1):
         body += [f"<h2>{i}. {title}</h2>", *part]
     body += ["<h2>Run information</h2>", _info_html(a)]
+    _draw_all(out, figures, shown, jobs)
     page = (f"<!doctype html><html><head><meta charset='utf-8'><title>spherebot-mj validation</title>"
             f"<style>{CSS}</style></head><body>{''.join(body)}</body></html>")
     (out / "report.html").write_text(page, encoding="utf-8")
     a["report_wall_time_s"] = time.perf_counter() - start
     write_json(out / "metrics.json", a)
     return a
+
+
+MASS_OR_NUMERICS = ("mass_study", "numerics")  # figures drawn from the analysis, not from runs
+
+
+def _draw(kind: str, path: str, args: tuple[Any, ...], n: str, runs: dict[str, Any]) -> None:
+    """One figure of scenario ``n`` (``runs``: its runs by model; for the laws' figure, by
+    scenario) at ``path``."""
+    fn = getattr(fg, kind)
+    if kind == "laws_tilt":
+        fn(runs, args[1], Path(path))
+    elif kind in MASS_OR_NUMERICS:
+        fn(args[0], n, Path(path))
+    else:
+        fn(runs, n, Path(path), *args)
+
+
+def _draw_group(out: Path, n: str, jobs_: list[tuple[str, str, tuple[Any, ...]]]) -> None:
+    """A worker's share: the figures of one scenario (or the laws' figure, ``n`` = "*"), from
+    the runs it reads itself."""
+    if n == "*":
+        runs = {m: _shown(out, m) for m in jobs_[0][2][0]}
+    else:
+        runs = _shown(out, n)
+    for kind, path, args in jobs_:
+        _draw(kind, path, args, n, runs)
+
+
+def _shown(out: Path, n: str) -> dict[str, Any]:
+    """The main runs of scenario ``n`` as the report draws them: those that ran, and those that
+    stopped (their partial trajectories)."""
+    import json
+
+    from ..sim.trajectory import Trajectory
+
+    manifest = json.loads((out / analysis.MANIFEST).read_text())
+    stopped = analysis.partials(out, manifest)
+    runs = {}
+    for r in manifest["runs"]:
+        if r["key"].startswith(f"{n}/main/"):
+            if r["status"] == "ok":
+                runs[r["model"]] = Trajectory.load(out / r["file"])
+            elif r["key"] in stopped:
+                runs[r["model"]] = stopped[r["key"]]
+    return runs
+
+
+def _draw_all(out: Path, figures: dict[str, list[tuple[str, str, tuple[Any, ...]]]],
+              shown: dict[str, dict[str, Any]], jobs: int) -> None:
+    """Every figure the page references: here, from the runs already read (``jobs`` 1), or in
+    ``jobs`` worker processes, a scenario each (matplotlib draws on one core)."""
+    if jobs <= 1 or len(figures) <= 1:
+        for n, group in figures.items():
+            runs = {m: shown[m] for m in group[0][2][0]} if n == "*" else shown[n]
+            for kind, path, args in group:
+                _draw(kind, path, args, n, runs)
+        return
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
+        for f in [pool.submit(_draw_group, out, n, group) for n, group in figures.items()]:
+            f.result()
 
 
 _WHEELS_LEAD = (

@@ -264,6 +264,18 @@ def simulate_batch(
     buf_dead = np.empty((block, n), bool)
     buf_i: list[int] = []
     force = b.bind("actuator_force")
+    motor = np.array([wheels.motors(s) for s in scenarios]).T[:, :, None] if wheeled else None  # (3, N, 1)
+    at_sample = [None]  # the motors' commands at the sample's state, where no forward computed force
+
+    def delivered(W: np.ndarray) -> np.ndarray:
+        """(N, k) N m: the motors' torques at the sample: MuJoCo's own where it forwarded the
+        state (RK4), else its affine DC motor on the command the law gave there (captured by
+        the compiled callback, or the numpy controller's), the same formula, bit for bit."""
+        if at_sample[0] is None:
+            return force.copy()
+        c = at_sample[0]
+        gain, bias, limit = motor
+        return np.where(limit > 0, np.clip(gain * np.clip(c, -1.0, 1.0) + bias * W, -limit, limit), gain * c)
 
     def sample(i: int, q: np.ndarray, v: np.ndarray, acc: np.ndarray) -> None:
         j = len(buf_i)
@@ -271,8 +283,8 @@ def simulate_batch(
         buf_i.append(i)
         if rec_q is not None and rec_v is not None:
             rec_q[:, i], rec_v[:, i] = q, v
-        if wheeled:  # forwarded at the sample (see forward_each): the motors' torques there
-            wheel_q[:, i], wheel_W[:, i] = force, v[:, 6:6 + k_w]
+        if wheeled:  # what the motors delivered at the sample's state, and the wheels' speeds
+            wheel_q[:, i], wheel_W[:, i] = delivered(v[:, 6:6 + k_w]), v[:, 6:6 + k_w]
             wheel_q[~active, i] = np.nan
         if len(buf_i) == block:
             flush()
@@ -373,7 +385,7 @@ def simulate_batch(
     # RK4's stages overwrite the derived fields (and call the callback 4 times a step):
     # forward at each sample. Otherwise the compiled callback captures the sample's
     # acceleration inside the call that steps the whole interval (see compiled.py).
-    forward_each = s0.simulation.integrator == "rk4" or wheeled  # wheels: the motors' torques too
+    forward_each = s0.simulation.integrator == "rk4"
     capture = use_compiled and not forward_each and k > 1
     userdata = b.bind("userdata") if capture else None
     status = b.bind("userdata") if use_compiled else None  # the compiled law's status, per robot
@@ -395,6 +407,7 @@ def simulate_batch(
                     control()  # the control of the coming step, computed once (noise draws)
                     pending[0] = True
                 b.forward(ids=ids_now[0])
+                at_sample[0] = None  # forwarded: MuJoCo's actuator_force is the sample's
                 law_status()  # the law at this sample's state (compiled): a failure stops it here
                 sample(i, q_i, v_i, qacc[:, 0:3])
                 if i == S - 1:
@@ -403,9 +416,13 @@ def simulate_batch(
             elif userdata is not None:  # the compiled callback captures the acceleration
                 userdata[:, 0] = 1.0
                 run(k, t_i)
+                if wheeled:  # and the motors' commands at the sample's state
+                    at_sample[0] = userdata[:, compiled.CTRL_AT:compiled.CTRL_AT + k_w].copy()
                 sample(i, q_i, v_i, userdata[:, 1:4])
             else:
                 run(1, t_i)  # after it, qacc is the acceleration at the sample's state
+                if wheeled:  # and ctrl the command of that step (compiled or numpy)
+                    at_sample[0] = ctrl.copy()
                 sample(i, q_i, v_i, qacc[:, 0:3])
                 run(k - 1, t_i + dt)
             if progress is not None and t_i + k * dt >= next_report:

@@ -30,7 +30,7 @@ import mujoco
 import numpy as np
 
 from .. import actuation, so3
-from ..control.compiled import NUSERDATA  # d->userdata: the compiled callback's capture and status
+from ..control.compiled import nuserdata as compiled_nuserdata  # the callback's capture and status
 from ..control.gains import CONTROLLER, Gains
 from ..errors import CallbackError
 from ..scenario import Scenario
@@ -86,7 +86,7 @@ def build_spec(scenario: Scenario, *, scene: str = "scene.xml") -> mujoco.MjSpec
     g = Gains.from_scenario(scenario)
     # the law's values, then what the actuation's drive reads (see control.gains; never empty)
     spec.add_numeric(name=CONTROLLER, data=(g.numeric() + actuation.of(scenario).data(scenario)) or [0.0])
-    spec.nuserdata = NUSERDATA
+    spec.nuserdata = compiled_nuserdata(actuation.of(scenario).plan(scenario))
     return spec
 
 

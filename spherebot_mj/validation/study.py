@@ -121,74 +121,162 @@ def _simulate(run: Run) -> Any:
     return sim_run.simulate(run.scenario, run.model)
 
 
+def _work(run: Run, path: Path) -> dict[str, Any]:
+    """Simulate one run and store it at ``path``: what its record needs (a worker process's job;
+    the same in-process when validate runs serially)."""
+    t0 = time.perf_counter()
+    got: dict[str, Any] = {"status": "ok"}
+    try:
+        tr = _simulate(run)
+        tr.save(path)
+        if "mu_required" in tr.extras:
+            got["mu_required_max"] = float(tr.extras["mu_required"].max())
+    except SimulationError as exc:
+        got.update(status="failed", error=str(exc), kind=type(exc).__name__)
+        if exc.partial is not None and len(exc.partial):
+            exc.partial.save(path)
+            got["partial"] = True
+    got["wall_time_s"] = time.perf_counter() - t0
+    return got
+
+
+def _pool(jobs: int) -> Any:
+    """A process pool of ``jobs`` workers, or None to run in this process (jobs = 1). Workers
+    are spawned (not forked: MuJoCo's and numba's threads do not survive a fork); each compiles
+    the laws it meets once."""
+    if jobs <= 1:
+        return None
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    return ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn"))
+
+
 def execute(
-    scenarios: list[Scenario], out: Path, options: Options, *, log: Callable[[str], None] = print
+    scenarios: list[Scenario], out: Path, options: Options, *, log: Callable[[str], None] = print,
+    jobs: int | None = None,
 ) -> dict[str, Any]:
-    """Run everything, store it under ``out``; returns the manifest (also written)."""
+    """Run everything, store it under ``out``; returns the manifest (also written).
+
+    ``jobs``: runs simulated at once, each in its own process (default: the CPUs this process
+    may use; 1: one after another, in this process). Every run is deterministic, so the
+    stored runs and the manifest are the same whatever ``jobs`` (the manifest lists the runs in
+    plan order; only the timings differ).
+    """
     out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
+    jobs = available_cpus() if jobs is None else jobs
     runs = plan(scenarios, options)
-    extra = 2 * len(scenarios)  # friction bracket, planned once mu_required is known
-    total = len(runs) + extra
-    records: list[dict[str, Any]] = []
+    order = {r.key: i for i, r in enumerate(runs)}
+    total = len(runs) + 2 * len(scenarios)  # the friction bracket, planned once mu_required is known
+    records: dict[str, dict[str, Any]] = {}
     done = 0
     previous = _previous_runs(out)  # an interrupted (or earlier) validate's runs, reused if the same
     head = {"scenarios": [sc.to_dict(s) for s in scenarios],
             "options": {k: getattr(options, k) for k in Options.__dataclass_fields__},
             "laws": registry.sources_of(s.law for s in scenarios)}  # what the report reads back
 
-    def do(run: Run) -> Any:
+    def listed() -> list[dict[str, Any]]:
+        return sorted(records.values(), key=lambda r: order.get(r["key"], len(order)))
+
+    def finish(run: Run, rec: dict[str, Any], line: str) -> None:
+        """Record a run (atomically, as we go: an interruption keeps it) and say so."""
         nonlocal done
         done += 1
-        t0 = time.perf_counter()
-        rec: dict[str, Any] = {"key": run.key, "group": run.group, "scenario": run.scenario.name,
-                               "model": run.model, "params": run.params, "status": "ok",
-                               "digest": _digest(run)}
-        path = out / "runs" / f"{run.key}.npz"
-        old = previous.get(run.key)
-        tr = _reuse(old, rec, out)
-        failed_alike = old is not None and old.get("kind") == "DivergenceError"  # not the hook's state
-        if (old is not None and old.get("digest") == rec["digest"]
-                and (tr is not None or (old["status"] != "ok" and failed_alike))):
-            records.append(old)
-            write_json(out / MANIFEST, {**head, "complete": False, "runs": records})
-            log(f"[{done:2d}/{total}] {run.key:38s} reused ({old.get('status', 'ok')})")
-            return tr
-        try:
-            tr = _simulate(run)
-            tr.save(path)
-        except SimulationError as exc:
-            rec.update(status="failed", error=str(exc), kind=type(exc).__name__)
-            if exc.partial is not None and len(exc.partial):
-                exc.partial.save(path)
-                rec["partial"] = True
-        rec["file"] = str(path.relative_to(out))
-        rec["wall_time_s"] = time.perf_counter() - t0
-        records.append(rec)
-        write_json(out / MANIFEST, {**head, "complete": False, "runs": records})  # atomically, as we go
-        status = "" if rec["status"] == "ok" else "  FAILED: " + rec["error"]
-        log(f"[{done:2d}/{total}] {run.key:38s} {rec['wall_time_s']:5.1f} s{status}")
-        return tr
+        records[run.key] = rec
+        write_json(out / MANIFEST, {**head, "complete": False, "runs": listed()})
+        log(f"[{done:2d}/{total}] {run.key:38s} {line}")
 
-    main_rolling: dict[str, Any] = {}
-    for run in runs:
-        tr = do(run)
-        if run.group == "main" and run.model == "rolling" and tr is not None:
-            main_rolling[run.scenario.name] = tr
-    for s in scenarios:
-        tr = main_rolling.get(s.name)
-        if tr is not None:
-            for run in friction_runs(s, float(tr.extras["mu_required"].max()), options):
-                do(run)
+    def reused(run: Run) -> dict[str, Any] | None:
+        """The record of a stored run that is this very run, else None (to compute)."""
+        old = previous.get(run.key)
+        if old is None or old.get("digest") != _digest(run):
+            return None
+        if old.get("status") == "ok":
+            try:  # missing or truncated by an interruption: compute it again
+                tr = Trajectory.load(out / old["file"])
+            except Exception:  # noqa: BLE001
+                return None
+            if "mu_required" in tr.extras:
+                old = {**old, "mu_required_max": float(tr.extras["mu_required"].max())}
+            return old
+        return old if old.get("kind") == "DivergenceError" else None  # the same run fails alike
+
+    def record(run: Run, got: dict[str, Any]) -> dict[str, Any]:
+        path = out / "runs" / f"{run.key}.npz"
+        return {"key": run.key, "group": run.group, "scenario": run.scenario.name, "model": run.model,
+                "params": run.params, "digest": _digest(run), **got, "file": str(path.relative_to(out))}
+
+    pool = _pool(jobs)
+    try:
+        todo = list(runs)
+        futures: dict[Any, Run] = {}
+        while todo or futures:
+            while todo:  # every run that is not stored yet goes to the pool at once
+                run = todo.pop(0)
+                old = reused(run)
+                if old is not None:
+                    finish(run, old, f"reused ({old.get('status', 'ok')})")
+                    followed = old.get("mu_required_max")
+                elif pool is None:
+                    got = record(run, _work(run, out / "runs" / f"{run.key}.npz"))
+                    _say(finish, run, got)
+                    followed = got.get("mu_required_max")
+                else:
+                    futures[pool.submit(_work, run, out / "runs" / f"{run.key}.npz")] = run
+                    continue
+                _follow(run, followed, scenarios, options, todo, order)
+            if futures:
+                from concurrent.futures import FIRST_COMPLETED, wait
+
+                finished, _ = wait(list(futures), return_when=FIRST_COMPLETED)
+                for fut in finished:
+                    run = futures.pop(fut)
+                    got = record(run, fut.result())
+                    _say(finish, run, got)
+                    _follow(run, got.get("mu_required_max"), scenarios, options, todo, order)
+    finally:
+        if pool is not None:
+            pool.shutdown(cancel_futures=True)
+    for rec in records.values():
+        rec.pop("mu_required_max", None)  # the bracket's input, not part of the record
     checks = {}
     for s in scenarios:
         t0 = time.perf_counter()
         checks[s.name] = [c.as_dict() for c in contact_checks.run_all(s)]
         log(f"        {s.name}: closed-form contact checks {time.perf_counter() - t0:5.1f} s")
-    manifest = {**head, "complete": True, "runs": records, "contact_checks": checks,
-                "wall_time_s": time.perf_counter() - start}
+    manifest = {**head, "complete": True, "runs": listed(), "contact_checks": checks,
+                "wall_time_s": time.perf_counter() - start, "jobs": jobs}
     write_json(out / MANIFEST, manifest)
     return manifest
+
+
+def _say(finish: Callable[..., None], run: Run, got: dict[str, Any]) -> None:
+    status = "" if got["status"] == "ok" else "  FAILED: " + got["error"]
+    finish(run, got, f"{got['wall_time_s']:5.1f} s{status}")
+
+
+def _follow(run: Run, mu_required_max: float | None, scenarios: list[Scenario], options: Options,
+            todo: list[Run], order: dict[str, int]) -> None:
+    """After a scenario's main rolling run, its friction bracket (which needs its mu_required),
+    listed after every planned run in the scenarios' order, whenever it is computed."""
+    if run.group != "main" or run.model != "rolling" or mu_required_max is None:
+        return
+    i = next(k for k, x in enumerate(scenarios) if x.name == run.scenario.name)
+    base = max((v for k, v in order.items() if "/friction/" not in k), default=-1) + 1
+    for j, fr in enumerate(friction_runs(scenarios[i], mu_required_max, options)):
+        order[fr.key] = base + len(options.friction_bracket) * i + j
+        todo.append(fr)
+
+
+def available_cpus() -> int:
+    """The CPUs this process may run on (its affinity where the platform says, else all)."""
+    import os
+
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not Linux
+        return max(1, os.cpu_count() or 1)
 
 
 def _digest(run: Run) -> str:
@@ -209,14 +297,3 @@ def _previous_runs(out: Path) -> dict[str, dict[str, Any]]:
         return {r["key"]: r for r in manifest.get("runs", []) if "digest" in r}
     except (OSError, ValueError, KeyError, TypeError):
         return {}
-
-
-def _reuse(old: dict[str, Any] | None, rec: dict[str, Any], out: Path) -> Any:
-    """The stored trajectory of ``old`` when it is this very run and it ran to the end, else
-    None (a run that failed is reused as its record: the same run fails the same way)."""
-    if old is None or old.get("digest") != rec["digest"] or old.get("status") != "ok":
-        return None
-    try:
-        return Trajectory.load(out / old["file"])
-    except Exception:  # noqa: BLE001 - missing or truncated by the interruption: compute it again
-        return None

@@ -275,19 +275,32 @@ REPORT_VIDEO = VideoOptions(width=480, height=360, fps=20.0, speed=4.0)
 
 def report_videos(
     out: Path, names: list[str], opts: VideoOptions = REPORT_VIDEO, *,
-    log: Callable[[str], None] = print,
+    log: Callable[[str], None] = print, jobs: int = 1,
 ) -> list[Path]:
     """Render ``out/videos/<scenario>.mp4`` (+ poster PNG) from the stored MuJoCo runs of a
-    validate folder, with the paper model as the ghost. Never simulates."""
+    validate folder, with the paper model as the ghost. Never simulates. ``jobs`` videos are
+    rendered at once, each in a process of its own (each renders and encodes on one core)."""
+    todo = [n for n in names if (out / "runs" / n / "main" / "mujoco.npz").exists()]
     written = []
-    for n in names:
-        run = out / "runs" / n / "main"
-        if not (run / "mujoco.npz").exists():
-            continue
-        tr = Trajectory.load(run / "mujoco.npz")
-        ghost = Trajectory.load(run / "paper.npz") if (run / "paper.npz").exists() else None
-        path = out / "videos" / f"{n}.mp4"
-        write_video(tr, path, opts, ghost=ghost, poster=True)
-        log(f"        {n}: video {path.relative_to(out)}")
-        written.append(path)
+    if jobs <= 1 or len(todo) <= 1:
+        for n in todo:
+            written.append(_report_video(out, n, opts))
+            log(f"        {n}: video {written[-1].relative_to(out)}")
+        return written
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
+        for n, path in zip(todo, pool.map(_report_video, [out] * len(todo), todo, [opts] * len(todo))):
+            log(f"        {n}: video {path.relative_to(out)}")
+            written.append(path)
     return written
+
+
+def _report_video(out: Path, n: str, opts: VideoOptions) -> Path:
+    run = out / "runs" / n / "main"
+    tr = Trajectory.load(run / "mujoco.npz")
+    ghost = Trajectory.load(run / "paper.npz") if (run / "paper.npz").exists() else None
+    path = out / "videos" / f"{n}.mp4"
+    write_video(tr, path, opts, ghost=ghost, poster=True)
+    return path

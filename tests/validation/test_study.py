@@ -252,3 +252,21 @@ def test_a_failing_law_is_in_the_report_with_its_partial_runs(tmp_path):
     law.unlink()  # the stored runs keep the law's source: the report still rebuilds
     res = subprocess.run([*cmd, "report", str(out)], capture_output=True, text=True, timeout=600)
     assert res.returncode == 1 and "Traceback" not in res.stderr, res.stderr
+
+
+def test_runs_in_parallel_give_the_serial_runs_bit_for_bit(tmp_path):
+    """validate's runs in worker processes: the stored runs and the analysis are the serial
+    ones exactly (timings aside), the manifest in plan order either way."""
+    from spherebot_mj.validation import analysis
+
+    scen = [scenario.load(n).replace(**{"simulation.duration": 2.0})
+            for n in ("paper-a", "wheels-los-b")]
+    tiny = study.Options(masses=(1.0,), timesteps=(0.002,), integrators=("rk4",))
+    a = study.execute(scen, tmp_path / "serial", tiny, log=lambda _s: None, jobs=1)
+    b = study.execute(scen, tmp_path / "parallel", tiny, log=lambda _s: None, jobs=2)
+    assert [r["key"] for r in a["runs"]] == [r["key"] for r in b["runs"]]
+    for r in a["runs"]:
+        with np.load(tmp_path / "serial" / r["file"]) as x, np.load(tmp_path / "parallel" / r["file"]) as y:
+            assert all(np.array_equal(x[k], y[k]) for k in x.files if k != "metadata_json"), r["key"]
+    serial, parallel = (analysis.analyze(tmp_path / x) for x in ("serial", "parallel"))
+    assert _untimed(serial) == _untimed(parallel)

@@ -7,6 +7,9 @@ import warnings
 
 # Tests render headless; the library itself never sets MUJOCO_GL. Must precede importing mujoco.
 os.environ.setdefault("MUJOCO_GL", "egl")
+# The suite runs on every core already (pytest -n auto): validate inside a test makes its runs
+# one at a time unless the test asks for more (tests/validation/test_study.py does).
+os.environ.setdefault("SPHEREBOT_JOBS", "1")
 
 import pytest
 

@@ -270,9 +270,17 @@ def _follow(run: Run, mu_required_max: float | None, scenarios: list[Scenario], 
 
 
 def available_cpus() -> int:
-    """The CPUs this process may run on (its affinity where the platform says, else all)."""
+    """How many runs validate makes at once by default: ``SPHEREBOT_JOBS`` when set (e.g. 1 in
+    a test suite that is itself parallel), else the CPUs this process may run on."""
     import os
 
+    env = os.environ.get("SPHEREBOT_JOBS", "").strip()
+    if env:
+        if not env.isdigit() or int(env) < 1:
+            from ..errors import UsageError
+
+            raise UsageError(f"SPHEREBOT_JOBS={env!r}: must be a whole number >= 1 (1: one run at a time)")
+        return int(env)
     try:
         return max(1, len(os.sched_getaffinity(0)))
     except AttributeError:  # not Linux

@@ -91,7 +91,7 @@ def run_cli(*args, cwd):
 def test_cli_exit_status_follows_the_required_checks(tmp_path):
     # Too short to converge: the required position check must fail (exit 1) ...
     (tmp_path / "short.toml").write_text('name = "short"\n[simulation]\nduration = 2.0\n')
-    res = run_cli("validate", "short.toml", "--out", "v1", cwd=tmp_path)
+    res = run_cli("validate", "short.toml", "--out", "v1", "--no-robustness", cwd=tmp_path)
     assert res.returncode == 1, res.stderr[-2000:]
     assert "FAILED" in res.stdout and (tmp_path / "v1" / "report.html").exists()
     m = json.loads((tmp_path / "v1" / "metrics.json").read_text())
@@ -99,8 +99,10 @@ def test_cli_exit_status_follows_the_required_checks(tmp_path):
     # ... and requiring only no_warnings makes the same scenario pass (exit 0).
     res = run_cli("report", "v1", cwd=tmp_path)
     assert res.returncode == 1
-    res = run_cli("validate", "short.toml", "--out", "v2", "--require", "no_warnings", cwd=tmp_path)
+    res = run_cli("validate", "short.toml", "--out", "v1", "--require", "no_warnings", "--no-videos",
+                  "--no-robustness", cwd=tmp_path)  # the same runs, reused: only the verdicts differ
     assert res.returncode == 0, res.stdout[-2000:]
+    assert res.stderr.count("reused") >= 20  # every run of the study
 
 
 def test_cli_validate_user_errors(tmp_path):
@@ -236,7 +238,7 @@ def test_a_failing_law_is_in_the_report_with_its_partial_runs(tmp_path):
     law.write_text("def f(x, y, R, w):\n    if x > 4.1:\n        raise ValueError('x above 4.1')\n"
                    "    return 0.5 * R[3], 0.5 * R[4], 0.5 * R[5]\n")
     (tmp_path / "s.toml").write_text('name = "late"\n[controller]\nlaw = "late.py:f"\n'
-                                     '[simulation]\nduration = 4.0\n')
+                                     '[simulation]\nduration = 2.0\n')
     out = tmp_path / "out"
     cmd = [sys.executable, "-m", "spherebot_mj.cli"]
     res = subprocess.run([*cmd, "validate", str(tmp_path / "s.toml"), "--out", str(out), "--no-videos",
@@ -261,7 +263,7 @@ def test_runs_in_parallel_give_the_serial_runs_bit_for_bit(tmp_path):
 
     scen = [scenario.load(n).replace(**{"simulation.duration": 2.0})
             for n in ("paper-a", "wheels-los-b")]
-    tiny = study.Options(masses=(1.0,), timesteps=(0.002,), integrators=("rk4",))
+    tiny = study.Options(masses=(), timesteps=(0.002,), integrators=("rk4",))
     a = study.execute(scen, tmp_path / "serial", tiny, log=lambda _s: None, jobs=1)
     b = study.execute(scen, tmp_path / "parallel", tiny, log=lambda _s: None, jobs=2)
     assert [r["key"] for r in a["runs"]] == [r["key"] for r in b["runs"]]

@@ -21,6 +21,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 FAST = ["tests/control", "tests/sim/test_ideal.py", "tests/sim/test_closed_loop.py",
         "tests/checks", "tests/test_readme.py"]
+WHEELS = ["tests/actuation", "tests/control/test_los_budget.py"]
 
 # name: (file, original text, mutated text, tests to run)
 MUTATIONS = {
@@ -82,6 +83,22 @@ MUTATIONS = {
         "spherebot_mj/checks/metrics.py",
         "    return longest, bool(longest > AIRBORNE_TIME_CONSTANTS * timeconst)",
         "    return longest, True", ["tests/checks"]),
+    # the reaction wheels of issue #20: the drive, the motor, the shell's reaction, the budget
+    "drive: the gyroscopic compensation of the wrong sign": (
+        "spherebot_mj/actuation/wheels_math.py", "    b1 = t1 + comp * ((w2 * h3 - w3 * h2) - f1)",
+        "    b1 = t1 - comp * ((w2 * h3 - w3 * h2) - f1)", WHEELS),
+    "motor: no back-EMF": (
+        "spherebot_mj/actuation/wheels_math.py",
+        "        return min(max(gain * v + bias * W, -limit), limit)",
+        "        return min(max(gain * v, -limit), limit)", WHEELS),
+    "shell: the wheels' gyroscopic reaction of the wrong sign": (
+        "spherebot_mj/actuation/wheels_math.py", "    s1 = -(w2 * h3 - w3 * h2)",
+        "    s1 = (w2 * h3 - w3 * h2)", WHEELS),
+    "wheel limit: judged at the no-load speed, which a wheel never reaches": (
+        "spherebot_mj/actuation/wheels.py", "NEAR_NO_LOAD = 0.95", "NEAR_NO_LOAD = 1.0", WHEELS),
+    "los-budget: the momentum bound ignored": (
+        "spherebot_mj/control/los_budget.py", "    iu = (iu + i_h + abs(iu - i_h)) * 0.5",
+        "    iu = iu + 0.0 * i_h", WHEELS),
 }
 
 

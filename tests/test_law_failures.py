@@ -85,6 +85,8 @@ def run(s, path):
     return None, None
 
 
+# a law returning two values where it returns three is not compiled: that warning is expected
+@pytest.mark.filterwarnings("ignore:law .* runs as a Python callback:UserWarning")
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(behaviour=st.sampled_from([*BEHAVIOURS, "state"]), threshold=st.sampled_from([3.9, 4.05]),
        path=st.sampled_from(PATHS))

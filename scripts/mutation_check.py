@@ -63,8 +63,8 @@ MUTATIONS = {
         "spherebot_mj/sim/engine.py", "        if status is None:\n            return\n",
         "        if True:\n            return\n", ["tests/test_law_failures.py"]),
     "idealized models: the law's output unchecked": (
-        "spherebot_mj/sim/ideal.py", "        tau = three_torques(out)\n        if tau is None:",
-        "        tau = tuple(out) if out is not None and len(out) == 3 else out\n        if tau is None:",
+        "spherebot_mj/control/law.py", "    tau = three_torques(out)\n    if tau is None and strict:",
+        "    tau = tuple(out) if out is not None and len(out) == 3 else out\n    if tau is None and strict:",
         ["tests/test_law_failures.py"]),
     "idealized models: no bound on the solver's work": (
         "spherebot_mj/sim/ideal.py", "            if steps > budget * (solver.t + 0.5):",

@@ -215,18 +215,22 @@ def _short(text: str, limit: int = 200) -> str:
     return one if len(one) <= limit else one[: limit - 4] + " ..."
 
 
-def checked_call(name: str, fn: Callable[..., Any], t: float, x: float, y: float, R: Any, w: Any,
-                 values: tuple[float, ...]) -> tuple[float, float, float]:
-    """``fn(x, y, R, w, *values)`` as three finite torques, or a ``LawError`` in the words of
-    :func:`failure_message`."""
+def answered(name: str, fn: Callable[..., Any], t: float, x: float, y: float, R: Any, w: Any,
+             *extra: Any, strict: bool = True) -> tuple[float, float, float] | None:
+    """``fn(x, y, R, w, *extra)`` (the law at time t) as three finite torques; a failure (it
+    raises, or answers otherwise) is a ``LawError`` in the words of :func:`failure_message`,
+    or, with ``strict`` False, None. Every path but the compiled callback calls laws
+    through this."""
     from ..errors import LawError
 
     try:
-        out = fn(x, y, R, w, *values)
+        out = fn(x, y, R, w, *extra)
     except Exception as exc:  # noqa: BLE001 - the law's failure, said as every path says it
-        raise LawError(failure_message(name, t, x, y, w, exc=exc)) from exc
+        if strict:
+            raise LawError(failure_message(name, t, x, y, w, exc=exc)) from exc
+        return None
     tau = three_torques(out)
-    if tau is None:
+    if tau is None and strict:
         raise LawError(failure_message(name, t, x, y, w, out=out))
     return tau
 
@@ -251,8 +255,9 @@ def check_start(law: Law, scenario: Any) -> None:
     import numpy as np
 
     with np.errstate(all="ignore"):
-        first = checked_call(law.name, fn, 0.0, x, y, R, w, values)
-        second = checked_call(law.name, fn, 0.0, x, y, R, w, values)
+        first = answered(law.name, fn, 0.0, x, y, R, w, *values)
+        second = answered(law.name, fn, 0.0, x, y, R, w, *values)
+    assert first is not None and second is not None  # strict: a failure raised
     same = all(a == b or (a != a and b != b) for a, b in zip(first, second))
     if not same:
         raise LawError(f"law '{law.name}' is not a pure function of its arguments: called twice on the "

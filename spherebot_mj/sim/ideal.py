@@ -29,7 +29,7 @@ from scipy.integrate import DOP853
 
 from .. import so3
 from ..control.gains import Gains, clip3, saturate
-from ..control.law import NO_MOMENTUM, check_start, failure_message, three_torques
+from ..control.law import NO_MOMENTUM, answered, check_start
 from ..errors import DivergenceError, LawError
 from ..scenario import Scenario
 from . import divergence, ideal_wheels
@@ -92,13 +92,8 @@ def rhs_factory(scenario: Scenario, model: str) -> Callable[[float, np.ndarray],
     def rhs(t: float, y: np.ndarray) -> np.ndarray:
         px, py, r11, r12, r13, r21, r22, r23, r31, r32, r33, w1, w2, w3 = y.tolist()
         R = (r11, r12, r13, r21, r22, r23, r31, r32, r33)
-        try:
-            out = law(px, py, R, (w1, w2, w3), *values)
-        except Exception as exc:  # noqa: BLE001 - the law's failure, in every path's words
-            raise LawError(failure_message(name, t, px, py, (w1, w2, w3), exc=exc)) from exc
-        tau = three_torques(out)
-        if tau is None:
-            raise LawError(failure_message(name, t, px, py, (w1, w2, w3), out=out))
+        tau = answered(name, law, t, px, py, R, (w1, w2, w3), *values)
+        assert tau is not None  # strict: a failure raised
         t1, t2, t3 = tau
         if lim is not None:
             t1, t2, t3 = clip3(t1, t2, t3, lim)
@@ -215,22 +210,11 @@ def recorded_torques(gains: Gains, x: np.ndarray, y: np.ndarray, R: np.ndarray, 
         return saturate(tau, gains)
     tau = np.full((n, 3), np.nan)
     for i in range(n):
-        wi = tuple(w[i].tolist())
-        try:
-            with np.errstate(all="ignore"):
-                out = gains.torque(float(x[i]), float(y[i]), tuple(R[i].ravel().tolist()), wi)
-            ok = three_torques(out)
-        except Exception as exc:  # noqa: BLE001
-            if strict:
-                raise LawError(failure_message(gains.law.name, float(t[i]), float(x[i]), float(y[i]), wi,
-                                               exc=exc)) from exc
-            continue
-        if ok is None:
-            if strict:
-                raise LawError(failure_message(gains.law.name, float(t[i]), float(x[i]), float(y[i]), wi,
-                                               out=out))
-            continue
-        tau[i] = ok
+        xi, yi, Ri, wi = float(x[i]), float(y[i]), tuple(R[i].ravel().tolist()), tuple(w[i].tolist())
+        with np.errstate(all="ignore"):  # a failing law's NaN is said by answered, once
+            ok = answered(gains.law.name, gains.torque, float(t[i]), xi, yi, Ri, wi, strict=strict)
+        if ok is not None:
+            tau[i] = ok
     return saturate(tau, gains)
 
 

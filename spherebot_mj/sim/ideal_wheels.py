@@ -25,8 +25,7 @@ import numpy as np
 from ..actuation import wheels
 from ..actuation import wheels_math as wm
 from ..control.gains import Gains
-from ..control.law import failure_message, three_torques
-from ..errors import LawError
+from ..control.law import answered
 from ..scenario import Scenario
 
 
@@ -91,13 +90,8 @@ def rhs_factory(scenario: Scenario, mass: float) -> Callable[[float, np.ndarray]
         R = tuple(v[2:11])
         w = (v[11], v[12], v[13])
         W = plant.speeds(w, v[14:])
-        try:
-            out = law(px, py, R, w, values, plant.momentum(w, W))
-        except Exception as exc:  # noqa: BLE001 - the law's failure, in every path's words
-            raise LawError(failure_message(name, t, px, py, w, exc=exc)) from exc
-        tau = three_torques(out)
-        if tau is None:
-            raise LawError(failure_message(name, t, px, py, w, out=out))
+        tau = answered(name, law, t, px, py, R, w, values, plant.momentum(w, W))
+        assert tau is not None  # strict: a failure raised
         q = plant.motors(tau, w, W)
         wdot, hdot = plant.accelerations(R, w, W, q)
         r11, r12, r13, r21, r22, r23, r31, r32, r33 = R
@@ -135,20 +129,10 @@ def record(scenario: Scenario, mass: float, R: np.ndarray, omega: np.ndarray, h:
         w = tuple(omega[i].tolist())
         Wi = plant.speeds(w, h[i].tolist())
         W[i] = Wi
-        Ri = tuple(R[i].ravel().tolist())
-        try:
-            with np.errstate(all="ignore"):
-                out = gains.torque(float(x[i]), float(y[i]), Ri, w, plant.momentum(w, Wi))
-            tau = three_torques(out)
-        except Exception as exc:  # noqa: BLE001
-            if strict:
-                raise LawError(failure_message(gains.law.name, float(t[i]), float(x[i]), float(y[i]), w,
-                                               exc=exc)) from exc
-            continue
+        xi, yi, Ri, hi = float(x[i]), float(y[i]), tuple(R[i].ravel().tolist()), plant.momentum(w, Wi)
+        with np.errstate(all="ignore"):  # a failing law's NaN is said by answered, once
+            tau = answered(gains.law.name, gains.torque, float(t[i]), xi, yi, Ri, w, hi, strict=strict)
         if tau is None:
-            if strict:
-                raise LawError(failure_message(gains.law.name, float(t[i]), float(x[i]), float(y[i]), w,
-                                               out=out))
             continue
         qi = plant.motors(tau, w, Wi)
         q[i] = qi

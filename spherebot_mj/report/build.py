@@ -238,13 +238,15 @@ def _wheels_html(a: dict[str, Any], n: str, scen: dict[str, Any]) -> str:
                      f"h = ({held}) N m s (wheel speeds {speeds} rad/s), the bookkeeping says ({pred}): "
                      f"{num(b['bookkeeping_gap'], 'N m s')} apart.</li>")
     law = a["laws"].get(n, "")
-    why = ("The paper's law ends spinning at 1 rad/s about the vertical with whichever body axis its "
-           "transient left up, so the wheels end holding the spin's momentum along that axis: "
-           "h = −I_c n, split among the wheels by the direction n, a different set of wheel speeds for "
-           "every start." if law == "paper" else
-           "Spinning at s about Z_b up, the wheels end holding h = −I_c3 s e3: the z wheel alone, at "
-           "−(I_c3 / I_a + 1) s relative to the shell." if law.startswith("los") else "")
-    return text + f"<p>At the end of the run: {esc(why)}</p><ul>{''.join(items)}</ul>"
+    why = ("the paper's law ends spinning at 1 rad/s about the vertical with whichever body axis its "
+           "transient left up, so the wheels end holding the spin's momentum along that axis, "
+           "h = −I_c n, split among the wheels by the direction n: a different set of wheel speeds for "
+           "every start" if law == "paper" else
+           "spinning at s about Z_b up, the wheels end holding h = −I_c3 s e3: the z wheel alone, at "
+           "−(I_c3 / I_a + 1) s relative to the shell" if law.startswith("los") else
+           "the momentum about the contact point is what it was at the start, so the wheels hold "
+           "what the shell does not")
+    return text + f"<p>At the end of the run {esc(why)}.</p><ul>{''.join(items)}</ul>"
 
 
 def _robustness_html(out: Path) -> str:

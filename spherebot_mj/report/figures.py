@@ -246,6 +246,27 @@ def numerics(study: dict[str, Any], name: str, path: Path) -> Path | None:
 WHEEL_COLORS = ("#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9")
 
 
+def _motor_curve(ax: Any, tr: Any, w: Any) -> None:
+    """The motors' operating points (wheel speed, torque), one colour a wheel, inside the DC
+    motor's envelope: |q| <= stall torque, and speeding a wheel up at most
+    stall (1 - |W| / no-load speed)."""
+    for i in range(tr.wheel_speed.shape[1]):
+        ax.plot(tr.wheel_speed[:, i], tr.motor_torque[:, i], ".", ms=1.5, alpha=0.5,
+                color=WHEEL_COLORS[i % len(WHEEL_COLORS)])
+    if np.isfinite(w.max_torque) and np.isfinite(w.max_speed):
+        T, W0 = w.max_torque, w.max_speed
+        ax.plot([-W0, 0, W0, W0, 0, -W0, -W0], [T, T, 0, -T, -T, 0, T], color="k", lw=1.0,
+                label="DC motor's envelope")
+        ax.legend(loc="lower left", fontsize=8)  # outside the envelope: empty
+    ax.axhline(0, color="0.6", lw=0.6)
+    ax.axvline(0, color="0.6", lw=0.6)
+    ax.set_xlabel("wheel speed (rad/s)")
+    ax.set_ylabel("motor torque (N m)")
+    ax.set_title(f"operating points ({STYLE[tr.model]['label'] if tr.model in STYLE else tr.model})",
+                 fontsize=10)
+    ax.grid(alpha=0.3)
+
+
 def wheels(runs: Runs, name: str, path: Path) -> Path | None:
     """Wheel speeds and motor torques over time against their limits (MuJoCo solid, the
     rolling model dashed): can real wheels make the torque the law asks for?"""
@@ -254,7 +275,8 @@ def wheels(runs: Runs, name: str, path: Path) -> Path | None:
         return None
     w = next(iter(runs.values())).scenario.wheels
     assert w is not None
-    fig, axes = plt.subplots(1, 2, figsize=(13, 4.2), sharex=True)
+    fig, axes = plt.subplots(1, 3, figsize=(16, 4.4), gridspec_kw={"width_ratios": [1, 1, 0.8]})
+    axes[1].sharex(axes[0])
     for m, ls, lw in (("mujoco", "-", 1.3), ("rolling", "--", 1.0)):
         tr = runs.get(m)
         if tr is None:
@@ -276,5 +298,6 @@ def wheels(runs: Runs, name: str, path: Path) -> Path | None:
                             label="stall torque" if sign > 0 else None)
     _time_axis(axes[0], "wheel speed relative to the shell (rad/s)")
     _time_axis(axes[1], "motor torque (N m)")
+    _motor_curve(axes[2], runs.get("mujoco", next(iter(runs.values()))), w)
     fig.suptitle(f"{name}: the wheels against their limits (MuJoCo solid, rolling model dashed)")
     return _save(fig, path)

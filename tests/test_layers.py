@@ -9,7 +9,8 @@ import spherebot_mj
 ROOT = Path(spherebot_mj.__file__).parent
 # bottom to top; a module may import from its own layer and from those before it
 LAYERS = [
-    {"_version", "errors", "so3", "paths", "measures"},
+    {"_version", "errors", "so3", "paths", "ground"},  # ground: the floor's geometry, plain formulas
+    {"measures"},
     {"actuation"},  # where the torque comes from (body torques, reaction wheels): plain physics
     {"control"},  # laws are plain functions; a scenario names one and validates its parameters
     {"scenario"},

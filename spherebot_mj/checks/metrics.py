@@ -17,8 +17,9 @@ from ..sim.trajectory import Trajectory
 
 
 def position_error(tr: Trajectory) -> np.ndarray:
-    """|(x, y)| (N,), m: distance of the centre from the target (the origin)."""
-    return measures.position_error(tr.position[:, :2])
+    """|(x, y)| (N,), m: distance of the centre from the target (above the origin), within the
+    plane it rolls in on a slope (:func:`spherebot_mj.measures.position_error`)."""
+    return measures.position_error(tr.position[:, :2], tr.scenario.ground.tilted)
 
 
 def spatial_angular_velocity(tr: Trajectory) -> np.ndarray:

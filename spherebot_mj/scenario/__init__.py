@@ -1,7 +1,8 @@
 """The scenario layer: one typed, validated description of a run.
 
 * :mod:`.fields`: field-level validation (types, bounds, choices) shared by the sections;
-* :mod:`.sections`: robot, controller, initial state, contact, actuators, simulation, checks;
+* :mod:`.sections`: robot, controller, initial state, contact, ground, actuators, wheels,
+  simulation, checks;
 * :mod:`.core`: the :class:`Scenario` that assembles them, and its dict/TOML forms;
 * :mod:`.builtin`: the built-in scenarios and :func:`load`.
 
@@ -20,6 +21,7 @@ from .sections import (
     Checks,
     Contact,
     Controller,
+    Ground,
     Initial,
     Robot,
     Simulation,
@@ -28,6 +30,7 @@ from .sections import (
 
 __all__ = [
     "BUILTIN", "CLAIMS", "INTEGRATORS", "REQUIRED_CHOICES", "SECTIONS", "SOLVERS",
-    "Actuators", "Checks", "Contact", "Controller", "Initial", "Robot", "Scenario", "Simulation", "Wheels",
+    "Actuators", "Checks", "Contact", "Controller", "Ground", "Initial", "Robot", "Scenario", "Simulation",
+    "Wheels",
     "builtin", "check_name", "from_dict", "load", "slug", "to_dict", "to_toml",
 ]

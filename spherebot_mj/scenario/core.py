@@ -32,6 +32,7 @@ from .sections import (  # the package re-exports the sections' constants from s
     Checks,
     Contact,
     Controller,
+    Ground,
     Initial,
     Robot,
     Simulation,
@@ -43,6 +44,7 @@ SECTIONS: dict[str, type] = {
     "controller": Controller,
     "initial": Initial,
     "contact": Contact,
+    "ground": Ground,
     "actuators": Actuators,
     "wheels": Wheels,
     "simulation": Simulation,
@@ -89,6 +91,7 @@ class Scenario:
     controller: Controller = dataclasses.field(default_factory=Controller)
     initial: Initial = dataclasses.field(default_factory=Initial)
     contact: Contact = dataclasses.field(default_factory=Contact)
+    ground: Ground = dataclasses.field(default_factory=Ground)
     actuators: Actuators = dataclasses.field(default_factory=Actuators)
     wheels: Wheels | None = None  # with actuators.kind = "wheels" (default wheels if not given)
     simulation: Simulation = dataclasses.field(default_factory=Simulation)

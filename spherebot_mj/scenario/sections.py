@@ -1,5 +1,5 @@
-"""The sections of a scenario: robot, controller, initial state, contact, actuators,
-simulation and checks. Each validates itself on construction (one-line
+"""The sections of a scenario: robot, controller, initial state, contact, ground, actuators,
+wheels, simulation and checks. Each validates itself on construction (one-line
 :class:`~spherebot_mj.errors.ScenarioError`); :mod:`spherebot_mj.scenario` assembles them.
 Units are SI: m, kg, s, rad, N m.
 """
@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import ground
 from ..control import registry
 from ..control.law import Law
 from ..errors import ScenarioError
@@ -195,6 +196,34 @@ class Contact:
             raise ScenarioError(
                 f"contact.solimp = {list(self.solimp)}: need 0 < dmin <= dmax < 1"
             )
+
+
+@dataclass(frozen=True)
+class Ground:
+    """The floor (:mod:`spherebot_mj.ground`): a plane through the origin, level or a slope of
+    ``slope_deg`` falling towards ``slope_azimuth_deg`` (from +x towards +y). Gravity stays
+    along -Z_i, so on a slope the surface normal and a controller's vertical part."""
+
+    slope_deg: float = field(0.0, nonnegative=True, help="deg, the floor's slope from the horizontal "
+                                                          "(0: level)")
+    slope_azimuth_deg: float = field(0.0, help="deg, the downhill direction, from +x towards +y")
+
+    def __post_init__(self) -> None:
+        check_section(self, "ground")
+        if self.slope_deg >= 90.0:
+            raise ScenarioError(f"ground.slope_deg = {self.slope_deg:g}: a slope is below 90 deg (90 is a "
+                                "wall): give the angle from the horizontal, e.g. 5")
+
+    @property
+    def normal(self) -> tuple[float, float, float]:
+        """n_p, the floor's unit normal (world frame)."""
+        return ground.normal(self.slope_deg, self.slope_azimuth_deg)
+
+    @property
+    def tilted(self) -> tuple[float, float, float] | None:
+        """n_p on a slope, None on a level floor (where every formula is the level one, bit
+        for bit)."""
+        return None if self.slope_deg == 0.0 else self.normal
 
 
 ACTUATOR_KINDS = ("body-torque", "wheels")

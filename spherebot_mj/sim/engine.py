@@ -85,14 +85,19 @@ class BatchResult:
 
 
 def sample_metrics(q: np.ndarray, v: np.ndarray, acc: np.ndarray, *, radius: np.ndarray,
-                   mu: np.ndarray, g: np.ndarray, spin_rate: np.ndarray) -> dict[str, np.ndarray]:
+                   mu: np.ndarray, g: np.ndarray, spin_rate: np.ndarray,
+                   normal: np.ndarray | None = None) -> dict[str, np.ndarray]:
     """The per-sample metrics of a batch, arrays (..., N) over N robots, from qpos (..., N, 7),
     qvel (..., N, 6) and the centre's acceleration (..., N, 3) m/s^2; ``radius`` (m), ``mu``,
-    ``g`` (m/s^2) and ``spin_rate`` (rad/s) are (N,). The single run's formulas
-    (:mod:`spherebot_mj.measures`); slip (m/s) and friction utilization from the state and
-    the acceleration (see the module's docstring), NaN where the ball is off the floor."""
+    ``g`` (m/s^2) and ``spin_rate`` (rad/s) are (N,), ``normal`` (N, 3) the floors' normals
+    (None: every floor level). The single run's formulas (:mod:`spherebot_mj.measures`); slip
+    (m/s) and friction utilization from the state and the acceleration (see the module's
+    docstring), NaN where the ball is off the floor."""
     R = so3.quat_to_matrix(q[..., 3:7])  # as the trajectory of a single run has it
     spatial = measures.spatial_angular_velocity(R, v[..., 3:6])
+    if normal is not None:
+        return _sloped_metrics(q, v, acc, R, spatial, radius=radius, mu=mu, g=g, spin_rate=spin_rate,
+                               n=normal)
     z = q[..., 2]
     res = {"position_error": measures.position_error(q[..., 0:2]),  # the metrics' formulas
            "spin_error": measures.spin_error(R, v[..., 3:6], spin_rate),
@@ -103,6 +108,27 @@ def sample_metrics(q: np.ndarray, v: np.ndarray, acc: np.ndarray, *, radius: np.
     normal = acc[..., 2] + g  # per unit mass; <= 0: off the floor, utilization undefined
     normal = np.where((normal > 0) & (z < radius), normal, np.nan)
     res["friction_utilization"] = np.hypot(acc[..., 0], acc[..., 1]) / (mu * normal)
+    return res
+
+
+def _sloped_metrics(q: np.ndarray, v: np.ndarray, acc: np.ndarray, R: np.ndarray, spatial: np.ndarray, *,
+                    radius: np.ndarray, mu: np.ndarray, g: np.ndarray, spin_rate: np.ndarray,
+                    n: np.ndarray) -> dict[str, np.ndarray]:
+    """:func:`sample_metrics` on floors of normals ``n`` (N, 3) through the origin: the same
+    formulas with e3 replaced by n (on a level floor they are the level ones)."""
+    res = {"position_error": measures.position_error(q[..., 0:2], n),
+           "spin_error": measures.spin_error(R, v[..., 3:6], spin_rate),
+           "los_tilt_deg": measures.los_tilt_deg(R)}
+    d = np.einsum("...i,...i->...", q[..., 0:3], n)  # the centre's distance from the plane
+    h = 0.5 * (d + radius)  # centre to MuJoCo's contact point, midway into the overlap
+    u = v[..., 0:3] - h[..., None] * np.cross(spatial, n)  # the shell's point there
+    u = u - np.einsum("...i,...i->...", u, n)[..., None] * n
+    res["slip_speed"] = np.where(d < radius, np.linalg.norm(u, axis=-1), np.nan)
+    F = acc + g[:, None] * np.array([0.0, 0.0, 1.0])  # the contact force per unit mass
+    fn = np.einsum("...i,...i->...", F, n)
+    ft = np.linalg.norm(F - fn[..., None] * n, axis=-1)
+    fn = np.where((fn > 0) & (d < radius), fn, np.nan)
+    res["friction_utilization"] = ft / (mu * fn)
     return res
 
 
@@ -171,6 +197,8 @@ def simulate_batch(
     g = np.array([s.simulation.gravity for s in scenarios])
     radius = np.array([s.robot.radius for s in scenarios])
     spin_rate = np.array([s.spin_rate for s in scenarios])  # what each robot's law claims
+    sloped = any(s.ground.tilted is not None for s in scenarios)
+    normal = np.array([s.ground.normal for s in scenarios]) if sloped else None  # (N, 3); None: level
     dt = s0.simulation.timestep
     out = {name: np.full((n, S), np.nan) for name in
            ("position_error", "spin_error", "los_tilt_deg", "slip_speed", "friction_utilization")}
@@ -295,7 +323,7 @@ def simulate_batch(
             return
         B, idx = len(buf_i), np.array(buf_i)
         res = sample_metrics(buf_q[:B], buf_v[:B], buf_a[:B], radius=radius, mu=mu, g=g,
-                             spin_rate=spin_rate)
+                             spin_rate=spin_rate, normal=normal)
         for name, arr in res.items():
             arr[buf_dead[:B]] = np.nan
             out[name][:, idx] = arr.T

@@ -27,7 +27,7 @@ from collections.abc import Callable
 import numpy as np
 from scipy.integrate import DOP853
 
-from .. import so3
+from .. import ground, so3
 from ..control.gains import Gains, clip3, saturate
 from ..control.law import NO_MOMENTUM, answered, check_start
 from ..errors import DivergenceError, LawError
@@ -65,13 +65,20 @@ def solve_rolling(b, n, J, mr2):  # type: ignore[no-untyped-def]
 
 
 def angular_acceleration(
-    R: np.ndarray, omega: np.ndarray, tau: np.ndarray, inertia: np.ndarray, mr2: float
+    R: np.ndarray, omega: np.ndarray, tau: np.ndarray, inertia: np.ndarray, mr2: float, *,
+    normal: tuple[float, float, float] | None = None, mgr: float = 0.0,
 ) -> np.ndarray:
     """w' (..., 3) solving (J + mr2 (I - n n^T)) w' = tau - w x J w, n = R^T e3 (see
-    :func:`solve_rolling`)."""
+    :func:`solve_rolling`); on a slope of ``normal`` n_p, n = R^T n_p and gravity's moment
+    about the contact point (``mgr`` = m g r) joins tau."""
     J = np.asarray(inertia, dtype=float)
     b = np.asarray(tau, dtype=float) - np.cross(omega, J * omega)
-    n = np.asarray(R)[..., 2, :]
+    if normal is None:
+        n = np.asarray(R)[..., 2, :]
+    else:
+        Rm = np.asarray(R)
+        n = np.einsum("...ji,j->...i", Rm, np.asarray(normal))
+        b = b + ground.gravity_moment(Rm, normal, mgr)
     out = solve_rolling(np.moveaxis(b, -1, 0), np.moveaxis(n, -1, 0), tuple(J), mr2)
     return np.stack(np.broadcast_arrays(*out), axis=-1)
 
@@ -88,6 +95,9 @@ def rhs_factory(scenario: Scenario, model: str) -> Callable[[float, np.ndarray],
     J1, J2, J3 = scenario.robot.inertia
     mr2 = plant_mass(scenario, model) * r * r
     lim = gains.torque_limit
+    n = sloped(scenario, model)
+    if n is not None:
+        return _sloped_rhs(scenario, model, n)
 
     def rhs(t: float, y: np.ndarray) -> np.ndarray:
         px, py, r11, r12, r13, r21, r22, r23, r31, r32, r33, w1, w2, w3 = y.tolist()
@@ -111,6 +121,47 @@ def rhs_factory(scenario: Scenario, model: str) -> Callable[[float, np.ndarray],
                 a1, a2, a3,
             ]
         )
+
+    return rhs
+
+
+def sloped(scenario: Scenario, model: str) -> tuple[float, float, float] | None:
+    """The floor's normal where ``model`` sees a slope (the rolling model on a tilted floor),
+    else None: the paper's model knows no gravity and keeps its level kinematics."""
+    return scenario.ground.tilted if model == "rolling" else None
+
+
+def _sloped_rhs(scenario: Scenario, model: str, n: tuple[float, float, float]
+                ) -> Callable[[float, np.ndarray], np.ndarray]:
+    """The rolling model on a slope: x' = (Omega x r n_p)_xy, and gravity's moment about the
+    contact point joins the torque (:func:`spherebot_mj.ground.rolling_terms`)."""
+    gains = Gains.from_scenario(scenario)
+    law, values, name = gains.law.bound(NO_MOMENTUM), gains.values, gains.law.name
+    r = scenario.robot.radius
+    J1, J2, J3 = scenario.robot.inertia
+    mass = plant_mass(scenario, model)
+    mr2, mgr = mass * r * r, mass * scenario.simulation.gravity * r
+    lim = gains.torque_limit
+
+    def rhs(t: float, y: np.ndarray) -> np.ndarray:
+        px, py, r11, r12, r13, r21, r22, r23, r31, r32, r33, w1, w2, w3 = y.tolist()
+        R = (r11, r12, r13, r21, r22, r23, r31, r32, r33)
+        tau = answered(name, law, t, px, py, R, (w1, w2, w3), *values)
+        assert tau is not None  # strict: a failure raised
+        t1, t2, t3 = tau
+        if lim is not None:
+            t1, t2, t3 = clip3(t1, t2, t3, lim)
+        (vx, vy), nb, (g1, g2, g3) = ground.rolling_terms(R, (w1, w2, w3), n, r, mgr)
+        b = (t1 + g1 - (w2 * J3 * w3 - w3 * J2 * w2), t2 + g2 - (w3 * J1 * w1 - w1 * J3 * w3),
+             t3 + g3 - (w1 * J2 * w2 - w2 * J1 * w1))
+        a1, a2, a3 = solve_rolling(b, nb, (J1, J2, J3), mr2)
+        return np.array([
+            vx, vy,
+            r12 * w3 - r13 * w2, r13 * w1 - r11 * w3, r11 * w2 - r12 * w1,
+            r22 * w3 - r23 * w2, r23 * w1 - r21 * w3, r21 * w2 - r22 * w1,
+            r32 * w3 - r33 * w2, r33 * w1 - r31 * w3, r31 * w2 - r32 * w1,
+            a1, a2, a3,
+        ])
 
     return rhs
 
@@ -229,7 +280,10 @@ def _trajectory(
     omega = Y[:, 11:14]
     gains = Gains.from_scenario(scenario)
     r, g = scenario.robot.radius, scenario.simulation.gravity
-    position = np.column_stack([Y[:, 0], Y[:, 1], np.full(n, r)])
+    slope = sloped(scenario, model)
+    tilt = scenario.ground.tilted  # the centre's height over the floor (the paper's model: for display)
+    z = np.full(n, r) if tilt is None else ground.height(Y[:, 0], Y[:, 1], tilt) + r / tilt[2]
+    position = np.column_stack([Y[:, 0], Y[:, 1], z])
     if scenario.wheels is not None:
         got = ideal_wheels.record(scenario, mass, R, omega, Y[:, 14:], Y[:, 0], Y[:, 1], t_grid[:n],
                                   strict=strict)
@@ -237,11 +291,15 @@ def _trajectory(
         extras = {"angular_acceleration": wdot, **got}
     else:
         tau = recorded_torques(gains, Y[:, 0], Y[:, 1], R, omega, t_grid[:n], strict=strict)
-        wdot = angular_acceleration(R, omega, tau, np.asarray(scenario.robot.inertia), mass * r * r)
+        wdot = angular_acceleration(R, omega, tau, np.asarray(scenario.robot.inertia), mass * r * r,
+                                    normal=slope, mgr=mass * g * r)
         extras = {"angular_acceleration": wdot}
     if model == "rolling":
         spatial = np.einsum("nij,nj->ni", R, wdot)
-        extras["mu_required"] = r * np.linalg.norm(spatial[:, :2], axis=1) / g
+        if slope is None:
+            extras["mu_required"] = r * np.linalg.norm(spatial[:, :2], axis=1) / g
+        else:  # the centre's acceleration r Omega' x n_p (n_p constant), against the slope
+            extras["mu_required"] = ground.friction_needed(r * np.cross(spatial, slope), slope, g)
     return Trajectory(
         t=t_grid[:n], position=position, rotation=R, angular_velocity=omega, torque=tau,
         model=model, scenario=scenario, extras=extras, info=info,

@@ -2,8 +2,9 @@
 made by rotors inside the shell (:mod:`spherebot_mj.actuation.wheels`).
 
 State: (x, y, R (9), w (3), h (k)), h_i = I_a (a_i . w + W_i) the wheels' absolute axial
-momenta. With n = R^T e3, I_c = I - sum_i I_a a_i a_i^T and m the rolling mass (0 for the
-paper's model):
+momenta. With n = R^T e3 (R^T n_p on a slope of normal n_p, where gravity's moment about the
+contact point joins s: :mod:`spherebot_mj.ground`), I_c = I - sum_i I_a a_i a_i^T and m the
+rolling mass (0 for the paper's model):
 
     (I_c + m r^2 (E - n n^T)) w' = s - w x I_c w,   s = -sum_i (q_i - b W_i) a_i - w x h
     h_i' = q_i - b W_i,                              W_i = h_i / I_a - a_i . w
@@ -22,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from .. import ground
 from ..actuation import wheels
 from ..actuation import wheels_math as wm
 from ..control.gains import Gains
@@ -48,6 +50,9 @@ class Plant:
         self.Dinv = np.linalg.inv(D)
         self.G = self.Dinv @ self.Ic  # n . G n = 1 - mr2 n . D^-1 n for |n| = 1
         self.r = r
+        # a slope, where the model has mass (rolling: the paper's model knows no gravity)
+        self.slope = scenario.ground.tilted if mass > 0 else None
+        self.mgr = mass * scenario.simulation.gravity * r
 
     def momentum(self, w: tuple[float, float, float], W: list[float]) -> tuple[float, float, float]:
         """h (3), N m s, body frame: what a law asking for ``wheel_momentum`` gets."""
@@ -71,7 +76,11 @@ class Plant:
         s1, s2, s3 = wm.shell_torque(q, w[0], w[1], w[2], W, self.p, self.k)
         wv = np.array(w)
         b = np.array([s1, s2, s3]) - np.cross(wv, self.Ic @ wv)
-        n = np.array(R[6:9])
+        if self.slope is None:
+            n = np.array(R[6:9])
+        else:
+            _, nb, g = ground.rolling_terms(R, w, self.slope, self.r, self.mgr)
+            n, b = np.array(nb), b + np.array(g)
         Db, Dn = self.Dinv @ b, self.Dinv @ n
         wdot = Db + self.mr2 * Dn * (n @ Db) / (n @ self.G @ n)
         return wdot, [q[i] - self.b * W[i] for i in range(self.k)]
@@ -96,9 +105,12 @@ def rhs_factory(scenario: Scenario, mass: float) -> Callable[[float, np.ndarray]
         wdot, hdot = plant.accelerations(R, w, W, q)
         r11, r12, r13, r21, r22, r23, r31, r32, r33 = R
         w1, w2, w3 = w
+        if plant.slope is None:
+            vx, vy = r * (w1 * r21 + w2 * r22 + w3 * r23), -r * (w1 * r11 + w2 * r12 + w3 * r13)
+        else:
+            vx, vy = ground.rolling_terms(R, w, plant.slope, r, 0.0)[0]
         return np.array([
-            r * (w1 * r21 + w2 * r22 + w3 * r23),
-            -r * (w1 * r11 + w2 * r12 + w3 * r13),
+            vx, vy,
             r12 * w3 - r13 * w2, r13 * w1 - r11 * w3, r11 * w2 - r12 * w1,
             r22 * w3 - r23 * w2, r23 * w1 - r21 * w3, r21 * w2 - r22 * w1,
             r32 * w3 - r33 * w2, r33 * w1 - r31 * w3, r31 * w2 - r32 * w1,

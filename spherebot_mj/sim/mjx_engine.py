@@ -99,6 +99,9 @@ def check_supported(s: Scenario) -> None:
     if s.wheels is not None:
         raise EngineError(f"{s.name}: reaction wheels are not in the MJX engine (its controller applies "
                           "body torques): use --engine mujoco")
+    if s.ground.tilted is not None:
+        raise EngineError(f"{s.name}: a sloped floor (ground.slope_deg = {s.ground.slope_deg:g}) is not in "
+                          "the MJX engine yet: use --engine mujoco")
     for key, allowed in SUPPORTED.items():
         if getattr(sim, key) not in allowed:
             raise EngineError(f"{s.name}: simulation.{key} = {getattr(sim, key)!r} is not in MJX-JAX "

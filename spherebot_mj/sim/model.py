@@ -29,13 +29,13 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from .. import actuation, so3
+from .. import actuation, ground, so3
 from ..control.compiled import nuserdata as compiled_nuserdata  # the callback's capture and status
 from ..control.gains import CONTROLLER, Gains
 from ..errors import CallbackError
 from ..scenario import Scenario
 
-BODY, GEOM, FLOOR, SITE = "spherebot", "shell", "floor", "center"
+BODY, GEOM, FLOOR, SITE, TARGET = "spherebot", "shell", "floor", "center", "target"
 _INTEGRATORS = {
     "euler": mujoco.mjtIntegrator.mjINT_EULER,
     "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
@@ -68,6 +68,12 @@ def build_spec(scenario: Scenario, *, scene: str = "scene.xml") -> mujoco.MjSpec
     actuation.of(scenario).build(spec, scenario)  # the shell's inertial and the motors
     shell = spec.geom(GEOM)
     shell.size = [rob.radius, 0.0, 0.0]
+    n = scenario.ground.normal
+    if n != ground.E3:  # a slope: the floor and the target's disc tilted about the origin
+        spec.geom(FLOOR).quat = list(ground.quat(n))
+        target = spec.site(TARGET)
+        target.quat = list(ground.quat(n))
+        target.pos = [0.001 * v for v in n]
     for geom in (shell, spec.geom(FLOOR)):  # the same values on both: no combination rule applies
         geom.friction = [con.friction, con.torsional_friction, con.rolling_friction]
         geom.condim = con.condim
@@ -168,22 +174,29 @@ def _rest_key(s: Scenario) -> tuple:
 
 def physics_key(s: Scenario) -> tuple:
     """Scenarios with equal keys compile to the same physics (their models differ only in
-    names and the controller's numeric field): the resting key and the actuators."""
-    return (*_rest_key(s), s.actuators)
+    names and the controller's numeric field): the resting key, the actuators and the ground."""
+    return (*_rest_key(s), s.actuators, s.ground)
 
 
 def initial_state(scenario: Scenario, model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
     """(qpos (nq,), qvel (nv,)) of the idealized models' start, resting on the floor: the free
     joint's 7 and 6, then the actuation's own joints (the wheels' angles, 0, and speeds).
 
-    The centre moves as rolling requires: v(0) = l (R(0) w(0)) x e3, where l is the
-    distance from the centre to the contact point (r less half the penetration).
+    The centre is at its resting distance from the floor's plane above (x(0), y(0)) and moves
+    as rolling requires: v(0) = (R(0) w(0)) x (l n_p), where l is the distance from the centre
+    to the contact point (r less half the penetration) and n_p the floor's normal (e3 when
+    level). The resting distance is found on a level floor (on a slope the ball would roll
+    away while it settles).
     """
     r = scenario.robot.radius
     key = _rest_key(scenario)
+    n = scenario.ground.normal
     if key not in _REST:  # a sweep settles each kind of robot once
-        _REST[key] = rest_height(model, r)
-    z = _REST[key]
+        level = model if n == ground.E3 else compile_model(scenario.replace(**{"ground.slope_deg": 0.0}))
+        _REST[key] = rest_height(level, r)
+    d = _REST[key]
+    x0, y0 = scenario.initial.position
+    z = (d - n[0] * x0 - n[1] * y0) / n[2]
     R0 = np.array(scenario.initial.rotation)
     w0 = np.array(scenario.initial.angular_velocity)
     extra_q, extra_v = actuation.of(scenario).initial(scenario)
@@ -192,7 +205,8 @@ def initial_state(scenario: Scenario, model: mujoco.MjModel) -> tuple[np.ndarray
     data.qpos[:] = qpos
     mujoco.mj_kinematics(model, data)
     mujoco.mj_collision(model, data)
-    lever = z - float(data.contact[0].pos[2]) if data.ncon else r
-    spatial = R0 @ w0
-    v0 = lever * np.array([spatial[1], -spatial[0], 0.0])
+    lever = float(np.dot(n, qpos[:3] - data.contact[0].pos)) if data.ncon else r
+    o1, o2, o3 = R0 @ w0
+    n1, n2, n3 = n
+    v0 = lever * np.array([o2 * n3 - o3 * n2, o3 * n1 - o1 * n3, o1 * n2 - o2 * n1])
     return qpos, np.concatenate([v0, w0, extra_v])

@@ -131,7 +131,7 @@ class Trajectory:
             cols[f"w{axis}"] = w[:, i]
         for i, axis in enumerate("xyz"):
             cols[f"tau_{axis}"] = self.torque[:, i]
-        cols["position_error"] = measures.position_error(self.position[:, :2])
+        cols["position_error"] = measures.position_error(self.position[:, :2], self.scenario.ground.tilted)
         cols["los_tilt_deg"] = measures.los_tilt_deg(R)
         cols["spin_error"] = measures.spin_error(R, w, self.scenario.spin_rate)
         cols.update({k: v for k, v in self.extras.items() if np.ndim(v) == 1})

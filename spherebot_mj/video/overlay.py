@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from .. import ground
 from ..sim.trajectory import Trajectory
 
 TRAIL_Z = 0.01  # m: the trail is drawn just above the floor
@@ -121,7 +122,14 @@ def trail_path(tr: Trajectory, max_points: int) -> tuple[np.ndarray, np.ndarray]
     while len(keep) > max(2, max_points):
         tolerance *= 1.5
         keep = simplify(xy, tolerance)
-    return tr.t[keep], np.column_stack([xy[keep], np.full(len(keep), TRAIL_Z)])
+    return tr.t[keep], np.column_stack([xy[keep], trail_height(xy[keep], tr.scenario.ground.normal)])
+
+
+def trail_height(xy: np.ndarray, n: tuple[float, float, float]) -> np.ndarray:
+    """z (...,) of the trail over the centres (..., 2): :data:`TRAIL_Z` above the floor's plane
+    (of normal n), measured along the normal."""
+    xy = np.asarray(xy, dtype=float)
+    return ground.height(xy[..., 0], xy[..., 1], n) + TRAIL_Z / n[2]
 
 
 class TextPainter:

@@ -36,7 +36,7 @@ from .. import so3
 from ..errors import SpherebotError
 from ..sim.trajectory import Trajectory
 from .framing import frame_cameras, project
-from .overlay import TRAIL_Z, fit_legend, status_layout, status_lines, trail_path
+from .overlay import fit_legend, status_layout, status_lines, trail_height, trail_path
 from .palette import LEGEND_SECONDS, legend
 from .scene_overlays import SceneOverlays
 
@@ -118,7 +118,8 @@ class Poses:
     quat: np.ndarray
     omega: np.ndarray
     path_t: np.ndarray | None = None  # (V,) s: the simplified path of the centre (trail)
-    path: np.ndarray | None = None  # (V, 3) m, at TRAIL_Z
+    path: np.ndarray | None = None  # (V, 3) m, TRAIL_Z above the floor
+    normal: tuple[float, float, float] = (0.0, 0.0, 1.0)  # the floor's
 
     @functools.cached_property
     def rotation(self) -> np.ndarray:
@@ -127,7 +128,8 @@ class Poses:
 
     def trail(self, k: int) -> np.ndarray:
         """(n, 3) the trail at frame ``k``: the path's vertices so far, then the centre."""
-        now = [self.position[k, 0], self.position[k, 1], TRAIL_Z]
+        x, y = self.position[k, 0], self.position[k, 1]
+        now = [x, y, float(trail_height(np.array([x, y]), self.normal))]
         if self.path is None or self.path_t is None:
             return np.array([now])
         j = int(np.searchsorted(self.path_t, self.t[k], side="right"))
@@ -167,7 +169,7 @@ def poses(tr: Trajectory, times: np.ndarray, *, trail_points: int = 0) -> Poses:
     q = lerp(quat)
     path_t, path = trail_path(tr, trail_points) if trail_points else (None, None)
     return Poses(times, lerp(pos), q / np.linalg.norm(q, axis=1, keepdims=True),
-                 lerp(tr.angular_velocity), path_t, path)
+                 lerp(tr.angular_velocity), path_t, path, tr.scenario.ground.normal)
 
 
 def status(p: Poses, k: int) -> tuple[float, float, float, float]:

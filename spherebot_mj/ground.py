@@ -1,0 +1,107 @@
+"""The floor's geometry: a plane through the origin, level or tilted, as plain formulas for
+every consumer (the MJCF builder, the idealized models, the measures, the sweep engine).
+
+A slope of angle alpha falling towards the azimuth phi (the downhill direction
+d = (cos phi, sin phi, 0), measured from +x towards +y) has the unit normal
+
+    n_p = (sin alpha cos phi, sin alpha sin phi, cos alpha),
+
+and the plane z = -tan(alpha) (d . (x, y)); gravity stays -g e3 (the world's vertical, which
+is what a controller's "up" means). On it a ball's centre rests at the distance r from the
+plane, its velocity is w x (r n_p) while it rolls (w the spatial angular velocity), and
+gravity has the moment -m g r (n_p x e3) about the contact point. A level floor is
+``normal(0, phi) = e3`` exactly, so every formula reduces to the level one bit for bit.
+
+Shapes: a leading batch (...,); ``n`` (3,) or (..., 3).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+E3 = (0.0, 0.0, 1.0)
+
+
+def normal(slope_deg: float, azimuth_deg: float = 0.0) -> tuple[float, float, float]:
+    """n_p, the plane's unit normal (world frame), from its slope and downhill azimuth (deg)."""
+    if slope_deg == 0.0:
+        return E3
+    a, p = math.radians(slope_deg), math.radians(azimuth_deg)
+    return (math.sin(a) * math.cos(p), math.sin(a) * math.sin(p), math.cos(a))
+
+
+def downhill(n: ArrayLike) -> NDArray[np.float64]:
+    """The unit vector down the slope within the plane (world frame), the projection of -e3:
+    n n_z - e3, normalized; 0 on a level floor."""
+    n = np.asarray(n, dtype=float)
+    d = n * n[..., 2:3] - np.asarray(E3)
+    norm = np.linalg.norm(d, axis=-1, keepdims=True)
+    return np.divide(d, norm, out=np.zeros_like(d), where=norm > 1e-15)
+
+
+def height(x: ArrayLike, y: ArrayLike, n: ArrayLike) -> NDArray[np.float64]:
+    """z (m) of the plane at (x, y): -(n_x x + n_y y) / n_z."""
+    n = np.asarray(n, dtype=float)
+    return -(n[..., 0] * np.asarray(x) + n[..., 1] * np.asarray(y)) / n[..., 2]
+
+
+def in_plane(dxy: ArrayLike, n: ArrayLike) -> NDArray[np.float64]:
+    """The displacements (..., 3) within the plane whose horizontal parts are ``dxy``
+    (..., 2): (dx, dy, -(n_x dx + n_y dy) / n_z)."""
+    dxy = np.asarray(dxy, dtype=float)
+    n = np.asarray(n, dtype=float)
+    dz = -(n[..., 0] * dxy[..., 0] + n[..., 1] * dxy[..., 1]) / n[..., 2]
+    return np.concatenate([dxy, dz[..., None]], axis=-1)
+
+
+def quat(n: ArrayLike) -> tuple[float, float, float, float]:
+    """The rotation (w, x, y, z; MuJoCo's order) taking e3 to ``n`` about the horizontal axis
+    e3 x n: how the floor geom is tilted."""
+    n1, n2, n3 = (float(v) for v in np.asarray(n, dtype=float))
+    s = math.hypot(n1, n2)
+    if s == 0.0:
+        return (1.0, 0.0, 0.0, 0.0)
+    half = 0.5 * math.atan2(s, n3)
+    k = math.sin(half) / s  # the axis e3 x n = (-n2, n1, 0), normalized
+    return (math.cos(half), -n2 * k, n1 * k, 0.0)
+
+
+def gravity_moment(R: ArrayLike, n: ArrayLike, weight_lever: float) -> NDArray[np.float64]:
+    """Gravity's moment about the contact point in body axes (..., 3), N m:
+    -m g r R^T (n_p x e3), with ``weight_lever`` = m g r (N m)."""
+    n = np.asarray(n, dtype=float)
+    world = -weight_lever * np.stack([n[..., 1], -n[..., 0], np.zeros_like(n[..., 0])], axis=-1)
+    return np.einsum("...ji,...j->...i", np.asarray(R, dtype=float), world)
+
+
+def rolling_terms(R, w, n, r, mgr):  # type: ignore[no-untyped-def]
+    """What a slope changes in the rolling model, on floats (the ODE's right-hand side) or
+    arrays alike: for the rotation R (nine entries, row-major), the body angular velocity w
+    and the plane's normal n (world), the centre's velocity (x', y') = (Omega x r n)_xy
+    (Omega = R w), the normal in body axes R^T n, and gravity's moment about the contact
+    point in body axes, -m g r R^T (n x e3) (``mgr`` = m g r, N m)."""
+    r11, r12, r13, r21, r22, r23, r31, r32, r33 = R
+    w1, w2, w3 = w
+    n1, n2, n3 = n
+    o1 = r11 * w1 + r12 * w2 + r13 * w3
+    o2 = r21 * w1 + r22 * w2 + r23 * w3
+    o3 = r31 * w1 + r32 * w2 + r33 * w3
+    velocity = (r * (o2 * n3 - o3 * n2), r * (o3 * n1 - o1 * n3))
+    body_normal = (r11 * n1 + r21 * n2 + r31 * n3, r12 * n1 + r22 * n2 + r32 * n3,
+                   r13 * n1 + r23 * n2 + r33 * n3)
+    moment = (-mgr * (r11 * n2 - r21 * n1), -mgr * (r12 * n2 - r22 * n1), -mgr * (r13 * n2 - r23 * n1))
+    return velocity, body_normal, moment
+
+
+def friction_needed(a: ArrayLike, n: ArrayLike, g: float) -> NDArray[np.float64]:
+    """mu_required (...,): the friction a ball rolling with centre acceleration ``a`` (..., 3)
+    needs on the plane of normal ``n`` under gravity g: the contact force per unit mass is
+    a + g e3, its normal part g n_z (a lies in the plane), its tangential part
+    a + g (e3 - n_z n)."""
+    a = np.asarray(a, dtype=float)
+    n = np.asarray(n, dtype=float)
+    tangential = a + g * (np.asarray(E3) - n[..., 2:3] * n)
+    return np.linalg.norm(tangential, axis=-1) / (g * n[..., 2])

@@ -94,6 +94,9 @@ MUTATIONS = {
     "shell: the wheels' gyroscopic reaction of the wrong sign": (
         "spherebot_mj/actuation/wheels_math.py", "    s1 = -(w2 * h3 - w3 * h2)",
         "    s1 = (w2 * h3 - w3 * h2)", WHEELS),
+    "shell: the bearings' friction of the wrong sign": (
+        "spherebot_mj/actuation/wheels_math.py", "        n = q[i] - p[o + 7] * W[i]",
+        "        n = q[i] + p[o + 7] * W[i]", WHEELS),
     "wheel limit: judged at the no-load speed, which a wheel never reaches": (
         "spherebot_mj/actuation/wheels.py", "NEAR_NO_LOAD = 0.95", "NEAR_NO_LOAD = 1.0", WHEELS),
     "los-budget: the momentum bound ignored": (
@@ -116,7 +119,7 @@ def run(name: str, spec: tuple, tmp: Path) -> bool:
     path.write_text(text.replace(old, new))
     try:
         res = subprocess.run([sys.executable, "-m", "pytest", "-q", "-x", "-n", "2", "-p", "no:cacheprovider",
-                              *tests], cwd=work, capture_output=True, text=True, timeout=1200)
+                              *tests], cwd=work, capture_output=True, text=True, timeout=300)
     except subprocess.TimeoutExpired:
         return True  # a test that hangs on the mutant is a test that fails on it
     return res.returncode != 0

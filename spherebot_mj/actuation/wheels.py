@@ -218,7 +218,6 @@ def equivalent_torque(w: np.ndarray, W: np.ndarray, q: np.ndarray, scenario: Sce
     return -net @ A - np.cross(w, momentum_vector(w, W, scenario))
 
 
-__all__ = ["wm"]
 
 
 def drive(scenario: Scenario) -> Any:
@@ -266,15 +265,19 @@ def power(q: np.ndarray, W: np.ndarray) -> np.ndarray:
 def summary(t: np.ndarray, W: np.ndarray, q: np.ndarray, tau_s: float, w0: float) -> dict[str, Any]:
     """What the wheels of one run did, from samples t (N,), speeds W (N, k), motor torques q
     (N, k): peak and final speeds (rad/s), peak motor torque (N m), the fraction of samples
-    with any motor at its limit, the energy drawn (J, the positive power integrated on the
-    sample grid: none is recovered when braking) and the peak power (W)."""
+    with any motor at its limit, the mechanical energy drawn (J: each motor's positive power
+    q_i W_i, summed over the motors and integrated on the sample grid; none is recovered when a
+    wheel brakes, nor passed from a braking motor to another; no copper losses), the peak of
+    that power (W), and the energy a shared supply would draw, where a braking motor powers the
+    others (the positive part of sum_i q_i W_i, integrated)."""
     finite = np.isfinite(q).all(axis=1) & np.isfinite(W).all(axis=1)
     if not finite.any():
         return {"peak_wheel_speed": None, "final_wheel_speed": None, "peak_motor_torque": None,
                 "saturated_fraction": None, "energy_drawn": None, "peak_power": None,
-                "peak_speed_fraction": None}
+                "energy_drawn_shared_bus": None, "peak_speed_fraction": None}
     W, q, tt = W[finite], q[finite], t[finite]
-    P = power(q, W)
+    P = np.maximum(q * W, 0.0).sum(axis=-1)  # what the motors draw, wheel by wheel: no regeneration
+    bus = np.maximum(power(q, W), 0.0)  # a shared supply: a braking motor powers the others
     dt = float(tt[1] - tt[0]) if len(tt) > 1 else 0.0
     peak = float(np.abs(W).max())
     return {
@@ -282,7 +285,8 @@ def summary(t: np.ndarray, W: np.ndarray, q: np.ndarray, tau_s: float, w0: float
         "peak_speed_fraction": peak / w0 if np.isfinite(w0) else 0.0,
         "peak_motor_torque": float(np.abs(q).max()),
         "saturated_fraction": float(at_limit(q, W, tau_s, w0).any(axis=1).mean()),
-        "energy_drawn": float(np.maximum(P, 0.0).sum() * dt), "peak_power": float(np.abs(P).max()),
+        "energy_drawn": float(P.sum() * dt), "peak_power": float(P.max()),
+        "energy_drawn_shared_bus": float(bus.sum() * dt),
     }
 
 

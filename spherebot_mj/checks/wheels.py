@@ -12,9 +12,10 @@ invariants the physics keeps (:mod:`spherebot_mj.actuation.wheels`).
   ball rest 0.4 mm into the floor and creep (measured: 1e-3 N m s over 60 s of los-a with
   wheels, RK4 at 1 ms, against a capacity of 3 N m s).
 * ``energy``: the kinetic energy changes by the motors' work less the bearings' friction,
-  T(t) - T(0) = int (sum q_i W_i - b sum W_i^2) dt, within 1e-3 of the energy scale (the
-  power is integrated on the sample grid, trapezoid, while the motors switch within a step;
-  MuJoCo's contact dissipates a little more).
+  T(t) - T(0) = int (sum q_i W_i - b sum W_i^2) dt, within 1e-3 of the energy scale plus the
+  trapezoid rule's error on the sample grid, estimated as sum h |P_{i+1} - 2 P_i + P_{i-1}| / 12
+  (the power is only known at the samples, and the motors switch within a step; MuJoCo's
+  contact dissipates a little more).
 * ``saturation_time``: with torsional friction (condim >= 4) a spin about the vertical costs
   mu_t m g of external torque, which the wheels absorb until one saturates after about
   I_a W0 / (mu_t m g) seconds; the time measured against that.
@@ -80,11 +81,15 @@ def assess(tr: Trajectory) -> dict[str, Any]:
         dt = float(tr.t[1] - tr.t[0])
         work = np.concatenate([[0.0], np.cumsum(0.5 * (P[1:] + P[:-1]) * dt)])
         residual = float(np.abs(T - T[0] - work).max())
-        etol = ENERGY_TOL * max(float(np.abs(T).max()), float(np.abs(work).max()), 1e-12)
+        # the trapezoid rule's own error on the sample grid, h^3 |P''| / 12 an interval, P'' from
+        # second differences: a motor switching within a sample costs the quadrature, not physics
+        quad = float(np.sum(np.abs(np.diff(P, 2))) * dt / 12.0) if len(P) > 2 else 0.0
+        etol = ENERGY_TOL * max(float(np.abs(T).max()), float(np.abs(work).max()), 1e-12) + quad
         if flat:  # sliding friction only: rolling without slip loses no energy
             checks["energy"] = {"holds": residual <= etol, "value": residual, "tolerance": etol,
                                 "detail": f"T(t) - T(0) - work within {residual:.3g} J "
-                                          f"(tolerance {etol:.3g} J, work {work[-1]:.4g} J)"}
+                                          f"(tolerance {etol:.3g} J, of which {quad:.3g} J the sample grid's "
+                                          f"quadrature; work {work[-1]:.4g} J)"}
     if s.contact.torsional_friction > 0:
         g = s.simulation.gravity
         predicted = capacity / (s.contact.torsional_friction * s.robot.mass * g)

@@ -47,7 +47,19 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     print(f"  final position error {f['position_error']:.3g} m, spin error {f['spin_error']:.3g} "
           f"rad/s, line-of-sight tilt {f['los_tilt_deg']:.2f} deg")
     ctl = summary["controller"]
-    print(f"  law {ctl['law']} ({ctl['path']}); peak torque {summary['max_torque']:.3g} N m")
+    wh = summary.get("wheels")
+    if wh is None:
+        print(f"  law {ctl['law']} ({ctl['path']}); peak torque {summary['max_torque']:.3g} N m")
+    else:  # the motors' own torque, and what the shell felt (their reaction and the wheels' gyroscopics)
+        w = scenario.wheels
+        assert w is not None
+
+        def g(v: float | None, f: str = ".3g") -> str:
+            return "n/a" if v is None else format(v, f)
+
+        print(f"  law {ctl['law']} ({ctl['path']}); peak motor torque {g(wh['peak_motor_torque'])} N m "
+              f"(stall {w.max_torque:g}), peak torque on the shell {g(summary['max_torque'])} N m; peak "
+              f"wheel speed {g(wh['peak_wheel_speed'], '.4g')} rad/s (no-load {w.max_speed:g})")
     ly = summary["lyapunov"]
     print(f"  settling time {'never' if settle is None else f'{settle:.2f} s'}"
           + ("" if ly is None else f"; V non-increasing: {ly['non_increasing']}"))

@@ -215,7 +215,8 @@ def _wheels_html(a: dict[str, Any], n: str, scen: dict[str, Any]) -> str:
         peak = f"{num(w['peak_wheel_speed'], 'rad/s')} ({w['peak_speed_fraction']:.0%})"
         rows.append([MODEL_NAMES[m], peak,
                      f"{w['saturated_fraction']:.1%}", num(w["peak_motor_torque"], "N m"),
-                     num(w["energy_drawn"], "J"), num(w["peak_power"], "W"),
+                     f'{num(w["energy_drawn"], "J")} ({num(w.get("energy_drawn_shared_bus"), "J")})',
+                     num(w["peak_power"], "W"),
                      num(c.get("momentum", {}).get("value"), "N m s"),
                      num(c.get("energy", {}).get("value"), "J"),
                      "✔" if lim.get("holds") else "✘"])
@@ -225,7 +226,7 @@ def _wheels_html(a: dict[str, Any], n: str, scen: dict[str, Any]) -> str:
             f"stall torque and {num(wh.get('max_speed'), 'rad/s')} no-load speed; the gyroscopic "
             f"compensation {'on' if wh.get('gyroscopic_compensation', True) else 'off'}.</p>")
     text += table(["model", "peak wheel speed (of no-load)", "time with a motor at its limit",
-                   "peak motor torque", "energy drawn", "peak power", "momentum drift",
+                   "peak motor torque", "energy drawn (a shared supply)", "peak power", "momentum drift",
                    "energy balance residual", "within limits"], rows, classes)
     books = a["wheels"].get(n, {})
     items = []

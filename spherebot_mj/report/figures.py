@@ -291,7 +291,7 @@ def wheels(runs: Runs, name: str, path: Path) -> Path | None:
             axes[0].axhline(sign * w.max_speed, color="k", lw=1.0,
                             label="no-load speed" if sign > 0 else None)
             axes[0].axhline(sign * 0.95 * w.max_speed, color="k", lw=0.8, ls=":",
-                            label="95 %: saturated" if sign > 0 else None)
+                            label="95 %: the within-limits bound" if sign > 0 else None)
     if np.isfinite(w.max_torque):
         for sign in (1, -1):
             axes[1].axhline(sign * w.max_torque, color="k", lw=1.0,

@@ -1,6 +1,8 @@
 """The wheel-sizing answer of a sweep over the wheels (``wheel-sizing``): which wheels meet
 the law's claims, staying within their limits, in at least :data:`TARGET` of the runs, and
-which is the smallest of them (the least momentum it can hold, I_a W0, then the least torque).
+which is the smallest of them (the least momentum it can hold, I_a W0, then the least torque)
+such that every larger wheel of the sweep passes too; with the Wilson interval of its rate,
+since a cell of 20 runs at 19/20 is an observation, not a guarantee.
 """
 
 from __future__ import annotations
@@ -46,29 +48,42 @@ def section(cols: dict[str, np.ndarray], spec: dict[str, Any], figdir: Path, out
     points: dict[tuple[float, float, float], np.ndarray] = {}
     for key in sorted(set(zip(axial, speed, torque))):
         points[key] = (axial == key[0]) & (speed == key[1]) & (torque == key[2])
+    share = {key: ok[m].sum() / m.sum() for key, m in points.items()}
+    # a cell counts when it and every cell at least as large on all three axes pass: the answer
+    # cannot be a small cell that passed by luck beside larger ones that did not
+    robust = {key: all(v >= TARGET for other, v in share.items()
+                       if all(o >= c for o, c in zip(other, key))) for key in points}
     rows, best = [], None
     for (ia, w0, ts), m in sorted(points.items(), key=lambda kv: (kv[0][0] * kv[0][1], kv[0][2])):
         k, n = int(ok[m].sum()), int(m.sum())
         lo, hi = wilson(k, n)
         passes = k / n >= TARGET
-        if passes and best is None:
+        if robust[(ia, w0, ts)] and best is None:
             best = (ia, w0, ts, k, n, lo, hi)
         rows.append([f"{ia:g}", f"{w0:g}", f"{ia * w0:.3g}", f"{ts:g}", f"{k}/{n} ({k / n:.0%})",
-                     f"{lo:.0%} – {hi:.0%}", f"{int(saturated[m].sum())}", "✔" if passes else ""])
-    if best is None:
+                     f"{lo:.0%} – {hi:.0%}", f"{int(saturated[m].sum())}",
+                     "✔" if robust[(ia, w0, ts)] else "✔ (a larger cell fails)" if passes else ""])
+    if best is None and any(v >= TARGET for v in share.values()):
+        answer = (f"<p><b>No wheels of this sweep meet the claims in {TARGET:.0%} of their runs as every "
+                  "larger wheel does</b>: some cells passed beside larger ones that did not (marked in the "
+                  "table), which is noise at this many runs per cell; more runs (random.n) will tell.</p>")
+    elif best is None:
         answer = (f"<p><b>No wheels of this sweep meet the claims in {TARGET:.0%} of their runs</b>: "
                   "larger wheels, stronger motors, or a gentler law are needed.</p>")
     else:
         ia, w0, ts, k, n, lo, hi = best
-        answer = (f"<p><b>The smallest wheels that meet the claims in at least {TARGET:.0%} of runs</b> "
-                  f"(every claim the law guarantees, with every wheel below 95 % of its no-load speed): "
-                  f"axial inertia {ia:g} kg m², no-load speed {w0:g} rad/s (it holds {ia * w0:.3g} N m s), "
-                  f"stall torque {ts:g} N m: {k} of {n} runs (95 % interval {lo:.0%} – {hi:.0%}).</p>")
+        answer = (
+            f"<p><b>The smallest wheels that met the claims in at least {TARGET:.0%} of their runs</b>, "
+            "as did every larger wheel of the sweep (every claim the law guarantees, with every "
+            f"wheel below 95 % of its no-load speed): axial inertia {ia:g} kg m², no-load speed "
+            f"{w0:g} rad/s (it holds {ia * w0:.3g} N m s), stall torque {ts:g} N m: {k} of {n} runs. "
+            "That is what was observed, not a guarantee: the 95 % interval of its success rate is "
+            f"{lo:.0%} – {hi:.0%}; more runs per cell (random.n) narrow it.</p>")
     pic = _picture(points, ok, axial, speed, torque, figdir / "wheel-sizing.png")
     return ["<h2>Which wheels are enough?</h2>", answer,
             f'<img src="{esc(str(pic.relative_to(out)))}" alt="wheel sizing">',
             table(["I_a (kg m²)", "W0 (rad/s)", "momentum held at W0 (N m s)", "stall torque (N m)",
-                   "meet the claims within limits", "95 % interval", "runs that saturate a wheel",
+                   "meet the claims within limits", "95 % interval", "runs with a wheel past 95 % of W0",
                    f"≥ {TARGET:.0%}"], rows)]
 
 

@@ -134,6 +134,11 @@ class Scenario:
                                     f"{self.actuators.kind!r}): set it, or remove [wheels]")
             if W0:
                 raise ScenarioError("initial.wheel_speeds needs [actuators] kind = \"wheels\"")
+            if self.controller.noise_wheel_speed:
+                nw = self.controller.noise_wheel_speed
+                raise ScenarioError(f"controller.noise_wheel_speed = {nw:g} needs "
+                                    "[actuators] kind = \"wheels\" (a robot without wheels measures no wheel "
+                                    "speed): set it to 0, or give the robot wheels")
             return
         assert w is not None
         k = len(w.axes)
@@ -153,7 +158,8 @@ class Scenario:
                 "which no body has (each must be > 0, and no more than the sum of the other two): "
                 "smaller wheels, or a robot with more inertia")
         if W0 is not None and len(W0) != k:
-            raise ScenarioError(f"initial.wheel_speeds = {list(W0)}: {len(W0)} speeds for {k} wheels")
+            raise ScenarioError(f"initial.wheel_speeds = {list(W0)}: {len(W0)} speeds for {k} wheels: "
+                                "give one per wheels.axes entry")
         if self.simulation.integrator == "implicitfast":
             raise ScenarioError(
                 "simulation.integrator = \"implicitfast\" drops the gyroscopic derivatives that spinning "
@@ -216,7 +222,8 @@ class Scenario:
         c, rob = self.controller, self.robot
         robot = {"radius": rob.radius, "mass": rob.mass, **dict(zip(("J1", "J2", "J3"), self.plant_inertia)),
                  **self.actuator_budget}
-        given = {k: v for k, v in (("radius", c.radius), ("mass", c.mass)) if v is not None}
+        given = {k: v for k, v in (("radius", c.radius), ("mass", c.mass), ("torque_budget", c.torque_budget),
+                                   ("momentum_budget", c.momentum_budget)) if v is not None}
         if c.inertia is not None:
             given.update(zip(("J1", "J2", "J3"), c.inertia))
         return self.law.values(c.law_params, given, robot)
@@ -285,6 +292,20 @@ class Scenario:
                 f"robot.mass = {self.robot.mass} kg is below {bound:.4g} kg, the least mass inside "
                 f"a ball of radius {self.robot.radius} m that has this inertia (a small-mass study?)"
             )
+        w, W0 = self.wheels, self.initial.wheel_speeds
+        if w is not None and W0 and max(abs(v) for v in W0) >= w.max_speed:
+            out.append(f"initial.wheel_speeds = {list(W0)}: a wheel starts at or beyond its no-load speed "
+                       f"wheels.max_speed = {w.max_speed:g} rad/s, where its motor can only brake it")
+        if w is not None:
+            A = np.array(w.axes)
+            free = np.diag(self.robot.inertia) - w.inertia[0] * A.T @ A
+            off = float(np.abs(free - np.diag(np.diag(free))).max())
+            if off > 1e-9 * float(np.abs(free).max()):
+                out.append(f"wheels.axes: the shell's inertia with the rotors free has products of "
+                           f"inertia up to {off:.3g} kg m^2 (axes other than the body axes), while a law "
+                           "believes only its diagonal (J1, J2, J3): the drive then realizes the law's "
+                           "torque on a slightly different body; put the wheels on the body axes, or on a "
+                           "symmetric pyramid")
         return out
 
 def from_dict(data: dict[str, Any], *, source: str = "scenario") -> Scenario:
@@ -311,6 +332,11 @@ def from_dict(data: dict[str, Any], *, source: str = "scenario") -> Scenario:
             names = [f.name for f in dataclasses.fields(cls)]
             for sub in value:
                 if sub not in names:
+                    elsewhere = [other for other, c in SECTIONS.items() if other != key
+                                 and sub in {f.name for f in dataclasses.fields(c)}]
+                    if elsewhere:  # a key of another section: say where it lives
+                        raise ScenarioError(f"unknown key '{sub}' in [{key}]: it belongs in [{elsewhere[0]}] "
+                                            f"({elsewhere[0]}.{sub})")
                     raise unknown_key_error(sub, key, names)
             kwargs[key] = cls(**value)
         scenario = Scenario(**kwargs)

@@ -108,7 +108,9 @@ def coerce(key: str, value: Any, spec: FieldSpec) -> Any:
     elif spec.kind == "vectors":
         if isinstance(value, (list, tuple)):
             value = [_plain(r) for r in value]
-        ok = isinstance(value, (list, tuple)) and len(value) >= 1
+        if isinstance(value, (list, tuple)) and not value:
+            raise ScenarioError(f"{key} = []: give one or more vectors of {spec.n} numbers ({spec.help})")
+        ok = isinstance(value, (list, tuple))
         ok = ok and all(isinstance(r, (list, tuple)) and len(r) == spec.n for r in value)
         if not ok:
             raise ScenarioError(f"{key} = {value!r}: must be a list of vectors of {spec.n} numbers "

@@ -62,7 +62,8 @@ class Controller:
     (``file.py:function``, ``package.module:function``); ``params`` holds that law's
     parameters (given or defaulted, validated for that law), which a TOML
     ``[controller]`` table writes as keys beside ``law``. ``radius``, ``mass`` and
-    ``inertia`` are what every law believes (None: the robot's own).
+    ``inertia`` are what every law believes (None: the robot's own), and ``torque_budget``
+    and ``momentum_budget`` what it believes its actuators give (None: what they do give).
     """
 
     law: str = field("paper", kind="str",
@@ -78,6 +79,14 @@ class Controller:
         None, kind="vector", n=3, positive=True, optional=True,
         help="kg m^2, inertia the controller assumes",
     )
+    torque_budget: float | None = field(
+        None, positive=True, optional=True, infinite=True,
+        help="N m, the torque the law believes its actuators give (default: wheels.max_torque, or the "
+             "smallest actuators.torque_limit; inf: unlimited)")
+    momentum_budget: float | None = field(
+        None, positive=True, optional=True, infinite=True,
+        help="N m s, the momentum the law believes one wheel holds (default: wheels.inertia[0] x "
+             "wheels.max_speed; inf for body torques)")
     rate: float | None = field(
         None, positive=True, optional=True,
         help="Hz, controller update rate (zero-order hold); default: continuous",

@@ -280,7 +280,9 @@ def simulate_batch(
             cmd = np.empty((k_w, n))
             # the measured state: the law's w (noise included), the wheels' speeds
             wheels_math.command(tau[0], tau[1], tau[2], w[0], w[1], w[2], Wm, wheel_data, k_w, cmd)
-            cmd[:, ~active] = 0.0
+            for i in range(k_w):  # robots that failed: each motor's zero-torque voltage, as compiled
+                idle = v[6 + i] * wheel_data[1 + wheels_math.WHEEL * i + 9]
+                cmd[i, ~active] = idle[~active]
             c[:] = cmd
         else:
             c[0], c[1], c[2] = tau

@@ -213,9 +213,11 @@ def _no_slip(s, main, T, manifest) -> dict[str, Any]:
 
 
 def _wheel_books(tr: Trajectory) -> dict[str, Any]:
-    """What the momentum bookkeeping says of a wheeled run's end: the momentum about the contact
-    point is constant in space, so at rest (the centre still, spinning at w about the vertical)
-    the wheels must hold h = R^T M(0) - I_c w; against what they hold."""
+    """What the momentum bookkeeping says the wheels must hold at the end the law claims: the
+    momentum about the contact point is constant in space, so at rest spinning at s about the
+    vertical (w = s R^T e3, whichever body axis the run ended with up) they must hold
+    h = R^T M(0) - I_c s R^T e3; against what they hold. (It takes the end's attitude, not its
+    angular velocity: a run that has not reached the claimed spin shows a gap.)"""
     from ..actuation import wheels
     from ..checks.wheels import _plant_mass, _velocity
 
@@ -223,7 +225,8 @@ def _wheel_books(tr: Trajectory) -> dict[str, Any]:
     v, z = _velocity(tr)
     M = wheels.contact_momentum(tr.rotation, tr.angular_velocity, tr.wheel_speed, v, z, s, _plant_mass(tr))
     R, w = tr.rotation[-1], tr.angular_velocity[-1]
-    predicted = R.T @ M[0] - wheels.free_inertia(s) @ w
+    claimed = s.spin_rate * (R.T @ np.array([0.0, 0.0, 1.0]))  # the spin the law claims, body axes
+    predicted = R.T @ M[0] - wheels.free_inertia(s) @ claimed
     held = wheels.momentum_vector(w, tr.wheel_speed[-1], s)
     return {"final_wheel_speed": tr.wheel_speed[-1].tolist(), "final_momentum": held.tolist(),
             "predicted_momentum": predicted.tolist(),

@@ -59,6 +59,23 @@ def test_the_free_gyrostat_keeps_energy_and_momentum_in_the_idealized_models(mod
     assert np.abs(tr.motor_torque).max() == 0.0
 
 
+def test_bearing_friction_is_internal_it_spends_energy_and_keeps_the_momentum():
+    """Motors off, bearings of 0.002 N m s: the friction torques are internal, so the momentum
+    about the contact point stays constant (1e-8), while the energy falls by exactly the
+    friction's work int b sum W^2 dt (the energy check, to its quadrature), by far more than
+    that check's tolerance; each wheel slows towards the shell's spin."""
+    tr = ideal.simulate(free_gyrostat(**{"wheels.friction": 0.002}), "rolling")
+    dM, dnorm, dMn, dT = invariants(tr)
+    assert dM < 1e-8 and dMn < 1e-8, (dM, dMn)
+    energy = wheel_checks.assess(tr)["checks"]["energy"]
+    assert energy["holds"], energy
+    T = wheels.kinetic_energy(tr.angular_velocity, tr.wheel_speed,
+                              wheels.rolling_velocity(tr.rotation, tr.angular_velocity, tr.scenario.robot.radius),
+                              tr.scenario, tr.scenario.robot.mass)
+    assert T[0] - T[-1] > 20 * energy["tolerance"]  # the friction's work is seen, not hidden in the tolerance
+    assert (np.abs(tr.wheel_speed[-1]) < np.abs(tr.wheel_speed[0])).all()
+
+
 def test_the_free_gyrostat_keeps_them_in_mujoco_to_its_contact_tolerance_and_agrees_with_rolling():
     """MuJoCo's soft contact (the ball 0.4 mm into the floor, creeping) keeps the momentum to
     1e-3 N m s and the energy to 1e-5 over 20 s (measured 7e-5 and 1.4e-7); it follows the
@@ -73,8 +90,10 @@ def test_the_free_gyrostat_keeps_them_in_mujoco_to_its_contact_tolerance_and_agr
 
 def test_the_drive_makes_the_shell_move_as_a_body_torque_robot_until_a_limit():
     """Ideal motors, the compensation on: the shell of the wheeled robot moves as a body-torque
-    robot of inertia I_c (the shell with the rotors' axes free) under the same law, to rounding."""
-    s = wheeled("los-a", **{"wheels.max_torque": INF, "wheels.max_speed": INF, "simulation.duration": 10.0})
+    robot of inertia I_c (the shell with the rotors' axes free) under the same law, to rounding,
+    bearing friction and spinning wheels included (the drive pays for both)."""
+    s = wheeled("los-a", **{"wheels.max_torque": INF, "wheels.max_speed": INF, "simulation.duration": 10.0,
+                            "wheels.friction": 0.01, "initial.wheel_speeds": [100.0, -50.0, 30.0]})
     body = scenario.load("los-a").replace(**{"robot.inertia": list(s.plant_inertia),
                                              "simulation.duration": 10.0})
     a, b = closed_loop.simulate(s), closed_loop.simulate(body)
@@ -83,10 +102,24 @@ def test_the_drive_makes_the_shell_move_as_a_body_torque_robot_until_a_limit():
     assert np.abs(a.torque - b.torque).max() < 1e-8  # what the wheels give the shell: the law's
     r = ideal.simulate(s, "rolling")
     assert np.abs(r.torque - ideal.simulate(body, "rolling").torque).max() < 1e-6
-    # and with real motors it parts from the body-torque robot as soon as they saturate
-    real = closed_loop.simulate(s.replace(**{"wheels.max_torque": 0.5, "wheels.max_speed": 600.0}))
-    first = np.flatnonzero(np.abs(real.motor_torque).max(axis=1) >= 0.5 * (1 - 1e-3))
-    assert first.size and np.abs(real.position[first[0]] - b.position[first[0]]).max() < 1e-6
+    assert np.abs(r.position - ideal.simulate(body, "rolling").position).max() < 1e-9
+
+
+def test_real_motors_part_from_the_body_torque_robot_where_they_reach_their_limit():
+    """A gentle los (sigma 0.2, kw 1) from near the target, already spinning, asks 0.14 N m: the
+    0.2 N m motors give it until their wheels approach 40 rad/s, where back-EMF leaves less
+    (measured: the first sample at a limit 1.41 s in). Until then the shell moves as the
+    body-torque robot's to rounding; a second later the two are millimetres apart (2.6 mm)."""
+    ch = {"simulation.duration": 4.0, "initial.position": [1.0, 0.5], "initial.rotation": np.eye(3).tolist(),
+          "initial.angular_velocity": [0.0, 0.0, 1.0], "controller.sigma": 0.2, "controller.kw": 1.0}
+    s = wheeled("los-a", **{"wheels.max_torque": 0.2, "wheels.max_speed": 40.0, **ch})
+    body = scenario.load("los-a").replace(**{"robot.inertia": list(s.plant_inertia), **ch})
+    real, b = closed_loop.simulate(s), closed_loop.simulate(body)
+    limited = np.flatnonzero(wheels.at_limit(real.motor_torque, real.wheel_speed, 0.2, 40.0).any(axis=1))
+    assert limited.size and limited[0] > 50, limited[:3]  # not at the start: the comparison means something
+    gap = np.linalg.norm(real.position - b.position, axis=1)
+    assert gap[:limited[0]].max() < 1e-9
+    assert gap[limited[0] + 100] > 1e-3
 
 
 def test_the_los_law_brings_a_wheeled_robot_home_and_the_wheels_hold_the_spin():
@@ -164,11 +197,43 @@ def test_the_batched_engine_runs_the_wheels_as_the_single_run_does():
     ({"simulation.integrator": "implicitfast"}, "drops the gyroscopic derivatives"),
     ({"initial.wheel_speeds": [1.0, 2.0]}, "2 speeds for 3 wheels"),
     ({"actuators.torque_limit": [1.0, 1.0, 1.0]}, "the motors' limits are wheels.max_torque"),
+    ({"wheels.axes": []}, r"wheels.axes = \[\]: give one or more vectors"),
 ])
 def test_bad_wheels_are_one_line(changes, message):
     with pytest.raises(ScenarioError, match=message) as info:
         wheeled(**changes)
     assert "\n" not in str(info.value)
+
+
+def test_what_wheels_need_and_what_only_warns():
+    with pytest.raises(ScenarioError, match="controller.noise_wheel_speed = 1 needs"):
+        scenario.load("los-a").replace(**{"controller.noise_wheel_speed": 1.0})
+    with pytest.raises(ScenarioError, match=r"'wheel_speeds' in \[wheels\]: it belongs in \[initial\]"):
+        scenario.from_dict({"actuators": {"kind": "wheels"}, "wheels": {"wheel_speeds": [1, 2, 3]}})
+    with pytest.warns(SpherebotWarning, match="beyond its no-load speed"):
+        scenario.from_dict({"actuators": {"kind": "wheels"}, "initial": {"wheel_speeds": [700, 0, 0]}})
+    with pytest.warns(SpherebotWarning, match="products of inertia up to 0.0024"):
+        scenario.from_dict({"actuators": {"kind": "wheels"}, "wheels": {"axes": [[1, 0, 0], [0, 1, 0], [0.6, 0, 0.8]]}})
+
+
+def test_a_law_believes_the_budget_it_is_given():
+    s = wheeled("los-a", **{"controller.law": "los-budget"})
+    names = list(s.law.param_names)
+    assert s.law_values[5:7] == (0.5, 3.0)  # torque_budget, momentum_budget: the wheels'
+    t = s.replace(**{"controller.torque_budget": 0.3, "controller.momentum_budget": 2.0})
+    assert t.law_values[5:7] == (0.3, 2.0) and t.law_values[7:] == s.law_values[7:], names
+
+
+def test_the_bookkeeping_predicts_the_end_from_the_claimed_spin():
+    """At the claimed end (at rest, spinning at s about the vertical) the wheels must hold
+    R^T M(0) - I_c s R^T e3: a settled run holds it (rolling model: 1e-6 N m s); one stopped
+    at 5 s, still rolling, does not."""
+    from spherebot_mj.validation.analysis import _wheel_books
+
+    s = scenario.load("wheels-paper-a")
+    assert _wheel_books(ideal.simulate(s, "rolling"))["bookkeeping_gap"] < 1e-6
+    early = ideal.simulate(s.replace(**{"simulation.duration": 5.0}), "rolling")
+    assert _wheel_books(early)["bookkeeping_gap"] > 0.01
 
 
 def test_wheels_need_the_wheels_kind():

@@ -1,0 +1,38 @@
+"""The wheel-sizing answer: the smallest wheels that pass, as every larger wheel does, with the
+interval of their rate; a small cell that passed by luck beside a larger failing one is not it."""
+
+import numpy as np
+
+from spherebot_mj.report import sizing
+from spherebot_mj.report.sweep import grid_index, wilson
+
+GRID = {"wheels.inertia": [[0.002, 0.001], [0.005, 0.0025]], "wheels.max_speed": [300.0, 600.0],
+        "wheels.max_torque": [0.5]}
+
+
+def answer(successes, tmp_path, n=20):
+    """The section for a synthetic sweep whose four cells (I_a x W0, grid order) met the claims
+    in ``successes`` of ``n`` runs each, every wheel within its limits."""
+    spec = {"grid": GRID, "n_random": n, "set": {}, "base": {"wheels": {}}}
+    converged = np.concatenate([np.arange(n) < k for k in successes])
+    cols = {"run": np.arange(4 * n), "converged": converged, "wheels_within_limits": np.ones(4 * n, bool)}
+    html = "".join(sizing.section(cols, spec, tmp_path, tmp_path, grid_index, wilson))
+    assert (tmp_path / "wheel-sizing.png").stat().st_size > 1000
+    return html
+
+
+def test_the_smallest_passing_cell_is_named_with_its_interval(tmp_path):
+    html = answer([10, 19, 20, 20], tmp_path)  # (0.002, 300), (0.002, 600), (0.005, 300), (0.005, 600)
+    assert "axial inertia 0.002 kg m², no-load speed 600 rad/s" in html and "19 of 20 runs" in html
+    assert "not a guarantee" in html and "76% – 99%" in html
+
+
+def test_a_cell_that_passed_beside_a_larger_failing_one_is_not_the_answer(tmp_path):
+    # (0.002, 600) passes, but (0.005, 600), larger on every axis, does not: the answer moves up
+    html = answer([10, 20, 20, 17], tmp_path)
+    assert "0.002 kg m², no-load speed 600" not in html
+    assert "as every larger wheel does" in html and "a larger cell fails" in html
+
+
+def test_no_wheel_passes(tmp_path):
+    assert "No wheels of this sweep meet the claims" in answer([1, 2, 3, 18], tmp_path)

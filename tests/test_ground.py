@@ -104,7 +104,8 @@ def test_the_batched_engine_measures_the_slope_as_the_single_run():
     assert np.array_equal(res.qpos[0], single.extras["qpos"])
     np.testing.assert_allclose(res.position_error[0], metrics.position_error(single), rtol=1e-12)
     assert np.nanmax(np.abs(res.slip_speed[0] - single.extras["slip_speed"])) < 1e-5
-    assert np.nanmax(np.abs(res.friction_utilization[0, 1:] - single.extras["friction_utilization"][1:])) < 0.01
+    util = single.extras["friction_utilization"]
+    assert np.nanmax(np.abs(res.friction_utilization[0, 1:] - util[1:])) < 0.01
     assert res.position_error[1, -1] < 1e-9  # the level robot of the batch stays put
 
 

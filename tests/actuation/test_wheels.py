@@ -69,9 +69,8 @@ def test_bearing_friction_is_internal_it_spends_energy_and_keeps_the_momentum():
     assert dM < 1e-8 and dMn < 1e-8, (dM, dMn)
     energy = wheel_checks.assess(tr)["checks"]["energy"]
     assert energy["holds"], energy
-    T = wheels.kinetic_energy(tr.angular_velocity, tr.wheel_speed,
-                              wheels.rolling_velocity(tr.rotation, tr.angular_velocity, tr.scenario.robot.radius),
-                              tr.scenario, tr.scenario.robot.mass)
+    v = wheels.rolling_velocity(tr.rotation, tr.angular_velocity, tr.scenario.robot.radius)
+    T = wheels.kinetic_energy(tr.angular_velocity, tr.wheel_speed, v, tr.scenario, tr.scenario.robot.mass)
     assert T[0] - T[-1] > 20 * energy["tolerance"]  # the friction's work is seen, not hidden in the tolerance
     assert (np.abs(tr.wheel_speed[-1]) < np.abs(tr.wheel_speed[0])).all()
 
@@ -213,7 +212,8 @@ def test_what_wheels_need_and_what_only_warns():
     with pytest.warns(SpherebotWarning, match="beyond its no-load speed"):
         scenario.from_dict({"actuators": {"kind": "wheels"}, "initial": {"wheel_speeds": [700, 0, 0]}})
     with pytest.warns(SpherebotWarning, match="products of inertia up to 0.0024"):
-        scenario.from_dict({"actuators": {"kind": "wheels"}, "wheels": {"axes": [[1, 0, 0], [0, 1, 0], [0.6, 0, 0.8]]}})
+        scenario.from_dict({"actuators": {"kind": "wheels"},
+                            "wheels": {"axes": [[1, 0, 0], [0, 1, 0], [0.6, 0, 0.8]]}})
 
 
 def test_a_law_believes_the_budget_it_is_given():

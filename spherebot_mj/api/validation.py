@@ -13,10 +13,11 @@ from ..errors import UsageError
 from ..scenario import Scenario
 
 DEFAULT_SCENARIOS = ("paper-a", "paper-b", "los-a", "los-b", "wheels-paper-a", "wheels-paper-b",
-                     "wheels-los-a", "wheels-los-b")
+                     "wheels-los-a", "wheels-los-b", "slope-paper-a", "slope-los-a")
 """What ``validate`` runs by default: the paper's two simulations under its own law, the same
-starts under the law that meets its line-of-sight claim, and both again through reaction
-wheels (the paper's law, and the line-of-sight law within the wheels' budget)."""
+starts under the law that meets its line-of-sight claim, both again through reaction wheels
+(the paper's law, and the line-of-sight law within the wheels' budget), and the first start of
+both laws on a 5 degree slope (measured, not required: the proof is for level ground)."""
 
 
 @dataclass(frozen=True)

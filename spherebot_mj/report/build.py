@@ -108,9 +108,17 @@ def build(out: Path, *, jobs: int = 1) -> dict[str, Any]:
             qw += [f"<h3>{esc(n)} <small>(law {esc(a['laws'][n])})</small></h3>", _wheels_html(a, n, scen[n])]
             if shown[n]:
                 qw.append(img(rel(draw(n, "wheels", figdir / f"{n}-wheels.png")), "wheels"))
+    qs = []
+    for n in a["scenarios"]:
+        if n in a.get("slope", {}):
+            qs += [f"<h3>{esc(n)} <small>(law {esc(a['laws'][n])})</small></h3>", _slope_html(a["slope"][n])]
+            if shown[n]:
+                qs.append(img(rel(draw(n, "xy_path", figdir / f"{n}-xy.png")), "xy path"))
     sections = [("Do the laws' claims hold?", q1)]
     if qw:
         sections.append(("Can real wheels make the torque?", [_WHEELS_LEAD, *qw]))
+    if qs:
+        sections.append(("On a slope: what do the claims become?", [_SLOPE_LEAD, *qs]))
     sections += [("Does the no-slip assumption hold under contact physics?", q2),
                  ("Is the controller robust under real contact, and where do the models part?",
                   [*q3, _robustness_html(out)]),
@@ -248,6 +256,36 @@ def _wheels_html(a: dict[str, Any], n: str, scen: dict[str, Any]) -> str:
            "the momentum about the contact point is what it was at the start, so the wheels hold "
            "what the shell does not")
     return text + f"<p>At the end of the run {esc(why)}.</p><ul>{''.join(items)}</ul>"
+
+
+_SLOPE_LEAD = (
+    "<p>The paper's model, its kinematics and its proof are for level ground. On a slope of angle α a "
+    "ball at rest with its centre fixed can only spin about the surface normal (no-slip), so the claimed "
+    "spin about the vertical cannot be reached (it misses by at least |s| sin α), and a spin about the "
+    "body's line of sight puts that axis along the normal, α from the vertical. Holding still takes a "
+    "moment m g r sin α about the contact point, which a law without integral action pays with a "
+    "position error, and friction μ ≥ tan α. The idealized rolling model and MuJoCo both roll on the "
+    "slope; the paper's model does not know it (it runs as on level ground). The claims are measured "
+    "below, not required.</p>")
+
+
+def _slope_html(sl: dict[str, Any]) -> str:
+    """One slope scenario: the closed forms, and where each model's run ends."""
+    text = (f"<p>A slope of {sl['slope_deg']:g}° falling towards azimuth {sl['azimuth_deg']:g}°. Holding "
+            f"still takes friction tan α = {sl['friction_to_hold']:.3g} (the contact's: {sl['friction']:g}); "
+            f"the least spin error at rest is |s| sin α = {sl['least_spin_error_at_rest']:.3g} rad/s.")
+    if sl["paper_offset_predicted"] is not None:
+        text += (f" The paper's law holds the ball where its position torque meets gravity's moment: "
+                 f"m g sin α / kp = {sl['paper_offset_predicted']:.3g} m downhill.")
+    rows = []
+    for m, r in sl["models"].items():
+        rows.append([MODEL_NAMES[m] + ("" if r["knows_the_slope"] else " (knows no slope)"),
+                     num(r["downhill"], "m"), num(r["across"], "m"), num(r["final_speed"] * 1e3, "mm/s"),
+                     f"{r['tilt_from_vertical_deg']:.3g}°", f"{r['tilt_from_normal_deg']:.3g}°",
+                     num(r["spin_error"], "rad/s"), num(r["spin_error_about_normal"], "rad/s")])
+    return text + "</p>" + table(
+        ["model", "ends downhill", "across the slope", "speed at the end", "Z_b from the vertical",
+         "Z_b from the normal", "spin error (about the vertical)", "about the normal"], rows)
 
 
 def _robustness_html(out: Path) -> str:

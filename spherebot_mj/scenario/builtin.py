@@ -61,6 +61,17 @@ for _k in ("a", "b"):
     }
 
 
+# Ground the paper's proof does not cover: a 5 degree slope falling along +x, the starts 4 m
+# downhill of the target (0.35 m below it). No law here has integral action or believes the
+# slope, so the claims are measured and explained (report: "On a slope"), not required.
+for _law in ("paper", "los"):
+    BUILTIN[f"slope-{_law}-a"] = {
+        **BUILTIN[f"{_law}-a"], "name": f"slope-{_law}-a",
+        "ground": {"slope_deg": 5.0, "slope_azimuth_deg": 0.0},
+        "checks": {**BUILTIN[f"{_law}-a"]["checks"], "required": ["no_warnings"]},
+    }
+
+
 def builtin(name: str) -> Scenario:
     """A built-in scenario by name (see :data:`BUILTIN`)."""
     if name not in BUILTIN:

@@ -97,7 +97,7 @@ def analyze(
     result: dict[str, Any] = {
         "scenarios": [s.name for s in scenarios], "claims": [], "checks": [], "runs": {},
         "laws": {s.name: s.controller.law for s in scenarios},
-        "differences": {}, "no_slip": {}, "mass_study": {}, "numerics": {}, "wheels": {},
+        "differences": {}, "no_slip": {}, "mass_study": {}, "numerics": {}, "wheels": {}, "slope": {},
         "contact_checks": manifest["contact_checks"], "failures": [],
         "options": manifest["options"], "versions": versions(),
         "simulation_wall_time_s": manifest["wall_time_s"],
@@ -149,6 +149,8 @@ def analyze(
         result["no_slip"][n] = _no_slip(s, main, T, manifest)
         if s.wheels is not None:
             result["wheels"][n] = {m: _wheel_books(tr) for m, tr in main.items() if tr is not None}
+        if s.ground.tilted is not None:
+            result["slope"][n] = _slope(s, main)
         if any(r["group"] == "mass" and r["scenario"] == n for r in manifest["runs"]):
             result["mass_study"][n] = _mass_study(s, main, T, manifest)
         if any(r["group"] == "numerics" and r["scenario"] == n for r in manifest["runs"]):
@@ -232,6 +234,47 @@ def _wheel_books(tr: Trajectory) -> dict[str, Any]:
             "predicted_momentum": predicted.tolist(),
             "bookkeeping_gap": float(np.linalg.norm(held - predicted)),
             "final_up_axis": (R.T @ np.array([0.0, 0.0, 1.0])).tolist()}
+
+
+def _slope(s: sc.Scenario, main: dict[str, Trajectory | None]) -> dict[str, Any]:
+    """Where each model's run ends on a slope, against the closed forms (:mod:`spherebot_mj.ground`):
+    a law without integral action holds the ball where its position torque meets gravity's
+    moment m g r sin(alpha) (the paper's law: m g sin(alpha) / kp downhill); at rest no-slip
+    puts the spatial spin along the normal, so a spin about the vertical misses by at least
+    |s| sin(alpha); holding still takes friction tan(alpha). The paper's model knows no slope."""
+    from .. import ground, measures
+
+    n = np.array(s.ground.normal)
+    d = ground.downhill(n)
+    across = np.cross(n, d)
+    alpha = np.radians(s.ground.slope_deg)
+    g, m = s.simulation.gravity, s.robot.mass
+    out: dict[str, Any] = {
+        "slope_deg": s.ground.slope_deg, "azimuth_deg": s.ground.slope_azimuth_deg,
+        "normal": n.tolist(), "downhill": d.tolist(),
+        "friction_to_hold": float(np.tan(alpha)), "friction": s.contact.friction,
+        "least_spin_error_at_rest": float(abs(s.spin_rate) * np.sin(alpha)),
+        "paper_offset_predicted": (float(m * g * np.sin(alpha) / s.controller.law_params["kp"])
+                                   if s.controller.law == "paper" else None),
+        "models": {},
+    }
+    for model, tr in main.items():
+        if tr is None or len(tr) < 2:
+            continue
+        offset = ground.in_plane(tr.position[-1, :2], n)
+        speed = float(np.linalg.norm(ground.in_plane(tr.position[-1, :2] - tr.position[-2, :2], n))
+                      / (tr.t[-1] - tr.t[-2]))
+        R = tr.rotation[-1]
+        out["models"][model] = {
+            "knows_the_slope": model != "paper",
+            "downhill": float(offset @ d), "across": float(offset @ across),
+            "final_speed": speed,
+            "tilt_from_vertical_deg": float(measures.los_tilt_deg(R)),
+            "tilt_from_normal_deg": float(measures.normal_tilt_deg(R, n)),
+            "spin_error": float(measures.spin_error(R, tr.angular_velocity[-1], s.spin_rate)),
+            "spin_error_about_normal": float(np.linalg.norm(R @ tr.angular_velocity[-1] - s.spin_rate * n)),
+        }
+    return out
 
 
 def slip_window(settle_time: float) -> str:

@@ -272,3 +272,26 @@ def test_runs_in_parallel_give_the_serial_runs_bit_for_bit(tmp_path):
             assert all(np.array_equal(x[k], y[k]) for k in x.files if k != "metadata_json"), r["key"]
     serial, parallel = (analysis.analyze(tmp_path / x) for x in ("serial", "parallel"))
     assert _untimed(serial) == _untimed(parallel)
+
+
+def test_a_slope_is_reported_against_its_closed_forms(tmp_path):
+    """slope-paper-a: the claims measured, not required (validate passes), the paper's law
+    ending m g sin(alpha) / kp downhill (0.684 m; measured 0.694 m: within 3 %) in the models
+    that know the slope, the paper's model at home, and the report's slope section."""
+    from spherebot_mj.validation import analysis
+
+    s = scenario.load("slope-paper-a")
+    tiny = study.Options(masses=(), timesteps=(), integrators=())
+    study.execute([s], tmp_path, tiny, log=lambda _s: None, jobs=1)
+    a = report.build(tmp_path)
+    assert a["passed"] and not any(c["required"] for c in a["claims"])
+    assert not [c for c in a["claims"] if c["model"] == "mujoco" and c["claim"] == "position"][0]["holds"]
+    sl = a["slope"]["slope-paper-a"]
+    assert sl["paper_offset_predicted"] == pytest.approx(4.0 * 9.81 * np.sin(np.radians(5.0)) / 5.0)
+    for m in ("rolling", "mujoco"):
+        assert sl["models"][m]["downhill"] == pytest.approx(sl["paper_offset_predicted"], rel=0.03)
+        assert sl["models"][m]["spin_error"] >= sl["least_spin_error_at_rest"] * (1 - 1e-3)
+    assert abs(sl["models"]["paper"]["downhill"]) < 1e-6 and not sl["models"]["paper"]["knows_the_slope"]
+    page = (tmp_path / "report.html").read_text()
+    assert "On a slope: what do the claims become?" in page and "(knows no slope)" in page
+    assert analysis.analyze(tmp_path)["slope"] == json.loads((tmp_path / "metrics.json").read_text())["slope"]

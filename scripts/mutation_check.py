@@ -42,9 +42,9 @@ MUTATIONS = {
         '''    return np.einsum("...ji,...j->...i"''', FAST),
     "callback: body angular velocity read as world": (
         "spherebot_mj/sim/closed_loop.py",
-        "            d.ctrl[:] = law(d.time, x, y, so3.quat_entries(qw, qx, qy, qz), (w1, w2, w3), *values)",
-        "            d.ctrl[:] = law(d.time, x, y, so3.quat_entries(qw, qx, qy, qz), "
-        "tuple(so3.quat_to_matrix([qw, qx, qy, qz]) @ [w1, w2, w3]), *values)",
+        "            t1, t2, t3 = law(d.time, x, y, so3.quat_entries(qw, qx, qy, qz), (w1, w2, w3), values,",
+        "            t1, t2, t3 = law(d.time, x, y, so3.quat_entries(qw, qx, qy, qz), "
+        "tuple(so3.quat_to_matrix([qw, qx, qy, qz]) @ [w1, w2, w3]), values,",
         ["tests/sim/test_closed_loop.py", "tests/control/test_compiled.py"]),
     "rolling kinematics: wrong lever": (
         "spherebot_mj/sim/ideal.py", "                r * (w1 * r21 + w2 * r22 + w3 * r23),",

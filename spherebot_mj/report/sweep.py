@@ -190,9 +190,15 @@ def _failures_html(cols: dict[str, np.ndarray], spec: dict[str, Any],
         stopped = cols["diverged"].astype(bool) | _law_failed(cols)
         reasons = {"diverged (the physics)": cols["diverged"].astype(bool),
                    "the law failed (raised, or not three finite torques)": _law_failed(cols)}
-        for c in guarantees:
-            reasons[f"{c} not within tolerance"] = ~cols[f"{c}_holds"].astype(bool) & ~stopped
+        laws = cols.get("controller.law")
+        for c in _claims(spec, guarantees):
+            claimed = (np.ones(len(failed), bool) if laws is None else
+                       np.array([c in registry.resolve(str(v)).guarantees for v in laws]))
+            reasons[f"{c} not within tolerance"] = ~cols[f"{c}_holds"].astype(bool) & ~stopped & claimed
         reasons["slipped (not slip-free)"] = ~cols["slip_free"].astype(bool)
+        reasons.update(_ground_reasons(cols, spec))
+        if "wheels_within_limits" in cols:
+            reasons["a wheel past 95 % of its no-load speed"] = ~cols["wheels_within_limits"].astype(bool)
         rows = [[esc(k), f"{int((m & failed).sum())} of {n_failed}",
                  f"{int((m & ~failed).sum())} of {len(failed) - n_failed}"] for k, m in reasons.items()]
         out += [f"<p>{n_failed} runs did not meet every claim the law guarantees. What they miss "
@@ -221,6 +227,46 @@ def _failures_html(cols: dict[str, np.ndarray], spec: dict[str, Any],
     out += ["<p>Convergence along each swept parameter, the model mismatch and the start "
             "(aggregated over everything else; 95 % Wilson intervals):</p>",
             table(["parameter", "values", "converged", "95 % interval", "slipped"], rows)]
+    return out
+
+
+def _claims(spec: dict[str, Any], guarantees: tuple[str, ...]) -> list[str]:
+    """The claims of the base's law, and of every law the spec sweeps over."""
+    out = list(guarantees)
+    for law in spec["grid"].get("controller.law", []):
+        out += [c for c in registry.resolve(str(law)).guarantees if c not in out]
+    return out
+
+
+def _param(cols: dict[str, np.ndarray], spec: dict[str, Any], key: str, default: float) -> np.ndarray:
+    """Per run, a scalar scenario key: its column (swept), else the spec's [set], else the base's."""
+    if key in cols:
+        return cols[key].astype(float)
+    section, name = key.split(".", 1)
+    value = spec["set"].get(key, spec["base"].get(section, {}).get(name, default))
+    return np.full(len(cols["run"]), float(value))
+
+
+def _ground_reasons(cols: dict[str, np.ndarray], spec: dict[str, Any]) -> dict[str, np.ndarray]:
+    """Why runs on real ground fail, from the closed forms: below tan(alpha) the ball cannot hold
+    still on its slope; on any slope it cannot rest spinning about the vertical (no-slip puts the
+    spin along the normal: the spin claim misses by at least |s| sin(alpha)); and a ball that
+    lost contact for long on a plane, where nothing can lift it, met a soft-contact artefact of
+    MuJoCo's (at the slip speeds of a ball spinning on a slippery floor), not physics."""
+    slope = np.radians(_param(cols, spec, "ground.slope_deg", 0.0))
+    if not (slope > 0).any() and "airborne" not in cols:
+        return {}
+    mu = _param(cols, spec, "contact.friction", 1.0)
+    tol = _param(cols, spec, "checks.spin_tolerance", 0.01)
+    spin = np.abs(_param(cols, spec, "controller.s", 1.0))  # the los laws' spin; the paper's: 1 rad/s
+    out = {}
+    if (slope > 0).any():
+        out["friction below tan α (it cannot hold still on the slope)"] = (slope > 0) & (mu < np.tan(slope))
+        out["a slope where the spin claim cannot be met at rest (|s| sin α > its tolerance)"] = (
+            spin * np.sin(slope) > tol)
+    if "airborne" in cols:
+        out["lost contact for longer than 5 contact time constants (on a plane: MuJoCo's soft "
+            "contact at high slip, since nothing can lift the ball)"] = cols["airborne"].astype(bool)
     return out
 
 

@@ -415,6 +415,22 @@ BUILTIN: dict[str, dict[str, Any]] = {
 }
 
 
+# Where do the laws hold on real ground? Slope x friction x law, from random starts within 5 m
+# and random attitudes (the claims of the law: position and spin, and the line of sight for los),
+# 60 s, implicitfast; 144 runs, about a minute on 2 cores. Its report's "Why runs fail" says
+# which claim each run misses, and whether it slipped: on a slope no law here can come to rest
+# at its claimed end, and below tan(alpha) the ball cannot hold still at all.
+BUILTIN["terrain"] = {
+    "name": "terrain", "base": "paper-a", "seed": 0,
+    "set": {"simulation.duration": 60.0, "simulation.integrator": "implicitfast"},
+    "grid": {"ground.slope_deg": [0.0, 1.0, 2.0, 5.0], "contact.friction": [0.05, 0.2, 1.0],
+             "controller.law": ["paper", "los"]},
+    "random": {"n": 6, "initial.rotation": {"dist": "uniform_so3"},
+               "initial.position": {"dist": "uniform", "low": [-5.0, -5.0], "high": [5.0, 5.0]}},
+    "keep_worst": 3,
+}
+
+
 # Which wheels does the line-of-sight law need? Wheel inertia x top speed x motor torque, from
 # random starts within 5 m, the law within the wheels' budget (los-budget): 36 kinds of wheel, 20
 # runs of 60 s each (about 9 minutes on 2 cores); its report names the smallest wheels that meet

@@ -252,3 +252,24 @@ def test_sweeps_over_solver_settings_and_torsional_friction_equal_single_runs():
         assert row["final_position_error"] == metrics.position_error(tr)[-1], row["run"]
         assert row["final_los_tilt_deg"] == metrics.los_tilt_deg(tr)[-1], row["run"]
     assert len(heights) > 1  # the settings do change where the robot rests
+
+
+def test_a_sweep_over_ground_says_why_its_runs_fail(tmp_path):
+    """Slope x friction x law, briefly: on 5 degrees no law can meet its spin claim at rest (it
+    misses by sin 5 deg = 0.087 > 0.01), and at mu = 0.05 < tan 5 deg the ball cannot even hold
+    still; the report counts each reason, and each law's own claims (los: the line of sight)."""
+    (tmp_path / "ground.toml").write_text(
+        'name = "ground"\nbase = "paper-a"\n[set]\n"simulation.duration" = 3.0\n'
+        '"simulation.integrator" = "implicitfast"\n"initial.position" = [1.0, 0.5]\n'
+        '[grid]\n"ground.slope_deg" = [0.0, 5.0]\n"contact.friction" = [0.05, 1.0]\n'
+        '"controller.law" = ["paper", "los"]\n')
+    res = cli("sweep", str(tmp_path / "ground.toml"), "--out", str(tmp_path / "out"))
+    assert res.returncode == 0, res.stderr[-3000:]
+    rows = table(tmp_path / "out" / "results.csv")
+    assert len(rows) == 8 and all(r["diverged"] == "False" for r in rows)
+    page = (tmp_path / "out" / "report.html").read_text()
+    assert "friction below tan α (it cannot hold still on the slope)</td><td>2 of" in page
+    assert "the spin claim cannot be met at rest (|s| sin α &gt; its tolerance)</td><td>4 of" in page
+    assert "line_of_sight not within tolerance" in page  # the los rows' own claim
+    level = [r for r in rows if r["ground.slope_deg"] == "0.0" and r["contact.friction"] == "1.0"]
+    assert {r["controller.law"] for r in level} == {"paper", "los"}

@@ -65,3 +65,22 @@ def test_uv_lock_names_only_pypi_and_the_project():
             if "url" in f]
     local = [u for u in urls if not u.startswith("https://files.pythonhosted.org/")]
     assert not local, f"uv.lock has files outside PyPI: {local[:5]}"
+
+
+def test_results_record_the_lock_they_were_installed_from():
+    """versions() (in metrics.json, stored runs and sweep folders) names uv.lock by its hash,
+    and says whether MuJoCo, numpy and scipy as they run are the lock's."""
+    import hashlib
+
+    import mujoco
+    import numpy
+    import scipy
+
+    from spherebot_mj.sim.trajectory import versions
+
+    v = versions()
+    data = (ROOT / "uv.lock").read_bytes()
+    assert v["uv_lock"] == hashlib.sha256(data).hexdigest()[:16]
+    locked = {p["name"]: p["version"] for p in tomllib.loads(data.decode())["package"] if "version" in p}
+    running = {"mujoco": mujoco.__version__, "numpy": numpy.__version__, "scipy": scipy.__version__}
+    assert v["uv_lock_matches"] is all(locked[k] == x for k, x in running.items())

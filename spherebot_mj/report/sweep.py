@@ -270,6 +270,17 @@ def _ground_reasons(cols: dict[str, np.ndarray], spec: dict[str, Any]) -> dict[s
     return out
 
 
+def _versions_html(meta: dict[str, Any]) -> str:
+    """What computed the rows: the versions (compared on resuming) and the lock file."""
+    v, env = meta.get("versions", {}), meta.get("environment", {})
+    text = ", ".join(f"{esc(k)} {esc(str(x))}" for k, x in v.items())
+    lock = env.get("uv_lock")
+    if lock:
+        text += (f"; installed from <code>uv.lock</code> {esc(lock)}"
+                 + ("" if env.get("uv_lock_matches") else " (but what ran is not the lock's versions)"))
+    return f"<p>Versions: {text}.</p>"
+
+
 def _engine_html(eng: dict[str, str], devices: list[str]) -> str:
     """Which engine computed the rows, on which device(s) and in which precision."""
     if eng.get("name") == "mjx":
@@ -310,6 +321,7 @@ def build(out: Path) -> Path:
             f"<pre>{esc(spec_toml(spec))}</pre>",
             _engine_html(meta.get("engine", C_ENGINE),
                          sorted({str(d) for d in cols["device"]}) if "device" in cols else []),
+            _versions_html(meta),
             table(["runs", f"converged ({esc(', '.join(guarantees))})", "95 % interval", "diverged",
                    "the law failed", "slip-free"],
                   [[str(n), f"{k} ({k / n:.1%})", f"{lo:.1%} – {hi:.1%}",

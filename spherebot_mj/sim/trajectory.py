@@ -7,6 +7,7 @@ JSON sidecar with the same metadata for people and other tools.
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import platform
@@ -59,7 +60,30 @@ def versions() -> dict[str, str]:
         "numpy": np.__version__,
         "scipy": scipy.__version__,
         "python": platform.python_version(),
+        **_lock(mujoco.__version__, np.__version__, scipy.__version__),
     }
+
+
+@functools.lru_cache(maxsize=1)
+def _lock(mujoco: str, numpy: str, scipy: str) -> dict[str, Any]:
+    """The lock file the environment was meant to be installed from: ``uv_lock`` (SHA-256, 16
+    hex digits, of the source tree's ``uv.lock``; None when there is none, as in an installed
+    wheel) and ``uv_lock_matches`` (whether MuJoCo, numpy and scipy as they run are the
+    lock's versions: False after ``pip install -e .``, or ``dev.sh test --latest``)."""
+    import hashlib
+    import tomllib
+
+    path = Path(__file__).resolve().parents[2] / "uv.lock"
+    if not path.is_file():
+        return {"uv_lock": None, "uv_lock_matches": None}
+    data = path.read_bytes()
+    try:
+        locked = {p["name"]: p.get("version") for p in tomllib.loads(data.decode("utf-8")).get("package", [])}
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError, TypeError, KeyError):
+        locked = {}
+    running = {"mujoco": mujoco, "numpy": numpy, "scipy": scipy}
+    return {"uv_lock": hashlib.sha256(data).hexdigest()[:16],
+            "uv_lock_matches": all(locked.get(k) == v for k, v in running.items())}
 
 
 @dataclass

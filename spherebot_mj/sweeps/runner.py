@@ -259,9 +259,18 @@ def prepare(spec: SweepSpec, out: Path, *, overwrite: bool = False, chunk_size: 
     (out / "chunks").mkdir(exist_ok=True)
     write_json(meta_path, {"name": spec.name, "digest": digest, "spec_digest": spec.digest(),
                            "n_runs": spec.n_runs, "chunk_size": chunk_size, "versions": _versions(engine),
+                           "environment": _environment(),
                            "engine": engine or engine_info(), "spec": dataclasses.asdict(spec),
                            "laws": registry.sources_of(spec.laws())})
     return chunk_size
+
+
+def _environment() -> dict[str, Any]:
+    """Recorded, not compared: the lock file the environment was installed from, and Python."""
+    from ..sim.trajectory import versions
+
+    v = versions()
+    return {k: v[k] for k in ("uv_lock", "uv_lock_matches", "python", "spherebot_mj_source")}
 
 
 def _versions(engine: dict[str, str] | None = None) -> dict[str, str]:

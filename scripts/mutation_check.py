@@ -22,6 +22,7 @@ ROOT = Path(__file__).resolve().parents[1]
 FAST = ["tests/control", "tests/sim/test_ideal.py", "tests/sim/test_closed_loop.py",
         "tests/checks", "tests/test_readme.py"]
 WHEELS = ["tests/actuation", "tests/control/test_los_budget.py"]
+GROUND = ["tests/test_ground.py", "tests/test_floor.py"]
 
 # name: (file, original text, mutated text, tests to run)
 MUTATIONS = {
@@ -102,6 +103,17 @@ MUTATIONS = {
     "los-budget: the momentum bound ignored": (
         "spherebot_mj/control/los_budget.py", "    iu = (iu + i_h + abs(iu - i_h)) * 0.5",
         "    iu = iu + 0.0 * i_h", WHEELS),
+    "slope: gravity's moment about the contact point of the wrong sign": (
+        "spherebot_mj/ground.py", "    moment = (-mgr * (r11 * n2 - r21 * n1),",
+        "    moment = (mgr * (r11 * n2 - r21 * n1),", GROUND),
+    "patch: its friction loses to the floor's (no priority)": (
+        "spherebot_mj/sim/model.py", "        geom.priority = 1", "        geom.priority = 0", GROUND),
+    "patch: the plane still collides under it": (
+        "spherebot_mj/sim/model.py",
+        "        floor.contype = floor.conaffinity = 0  # drawn; the tiles collide", "        pass", GROUND),
+    "step: the climbing torque's lever cos theta for sin theta": (
+        "spherebot_mj/ground.py", "    return weight_lever * math.sqrt(1.0 - c * c)",
+        "    return weight_lever * c", GROUND),
 }
 
 

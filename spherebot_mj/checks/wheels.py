@@ -7,7 +7,8 @@ invariants the physics keeps (:mod:`spherebot_mj.actuation.wheels`).
 * ``momentum``: the angular momentum about the contact point, R (I_c w + h) + m z e3 x v, is
   constant in space on a flat floor whatever the motors do (internal torques; gravity and the
   contact force act through the contact point). Judged where it must hold: sliding friction
-  only (condim 3). Tolerance: 1e-6 of one wheel's momentum capacity I_a W0 in the idealized
+  only (condim 3), on level ground without obstacles. Tolerance: 1e-6 of one wheel's momentum
+  capacity I_a W0 in the idealized
   models (their integration tolerance is 1e-10), 1 % in MuJoCo, whose soft contact lets the
   ball rest 0.4 mm into the floor and creep (measured: 1e-3 N m s over 60 s of los-a with
   wheels, RK4 at 1 ms, against a capacity of 3 N m s).
@@ -69,7 +70,9 @@ def assess(tr: Trajectory) -> dict[str, Any]:
     drift = float(np.linalg.norm(M - M[0], axis=1).max())
     out["momentum_drift"] = drift
     out["initial_momentum"] = M[0].tolist()
-    flat = s.contact.condim == 3
+    # sliding friction only, on level ground with nothing to push against: no external moment
+    # about the contact point (a slope's gravity or an obstacle's push is one)
+    flat = s.contact.condim == 3 and s.ground.tilted is None and not s.ground.obstacles
     scale = capacity if np.isfinite(capacity) else max(float(np.abs(M).max()), 1.0)
     tol = MOMENTUM_TOL.get(tr.model, 1e-2) * scale
     if flat:
@@ -85,7 +88,7 @@ def assess(tr: Trajectory) -> dict[str, Any]:
         # second differences: a motor switching within a sample costs the quadrature, not physics
         quad = float(np.sum(np.abs(np.diff(P, 2))) * dt / 12.0) if len(P) > 2 else 0.0
         etol = ENERGY_TOL * max(float(np.abs(T).max()), float(np.abs(work).max()), 1e-12) + quad
-        if flat:  # sliding friction only: rolling without slip loses no energy
+        if flat and s.ground.plain:  # rolling without slip loses no energy (a patch makes it slip)
             checks["energy"] = {"holds": residual <= etol, "value": residual, "tolerance": etol,
                                 "detail": f"T(t) - T(0) - work within {residual:.3g} J "
                                           f"(tolerance {etol:.3g} J, of which {quad:.3g} J the sample grid's "

@@ -11,6 +11,7 @@ from ..sim.trajectory import write_json
 from ..validation import analysis
 from ..video import palette
 from . import figures as fg
+from . import floor as floor_report
 from .page import (
     CSS,
     MODEL_NAMES,
@@ -114,11 +115,20 @@ def build(out: Path, *, jobs: int = 1) -> dict[str, Any]:
             qs += [f"<h3>{esc(n)} <small>(law {esc(a['laws'][n])})</small></h3>", _slope_html(a["slope"][n])]
             if shown[n]:
                 qs.append(img(rel(draw(n, "xy_path", figdir / f"{n}-xy.png")), "xy path"))
+    qf = []
+    for n in a["scenarios"]:
+        if n in a.get("floor", {}):
+            qf += [f"<h3>{esc(n)} <small>(law {esc(a['laws'][n])})</small></h3>",
+                   floor_report.html(a["floor"][n])]
+            if shown[n]:
+                qf.append(img(rel(draw(n, "xy_path", figdir / f"{n}-xy.png")), "xy path"))
     sections = [("Do the laws' claims hold?", q1)]
     if qw:
         sections.append(("Can real wheels make the torque?", [_WHEELS_LEAD, *qw]))
     if qs:
         sections.append(("On a slope: what do the claims become?", [_SLOPE_LEAD, *qs]))
+    if qf:
+        sections.append(("On real ground: patches and obstacles", [floor_report.LEAD, *qf]))
     sections += [("Does the no-slip assumption hold under contact physics?", q2),
                  ("Is the controller robust under real contact, and where do the models part?",
                   [*q3, _robustness_html(out)]),

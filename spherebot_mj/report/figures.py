@@ -79,6 +79,7 @@ def xy_path(runs: Runs, name: str, path: Path) -> Path:
     for tr, st in _each(runs):
         ax.plot(tr.position[:, 0], tr.position[:, 1], **st)
     first = next(iter(runs.values()))
+    _draw_ground(ax, first.scenario)
     ax.plot(*first.position[0, :2], "ko", label="start")
     ax.plot(0, 0, marker="*", color="k", ms=12, ls="none", label="target (origin)")
     ax.set_xlabel("x (m)")
@@ -88,6 +89,34 @@ def xy_path(runs: Runs, name: str, path: Path) -> Path:
     ax.legend(fontsize=8)
     ax.set_title(f"{name}: (x, y) path of the centre")
     return _save(fig, path)
+
+
+def _draw_ground(ax: Any, s: Any) -> None:
+    """The floor's patches (yellow, as in the videos) and obstacles (grey) under a path, clipped
+    to the paths' extent."""
+    g = s.ground
+    if g.plain:
+        return
+    from matplotlib.patches import Rectangle
+    from matplotlib.transforms import Affine2D
+
+    from ..sim.model import OBSTACLE_RGBA, PATCH_RGBA
+
+    ax.autoscale_view()
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    for i, (a0, b0, a1, b1, _) in enumerate(g.patches):
+        ax.add_patch(Rectangle((a0, b0), a1 - a0, b1 - b0, color=PATCH_RGBA[:3], alpha=0.45, lw=0, zorder=0,
+                               label="patches (friction " + ", ".join(f"{p[4]:g}" for p in g.patches) + ")"
+                               if i == 0 else None))
+    for i, (x, y, length, width, _, yaw) in enumerate(g.obstacles):
+        box = Rectangle((x - 0.5 * length, y - 0.5 * width), length, width, color=OBSTACLE_RGBA[:3], lw=0,
+                        zorder=0,
+                        label="obstacles (" + ", ".join(f"{o[4] * 100:g} cm" for o in g.obstacles) + " high)"
+                        if i == 0 else None)
+        box.set_transform(Affine2D().rotate_deg_around(x, y, yaw) + ax.transData)
+        ax.add_patch(box)
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
 
 
 def errors(runs: Runs, name: str, path: Path, tol: dict[str, float]) -> Path:

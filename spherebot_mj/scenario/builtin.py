@@ -72,6 +72,22 @@ for _law in ("paper", "los"):
     }
 
 
+# Floors with more than one friction, or with something on them, between the paper's start
+# (4, 3) and the target: a wet strip of friction 0.05 (x from 1.5 to 3 m, 8 m long) and a door
+# sill 2 cm high and 10 cm wide (at x = 2 m, 8 m long), which every law's path crosses. The
+# idealized models roll on the plain floor; the claims are measured and explained (report:
+# "On real ground"), not required: the proof is for a plane of one friction.
+_STRIP = [[1.5, -4.0, 3.0, 4.0, 0.05]]
+_SILL = [[2.0, 0.0, 0.1, 8.0, 0.02, 0.0]]
+for _name, _base, _ground in (("patch-paper-a", "paper-a", {"patches": _STRIP}),
+                              ("patch-los-a", "los-a", {"patches": _STRIP}),
+                              ("sill-paper-a", "paper-a", {"obstacles": _SILL}),
+                              ("sill-los-a", "los-a", {"obstacles": _SILL}),
+                              ("sill-wheels-los-a", "wheels-los-a", {"obstacles": _SILL})):
+    BUILTIN[_name] = {**BUILTIN[_base], "name": _name, "ground": _ground,
+                      "checks": {**BUILTIN[_base]["checks"], "required": ["no_warnings"]}}
+
+
 def builtin(name: str) -> Scenario:
     """A built-in scenario by name (see :data:`BUILTIN`)."""
     if name not in BUILTIN:

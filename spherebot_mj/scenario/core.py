@@ -106,6 +106,7 @@ class Scenario:
             if not isinstance(value, cls) and not (value is None and key in OPTIONAL_SECTIONS):
                 raise ScenarioError(f"[{key}] must be a {cls.__name__}, got {value!r}")
         self._check_actuation()
+        self._check_start_clear()
         rate, dt = self.controller.rate, self.simulation.timestep
         if rate is not None:
             hold = 1.0 / (rate * dt)
@@ -123,6 +124,23 @@ class Scenario:
                 f"{sim.sample_rate:g} Hz is {n:.3g} samples, about {need / 2**30:.3g} GiB to record one "
                 f"run (this machine has {have / 2**30:.3g} GiB): shorten simulation.duration or lower "
                 "simulation.sample_rate")
+
+    def _check_start_clear(self) -> None:
+        """The ball does not start inside an obstacle: its footprint's horizontal distance d from
+        the start must exceed the sphere's reach at the box's top, sqrt(r^2 - (r - h)^2) (r if
+        h >= r)."""
+        r = self.robot.radius
+        x0, y0 = self.initial.position
+        for i, (x, y, length, width, height, yaw) in enumerate(self.ground.obstacles):
+            c, s = math.cos(math.radians(yaw)), math.sin(math.radians(yaw))
+            u, v = c * (x0 - x) + s * (y0 - y), -s * (x0 - x) + c * (y0 - y)  # in the box's axes
+            d = math.hypot(max(abs(u) - 0.5 * length, 0.0), max(abs(v) - 0.5 * width, 0.0))
+            reach = r if height >= r else math.sqrt(r * r - (r - height) ** 2)
+            if d < reach:
+                raise ScenarioError(f"initial.position = {list(self.initial.position)} puts the ball inside "
+                                    f"ground.obstacles[{i}] ({d:.3g} m from its footprint, within the ball's "
+                                    f"{reach:.3g} m reach at its {height:g} m top): start the ball clear "
+                                    "of it")
 
     def _check_actuation(self) -> None:
         """The actuators against the robot, the start and the integrator (one line each)."""

@@ -38,6 +38,7 @@ class FieldSpec:
     choices: tuple[Any, ...] = ()
     optional: bool = False
     infinite: bool = False  # +inf allowed (a limit that is not there: "unlimited")
+    empty: bool = False  # "vectors": an empty list allowed (none of them)
     help: str = ""
 
 
@@ -108,6 +109,8 @@ def coerce(key: str, value: Any, spec: FieldSpec) -> Any:
     elif spec.kind == "vectors":
         if isinstance(value, (list, tuple)):
             value = [_plain(r) for r in value]
+        if isinstance(value, (list, tuple)) and not value and spec.empty:
+            return ()
         if isinstance(value, (list, tuple)) and not value:
             raise ScenarioError(f"{key} = []: give one or more vectors of {spec.n} numbers ({spec.help})")
         ok = isinstance(value, (list, tuple))

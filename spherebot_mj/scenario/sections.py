@@ -211,17 +211,48 @@ class Contact:
 class Ground:
     """The floor (:mod:`spherebot_mj.ground`): a plane through the origin, level or a slope of
     ``slope_deg`` falling towards ``slope_azimuth_deg`` (from +x towards +y). Gravity stays
-    along -Z_i, so on a slope the surface normal and a controller's vertical part."""
+    along -Z_i, so on a slope the surface normal and a controller's vertical part.
+
+    A level floor may carry friction ``patches`` (rectangles flush with the floor, with their
+    own sliding friction: a wet or icy patch) and ``obstacles`` (boxes standing on it: a
+    threshold, a cable guard, a step up onto a platform). Both are MuJoCo's alone: the
+    idealized models roll on the plain floor, so the comparison shows what they cost."""
 
     slope_deg: float = field(0.0, nonnegative=True, help="deg, the floor's slope from the horizontal "
                                                           "(0: level)")
     slope_azimuth_deg: float = field(0.0, help="deg, the downhill direction, from +x towards +y")
+    patches: tuple[tuple[float, float, float, float, float], ...] = field(
+        (), kind="vectors", n=5, empty=True,
+        help="[x_min, y_min, x_max, y_max, friction] each: rectangles of the floor (m) with their own "
+             "sliding friction mu")
+    obstacles: tuple[tuple[float, float, float, float, float, float], ...] = field(
+        (), kind="vectors", n=6, empty=True,
+        help="[x, y, length, width, height, yaw_deg] each: boxes standing on the floor, centred at "
+             "(x, y) (m), length along the yaw direction (deg from +x)")
 
     def __post_init__(self) -> None:
         check_section(self, "ground")
         if self.slope_deg >= 90.0:
             raise ScenarioError(f"ground.slope_deg = {self.slope_deg:g}: a slope is below 90 deg (90 is a "
                                 "wall): give the angle from the horizontal, e.g. 5")
+        for key in ("patches", "obstacles"):
+            if getattr(self, key) and self.slope_deg != 0.0:
+                raise ScenarioError(f"ground.{key} on a slope (ground.slope_deg = {self.slope_deg:g}) is not "
+                                    f"supported yet: give {key} on a level floor (slope_deg = 0)")
+        for i, (x0, y0, x1, y1, mu) in enumerate(self.patches):
+            if not (x0 < x1 and y0 < y1):
+                raise ScenarioError(f"ground.patches[{i}] = {[x0, y0, x1, y1, mu]}: give [x_min, y_min, "
+                                    "x_max, y_max, friction] with x_min < x_max and y_min < y_max")
+            if not mu > 0:
+                raise ScenarioError(f"ground.patches[{i}]: friction = {mu:g} must be > 0 (0.05 is ice)")
+            for j, (a0, b0, a1, b1, _) in enumerate(self.patches[:i]):
+                if x0 < a1 and a0 < x1 and y0 < b1 and b0 < y1:
+                    raise ScenarioError(f"ground.patches[{i}] overlaps ground.patches[{j}]: patches may "
+                                        "touch but not overlap (which friction would hold there?)")
+        for i, (_, _, length, width, height, _) in enumerate(self.obstacles):
+            if min(length, width, height) <= 0:
+                raise ScenarioError(f"ground.obstacles[{i}]: length, width and height must be > 0 (m), "
+                                    f"got {length:g}, {width:g}, {height:g}")
 
     @property
     def normal(self) -> tuple[float, float, float]:
@@ -233,6 +264,11 @@ class Ground:
         """n_p on a slope, None on a level floor (where every formula is the level one, bit
         for bit)."""
         return None if self.slope_deg == 0.0 else self.normal
+
+    @property
+    def plain(self) -> bool:
+        """A floor the idealized models describe: a plane of one friction, no obstacles."""
+        return not self.patches and not self.obstacles
 
 
 ACTUATOR_KINDS = ("body-torque", "wheels")

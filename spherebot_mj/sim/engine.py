@@ -39,7 +39,7 @@ import mujoco
 import numpy as np
 from mujoco import batch as mjbatch
 
-from .. import actuation, measures, so3
+from .. import actuation, ground, measures, so3
 from ..actuation import wheels, wheels_math
 from ..control import compiled, sensing
 from ..control.gains import Gains, saturate
@@ -159,6 +159,13 @@ def simulate_batch(
     s0 = scenarios[0]
     n, S, k = len(scenarios), s0.n_samples, s0.simulation.steps_per_sample
     law = s0.law
+    for s in scenarios:  # its contact measures are the plane's (see the module's docstring)
+        if s.ground.obstacles:
+            from .mjx_engine import EngineError
+
+            raise EngineError(f"{s.name}: obstacles (ground.obstacles) are not in the batched engine, whose "
+                              "contact measures assume the ball on the floor's plane: simulate or validate "
+                              "each scenario instead")
     if use_compiled and (controls is not None or not compiled.eligible(s0)):
         raise ValueError("the compiled controller runs a law without rate or noise, "
                          "and records no controls: pass use_compiled=False")
@@ -194,6 +201,7 @@ def simulate_batch(
     simtime[:] = 0.0
     gains = Gains.stack(scenarios)
     mu = np.array([s.contact.friction for s in scenarios])
+    patches = [(j, s.ground.patches) for j, s in enumerate(scenarios) if s.ground.patches]
     g = np.array([s.simulation.gravity for s in scenarios])
     radius = np.array([s.robot.radius for s in scenarios])
     spin_rate = np.array([s.spin_rate for s in scenarios])  # what each robot's law claims
@@ -324,7 +332,10 @@ def simulate_batch(
         if not buf_i:
             return
         B, idx = len(buf_i), np.array(buf_i)
-        res = sample_metrics(buf_q[:B], buf_v[:B], buf_a[:B], radius=radius, mu=mu, g=g,
+        mu_b = np.broadcast_to(mu, (B, n)).copy() if patches else mu
+        for j, p in patches:  # the friction under each robot at each sample
+            mu_b[:, j] = ground.friction_at(buf_q[:B, j, 0:2], p, mu[j])
+        res = sample_metrics(buf_q[:B], buf_v[:B], buf_a[:B], radius=radius, mu=mu_b, g=g,
                              spin_rate=spin_rate, normal=normal)
         for name, arr in res.items():
             arr[buf_dead[:B]] = np.nan

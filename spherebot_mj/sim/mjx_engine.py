@@ -102,6 +102,9 @@ def check_supported(s: Scenario) -> None:
     if s.ground.tilted is not None:
         raise EngineError(f"{s.name}: a sloped floor (ground.slope_deg = {s.ground.slope_deg:g}) is not in "
                           "the MJX engine yet: use --engine mujoco")
+    if not s.ground.plain:
+        raise EngineError(f"{s.name}: friction patches and obstacles (ground.patches, ground.obstacles) "
+                          "are not in the MJX engine yet: use --engine mujoco")
     for key, allowed in SUPPORTED.items():
         if getattr(sim, key) not in allowed:
             raise EngineError(f"{s.name}: simulation.{key} = {getattr(sim, key)!r} is not in MJX-JAX "

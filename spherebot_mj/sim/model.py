@@ -74,11 +74,15 @@ def build_spec(scenario: Scenario, *, scene: str = "scene.xml") -> mujoco.MjSpec
         target = spec.site(TARGET)
         target.quat = list(ground.quat(n))
         target.pos = [0.001 * v for v in n]
-    for geom in (shell, spec.geom(FLOOR)):  # the same values on both: no combination rule applies
+    contacts = [shell, spec.geom(FLOOR), *_ground_parts(spec, scenario)]
+    for geom in contacts:  # the same values on all: no combination rule applies
         geom.friction = [con.friction, con.torsional_friction, con.rolling_friction]
         geom.condim = con.condim
         geom.solref = list(con.solref)
         geom.solimp = list(con.solimp)
+    for geom, mu in _patch_tiles(spec, scenario):  # a patch's friction wins by priority
+        geom.friction = [mu, con.torsional_friction, con.rolling_friction]
+        geom.priority = 1
     opt = spec.option
     opt.timestep = sim.timestep
     opt.integrator = _INTEGRATORS[sim.integrator]
@@ -94,6 +98,52 @@ def build_spec(scenario: Scenario, *, scene: str = "scene.xml") -> mujoco.MjSpec
     spec.add_numeric(name=CONTROLLER, data=(g.numeric() + actuation.of(scenario).data(scenario)) or [0.0])
     spec.nuserdata = compiled_nuserdata(actuation.of(scenario).plan(scenario))
     return spec
+
+
+PATCH_RGBA = (0.94, 0.89, 0.26, 0.85)  # Okabe-Ito yellow: floor of another friction
+OBSTACLE_RGBA = (0.45, 0.42, 0.40, 1.0)  # warm grey: obstacles standing on the floor
+TILE_GROUP = 5  # the tiles that collide in place of the plane: never drawn
+
+
+def _ground_parts(spec: mujoco.MjSpec, scenario: Scenario) -> list:
+    """The obstacles (boxes standing on the floor) and, where the floor has patches, the tiles of
+    the floor's own friction that collide in its place (the plane is then drawn only): geoms
+    that take the contact's values like the floor."""
+    g = scenario.ground
+    world = spec.worldbody
+    parts = []
+    for i, (x, y, length, width, height, yaw) in enumerate(g.obstacles):
+        half = 0.5 * np.radians(yaw)
+        parts.append(world.add_geom(name=f"obstacle{i}", type=mujoco.mjtGeom.mjGEOM_BOX,
+                                    size=[0.5 * length, 0.5 * width, 0.5 * height], pos=[x, y, 0.5 * height],
+                                    quat=[np.cos(half), 0.0, 0.0, np.sin(half)], rgba=list(OBSTACLE_RGBA)))
+    if g.patches:
+        floor = spec.geom(FLOOR)
+        floor.contype = floor.conaffinity = 0  # drawn; the tiles collide
+        for i, tile in enumerate(ground.tiles(g.patches)):
+            parts.append(_tile(world, f"floor_tile{i}", tile))
+    return parts
+
+
+def _tile(world, name: str, tile: tuple) -> mujoco.MjsGeom:  # type: ignore[no-untyped-def]
+    """A box 1 m deep whose top is the floor's plane over the rectangle ``tile``."""
+    x0, y0, x1, y1 = tile[:4]
+    return world.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_BOX,
+                          size=[0.5 * (x1 - x0), 0.5 * (y1 - y0), 0.5],
+                          pos=[0.5 * (x0 + x1), 0.5 * (y0 + y1), -0.5], rgba=[0, 0, 0, 0], group=TILE_GROUP)
+
+
+def _patch_tiles(spec: mujoco.MjSpec, scenario: Scenario) -> list:
+    """(geom, friction) of each patch: a colliding tile like the floor's, and a film drawn on it."""
+    out = []
+    for i, patch in enumerate(scenario.ground.patches):
+        x0, y0, x1, y1, mu = patch
+        out.append((_tile(spec.worldbody, f"patch{i}", patch), mu))
+        spec.worldbody.add_geom(name=f"patch{i}_film", type=mujoco.mjtGeom.mjGEOM_BOX,
+                                contype=0, conaffinity=0,
+                                size=[0.5 * (x1 - x0), 0.5 * (y1 - y0), 0.0005],
+                                pos=[0.5 * (x0 + x1), 0.5 * (y0 + y1), 0.0005], rgba=list(PATCH_RGBA))
+    return out
 
 
 def _check_no_hook() -> None:
@@ -161,6 +211,7 @@ def rest_height(model: mujoco.MjModel, radius: float) -> float:
 
 
 _REST: dict[tuple, float] = {}
+_PLAIN = {"ground.slope_deg": 0.0, "ground.patches": [], "ground.obstacles": []}  # the level floor
 
 
 def _rest_key(s: Scenario) -> tuple:
@@ -186,13 +237,14 @@ def initial_state(scenario: Scenario, model: mujoco.MjModel) -> tuple[np.ndarray
     as rolling requires: v(0) = (R(0) w(0)) x (l n_p), where l is the distance from the centre
     to the contact point (r less half the penetration) and n_p the floor's normal (e3 when
     level). The resting distance is found on a level floor (on a slope the ball would roll
-    away while it settles).
+    away while it settles; on a floor with patches or obstacles it is found on the plain floor).
     """
     r = scenario.robot.radius
     key = _rest_key(scenario)
     n = scenario.ground.normal
     if key not in _REST:  # a sweep settles each kind of robot once
-        level = model if n == ground.E3 else compile_model(scenario.replace(**{"ground.slope_deg": 0.0}))
+        plain = n == ground.E3 and scenario.ground.plain
+        level = model if plain else compile_model(scenario.replace(**_PLAIN))
         _REST[key] = rest_height(level, r)
     d = _REST[key]
     x0, y0 = scenario.initial.position

@@ -17,6 +17,7 @@ from ..checks import claims, metrics
 from ..control import registry
 from ..sim.run import MODELS
 from ..sim.trajectory import Trajectory, versions
+from . import floor
 from .study import MANIFEST
 
 
@@ -98,6 +99,7 @@ def analyze(
         "scenarios": [s.name for s in scenarios], "claims": [], "checks": [], "runs": {},
         "laws": {s.name: s.controller.law for s in scenarios},
         "differences": {}, "no_slip": {}, "mass_study": {}, "numerics": {}, "wheels": {}, "slope": {},
+        "floor": {},
         "contact_checks": manifest["contact_checks"], "failures": [],
         "options": manifest["options"], "versions": versions(),
         "simulation_wall_time_s": manifest["wall_time_s"],
@@ -151,6 +153,8 @@ def analyze(
             result["wheels"][n] = {m: _wheel_books(tr) for m, tr in main.items() if tr is not None}
         if s.ground.tilted is not None:
             result["slope"][n] = _slope(s, main)
+        if not s.ground.plain:
+            result["floor"][n] = floor.floor(s, main)
         if any(r["group"] == "mass" and r["scenario"] == n for r in manifest["runs"]):
             result["mass_study"][n] = _mass_study(s, main, T, manifest)
         if any(r["group"] == "numerics" and r["scenario"] == n for r in manifest["runs"]):

@@ -1,0 +1,129 @@
+"""What friction patches and obstacles do to a run (``validate``'s "On real ground").
+
+The idealized models roll on the plain floor; MuJoCo's ball meets the patches and obstacles
+(:class:`~spherebot_mj.scenario.sections.Ground`). For each, from the stored runs:
+
+* a patch: how long the centre was over it, the friction the rolling model needs along its
+  own path there (it knows no patch: where that exceeds the patch's friction, rolling without
+  slip is impossible there, whatever the law), and MuJoCo's friction use over it and its slip
+  inside it, at its edges (:func:`edge_band`) and elsewhere;
+* an obstacle: whether the centre crossed its footprint (climbed it), how high it rose, and
+  the torque a ball at rest against its edge needs to tip over it (:func:`spherebot_mj.ground.
+  climb_torque`) against the most the actuators can give the shell.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from typing import Any
+
+import numpy as np
+
+from .. import ground, measures
+from ..scenario import Scenario
+from ..sim.trajectory import Trajectory
+
+
+def _over_patch(xy: np.ndarray, patch: tuple, inset: float = 0.0) -> np.ndarray:
+    x0, y0, x1, y1, _ = patch
+    return ((xy[:, 0] >= x0 + inset) & (xy[:, 0] < x1 - inset) & (xy[:, 1] >= y0 + inset)
+            & (xy[:, 1] < y1 - inset))
+
+
+def edge_band(tr: Trajectory) -> float:
+    """Half the width (m) of the band about a patch's edge where the ball touches two tiles:
+    sqrt(2 r p) at its deepest penetration p (about 17 mm for the paper's robot). There MuJoCo's
+    second contact sits on the tile's edge, off the ball's lowest point, and reads as slip."""
+    pen = tr.extras.get("penetration")
+    p = float(np.nanmax(pen)) if pen is not None and np.isfinite(pen).any() else 0.0
+    return math.sqrt(2.0 * tr.scenario.robot.radius * max(p, 0.0))
+
+
+def _over_box(xy: np.ndarray, box: tuple) -> np.ndarray:
+    x, y, length, width, _, yaw = box
+    c, s = math.cos(math.radians(yaw)), math.sin(math.radians(yaw))
+    u = c * (xy[:, 0] - x) + s * (xy[:, 1] - y)
+    v = -s * (xy[:, 0] - x) + c * (xy[:, 1] - y)
+    return (np.abs(u) <= 0.5 * length) & (np.abs(v) <= 0.5 * width)
+
+
+def _peak(x: np.ndarray | None, where: np.ndarray) -> float | None:
+    """The largest finite value of ``x`` where ``where`` holds (None: none there)."""
+    if x is None or not where.any() or not np.isfinite(x[where]).any():
+        return None
+    return float(np.nanmax(x[where]))
+
+
+def most_shell_torque(s: Scenario) -> float | None:
+    """The largest torque (N m) the actuators can put on the shell in any direction: with
+    wheels, the largest |sum u_i a_i| with |u_i| <= stall (at a wheel at rest); with body
+    torques, |limit| (None: unlimited)."""
+    w = s.wheels
+    if w is None:
+        lim = s.actuators.torque_limit
+        return None if lim is None else float(np.linalg.norm(lim))
+    axes = np.asarray(w.axes, dtype=float)
+    axes = axes / np.linalg.norm(axes, axis=1, keepdims=True)
+    return max(float(np.linalg.norm(np.array(signs) @ axes)) * w.max_torque
+               for signs in itertools.product((-1.0, 1.0), repeat=len(axes)))
+
+
+def shell_torque(tr: Trajectory) -> np.ndarray:
+    """|torque on the shell| (N,) N m: the body torque, or with wheels |sum u_i a_i|."""
+    if tr.motor_torque is not None and tr.scenario.wheels is not None:
+        axes = np.asarray(tr.scenario.wheels.axes, dtype=float)
+        axes = axes / np.linalg.norm(axes, axis=1, keepdims=True)
+        return np.linalg.norm(tr.motor_torque @ axes, axis=1)
+    return np.linalg.norm(tr.torque, axis=1)
+
+
+def floor(s: Scenario, main: dict[str, Trajectory | None]) -> dict[str, Any]:
+    """The patches and obstacles of ``s`` against its main runs (see the module's docstring)."""
+    rate = s.simulation.sample_rate
+    mj, rolling = main.get("mujoco"), main.get("rolling")
+    out: dict[str, Any] = {"floor_friction": s.contact.friction, "patches": [], "obstacles": [], "models": {}}
+    for model, tr in main.items():  # where each run ended: the plain floor's and MuJoCo's
+        if tr is not None and len(tr):
+            R, w = tr.rotation[-1], tr.angular_velocity[-1]
+            out["models"][model] = {"position_error": float(measures.position_error(tr.position[-1, :2])),
+                                    "spin_error": float(measures.spin_error(R, w, s.spin_rate)),
+                                    "tilt_deg": float(measures.los_tilt_deg(R))}
+    for i, patch in enumerate(s.ground.patches):
+        row: dict[str, Any] = {"index": i, "rect": list(patch[:4]), "friction": patch[4]}
+        if rolling is not None and "mu_required" in rolling.extras and len(rolling):
+            on = _over_patch(rolling.position[:, :2], patch)
+            need = rolling.extras["mu_required"][on]
+            row["rolling_time_over_s"] = float(on.sum() / rate)
+            row["rolling_needs"] = float(need.max()) if need.size else None
+            row["slip_predicted"] = bool(need.size and need.max() > patch[4])
+        if mj is not None and len(mj):
+            on = _over_patch(mj.position[:, :2], patch)
+            row["time_over_s"] = float(on.sum() / rate)
+            slip = mj.extras.get("slip_speed")
+            util = mj.extras.get("friction_utilization")
+            row["peak_slip_over"] = _peak(slip, on)
+            row["peak_use_over"] = _peak(util, on)
+            band = edge_band(mj)
+            inside = _over_patch(mj.position[:, :2], patch, band)
+            row["edge_band"] = band
+            row["peak_slip_inside"] = _peak(slip, inside)
+            off = ~_over_patch(mj.position[:, :2], patch, -band)
+            row["peak_slip_elsewhere"] = _peak(slip, off)
+        out["patches"].append(row)
+    most = most_shell_torque(s)
+    r, mgr = s.robot.radius, s.robot.mass * s.simulation.gravity * s.robot.radius
+    for i, box in enumerate(s.ground.obstacles):
+        h = box[4]
+        need = ground.climb_torque(h, r, mgr)
+        row = {"index": i, "box": list(box), "height": h, "climb_torque": need, "most_torque": most,
+               "can_push_over": None if most is None else bool(most > need)}
+        if mj is not None and len(mj):
+            on = _over_box(mj.position[:, :2], box)
+            rest = float(np.median(mj.position[: max(2, len(mj) // 100), 2]))
+            peak = shell_torque(mj)
+            row.update(climbed=bool(on.any()), first_over_s=float(mj.t[np.argmax(on)]) if on.any() else None,
+                       rose=float(mj.position[:, 2].max() - rest),
+                       peak_torque=float(peak.max()) if len(peak) else None)
+        out["obstacles"].append(row)
+    return out

@@ -1,0 +1,212 @@
+"""Friction patches and obstacles ([ground] patches, obstacles): the scenario's rules, the tiled
+floor, MuJoCo against the closed forms (sliding on a patch, tipping over a step), the artefact
+of a patch's edges bounded, and the validate analysis' verdicts against the closed forms."""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+import spherebot_mj as sb
+from spherebot_mj import ground
+from spherebot_mj.errors import ScenarioError
+from spherebot_mj.sim import model as M
+
+# a near-uniform ball (Assumption 1 kept: J1 < J2 < J3) so that a torque about a horizontal axis
+# rolls it along a straight line; I ~ 0.4 kg m^2, m r^2 = 0.64
+BALL = {"robot.inertia": [0.399, 0.4, 0.401]}
+
+
+def _scenario(**over):
+    return sb.load_scenario("paper-a", **{**BALL, **over})
+
+
+@pytest.mark.parametrize("over, words", [
+    ({"ground.patches": [[1, 0, 0, 1, 0.1]]}, "x_min < x_max"),
+    ({"ground.patches": [[0, 0, 1, 1, 0.0]]}, "must be > 0"),
+    ({"ground.patches": [[0, 0, 2, 2, 0.1], [1, 1, 3, 3, 0.2]]}, "overlaps ground.patches[0]"),
+    ({"ground.patches": [[0, 0, 1, 1]]}, "vectors of 5 numbers"),
+    ({"ground.obstacles": [[0, 0, 1, 1, -0.1, 0]]}, "must be > 0"),
+    ({"ground.patches": [[0, 0, 1, 1, 0.1]], "ground.slope_deg": 3.0}, "level floor"),
+    ({"ground.obstacles": [[4.1, 3.0, 1, 1, 0.05, 0]]}, "inside ground.obstacles[0]"),
+    ({"ground.pathes": []}, "did you mean 'patches'"),
+])
+def test_bad_ground_is_one_line(over, words):
+    with pytest.raises(ScenarioError) as err:
+        sb.load_scenario("paper-a", **over)
+    assert words in str(err.value) and "\n" not in str(err.value)
+
+
+def test_bad_ground_from_the_command_line_exits_2(tmp_path, capsys):
+    from spherebot_mj.cli.main import main
+
+    f = tmp_path / "bad.toml"
+    f.write_text('[ground]\npatches = [[0, 0, 2, 2, 0.1], [1, 1, 3, 3, 0.2]]\n')
+    assert main(["simulate", str(f), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "overlaps" in err and "Traceback" not in err
+
+
+def test_tiles_cover_the_floor_outside_the_patches():
+    rng = np.random.default_rng(3)
+    patches = ((-2.0, -1.0, 0.5, 1.0, 0.1), (0.5, -1.0, 2.0, 0.0, 0.3), (3.0, 2.0, 4.0, 5.0, 0.05))
+    tiles = ground.tiles(patches, half=10.0)
+    area = sum((x1 - x0) * (y1 - y0) for x0, y0, x1, y1 in tiles)
+    assert area == pytest.approx(400.0 - sum((p[2] - p[0]) * (p[3] - p[1]) for p in patches), rel=1e-12)
+    for xy in rng.uniform(-10, 10, size=(2000, 2)):  # each point in exactly one tile or patch
+        inside = [x0 <= xy[0] < x1 and y0 <= xy[1] < y1 for x0, y0, x1, y1 in tiles]
+        on_patch = [p[0] <= xy[0] < p[2] and p[1] <= xy[1] < p[3] for p in patches]
+        assert sum(inside) + sum(on_patch) == 1
+    mu = ground.friction_at([[0.0, 0.0], [1.0, -0.5], [3.5, 3.0], [9.0, 9.0]], patches, 1.0)
+    assert mu.tolist() == [0.1, 0.3, 0.05, 1.0]
+
+
+def _push(s, torque_world, seconds, *, v0=0.0):
+    """Run MuJoCo's model of ``s`` with a constant world-frame torque on the shell (set as body
+    torques each step); returns t, centre (x, y, z), centre velocity, spatial angular velocity."""
+    m = M.compile_model(s)
+    d = mujoco.MjData(m)
+    q, v = M.initial_state(s, m)
+    d.qpos[:], d.qvel[:] = q, v
+    mujoco.mj_forward(m, d)
+    if v0:
+        lever = d.qpos[2] - d.contact[0].pos[2]
+        d.qvel[0] = v0
+        d.qvel[3:6] = d.xmat[1].reshape(3, 3).T @ [0.0, v0 / lever, 0.0]
+    out = []
+    for _ in range(int(round(seconds / m.opt.timestep))):
+        R = d.xmat[1].reshape(3, 3)
+        d.ctrl[:3] = R.T @ np.asarray(torque_world)
+        mujoco.mj_step(m, d)
+        out.append((d.time, *d.qpos[:3], *d.qvel[:3], *(R @ d.qvel[3:6])))
+    a = np.array(out)
+    return a[:, 0], a[:, 1:4], a[:, 4:7], a[:, 7:10]
+
+
+def test_a_torque_rolls_the_ball_on_the_floor_and_slides_it_on_a_patch():
+    """tau = 2 N m about +y: rolling needs a = r tau / (I + m r^2) = 0.769 m/s^2, friction
+    a / g = 0.078. On a patch of 0.05 it slides: a = mu g, and r w' - a = r (tau - mu m g r) / I
+    - mu g is the rate the slip grows (0.725 m/s^2)."""
+    tau, mu_p = 2.0, 0.05
+    start = {"initial.position": [0.0, 0.0]}
+    s_floor = _scenario(**start)
+    s_patch = _scenario(**start, **{"ground.patches": [[-5.0, -5.0, 5.0, 5.0, mu_p]]})
+    r, m, inertia, g = 0.4, 4.0, 0.4, 9.81
+    for s, slides in ((s_floor, False), (s_patch, True)):
+        t, p, v, w = _push(s, [0.0, tau, 0.0], 1.0)
+        late = t > 0.2  # after the contact's take-up (10 time constants)
+        acc = np.polyfit(t[late], v[late, 0], 1)[0]
+        slip = v[:, 0] - r * w[:, 1]
+        slip_rate = np.polyfit(t[late], slip[late], 1)[0]
+        if slides:
+            assert acc == pytest.approx(mu_p * g, rel=0.02)
+            assert -slip_rate == pytest.approx(r * (tau - mu_p * m * g * r) / inertia - mu_p * g, rel=0.02)
+        else:
+            assert acc == pytest.approx(r * tau / (inertia + m * r * r), rel=0.02)  # lever r less 0.2 mm
+            assert abs(slip[late]).max() < 1e-3
+
+
+def test_a_patch_edge_costs_little_speed_and_one_contact_inside():
+    """Rolling at 1 m/s across a strip 0.5 m wide: two edges cost less than 1 % of the speed
+    against the plain plane (measured 0.49 %), and inside the strip the ball touches one tile
+    only, also when the strip's friction is the floor's."""
+    plane = _push(_scenario(**{"initial.position": [-1.0, 0.3]}), [0, 0, 0], 2.0, v0=1.0)
+    for mu_p in (1.0, 0.05):
+        s = _scenario(**{"initial.position": [-1.0, 0.3], "ground.patches": [[0.0, -5.0, 0.5, 5.0, mu_p]]})
+        m = M.compile_model(s)
+        t, p, v, w = _push(s, [0, 0, 0], 2.0, v0=1.0)
+        assert abs(v[-1, 0] - plane[2][-1, 0]) < 0.01
+        assert v[-1, 0] < plane[2][-1, 0]  # it costs something: the tiles are there
+        d = mujoco.MjData(m)
+        d.qpos[:3] = [0.25, 0.3, p[0, 2]]
+        d.qpos[3] = 1.0
+        mujoco.mj_forward(m, d)
+        assert d.ncon == 1 and m.geom(d.contact[0].geom2).name == "patch0" or \
+            m.geom(d.contact[0].geom1).name == "patch0"
+        assert m.geom_friction[m.geom("patch0").id][0] == mu_p
+
+
+def test_a_step_is_climbed_above_the_closed_form_torque_and_not_below():
+    """A ball at rest against a 5 cm step (1 mm clear) under a constant torque: below
+    m g r sin(theta) (cos theta = (r - h) / r) it stays, above it climbs onto the step."""
+    r, h, mgr = 0.4, 0.05, 4.0 * 9.81 * 0.4
+    need = ground.climb_torque(h, r, mgr)
+    assert need == pytest.approx(mgr * math.sqrt(1 - (0.35 / 0.4) ** 2))
+    reach = math.sqrt(r * r - (r - h) ** 2)
+    step = [[1.0 + 2.5, 0.0, 5.0, 5.0, h, 0.0]]  # its face at x = 1
+    s = _scenario(**{"initial.position": [1.0 - reach - 1e-3, 0.0], "ground.obstacles": step})
+    for factor, climbs in ((0.9, False), (1.1, True)):
+        t, p, v, w = _push(s, [0.0, factor * need, 0.0], 3.0)
+        rose = p[:, 2].max() - p[0, 2]
+        if climbs:
+            assert rose > 0.9 * h and p[-1, 0] > 1.0
+        else:
+            assert rose < 0.002 and p[:, 0].max() < 1.0 - reach + 0.002
+    assert ground.climb_torque(0.4, r, mgr) == math.inf
+
+
+def test_engines_refuse_what_they_cannot_measure():
+    from spherebot_mj.sim import engine, mjx_engine
+
+    s = sb.load_scenario("sill-paper-a", **{"simulation.duration": 0.1})
+    with pytest.raises(mjx_engine.EngineError, match="obstacles"):
+        engine.simulate_batch([s])
+    with pytest.raises(mjx_engine.EngineError, match="patches and obstacles"):
+        mjx_engine.check_supported(sb.load_scenario("patch-paper-a"))
+
+
+def test_batched_friction_use_on_a_patch_is_the_single_runs():
+    """The batched engine reads the friction under each robot from its position: over the strip
+    its friction use is the single run's (contact forces, each contact's own friction) within the
+    1 % the two measures part by elsewhere."""
+    from spherebot_mj.sim import engine
+
+    s = sb.load_scenario("patch-paper-a", **{"simulation.duration": 3.0})
+    single = sb.simulate(s, model="mujoco")
+    batch = engine.simulate_batch([s])
+    xy = single.position[:, :2]
+    inside = (xy[:, 0] > 1.55) & (xy[:, 0] < 2.95)
+    assert inside.sum() > 20
+    a, b = single.extras["friction_utilization"][inside], batch.friction_utilization[0, inside]
+    assert np.nanmax(a) > 0.99  # it slides there: friction used to the full, 20 times the floor's
+    np.testing.assert_allclose(b, a, rtol=0.01, atol=1e-3)
+
+
+@pytest.fixture(scope="module")
+def floor_study(tmp_path_factory):
+    """validate's analysis of three built-ins, shortened to where they cross the strip or sill."""
+    from spherebot_mj.validation import floor
+
+    out = {}
+    for name, seconds in (("patch-paper-a", 4.0), ("patch-los-a", 14.0), ("sill-wheels-los-a", 60.0)):
+        s = sb.load_scenario(name, **{"simulation.duration": seconds})
+        main = {m: sb.simulate(s, model=m) for m in ("rolling", "mujoco")}
+        out[name] = floor.floor(s, main)
+    return out
+
+
+def test_the_report_says_where_a_patch_must_slip(floor_study):
+    """The closed form (the friction the rolling model needs there, against the patch's) agrees
+    with MuJoCo: the paper's law needs 0.14 on a strip of 0.05 and slides (hundreds of mm/s);
+    the line-of-sight law needs 0.024 and rolls inside it below the 1 mm/s slip tolerance."""
+    paper = floor_study["patch-paper-a"]["patches"][0]
+    los = floor_study["patch-los-a"]["patches"][0]
+    assert paper["slip_predicted"] and paper["rolling_needs"] > 0.05
+    assert paper["peak_slip_inside"] > 0.1 and paper["peak_use_over"] > 0.99
+    assert not los["slip_predicted"] and los["rolling_needs"] < 0.05
+    assert los["peak_slip_inside"] < 1e-3
+    assert los["peak_use_over"] == pytest.approx(los["rolling_needs"] / 0.05, rel=0.05)
+
+
+def test_the_report_says_wheels_cannot_lift_the_ball_over_a_sill(floor_study):
+    """0.5 N m motors on the body axes give the shell at most sqrt(3) 0.5 = 0.87 N m; a 2 cm sill
+    takes 4.9 N m from rest: the ball does not climb it, the plain floor's models converge."""
+    fl = floor_study["sill-wheels-los-a"]
+    sill = fl["obstacles"][0]
+    assert sill["most_torque"] == pytest.approx(math.sqrt(3) * 0.5)
+    assert sill["climb_torque"] == pytest.approx(4.9, abs=0.05)
+    assert sill["can_push_over"] is False and sill["climbed"] is False
+    assert fl["models"]["mujoco"]["position_error"] > 1.0 > 1e-3 > fl["models"]["rolling"]["position_error"]

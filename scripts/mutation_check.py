@@ -106,11 +106,16 @@ MUTATIONS = {
     "slope: gravity's moment about the contact point of the wrong sign": (
         "spherebot_mj/ground.py", "    moment = (-mgr * (r11 * n2 - r21 * n1),",
         "    moment = (mgr * (r11 * n2 - r21 * n1),", GROUND),
-    "patch: its friction loses to the floor's (no priority)": (
-        "spherebot_mj/sim/model.py", "        geom.priority = 1", "        geom.priority = 0", GROUND),
-    "patch: the plane still collides under it": (
-        "spherebot_mj/sim/model.py",
-        "        floor.contype = floor.conaffinity = 0  # drawn; the tiles collide", "        pass", GROUND),
+    "patch: the shell's friction decides the contact (no priority for the floor)": (
+        "spherebot_mj/sim/model.py", "        spec.geom(FLOOR).priority = 1",
+        "        spec.geom(FLOOR).priority = 0", GROUND),
+    "patch: the floor's friction never set under the ball": (
+        "spherebot_mj/sim/patches.py",
+        "            friction[0] = ground.friction_under(float(q[j, 0]), float(q[j, 1]), patches, mu)",
+        "            friction[0] = mu", GROUND),
+    "patch: the batched engine steps a whole sample on one friction": (
+        "spherebot_mj/sim/engine.py", "        if floor_friction:  # one step a call",
+        "        if not floor_friction:  # one step a call", GROUND),
     "step: the climbing torque's lever cos theta for sin theta": (
         "spherebot_mj/ground.py", "    return weight_lever * math.sqrt(1.0 - c * c)",
         "    return weight_lever * c", GROUND),

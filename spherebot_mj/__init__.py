@@ -34,7 +34,7 @@ _WHERE = {
     "Law": "control.law", "laws": "control.registry", "resolve_law": "control.registry",
     "SpherebotError": "errors", "ScenarioError": "errors", "SimulationError": "errors",
     "UsageError": "errors", "SpecError": "sweeps.spec", "ViewerError": "video.viewer",
-    "EngineError": "sim.mjx_engine",
+    "EngineError": "errors",
 }
 _ALIASES = {"laws": "names", "resolve_law": "resolve"}
 
@@ -54,9 +54,8 @@ if TYPE_CHECKING:
     from .control.law import Law
     from .control.registry import names as laws
     from .control.registry import resolve as resolve_law
-    from .errors import ScenarioError, SimulationError, SpherebotError, UsageError
+    from .errors import EngineError, ScenarioError, SimulationError, SpherebotError, UsageError
     from .scenario import Scenario
-    from .sim.mjx_engine import EngineError
     from .sim.trajectory import Trajectory
     from .sweeps.spec import SpecError
     from .video.viewer import ViewerError, view

@@ -52,6 +52,11 @@ class LawError(CallbackError):
     there (``partial`` holds it up to then), on every path, in the same words."""
 
 
+class EngineError(SpherebotError):
+    """An engine cannot run what was asked: MJX not installed, a law JAX cannot trace, or a
+    scenario an engine does not model (e.g. obstacles in the batched engine)."""
+
+
 class UsageError(SpherebotError):
     """Bad command-line use (an unknown option, an invalid argument)."""
 

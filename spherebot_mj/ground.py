@@ -108,10 +108,6 @@ def friction_needed(a: ArrayLike, n: ArrayLike, g: float) -> NDArray[np.float64]
 
 
 # --- a level floor's patches and obstacles (MuJoCo's alone; the idealized models roll on the plane)
-
-FLOOR_HALF = 500.0  # m, half the side of the tiled floor that replaces the plane under patches
-
-
 def friction_at(xy: ArrayLike, patches: tuple, mu: float) -> NDArray[np.float64]:
     """The sliding friction (...,) under the points ``xy`` (..., 2): a patch's where a point lies
     in one (x_min <= x < x_max, y_min <= y < y_max), else ``mu``."""
@@ -123,36 +119,32 @@ def friction_at(xy: ArrayLike, patches: tuple, mu: float) -> NDArray[np.float64]
     return out
 
 
-def tiles(patches: tuple, *, half: float = FLOOR_HALF) -> list[tuple[float, float, float, float]]:
-    """The floor outside the patches cut into rectangles (x_min, y_min, x_max, y_max) covering
-    the rest of [-half, half]^2: cells of the grid through every patch edge, merged along each
-    strip of x. MuJoCo's plane has one friction, and a patch laid on it would share each contact
-    with it, so under patches the floor is these tiles and the patches' own."""
-    xs = sorted({-half, half, *(v for p in patches for v in (p[0], p[2]))})
-    ys = sorted({-half, half, *(v for p in patches for v in (p[1], p[3]))})
-    out: list[tuple[float, float, float, float]] = []
-    for x0, x1 in zip(xs[:-1], xs[1:]):
-        run: list[float] | None = None
-        for y0, y1 in zip(ys[:-1], ys[1:]):
-            cx, cy = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
-            if any(p[0] < cx < p[2] and p[1] < cy < p[3] for p in patches):  # a patch's cell
-                if run is not None:
-                    out.append((run[0], run[1], run[2], run[3]))
-                run = None
-            elif run is None:
-                run = [x0, y0, x1, y1]
-            else:
-                run[3] = y1
-        if run is not None:
-            out.append((run[0], run[1], run[2], run[3]))
-    return out
+def friction_under(x: float, y: float, patches: tuple, mu: float) -> float:
+    """:func:`friction_at` of one point, on floats (called before every physics step)."""
+    for x0, y0, x1, y1, m in patches:
+        if x0 <= x < x1 and y0 <= y < y1:
+            return m
+    return mu
+
+
+def climb_friction(height: float, radius: float) -> float:
+    """The friction with which a step's edge alone carries a ball tipping over it from rest:
+    tan(theta), cos(theta) = (r - h) / r. At the torque threshold the whole weight rests on the
+    edge, vertically, theta from the edge's normal. With less the edge slips: the floor's push
+    (while the ball still touches it) and the ball's speed can still get it over, so this is the
+    static bound, not a sharp one (tests/test_floor.py: 0.7 of it fails at 1.5 times the torque,
+    0.9 of it climbs). inf for a step of r or more."""
+    if height >= radius:
+        return math.inf
+    c = (radius - height) / radius
+    return math.sqrt(1.0 - c * c) / c
 
 
 def climb_torque(height: float, radius: float, weight_lever: float) -> float:
     """The torque (N m) a ball of ``radius`` at rest against a step of ``height`` needs to tip
     over its edge: m g r sin(theta), cos(theta) = (r - h) / r, with ``weight_lever`` = m g r;
     inf for a step of r or more (a wall). Below it the ball stays; above it, given the friction
-    at the edge, it climbs."""
+    at the edge (:func:`climb_friction`), it climbs."""
     if height >= radius:
         return math.inf
     c = (radius - height) / radius

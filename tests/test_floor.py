@@ -14,6 +14,7 @@ import spherebot_mj as sb
 from spherebot_mj import ground
 from spherebot_mj.errors import ScenarioError
 from spherebot_mj.sim import model as M
+from spherebot_mj.sim.patches import FloorFriction
 
 # a near-uniform ball (Assumption 1 kept: J1 < J2 < J3) so that a torque about a horizontal axis
 # rolls it along a straight line; I ~ 0.4 kg m^2, m r^2 = 0.64
@@ -33,6 +34,7 @@ def _scenario(**over):
     ({"ground.patches": [[0, 0, 1, 1, 0.1]], "ground.slope_deg": 3.0}, "level floor"),
     ({"ground.obstacles": [[4.1, 3.0, 1, 1, 0.05, 0]]}, "inside ground.obstacles[0]"),
     ({"ground.pathes": []}, "did you mean 'patches'"),
+    ({"ground.patches": [[0, 0, 1, "1", 0.1]]}, "must be a number"),
 ])
 def test_bad_ground_is_one_line(over, words):
     with pytest.raises(ScenarioError) as err:
@@ -50,18 +52,12 @@ def test_bad_ground_from_the_command_line_exits_2(tmp_path, capsys):
     assert "overlaps" in err and "Traceback" not in err
 
 
-def test_tiles_cover_the_floor_outside_the_patches():
-    rng = np.random.default_rng(3)
+def test_the_friction_under_a_point():
     patches = ((-2.0, -1.0, 0.5, 1.0, 0.1), (0.5, -1.0, 2.0, 0.0, 0.3), (3.0, 2.0, 4.0, 5.0, 0.05))
-    tiles = ground.tiles(patches, half=10.0)
-    area = sum((x1 - x0) * (y1 - y0) for x0, y0, x1, y1 in tiles)
-    assert area == pytest.approx(400.0 - sum((p[2] - p[0]) * (p[3] - p[1]) for p in patches), rel=1e-12)
-    for xy in rng.uniform(-10, 10, size=(2000, 2)):  # each point in exactly one tile or patch
-        inside = [x0 <= xy[0] < x1 and y0 <= xy[1] < y1 for x0, y0, x1, y1 in tiles]
-        on_patch = [p[0] <= xy[0] < p[2] and p[1] <= xy[1] < p[3] for p in patches]
-        assert sum(inside) + sum(on_patch) == 1
-    mu = ground.friction_at([[0.0, 0.0], [1.0, -0.5], [3.5, 3.0], [9.0, 9.0]], patches, 1.0)
-    assert mu.tolist() == [0.1, 0.3, 0.05, 1.0]
+    pts = [[0.0, 0.0], [1.0, -0.5], [3.5, 3.0], [9.0, 9.0], [0.5, -1.0], [2.0, -0.5]]
+    got = ground.friction_at(pts, patches, 1.0)
+    assert got.tolist() == [0.1, 0.3, 0.05, 1.0, 0.3, 1.0]  # a patch holds its lower edges
+    assert [ground.friction_under(x, y, patches, 1.0) for x, y in pts] == got.tolist()
 
 
 def _push(s, torque_world, seconds, *, v0=0.0):
@@ -71,6 +67,7 @@ def _push(s, torque_world, seconds, *, v0=0.0):
     d = mujoco.MjData(m)
     q, v = M.initial_state(s, m)
     d.qpos[:], d.qvel[:] = q, v
+    floor = FloorFriction([m], [s])
     mujoco.mj_forward(m, d)
     if v0:
         lever = d.qpos[2] - d.contact[0].pos[2]
@@ -80,6 +77,7 @@ def _push(s, torque_world, seconds, *, v0=0.0):
     for _ in range(int(round(seconds / m.opt.timestep))):
         R = d.xmat[1].reshape(3, 3)
         d.ctrl[:3] = R.T @ np.asarray(torque_world)
+        floor.apply(d.qpos)
         mujoco.mj_step(m, d)
         out.append((d.time, *d.qpos[:3], *d.qvel[:3], *(R @ d.qvel[3:6])))
     a = np.array(out)
@@ -109,42 +107,53 @@ def test_a_torque_rolls_the_ball_on_the_floor_and_slides_it_on_a_patch():
             assert abs(slip[late]).max() < 1e-3
 
 
-def test_a_patch_edge_costs_little_speed_and_one_contact_inside():
-    """Rolling at 1 m/s across a strip 0.5 m wide: two edges cost less than 1 % of the speed
-    against the plain plane (measured 0.49 %), and inside the strip the ball touches one tile
-    only, also when the strip's friction is the floor's."""
-    plane = _push(_scenario(**{"initial.position": [-1.0, 0.3]}), [0, 0, 0], 2.0, v0=1.0)
-    for mu_p in (1.0, 0.05):
-        s = _scenario(**{"initial.position": [-1.0, 0.3], "ground.patches": [[0.0, -5.0, 0.5, 5.0, mu_p]]})
-        m = M.compile_model(s)
-        t, p, v, w = _push(s, [0, 0, 0], 2.0, v0=1.0)
-        assert abs(v[-1, 0] - plane[2][-1, 0]) < 0.01
-        assert v[-1, 0] < plane[2][-1, 0]  # it costs something: the tiles are there
-        d = mujoco.MjData(m)
-        d.qpos[:3] = [0.25, 0.3, p[0, 2]]
-        d.qpos[3] = 1.0
-        mujoco.mj_forward(m, d)
-        assert d.ncon == 1 and m.geom(d.contact[0].geom2).name == "patch0" or \
-            m.geom(d.contact[0].geom1).name == "patch0"
-        assert m.geom_friction[m.geom("patch0").id][0] == mu_p
+def test_a_patch_has_no_seam_and_switches_the_friction_at_its_edge():
+    """The floor stays one plane whose friction is set under the ball: a patch of the floor's own
+    friction changes nothing, bit for bit; rolling across a slippery one with no torque (it needs
+    no friction) keeps the speed, slow or fast (a tiled floor's seams bounced a ball at 0.03 m/s);
+    pushed into one, the ball rolls up to its edge and slides from there on."""
+    strip = [[0.0, -5.0, 0.5, 5.0]]
+    for v0 in (0.03, 1.0):
+        start = {"initial.position": [-0.3 * v0 / 0.03 if v0 < 1 else -1.0, 0.3]}
+        seconds = 30.0 if v0 < 1 else 2.0
+        plane = _push(_scenario(**start), [0, 0, 0], seconds, v0=v0)
+        same = _push(_scenario(**start, **{"ground.patches": [[*strip[0], 1.0]]}), [0, 0, 0], seconds, v0=v0)
+        np.testing.assert_array_equal(same[1], plane[1])
+        wet = _push(_scenario(**start, **{"ground.patches": [[*strip[0], 0.05]]}), [0, 0, 0], seconds, v0=v0)
+        assert wet[1][-1, 0] > 0.5  # it crossed the strip
+        assert abs(wet[2][-1, 0] - plane[2][-1, 0]) < 1e-6 + 1e-4 * v0
+    t, p, v, w = _push(_scenario(**{"initial.position": [-0.3, 0.0],
+                                    "ground.patches": [[0.0, -5.0, 5.0, 5.0, 0.05]]}), [0.0, 2.0, 0.0], 1.5)
+    slip = np.abs(v[:, 0] - 0.4 * w[:, 1])
+    before, after = (p[:, 0] > -0.25) & (p[:, 0] < -0.002), p[:, 0] > 0.05
+    assert before.any() and after.any()
+    assert slip[before].max() < 1e-3 < 0.02 < slip[after].max()
 
 
 def test_a_step_is_climbed_above_the_closed_form_torque_and_not_below():
     """A ball at rest against a 5 cm step (1 mm clear) under a constant torque: below
-    m g r sin(theta) (cos theta = (r - h) / r) it stays, above it climbs onto the step."""
+    m g r sin(theta) (cos theta = (r - h) / r) it stays, above it climbs onto the step. With
+    friction 0.7 tan(theta), too little for the edge alone to carry the ball, it spins against
+    the edge even at 1.5 times that torque (at 0.9 tan(theta) the floor's push and the ball's
+    speed get it over: tan(theta) is the static bound, not a sharp one)."""
     r, h, mgr = 0.4, 0.05, 4.0 * 9.81 * 0.4
     need = ground.climb_torque(h, r, mgr)
     assert need == pytest.approx(mgr * math.sqrt(1 - (0.35 / 0.4) ** 2))
     reach = math.sqrt(r * r - (r - h) ** 2)
     step = [[1.0 + 2.5, 0.0, 5.0, 5.0, h, 0.0]]  # its face at x = 1
     s = _scenario(**{"initial.position": [1.0 - reach - 1e-3, 0.0], "ground.obstacles": step})
-    for factor, climbs in ((0.9, False), (1.1, True)):
-        t, p, v, w = _push(s, [0.0, factor * need, 0.0], 3.0)
+    grip = ground.climb_friction(h, r)
+    assert grip == pytest.approx(math.tan(math.acos(0.875)))
+    slippery = s.replace(**{"contact.friction": 0.7 * grip})
+    for case, factor, climbs in ((s, 0.9, False), (s, 1.1, True), (slippery, 1.5, False)):
+        t, p, v, w = _push(case, [0.0, factor * need, 0.0], 3.0)
         rose = p[:, 2].max() - p[0, 2]
         if climbs:
             assert rose > 0.9 * h and p[-1, 0] > 1.0
-        else:
+        elif case is s:  # pressed against the edge, it stays put
             assert rose < 0.002 and p[:, 0].max() < 1.0 - reach + 0.002
+        else:  # the edge slips: it rises a little, spinning, and never gets onto the step
+            assert rose < 0.5 * h and p[-1, 0] < 1.0 - 0.5 * reach
     assert ground.climb_torque(0.4, r, mgr) == math.inf
 
 
@@ -158,21 +167,40 @@ def test_engines_refuse_what_they_cannot_measure():
         mjx_engine.check_supported(sb.load_scenario("patch-paper-a"))
 
 
-def test_batched_friction_use_on_a_patch_is_the_single_runs():
-    """The batched engine reads the friction under each robot from its position: over the strip
-    its friction use is the single run's (contact forces, each contact's own friction) within the
-    1 % the two measures part by elsewhere."""
+def test_a_sweep_with_obstacles_is_refused_before_it_writes(tmp_path):
+    spec = {"name": "sills", "base": "sill-paper-a", "set": {"simulation.duration": 0.5}}
+    with pytest.raises(sb.EngineError, match="obstacles"):
+        sb.sweep(spec, tmp_path / "out")
+    assert not (tmp_path / "out").exists()
+
+
+def test_batched_runs_on_a_patch_are_the_single_runs():
+    """The batched engine sets the friction under each robot before every step as the single run
+    does: the same trajectory, bit for bit; its friction use (from the accelerations, the friction
+    under the centre) is the single run's (contact forces, each contact's friction) within 1 %."""
     from spherebot_mj.sim import engine
 
     s = sb.load_scenario("patch-paper-a", **{"simulation.duration": 3.0})
     single = sb.simulate(s, model="mujoco")
-    batch = engine.simulate_batch([s])
+    batch = engine.simulate_batch([s], record=True)
+    np.testing.assert_array_equal(batch.qpos[0, :, :3], single.position)
+    a, b = single.extras["friction_utilization"], batch.friction_utilization[0]
     xy = single.position[:, :2]
-    inside = (xy[:, 0] > 1.55) & (xy[:, 0] < 2.95)
-    assert inside.sum() > 20
-    a, b = single.extras["friction_utilization"][inside], batch.friction_utilization[0, inside]
-    assert np.nanmax(a) > 0.99  # it slides there: friction used to the full, 20 times the floor's
-    np.testing.assert_allclose(b, a, rtol=0.01, atol=1e-3)
+    assert np.nanmax(a[(xy[:, 0] > 1.5) & (xy[:, 0] < 3.0)]) > 0.99  # it slides there, to the full
+    np.testing.assert_allclose(b, a, rtol=0.01, atol=2e-3)
+
+
+def test_wheels_keep_their_momentum_on_a_patch():
+    """Friction acts at the contact point, patch or not: the momentum about it stays the wheels'
+    (the check holds on a floor with a strip as on the plain floor)."""
+    from spherebot_mj.checks import wheels
+
+    strip = [[2.5, -5, 3.6, 5, 0.05]]
+    s = sb.load_scenario("wheels-los-a", **{"simulation.duration": 25.0, "ground.patches": strip})
+    tr = sb.simulate(s, model="mujoco")
+    assert (tr.position[:, 0] < 3.6).any()  # it went onto the strip
+    c = wheels.assess(tr)["checks"]["momentum"]
+    assert c["holds"], c["detail"]
 
 
 @pytest.fixture(scope="module")
@@ -195,9 +223,9 @@ def test_the_report_says_where_a_patch_must_slip(floor_study):
     paper = floor_study["patch-paper-a"]["patches"][0]
     los = floor_study["patch-los-a"]["patches"][0]
     assert paper["slip_predicted"] and paper["rolling_needs"] > 0.05
-    assert paper["peak_slip_inside"] > 0.1 and paper["peak_use_over"] > 0.99
+    assert paper["peak_slip_over"] > 0.1 and paper["peak_use_over"] > 0.99
     assert not los["slip_predicted"] and los["rolling_needs"] < 0.05
-    assert los["peak_slip_inside"] < 1e-3
+    assert los["peak_slip_over"] < 1e-3 and los["peak_slip_elsewhere"] < 1e-3
     assert los["peak_use_over"] == pytest.approx(los["rolling_needs"] / 0.05, rel=0.05)
 
 
@@ -208,5 +236,6 @@ def test_the_report_says_wheels_cannot_lift_the_ball_over_a_sill(floor_study):
     sill = fl["obstacles"][0]
     assert sill["most_torque"] == pytest.approx(math.sqrt(3) * 0.5)
     assert sill["climb_torque"] == pytest.approx(4.9, abs=0.05)
-    assert sill["can_push_over"] is False and sill["climbed"] is False
+    assert sill["climb_friction"] == pytest.approx(0.329, abs=1e-3) and sill["edge_holds"]
+    assert sill["can_push_over"] is False and sill["crossed"] is False
     assert fl["models"]["mujoco"]["position_error"] > 1.0 > 1e-3 > fl["models"]["rolling"]["position_error"]

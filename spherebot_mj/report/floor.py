@@ -5,16 +5,18 @@ from __future__ import annotations
 
 from typing import Any
 
-from .page import MODEL_NAMES, esc, num, table
+from .page import MODEL_NAMES, num, table
 
 LEAD = (
     "<p>The paper's proof, and both idealized models, are for a plane of one friction with nothing on "
-    "it. Here MuJoCo's ball meets patches of another friction (drawn yellow) and obstacles standing on "
-    "the floor (grey), while the idealized models roll on the plain floor, so the gap between them is "
-    "what the ground costs. A patch can be crossed without slip only where the friction the rolling "
-    "model needs along its path stays below the patch's; an obstacle of height h can be climbed from "
-    "rest only with a torque above m g r sin θ, cos θ = (r − h) / r (a ball with speed can do with "
-    "less). The claims are measured below, not required.</p>")
+    "it. Here MuJoCo's ball meets patches of another friction (drawn yellow; the floor's friction is "
+    "set to the one under the ball before every step) and obstacles standing on the floor (grey), "
+    "while the idealized models roll on the plain floor, so the gap between them is what the ground "
+    "costs. A patch can be crossed without slip only where the friction the rolling model needs along "
+    "its path stays below the patch's. Tipping a ball at rest over an obstacle of height h takes a "
+    "torque above m g r sin θ, cos θ = (r − h) / r; its edge alone carries the ball over with friction "
+    "above tan θ (with less the edge slips and only the floor's push and the ball's speed get it over; a "
+    "ball with speed can also do with less torque). The claims are measured below, not required.</p>")
 
 
 def html(fl: dict[str, Any]) -> str:
@@ -29,31 +31,29 @@ def html(fl: dict[str, Any]) -> str:
                        f"{need:.3g}: {'slip is certain' if p['slip_predicted'] else 'no slip needed'}")
             rows.append([f"x {x0:g}…{x1:g} m, y {y0:g}…{y1:g} m", f"{p['friction']:g}", verdict,
                          num(p.get("time_over_s"), "s"), num(p.get("peak_use_over")),
-                         num(_mm(p.get("peak_slip_inside")), "mm/s"),
                          num(_mm(p.get("peak_slip_over")), "mm/s"),
                          num(_mm(p.get("peak_slip_elsewhere")), "mm/s")])
-        band = max((p.get("edge_band") or 0.0) for p in fl["patches"])
-        parts.append(f"<p>The floor's friction is {fl['floor_friction']:g}. Within {band * 1e3:.2g} mm of a "
-                     "patch's edge the ball touches two tiles, and MuJoCo's contact on the tile's edge, off "
-                     "the ball's lowest point, reads as slip (an artefact of how a patch is made: the slip "
-                     "inside a patch is measured apart).</p>" + table(
-            ["patch", "friction", "rolling model needs there", "MuJoCo over it", "friction use over it",
-             "peak slip inside it", "peak slip over it, edges too", "peak slip elsewhere"], rows))
+        parts.append(f"<p>The floor's friction is {fl['floor_friction']:g}.</p>" + table(
+            ["patch", "friction", "rolling model needs there", "MuJoCo's time over it",
+             "friction use over it", "peak slip over it", "peak slip elsewhere"], rows))
     if fl["obstacles"]:
         rows = []
         for o in fl["obstacles"]:
             x, y, length, width, h, yaw = o["box"]
             most = o["most_torque"]
-            can = ("unlimited" if most is None else
-                   f"{most:.3g} N m: {'enough' if o['can_push_over'] else 'too little'} from rest")
-            climbed = o.get("climbed")
+            torque = "unlimited" if most is None else f"{most:.3g} N m"
+            grip = f"{o['climb_friction']:.3g} (the contact's: {o['friction']:g})"
+            can = "yes" if o["can_push_over"] else "no"
+            crossed = o.get("crossed")
             rows.append([f"{h * 100:g} cm high, {length:g} × {width:g} m at ({x:g}, {y:g}), {yaw:g}°",
-                         num(o["climb_torque"], "N m"), can,
-                         "—" if climbed is None
-                         else (f"yes, at {o['first_over_s']:.3g} s" if climbed else "no"),
+                         num(o["climb_torque"], "N m"), grip, torque, can,
+                         "—" if crossed is None
+                         else (f"yes, at {o['first_over_s']:.3g} s" if crossed else "no"),
                          num(_mm(o.get("rose")), "mm"), num(o.get("peak_torque"), "N m")])
-        parts.append(table(["obstacle", "torque to tip over from rest", "the actuators' most on the shell",
-                            "MuJoCo climbed it", "centre rose by", "peak torque on the shell"], rows))
+        parts.append(table(["obstacle", "torque to tip over from rest", "edge friction to carry it",
+                            "the actuators' most on the shell (any direction)", "torque enough from rest",
+                            "MuJoCo's centre got over it", "centre rose by", "peak torque on the shell"],
+                           rows))
     rows = [[MODEL_NAMES[m] + (" (plain floor)" if m != "mujoco" else ""), num(r["position_error"], "m"),
              num(r["spin_error"], "rad/s"), f"{r['tilt_deg']:.3g}°"] for m, r in fl["models"].items()]
     parts.append("<p>Where each run ended:</p>" + table(
@@ -63,6 +63,3 @@ def html(fl: dict[str, Any]) -> str:
 
 def _mm(x: float | None) -> float | None:
     return None if x is None else 1e3 * x
-
-
-__all__ = ["LEAD", "esc", "html"]

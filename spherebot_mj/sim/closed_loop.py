@@ -42,6 +42,7 @@ from .diagnostics import DIAGNOSTICS as _DIAGNOSTICS
 from .diagnostics import contact_diagnostics
 from .hook import control_hook
 from .model import BODY, compile_model, initial_state
+from .patches import FloorFriction
 from .trajectory import Trajectory
 
 
@@ -183,6 +184,7 @@ def simulate(
     rk4 = model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4  # its stages overwrite derived fields
 
     status = compiled.STATUS
+    floor_friction = FloorFriction([model], [scenario])
 
     def advance(nstep: int) -> bool:
         """nstep physics steps; False on a divergence: a reset (time off) or any warning.
@@ -190,10 +192,12 @@ def simulate(
         t_next = data.time
         for _ in range(nstep):
             t_next += dt  # as MuJoCo advances time
-        if per_step:
+        if per_step or floor_friction:
             for _ in range(nstep):
+                floor_friction.apply(data.qpos)  # the friction under the ball (patches only)
                 mujoco.mj_step(model, data)
-                clock.step += 1
+                if per_step:
+                    clock.step += 1
         else:
             mujoco.mj_step(model, data, nstep=nstep)
         law_answered()
@@ -220,6 +224,7 @@ def simulate(
             qvel, t_i = data.qvel.copy(), data.time
             try:
                 if i == n - 1 or rk4:
+                    floor_friction.apply(data.qpos)
                     mujoco.mj_forward(model, data)
                     law_answered()  # the law at this sample's state, before it is recorded
                     record(i, qvel)

@@ -27,7 +27,8 @@ def contact_diagnostics(
 
     That is the forwarded state, or, right after ``mj_step``, the state before the step
     (whose velocity ``qvel`` (6,) must then be passed: data.qvel has advanced).
-    Returns (normal force N, |tangential force| N, |F_t| / sum(mu_i F_n,i), slip speed m/s,
+    Returns (normal force N, |tangential force| N, |F_t| / sum(mu_i F_n,i) (the contacts'
+    forces together: one contact could slide while the ratio reads below 1), slip speed m/s,
     deepest penetration m, contact count); utilization and slip are NaN off the floor. Each
     contact's friction mu_i is MuJoCo's (``contact.friction[0]``: the floor's, or a patch's
     where the ball stands on one); ``mu`` is the floor's, kept for callers.

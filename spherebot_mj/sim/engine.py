@@ -44,11 +44,12 @@ from ..actuation import wheels, wheels_math
 from ..control import compiled, sensing
 from ..control.gains import Gains, saturate
 from ..control.law import check_start, failure_message, three_torques
-from ..errors import LawError
+from ..errors import EngineError, LawError
 from ..scenario import Scenario
 from . import divergence
 from .hook import control_hook
 from .model import compile_model, initial_state
+from .patches import FloorFriction
 
 
 def structure_key(s: Scenario) -> tuple:
@@ -161,8 +162,6 @@ def simulate_batch(
     law = s0.law
     for s in scenarios:  # its contact measures are the plane's (see the module's docstring)
         if s.ground.obstacles:
-            from .mjx_engine import EngineError
-
             raise EngineError(f"{s.name}: obstacles (ground.obstacles) are not in the batched engine, whose "
                               "contact measures assume the ball on the floor's plane: simulate or validate "
                               "each scenario instead")
@@ -202,6 +201,7 @@ def simulate_batch(
     gains = Gains.stack(scenarios)
     mu = np.array([s.contact.friction for s in scenarios])
     patches = [(j, s.ground.patches) for j, s in enumerate(scenarios) if s.ground.patches]
+    floor_friction = FloorFriction(models, scenarios)  # set under each robot before every step
     g = np.array([s.simulation.gravity for s in scenarios])
     radius = np.array([s.robot.radius for s in scenarios])
     spin_rate = np.array([s.spin_rate for s in scenarios])  # what each robot's law claims
@@ -368,6 +368,8 @@ def simulate_batch(
             controls[:, counter[0]] = ctrl
         counter[0] += 1
         t_ref[0] += dt  # as MuJoCo advances time: a healthy robot's clock equals it exactly
+        if floor_friction:
+            floor_friction.apply(qpos)
         try:
             b.step(ids=ids_now[0])
         except mjbatch.SimulationError as exc:
@@ -409,6 +411,17 @@ def simulate_batch(
         counter[0] += nstep
         for _ in range(nstep):
             t_ref[0] += dt
+        if floor_friction:  # one step a call: the friction under each robot before each step
+            for j in range(nstep):
+                floor_friction.apply(qpos)
+                try:
+                    b.step(ids=ids_now[0])
+                except mjbatch.SimulationError as exc:
+                    errors(exc, t + (j + 1) * dt)
+                    if not active.any():
+                        break
+            law_status()
+            return
         try:
             b.step(ids=ids_now[0], nstep=nstep)
         except mjbatch.SimulationError as exc:

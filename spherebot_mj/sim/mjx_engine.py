@@ -38,7 +38,7 @@ from .. import so3
 from ..control import sensing
 from ..control.gains import Gains
 from ..control.law import Law, check_start
-from ..errors import LawError, SpherebotError
+from ..errors import EngineError, LawError
 from ..scenario import Scenario
 from .engine import BatchResult, sample_metrics, structure_key
 from .model import compile_model, initial_state, physics_key
@@ -46,10 +46,6 @@ from .model import compile_model, initial_state, physics_key
 PRECISIONS = ("float32", "float64")
 INSTALL = "pip install 'spherebot-mj[mjx]' (mujoco-mjx and jax)"
 BLOCK_SECONDS = 1.0  # simulated time per compiled call: progress and divergence checks
-
-
-class EngineError(SpherebotError):
-    """The MJX engine cannot run: not installed, or a law JAX cannot trace."""
 
 
 def modules() -> tuple[Any, Any, Any]:

@@ -80,9 +80,8 @@ def build_spec(scenario: Scenario, *, scene: str = "scene.xml") -> mujoco.MjSpec
         geom.condim = con.condim
         geom.solref = list(con.solref)
         geom.solimp = list(con.solimp)
-    for geom, mu in _patch_tiles(spec, scenario):  # a patch's friction wins by priority
-        geom.friction = [mu, con.torsional_friction, con.rolling_friction]
-        geom.priority = 1
+    if scenario.ground.patches:  # the floor's friction decides its contacts (it changes under the ball)
+        spec.geom(FLOOR).priority = 1
     opt = spec.option
     opt.timestep = sim.timestep
     opt.integrator = _INTEGRATORS[sim.integrator]
@@ -102,13 +101,12 @@ def build_spec(scenario: Scenario, *, scene: str = "scene.xml") -> mujoco.MjSpec
 
 PATCH_RGBA = (0.94, 0.89, 0.26, 0.85)  # Okabe-Ito yellow: floor of another friction
 OBSTACLE_RGBA = (0.45, 0.42, 0.40, 1.0)  # warm grey: obstacles standing on the floor
-TILE_GROUP = 5  # the tiles that collide in place of the plane: never drawn
 
 
 def _ground_parts(spec: mujoco.MjSpec, scenario: Scenario) -> list:
-    """The obstacles (boxes standing on the floor) and, where the floor has patches, the tiles of
-    the floor's own friction that collide in its place (the plane is then drawn only): geoms
-    that take the contact's values like the floor."""
+    """The obstacles, boxes standing on the floor that take the contact's values like it, and
+    each patch's film (drawn, never touched: :mod:`spherebot_mj.sim.patches` sets the floor's
+    friction under the ball before every step)."""
     g = scenario.ground
     world = spec.worldbody
     parts = []
@@ -117,33 +115,11 @@ def _ground_parts(spec: mujoco.MjSpec, scenario: Scenario) -> list:
         parts.append(world.add_geom(name=f"obstacle{i}", type=mujoco.mjtGeom.mjGEOM_BOX,
                                     size=[0.5 * length, 0.5 * width, 0.5 * height], pos=[x, y, 0.5 * height],
                                     quat=[np.cos(half), 0.0, 0.0, np.sin(half)], rgba=list(OBSTACLE_RGBA)))
-    if g.patches:
-        floor = spec.geom(FLOOR)
-        floor.contype = floor.conaffinity = 0  # drawn; the tiles collide
-        for i, tile in enumerate(ground.tiles(g.patches)):
-            parts.append(_tile(world, f"floor_tile{i}", tile))
+    for i, (x0, y0, x1, y1, _) in enumerate(g.patches):
+        world.add_geom(name=f"patch{i}", type=mujoco.mjtGeom.mjGEOM_BOX, contype=0, conaffinity=0,
+                       size=[0.5 * (x1 - x0), 0.5 * (y1 - y0), 0.0005],
+                       pos=[0.5 * (x0 + x1), 0.5 * (y0 + y1), 0.0005], rgba=list(PATCH_RGBA))
     return parts
-
-
-def _tile(world, name: str, tile: tuple) -> mujoco.MjsGeom:  # type: ignore[no-untyped-def]
-    """A box 1 m deep whose top is the floor's plane over the rectangle ``tile``."""
-    x0, y0, x1, y1 = tile[:4]
-    return world.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_BOX,
-                          size=[0.5 * (x1 - x0), 0.5 * (y1 - y0), 0.5],
-                          pos=[0.5 * (x0 + x1), 0.5 * (y0 + y1), -0.5], rgba=[0, 0, 0, 0], group=TILE_GROUP)
-
-
-def _patch_tiles(spec: mujoco.MjSpec, scenario: Scenario) -> list:
-    """(geom, friction) of each patch: a colliding tile like the floor's, and a film drawn on it."""
-    out = []
-    for i, patch in enumerate(scenario.ground.patches):
-        x0, y0, x1, y1, mu = patch
-        out.append((_tile(spec.worldbody, f"patch{i}", patch), mu))
-        spec.worldbody.add_geom(name=f"patch{i}_film", type=mujoco.mjtGeom.mjGEOM_BOX,
-                                contype=0, conaffinity=0,
-                                size=[0.5 * (x1 - x0), 0.5 * (y1 - y0), 0.0005],
-                                pos=[0.5 * (x0 + x1), 0.5 * (y0 + y1), 0.0005], rgba=list(PATCH_RGBA))
-    return out
 
 
 def _check_no_hook() -> None:
@@ -177,7 +153,8 @@ def to_xml(scenario: Scenario) -> str:
             "its initial state (plain MuJoCo: mj_resetDataKeyframe(m, d, 0), or the viewer's "
             f"'Load key'). The controller (law '{scenario.controller.law}') is not in this file: "
             "MuJoCo alone applies no torque. To run the closed loop: spherebot-mj simulate "
-            "SCENARIO. -->")
+            "SCENARIO." + (" Its friction patches are drawn only: spherebot-mj sets the floor's friction "
+                           "under the ball before every step." if scenario.ground.patches else "") + " -->")
     head, sep, rest = xml.partition(">")
     return head + sep + note + rest
 

@@ -5,11 +5,15 @@ The idealized models roll on the plain floor; MuJoCo's ball meets the patches an
 
 * a patch: how long the centre was over it, the friction the rolling model needs along its
   own path there (it knows no patch: where that exceeds the patch's friction, rolling without
-  slip is impossible there, whatever the law), and MuJoCo's friction use over it and its slip
-  inside it, at its edges (:func:`edge_band`) and elsewhere;
-* an obstacle: whether the centre crossed its footprint (climbed it), how high it rose, and
-  the torque a ball at rest against its edge needs to tip over it (:func:`spherebot_mj.ground.
-  climb_torque`) against the most the actuators can give the shell.
+  slip is impossible there, whatever the law), and MuJoCo's friction use and slip over it
+  and elsewhere;
+* an obstacle: whether the centre crossed its footprint (got over it, or onto it), how high it
+  rose, and what a ball at rest against its edge needs to tip over it: the torque
+  (:func:`spherebot_mj.ground.climb_torque`) against the most the actuators can give the shell
+  in any direction (an upper bound: the edge takes the part about its own axis), and the
+  friction tan(theta) with which the edge alone can carry the ball over
+  (:func:`spherebot_mj.ground.climb_friction`; with less the edge slips, and only the floor's
+  push and the ball's speed can get it over) against the contact's.
 """
 
 from __future__ import annotations
@@ -25,19 +29,9 @@ from ..scenario import Scenario
 from ..sim.trajectory import Trajectory
 
 
-def _over_patch(xy: np.ndarray, patch: tuple, inset: float = 0.0) -> np.ndarray:
+def _over_patch(xy: np.ndarray, patch: tuple) -> np.ndarray:
     x0, y0, x1, y1, _ = patch
-    return ((xy[:, 0] >= x0 + inset) & (xy[:, 0] < x1 - inset) & (xy[:, 1] >= y0 + inset)
-            & (xy[:, 1] < y1 - inset))
-
-
-def edge_band(tr: Trajectory) -> float:
-    """Half the width (m) of the band about a patch's edge where the ball touches two tiles:
-    sqrt(2 r p) at its deepest penetration p (about 17 mm for the paper's robot). There MuJoCo's
-    second contact sits on the tile's edge, off the ball's lowest point, and reads as slip."""
-    pen = tr.extras.get("penetration")
-    p = float(np.nanmax(pen)) if pen is not None and np.isfinite(pen).any() else 0.0
-    return math.sqrt(2.0 * tr.scenario.robot.radius * max(p, 0.0))
+    return (xy[:, 0] >= x0) & (xy[:, 0] < x1) & (xy[:, 1] >= y0) & (xy[:, 1] < y1)
 
 
 def _over_box(xy: np.ndarray, box: tuple) -> np.ndarray:
@@ -104,11 +98,7 @@ def floor(s: Scenario, main: dict[str, Trajectory | None]) -> dict[str, Any]:
             util = mj.extras.get("friction_utilization")
             row["peak_slip_over"] = _peak(slip, on)
             row["peak_use_over"] = _peak(util, on)
-            band = edge_band(mj)
-            inside = _over_patch(mj.position[:, :2], patch, band)
-            row["edge_band"] = band
-            row["peak_slip_inside"] = _peak(slip, inside)
-            off = ~_over_patch(mj.position[:, :2], patch, -band)
+            off = ~on
             row["peak_slip_elsewhere"] = _peak(slip, off)
         out["patches"].append(row)
     most = most_shell_torque(s)
@@ -116,13 +106,16 @@ def floor(s: Scenario, main: dict[str, Trajectory | None]) -> dict[str, Any]:
     for i, box in enumerate(s.ground.obstacles):
         h = box[4]
         need = ground.climb_torque(h, r, mgr)
+        grip = ground.climb_friction(h, r)
+        enough_grip = s.contact.friction >= grip
         row = {"index": i, "box": list(box), "height": h, "climb_torque": need, "most_torque": most,
-               "can_push_over": None if most is None else bool(most > need)}
+               "climb_friction": grip, "friction": s.contact.friction,
+               "edge_holds": enough_grip, "can_push_over": most is None or bool(most > need)}
         if mj is not None and len(mj):
             on = _over_box(mj.position[:, :2], box)
             rest = float(np.median(mj.position[: max(2, len(mj) // 100), 2]))
             peak = shell_torque(mj)
-            row.update(climbed=bool(on.any()), first_over_s=float(mj.t[np.argmax(on)]) if on.any() else None,
+            row.update(crossed=bool(on.any()), first_over_s=float(mj.t[np.argmax(on)]) if on.any() else None,
                        rose=float(mj.position[:, 2].max() - rest),
                        peak_torque=float(peak.max()) if len(peak) else None)
         out["obstacles"].append(row)

@@ -201,8 +201,10 @@ def _live(mujoco: Any, model: Any, data: Any, scenario: Scenario, speed: float,
     from ..control.gains import Gains
     from ..sim.closed_loop import Clock, make_callback
     from ..sim.hook import control_hook
+    from ..sim.patches import FloorFriction
     from .render import Poses
 
+    floor_friction = FloorFriction([model], [scenario])
     clock = Clock()
     law = scenario.controller.law
     callback = _guarded(make_callback(Gains.from_scenario(scenario), scenario=scenario, clock=clock),
@@ -222,6 +224,7 @@ def _live(mujoco: Any, model: Any, data: Any, scenario: Scenario, speed: float,
             with handle.lock():
                 while data.time < goal - 0.5 * model.opt.timestep:
                     try:
+                        floor_friction.apply(data.qpos)  # patches: the friction under the ball
                         mujoco.mj_step(model, data)  # the law runs in here: its failures are its own
                     except SpherebotError:
                         raise

@@ -1,0 +1,43 @@
+"""Friction patches: the floor's friction set under the ball before every physics step.
+
+MuJoCo takes a contact's friction from its geoms when it finds the contact, and its plane has
+one friction. Tiling the floor into boxes of their own friction leaves seams: within
+sqrt(2 r p) of one (p the ball's penetration, 17 mm for the paper's robot) the ball also
+touches the next box's edge, whose tilted contact pushes it back (a slow ball bounced off a
+seam). So the floor stays one plane, its geom has priority (its friction decides the contact),
+and before every step each robot's model gets the friction under its centre (on a level floor
+the contact point lies below it): :func:`spherebot_mj.ground.friction_under`. Within a step
+(RK4's four stages too) the friction holds, so a patch's edge is resolved to one step's travel
+(1 mm at 1 m/s and 1 ms). Every path that steps a model with patches (the single run, the
+batched engine, the viewer) calls :meth:`FloorFriction.apply` before each ``mj_step``, one
+step per call.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from .. import ground
+
+FLOOR = "floor"
+
+
+class FloorFriction:
+    """The floors of the robots of ``scenarios`` that have patches, each in its own model."""
+
+    def __init__(self, models: Sequence[Any], scenarios: Sequence[Any]) -> None:
+        self.rows = [(j, m.geom_friction[m.geom(FLOOR).id], s.ground.patches, s.contact.friction)
+                     for j, (m, s) in enumerate(zip(models, scenarios)) if s.ground.patches]
+
+    def __bool__(self) -> bool:
+        return bool(self.rows)
+
+    def apply(self, qpos: np.ndarray) -> None:
+        """Set each floor's sliding friction to the one under its robot's centre; ``qpos`` is
+        (N, nq) over the robots of ``scenarios`` (or (nq,) for one)."""
+        q = np.atleast_2d(qpos)
+        for j, friction, patches, mu in self.rows:
+            friction[0] = ground.friction_under(float(q[j, 0]), float(q[j, 1]), patches, mu)

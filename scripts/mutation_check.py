@@ -116,6 +116,12 @@ MUTATIONS = {
     "patch: the batched engine steps a whole sample on one friction": (
         "spherebot_mj/sim/engine.py", "        if floor_friction:  # one step a call",
         "        if not floor_friction:  # one step a call", GROUND),
+    "bump: the caps sunk to the floor (centre R below it, not R - h)": (
+        "spherebot_mj/sim/model.py", "size=[radius, 0.0, 0.0], pos=[x, y, h - radius],",
+        "size=[radius, 0.0, 0.0], pos=[x, y, -radius],", GROUND),
+    "bump: the climbing torque taken as a step's (the cap's radius ignored)": (
+        "spherebot_mj/ground.py", "    c = (radius + bump_radius - height) / (radius + bump_radius)",
+        "    c = (radius - height) / radius", GROUND),
     "step: the climbing torque's lever cos theta for sin theta": (
         "spherebot_mj/ground.py", "    return weight_lever * math.sqrt(1.0 - c * c)",
         "    return weight_lever * c", GROUND),

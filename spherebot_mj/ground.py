@@ -127,6 +127,28 @@ def friction_under(x: float, y: float, patches: tuple, mu: float) -> float:
     return mu
 
 
+def bumps(amplitude: float, wavelength: float, seed: int,
+          extent: float) -> list[tuple[float, float, float, float]]:
+    """Random bumps on the square |x|, |y| <= ``extent`` (m): one on each cell of a grid of
+    spacing ``wavelength``, jittered by up to a quarter of it, a smooth spherical cap of height
+    h ~ U(amplitude / 4, amplitude) and footprint radius rho = wavelength / 4 (so no two
+    overlap), cut from a sphere of radius R = (rho^2 + h^2) / (2 h) whose centre lies R - h
+    below the floor. Returns (x, y, h, R) each. A sphere meets a sphere in MuJoCo's exact
+    collider (a height field's triangles have edges, and a ball rolling over them loses speed
+    at each: ``scripts/study_ground.py``)."""
+    rng = np.random.default_rng(seed)
+    n = int(round(2.0 * extent / wavelength))
+    rho = 0.25 * wavelength
+    out = []
+    for i in range(n):
+        for j in range(n):
+            x = -extent + (i + 0.5) * wavelength + rng.uniform(-rho, rho)
+            y = -extent + (j + 0.5) * wavelength + rng.uniform(-rho, rho)
+            h = amplitude * rng.uniform(0.25, 1.0)
+            out.append((float(x), float(y), float(h), float((rho * rho + h * h) / (2.0 * h))))
+    return out
+
+
 def climb_friction(height: float, radius: float) -> float:
     """The friction with which a step's edge alone carries a ball tipping over it from rest:
     tan(theta), cos(theta) = (r - h) / r. At the torque threshold the whole weight rests on the
@@ -140,12 +162,15 @@ def climb_friction(height: float, radius: float) -> float:
     return math.sqrt(1.0 - c * c) / c
 
 
-def climb_torque(height: float, radius: float, weight_lever: float) -> float:
+def climb_torque(height: float, radius: float, weight_lever: float, bump_radius: float = 0.0) -> float:
     """The torque (N m) a ball of ``radius`` at rest against a step of ``height`` needs to tip
     over its edge: m g r sin(theta), cos(theta) = (r - h) / r, with ``weight_lever`` = m g r;
     inf for a step of r or more (a wall). Below it the ball stays; above it, given the friction
-    at the edge (:func:`climb_friction`), it climbs."""
-    if height >= radius:
+    at the edge (:func:`climb_friction`), it climbs. A bump (a spherical cap of radius
+    ``bump_radius`` R standing h out of the floor), from rest in the crease at its foot:
+    cos(theta) = (r + R - h) / (r + R), the angle of the line through both centres (R = 0: the
+    step's edge)."""
+    if bump_radius == 0.0 and height >= radius:
         return math.inf
-    c = (radius - height) / radius
+    c = (radius + bump_radius - height) / (radius + bump_radius)
     return weight_lever * math.sqrt(1.0 - c * c)

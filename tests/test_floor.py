@@ -163,7 +163,7 @@ def test_engines_refuse_what_they_cannot_measure():
     s = sb.load_scenario("sill-paper-a", **{"simulation.duration": 0.1})
     with pytest.raises(mjx_engine.EngineError, match="obstacles"):
         engine.simulate_batch([s])
-    with pytest.raises(mjx_engine.EngineError, match="patches and obstacles"):
+    with pytest.raises(mjx_engine.EngineError, match="patches, obstacles and bumps"):
         mjx_engine.check_supported(sb.load_scenario("patch-paper-a"))
 
 
@@ -239,3 +239,89 @@ def test_the_report_says_wheels_cannot_lift_the_ball_over_a_sill(floor_study):
     assert sill["climb_friction"] == pytest.approx(0.329, abs=1e-3) and sill["edge_holds"]
     assert sill["can_push_over"] is False and sill["crossed"] is False
     assert fl["models"]["mujoco"]["position_error"] > 1.0 > 1e-3 > fl["models"]["rolling"]["position_error"]
+
+
+@pytest.mark.parametrize("over, words", [
+    ({"ground.roughness_amplitude": -0.01}, "must be >= 0"),
+    ({"ground.roughness_amplitude": 0.3}, "taller than a bump is wide"),
+    ({"ground.roughness_amplitude": 0.005, "ground.roughness_wavelength": 0.05, "ground.roughness_extent": 1},
+     "finer than the solver"),
+    ({"ground.roughness_amplitude": 0.01, "ground.slope_deg": 2.0}, "level floor"),
+    ({"ground.roughness_amplitude": 0.01, "ground.roughness_wavelength": 0.1, "ground.roughness_extent": 60},
+     "at most 10000"),
+])
+def test_bad_roughness_is_one_line(over, words):
+    with pytest.raises(ScenarioError) as err:
+        sb.load_scenario("paper-a", **over)
+    assert words in str(err.value) and "\n" not in str(err.value)
+
+
+def test_bumps_are_smooth_caps_of_their_height_clear_of_the_start():
+    """Each bump is a spherical cap standing h out of the floor (a ray from above meets it at h),
+    its footprint radius a quarter of the wavelength, no two overlapping; the same seed gives
+    the same bumps; none touches the ball at its start."""
+    rough = {"ground.roughness_amplitude": 0.03, "ground.roughness_wavelength": 0.8,
+             "ground.roughness_seed": 4, "ground.roughness_extent": 3.0}
+    every = _scenario(**rough).ground.bumps()
+    rough["initial.position"] = list(every[20][:2])  # the start on a bump: that one goes
+    s = _scenario(**rough)
+    other = _scenario(**{**rough, "ground.roughness_seed": 5}).ground.bumps()
+    assert every == _scenario(**rough).ground.bumps() != other
+    assert len(every) == 8 * 8 and len(s.bumps) == len(every) - 1  # round(6 / 0.8) = 8 a side
+    rho = 0.2
+    b = np.array(every)
+    assert (b[:, 2] <= 0.03).all() and (b[:, 2] >= 0.0075).all()
+    np.testing.assert_allclose(rho ** 2 + (b[:, 3] - b[:, 2]) ** 2, b[:, 3] ** 2)  # the rim on the floor
+    gaps = np.hypot(b[:, None, 0] - b[None, :, 0], b[:, None, 1] - b[None, :, 1]) + 1e9 * np.eye(len(b))
+    assert gaps.min() >= 2 * rho - 1e-9
+    m = M.compile_model(s)
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    geomid = np.zeros(1, np.int32)
+    for x, y, h, _ in s.bumps[:5]:
+        dist = mujoco.mj_ray(m, d, np.array([x, y, 1.0]), np.array([0.0, 0.0, -1.0]), None, 1, -1, geomid)
+        assert 1.0 - dist == pytest.approx(h, abs=1e-9) and m.geom(geomid[0]).name.startswith("bump")
+    q, v = M.initial_state(s, m)
+    d.qpos[:] = q
+    mujoco.mj_forward(m, d)
+    c = d.contact[0]
+    assert d.ncon == 1 and {m.geom(c.geom1).name, m.geom(c.geom2).name} == {"floor", "shell"}
+
+
+def test_a_bump_is_climbed_above_the_closed_form_torque_and_not_below():
+    """One bump (2 cm high, 0.5 m across: R = 1.57 m): from rest in the crease at its foot, tipping
+    over it takes m g r sin(theta), cos(theta) = (r + R - h) / (r + R); 0.9 of it stays, 1.1 climbs
+    over the top (measured: the threshold lies between 0.9 and 0.95 of it, the ball's sinking
+    into both contacts flattening the crease a little)."""
+    r, mgr = 0.4, 4.0 * 9.81 * 0.4
+    one = {"ground.roughness_amplitude": 0.02, "ground.roughness_wavelength": 1.0,
+           "ground.roughness_extent": 0.5, "ground.roughness_seed": 2}
+    (x, y, h, R), = _scenario(**one).ground.bumps()
+    need = ground.climb_torque(h, r, mgr, R)
+    assert need == pytest.approx(mgr * math.sin(math.acos((r + R - h) / (r + R))))
+    foot = math.sqrt((R + r) ** 2 - (R + r - h) ** 2) + 1.5e-3  # the ball 0.5 mm clear of the bump
+    s = _scenario(**one, **{"initial.position": [x - foot, y]})
+    assert len(s.bumps) == 1
+    for factor, climbs in ((0.9, False), (1.1, True)):
+        t, p, v, w = _push(s, [0.0, factor * need, 0.0], 4.0)
+        if climbs:
+            assert p[:, 0].max() > x + 0.1 and p[:, 2].max() - p[0, 2] > 0.9 * h
+        else:  # it rocks into the crease (soft contact) by millimetres, no more (0.95: climbs)
+            assert p[:, 0].max() < x - foot + 0.02 and p[:, 2].max() - p[0, 2] < 0.1 * h
+
+
+def test_the_report_says_what_bumps_cost(tmp_path):
+    """On 2 cm bumps the line-of-sight law with body torques converges as on the plain floor; through
+    the default wheels (at most 0.87 N m on the shell, against the 2.2 N m the tallest bump takes
+    from rest) it does not, while the plain floor's models do."""
+    from spherebot_mj.validation import floor
+
+    out = {}
+    for name in ("rough-los-a", "rough-wheels-los-a"):
+        s = sb.load_scenario(name)
+        out[name] = floor.floor(s, {m: sb.simulate(s, model=m) for m in ("rolling", "mujoco")})
+    body, wheeled = out["rough-los-a"], out["rough-wheels-los-a"]
+    assert body["bumps"]["crossed"] > 0 and body["models"]["mujoco"]["position_error"] < 1e-3
+    assert wheeled["bumps"]["can_push_over"] is False and wheeled["bumps"]["climb_torque"] > 2.0
+    ends = {m: r["position_error"] for m, r in wheeled["models"].items()}
+    assert ends["mujoco"] > 1.0 and ends["rolling"] < 1e-3

@@ -74,13 +74,15 @@ def _check_obstacles(spec: SweepSpec) -> None:
     the ball on the floor's plane (see :mod:`spherebot_mj.sim.engine`)."""
     from ..errors import EngineError, SpherebotError
 
-    varied = "ground.obstacles" in spec.grid or "ground.obstacles" in spec.random
+    keys = ("ground.obstacles", "ground.roughness_amplitude")
+    varied = any(k in spec.grid or k in spec.random for k in keys)
     try:
-        base = bool(spec.scenario(0).ground.obstacles)
+        base = spec.scenario(0).ground.shapes
     except SpherebotError:
         base = False  # an invalid first draw is a row that says so
     if varied or base:
-        raise EngineError(f"sweep {spec.name}: obstacles (ground.obstacles) are not in the batched engines, "
+        raise EngineError(f"sweep {spec.name}: obstacles and bumps (ground.obstacles, "
+                          "ground.roughness_*) are not in the batched engines, "
                           "whose contact measures assume the ball on the floor's plane: simulate or validate "
                           "each scenario instead")
 

@@ -72,7 +72,7 @@ def assess(tr: Trajectory) -> dict[str, Any]:
     out["initial_momentum"] = M[0].tolist()
     # sliding friction only, on level ground with nothing to push against: no external moment
     # about the contact point (a slope's gravity or an obstacle's push is one)
-    flat = s.contact.condim == 3 and s.ground.tilted is None and not s.ground.obstacles
+    flat = s.contact.condim == 3 and s.ground.tilted is None and not s.ground.shapes
     scale = capacity if np.isfinite(capacity) else max(float(np.abs(M).max()), 1.0)
     tol = MOMENTUM_TOL.get(tr.model, 1e-2) * scale
     if flat:

@@ -54,6 +54,19 @@ def html(fl: dict[str, Any]) -> str:
                             "the actuators' most on the shell (any direction)", "torque enough from rest",
                             "MuJoCo's centre got over it", "centre rose by", "peak torque on the shell"],
                            rows))
+    b = fl.get("bumps")
+    if b:
+        enough = "enough" if b["can_push_over"] else "too little"
+        most = ("the actuators are unlimited" if b["most_torque"] is None else
+                f"the actuators give the shell at most {b['most_torque']:.3g} N m ({enough} from rest)")
+        parts.append(
+            f"<p>A rough floor: {b['count']} bumps (smooth spherical caps, seed {b['seed']}) up to "
+            f"{b['amplitude'] * 100:g} cm high, {b['wavelength'] / 2:g} m across, one per "
+            f"{b['wavelength']:g} m within ±{b['extent']:g} m. The tallest ({b['tallest'] * 100:.3g} cm, "
+            f"slopes up to {b['steepest_deg']:.3g}°) takes {b['climb_torque']:.3g} N m to tip over from rest "
+            f"in the crease at its foot; {most}. MuJoCo's centre crossed {b.get('crossed', '—')} of them, "
+            f"over them {num(b.get('time_on_s'), 's')} in all, and rose by up to "
+            f"{num(_mm(b.get('rose')), 'mm')}.</p>")
     rows = [[MODEL_NAMES[m] + (" (plain floor)" if m != "mujoco" else ""), num(r["position_error"], "m"),
              num(r["spin_error"], "rad/s"), f"{r['tilt_deg']:.3g}°"] for m, r in fl["models"].items()]
     parts.append("<p>Where each run ended:</p>" + table(

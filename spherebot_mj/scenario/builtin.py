@@ -79,11 +79,15 @@ for _law in ("paper", "los"):
 # "On real ground"), not required: the proof is for a plane of one friction.
 _STRIP = [[1.5, -4.0, 3.0, 4.0, 0.05]]
 _SILL = [[2.0, 0.0, 0.1, 8.0, 0.02, 0.0]]
+# and a rough floor: bumps up to 2 cm high, 0.5 m across, one a metre, over +-6 m (seed 1)
+_ROUGH = {"roughness_amplitude": 0.02, "roughness_wavelength": 1.0, "roughness_seed": 1}
 for _name, _base, _ground in (("patch-paper-a", "paper-a", {"patches": _STRIP}),
                               ("patch-los-a", "los-a", {"patches": _STRIP}),
                               ("sill-paper-a", "paper-a", {"obstacles": _SILL}),
                               ("sill-los-a", "los-a", {"obstacles": _SILL}),
-                              ("sill-wheels-los-a", "wheels-los-a", {"obstacles": _SILL})):
+                              ("sill-wheels-los-a", "wheels-los-a", {"obstacles": _SILL}),
+                              ("rough-paper-a", "paper-a", _ROUGH), ("rough-los-a", "los-a", _ROUGH),
+                              ("rough-wheels-los-a", "wheels-los-a", _ROUGH)):
     BUILTIN[_name] = {**BUILTIN[_base], "name": _name, "ground": _ground,
                       "checks": {**BUILTIN[_base]["checks"], "required": ["no_warnings"]}}
 

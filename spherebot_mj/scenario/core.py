@@ -82,6 +82,9 @@ def slug(text: str) -> str:
     return out[:100] or "scenario"
 
 
+BUMP_STEPS = 20  # timesteps a ball at 1 m/s takes at least across half a bump
+
+
 @dataclass(frozen=True)
 class Scenario:
     """A complete run description. Build from sections, ``from_dict`` or ``load``."""
@@ -107,6 +110,7 @@ class Scenario:
                 raise ScenarioError(f"[{key}] must be a {cls.__name__}, got {value!r}")
         self._check_actuation()
         self._check_start_clear()
+        self._check_bumps()
         rate, dt = self.controller.rate, self.simulation.timestep
         if rate is not None:
             hold = 1.0 / (rate * dt)
@@ -124,6 +128,17 @@ class Scenario:
                 f"{sim.sample_rate:g} Hz is {n:.3g} samples, about {need / 2**30:.3g} GiB to record one "
                 f"run (this machine has {have / 2**30:.3g} GiB): shorten simulation.duration or lower "
                 "simulation.sample_rate")
+
+    def _check_bumps(self) -> None:
+        """Bumps the solver resolves: at 1 m/s the ball crosses a bump's half-width (a quarter of
+        the wavelength) in at least :data:`BUMP_STEPS` timesteps."""
+        g, dt = self.ground, self.simulation.timestep
+        if g.roughness_amplitude and 0.25 * g.roughness_wavelength < BUMP_STEPS * dt:
+            need = 4.0 * BUMP_STEPS * dt
+            raise ScenarioError(
+                f"ground.roughness_wavelength = {g.roughness_wavelength:g} m is finer than the solver "
+                f"resolves at simulation.timestep = {dt:g} s (a ball at 1 m/s would cross a bump in under "
+                f"{BUMP_STEPS} steps): give at least {need:g} m, or a smaller timestep")
 
     def _check_start_clear(self) -> None:
         """The ball does not start inside an obstacle: its footprint's horizontal distance d from
@@ -185,6 +200,17 @@ class Scenario:
                 "\"implicit\" with wheels")
 
     # Derived quantities used by every consumer: computed here, never copied.
+    @property
+    def bumps(self) -> list[tuple[float, float, float, float]]:
+        """The floor's bumps (x, y, height, sphere radius; m) that MuJoCo's model holds: the
+        ground's (:meth:`Ground.bumps`) less any the ball would touch at its start, resting on
+        the plain floor (its centre within sqrt((R + r)^2 - (R + r - h)^2) of the bump's, plus
+        1 mm), so that it starts at rest on the plain floor."""
+        r = self.robot.radius
+        x0, y0 = self.initial.position
+        return [(x, y, h, R) for x, y, h, R in self.ground.bumps()
+                if math.hypot(x - x0, y - y0) >= math.sqrt((R + r) ** 2 - (R + r - h) ** 2) + 1e-3]
+
     @property
     def controller_radius(self) -> float:
         return self.controller.radius if self.controller.radius is not None else self.robot.radius

@@ -207,6 +207,9 @@ class Contact:
             )
 
 
+MAX_BUMPS = 10_000  # more would make every step's collision slow
+
+
 @dataclass(frozen=True)
 class Ground:
     """The floor (:mod:`spherebot_mj.ground`): a plane through the origin, level or a slope of
@@ -214,9 +217,10 @@ class Ground:
     along -Z_i, so on a slope the surface normal and a controller's vertical part.
 
     A level floor may carry friction ``patches`` (rectangles flush with the floor, with their
-    own sliding friction: a wet or icy patch) and ``obstacles`` (boxes standing on it: a
-    threshold, a cable guard, a step up onto a platform). Both are MuJoCo's alone: the
-    idealized models roll on the plain floor, so the comparison shows what they cost."""
+    own sliding friction: a wet or icy patch), ``obstacles`` (boxes standing on it: a
+    threshold, a cable guard, a step up onto a platform) and roughness (random bumps, smooth
+    spherical caps: :func:`spherebot_mj.ground.bumps`). All are MuJoCo's alone: the idealized
+    models roll on the plain floor, so the comparison shows what they cost."""
 
     slope_deg: float = field(0.0, nonnegative=True, help="deg, the floor's slope from the horizontal "
                                                           "(0: level)")
@@ -229,13 +233,20 @@ class Ground:
         (), kind="vectors", n=6, empty=True,
         help="[x, y, length, width, height, yaw_deg] each: boxes standing on the floor, centred at "
              "(x, y) (m), length along the yaw direction (deg from +x)")
+    roughness_amplitude: float = field(0.0, nonnegative=True,
+                                       help="m, the tallest bump's height (0: a smooth floor)")
+    roughness_wavelength: float = field(1.0, positive=True,
+                                        help="m, the bumps' spacing; each bump is half of it across")
+    roughness_seed: int = field(0, kind="int", nonnegative=True, help="the bumps' places and heights")
+    roughness_extent: float = field(6.0, positive=True,
+                                    help="m, half the side of the rough square about the origin")
 
     def __post_init__(self) -> None:
         check_section(self, "ground")
         if self.slope_deg >= 90.0:
             raise ScenarioError(f"ground.slope_deg = {self.slope_deg:g}: a slope is below 90 deg (90 is a "
                                 "wall): give the angle from the horizontal, e.g. 5")
-        for key in ("patches", "obstacles"):
+        for key in ("patches", "obstacles", "roughness_amplitude"):
             if getattr(self, key) and self.slope_deg != 0.0:
                 raise ScenarioError(f"ground.{key} on a slope (ground.slope_deg = {self.slope_deg:g}) is not "
                                     f"supported yet: give {key} on a level floor (slope_deg = 0)")
@@ -249,6 +260,16 @@ class Ground:
                 if x0 < a1 and a0 < x1 and y0 < b1 and b0 < y1:
                     raise ScenarioError(f"ground.patches[{i}] overlaps ground.patches[{j}]: patches may "
                                         "touch but not overlap (which friction would hold there?)")
+        quarter = 0.25 * self.roughness_wavelength
+        if self.roughness_amplitude > quarter:
+            raise ScenarioError(
+                f"ground.roughness_amplitude = {self.roughness_amplitude:g} m is taller than a bump is wide "
+                f"({quarter:g} m, a quarter of ground.roughness_wavelength): lower it, or lengthen the "
+                "wavelength")
+        count = int(round(2.0 * self.roughness_extent / self.roughness_wavelength)) ** 2
+        if self.roughness_amplitude and count > MAX_BUMPS:
+            raise ScenarioError(f"ground.roughness_extent / roughness_wavelength make {count} bumps (at most "
+                                f"{MAX_BUMPS}): shrink the extent or lengthen the wavelength")
         for i, (_, _, length, width, height, _) in enumerate(self.obstacles):
             if min(length, width, height) <= 0:
                 raise ScenarioError(f"ground.obstacles[{i}]: length, width and height must be > 0 (m), "
@@ -267,8 +288,20 @@ class Ground:
 
     @property
     def plain(self) -> bool:
-        """A floor the idealized models describe: a plane of one friction, no obstacles."""
-        return not self.patches and not self.obstacles
+        """A floor the idealized models describe: a plane of one friction, nothing on it."""
+        return not self.patches and not self.shapes
+
+    @property
+    def shapes(self) -> bool:
+        """Something stands on the floor (obstacles or bumps): contacts off the plane."""
+        return bool(self.obstacles) or self.roughness_amplitude > 0.0
+
+    def bumps(self) -> list[tuple[float, float, float, float]]:
+        """The bumps, (x, y, height, sphere radius) each (m): :func:`spherebot_mj.ground.bumps`."""
+        if not self.roughness_amplitude:
+            return []
+        return ground.bumps(self.roughness_amplitude, self.roughness_wavelength, self.roughness_seed,
+                            self.roughness_extent)
 
 
 ACTUATOR_KINDS = ("body-torque", "wheels")

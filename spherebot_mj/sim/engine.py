@@ -161,8 +161,9 @@ def simulate_batch(
     n, S, k = len(scenarios), s0.n_samples, s0.simulation.steps_per_sample
     law = s0.law
     for s in scenarios:  # its contact measures are the plane's (see the module's docstring)
-        if s.ground.obstacles:
-            raise EngineError(f"{s.name}: obstacles (ground.obstacles) are not in the batched engine, whose "
+        if s.ground.shapes:
+            raise EngineError(f"{s.name}: obstacles and bumps (ground.obstacles, ground.roughness_*) are "
+                              "not in the batched engine, whose "
                               "contact measures assume the ball on the floor's plane: simulate or validate "
                               "each scenario instead")
     if use_compiled and (controls is not None or not compiled.eligible(s0)):

@@ -99,7 +99,8 @@ def check_supported(s: Scenario) -> None:
         raise EngineError(f"{s.name}: a sloped floor (ground.slope_deg = {s.ground.slope_deg:g}) is not in "
                           "the MJX engine yet: use --engine mujoco")
     if not s.ground.plain:
-        raise EngineError(f"{s.name}: friction patches and obstacles (ground.patches, ground.obstacles) "
+        raise EngineError(f"{s.name}: friction patches, obstacles and bumps (ground.patches, "
+                          "ground.obstacles, ground.roughness_*) "
                           "are not in the MJX engine yet: use --engine mujoco")
     for key, allowed in SUPPORTED.items():
         if getattr(sim, key) not in allowed:

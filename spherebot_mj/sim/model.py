@@ -24,6 +24,7 @@ Contact and integration defaults, and why (``scripts/study_contact.py``, paper-a
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import mujoco
@@ -101,10 +102,36 @@ def build_spec(scenario: Scenario, *, scene: str = "scene.xml") -> mujoco.MjSpec
 
 PATCH_RGBA = (0.94, 0.89, 0.26, 0.85)  # Okabe-Ito yellow: floor of another friction
 OBSTACLE_RGBA = (0.45, 0.42, 0.40, 1.0)  # warm grey: obstacles standing on the floor
+BUMP_RGBA = (0.62, 0.56, 0.48, 1.0)  # light brown: the bumps of a rough floor
+HIDDEN_GROUP = 4  # geoms that collide but are drawn otherwise (renderers show groups 0-2)
+
+
+def _cap_mesh(bumps: list, rho: float, slices: int = 24, rings: int = 6) -> tuple[list[float], list[int]]:
+    """Vertices and triangles of every bump's cap (x, y, h, R each), for drawing only: a fan
+    about the top and ``rings`` rings down to the rim, where the cap meets the floor."""
+    vert: list[tuple[float, float, float]] = []
+    face: list[tuple[int, int, int]] = []
+    for x, y, h, R in bumps:
+        top = len(vert)
+        vert.append((x, y, h))
+        rim = math.asin(min(1.0, rho / R))
+        for k in range(1, rings + 1):
+            a = k / rings * rim  # polar angle on the bump's sphere
+            radius, z = R * math.sin(a), h - R * (1.0 - math.cos(a))
+            turns = [2.0 * math.pi * j / slices for j in range(slices)]
+            vert += [(x + radius * math.cos(t), y + radius * math.sin(t), z) for t in turns]
+        face += [(top, top + 1 + j, top + 1 + (j + 1) % slices) for j in range(slices)]
+        for k in range(rings - 1):
+            r0, r1 = top + 1 + k * slices, top + 1 + (k + 1) * slices
+            for j in range(slices):
+                a0, b0, a1, b1 = r0 + j, r0 + (j + 1) % slices, r1 + j, r1 + (j + 1) % slices
+                face += [(a0, a1, b1), (a0, b1, b0)]
+    return [c for v in vert for c in v], [i for f in face for i in f]
 
 
 def _ground_parts(spec: mujoco.MjSpec, scenario: Scenario) -> list:
-    """The obstacles, boxes standing on the floor that take the contact's values like it, and
+    """The obstacles, boxes standing on the floor, and the bumps, spherical caps (all take the
+    contact's values like the floor), and
     each patch's film (drawn, never touched: :mod:`spherebot_mj.sim.patches` sets the floor's
     friction under the ball before every step)."""
     g = scenario.ground
@@ -115,6 +142,15 @@ def _ground_parts(spec: mujoco.MjSpec, scenario: Scenario) -> list:
         parts.append(world.add_geom(name=f"obstacle{i}", type=mujoco.mjtGeom.mjGEOM_BOX,
                                     size=[0.5 * length, 0.5 * width, 0.5 * height], pos=[x, y, 0.5 * height],
                                     quat=[np.cos(half), 0.0, 0.0, np.sin(half)], rgba=list(OBSTACLE_RGBA)))
+    for i, (x, y, h, radius) in enumerate(scenario.bumps):  # spherical caps: MuJoCo's exact collider
+        parts.append(world.add_geom(name=f"bump{i}", type=mujoco.mjtGeom.mjGEOM_SPHERE,
+                                    size=[radius, 0.0, 0.0], pos=[x, y, h - radius], rgba=list(BUMP_RGBA),
+                                    group=HIDDEN_GROUP))
+    if scenario.bumps:  # drawn as one fine mesh: a sphere metres wide is drawn in coarse facets
+        vert, face = _cap_mesh(scenario.bumps, 0.25 * g.roughness_wavelength)
+        spec.add_mesh(name="bumps", uservert=vert, userface=face)
+        world.add_geom(name="bumps_drawn", type=mujoco.mjtGeom.mjGEOM_MESH, meshname="bumps", contype=0,
+                       conaffinity=0, rgba=list(BUMP_RGBA))
     for i, (x0, y0, x1, y1, _) in enumerate(g.patches):
         world.add_geom(name=f"patch{i}", type=mujoco.mjtGeom.mjGEOM_BOX, contype=0, conaffinity=0,
                        size=[0.5 * (x1 - x0), 0.5 * (y1 - y0), 0.0005],
@@ -188,7 +224,8 @@ def rest_height(model: mujoco.MjModel, radius: float) -> float:
 
 
 _REST: dict[tuple, float] = {}
-_PLAIN = {"ground.slope_deg": 0.0, "ground.patches": [], "ground.obstacles": []}  # the level floor
+_PLAIN = {"ground.slope_deg": 0.0, "ground.patches": [], "ground.obstacles": [],
+          "ground.roughness_amplitude": 0.0}  # the plain level floor
 
 
 def _rest_key(s: Scenario) -> tuple:

@@ -76,7 +76,8 @@ def floor(s: Scenario, main: dict[str, Trajectory | None]) -> dict[str, Any]:
     """The patches and obstacles of ``s`` against its main runs (see the module's docstring)."""
     rate = s.simulation.sample_rate
     mj, rolling = main.get("mujoco"), main.get("rolling")
-    out: dict[str, Any] = {"floor_friction": s.contact.friction, "patches": [], "obstacles": [], "models": {}}
+    out: dict[str, Any] = {"floor_friction": s.contact.friction, "patches": [], "obstacles": [],
+                           "bumps": None, "models": {}}
     for model, tr in main.items():  # where each run ended: the plain floor's and MuJoCo's
         if tr is not None and len(tr):
             R, w = tr.rotation[-1], tr.angular_velocity[-1]
@@ -119,4 +120,29 @@ def floor(s: Scenario, main: dict[str, Trajectory | None]) -> dict[str, Any]:
                        rose=float(mj.position[:, 2].max() - rest),
                        peak_torque=float(peak.max()) if len(peak) else None)
         out["obstacles"].append(row)
+    if s.bumps:
+        out["bumps"] = _bumps(s, mj, most, mgr)
     return out
+
+
+def _bumps(s: Scenario, mj: Trajectory | None, most: float | None, mgr: float) -> dict[str, Any]:
+    """The rough floor: its tallest bump's closed forms (the torque to tip over it from rest in
+    the crease at its foot, its steepest slope), and how many bumps MuJoCo's centre crossed."""
+    bumps = np.array(s.bumps)  # (n, 4): x, y, h, R
+    g = s.ground
+    rho = 0.25 * g.roughness_wavelength
+    x, y, h, R = bumps[np.argmax(bumps[:, 2])]
+    need = ground.climb_torque(float(h), s.robot.radius, mgr, float(R))
+    row: dict[str, Any] = {
+        "count": len(bumps), "amplitude": g.roughness_amplitude, "wavelength": g.roughness_wavelength,
+        "extent": g.roughness_extent, "seed": g.roughness_seed, "tallest": float(h),
+        "steepest_deg": float(np.degrees(np.arcsin(min(1.0, rho / R)))),
+        "climb_torque": need, "most_torque": most, "can_push_over": most is None or bool(most > need)}
+    if mj is not None and len(mj):
+        d = np.hypot(mj.position[:, None, 0] - bumps[None, :, 0], mj.position[:, None, 1] - bumps[None, :, 1])
+        on = d < rho  # (N, n): the centre over a bump's footprint
+        rest = float(np.median(mj.position[: max(2, len(mj) // 100), 2]))
+        row.update(crossed=int(on.any(axis=0).sum()),
+                   time_on_s=float(on.any(axis=1).sum() / s.simulation.sample_rate),
+                   rose=float(mj.position[:, 2].max() - rest))
+    return row

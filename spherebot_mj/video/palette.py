@@ -7,6 +7,8 @@ blue octants come from ``models/spherebot.xml``; the floor is grey.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 #                 overlay key:  (what it marks, colour name, RGBA)
@@ -22,8 +24,11 @@ RGBA = {key: np.array(v[2], np.float32) for key, v in PALETTE.items()}
 LEGEND_SECONDS = 2.0  # of video time: the legend shows over the first frames
 
 
-def legend(*, ghost: str | None, overlays: frozenset[str] | set[str]) -> list[tuple[str, tuple[float, ...]]]:
-    """(text, RGBA) per overlay drawn: what the video's legend lists, in order."""
+def legend(*, ghost: str | None, overlays: frozenset[str] | set[str],
+           ground: Any = None) -> list[tuple[str, tuple[float, ...]]]:
+    """(text, RGBA) per overlay drawn: what the video's legend lists, in order, then what stands
+    on the floor (``ground``: a scenario's :class:`~spherebot_mj.scenario.sections.Ground`; its
+    patches, obstacles and bumps, in the model's own colours)."""
     drawn = {"axis": "axes" in overlays, "vertical": "axes" in overlays,
              "trail": "trail" in overlays, "target": "target" in overlays,
              "ghost": ghost is not None and "ghost" in overlays,
@@ -33,6 +38,23 @@ def legend(*, ghost: str | None, overlays: frozenset[str] | set[str]) -> list[tu
         if drawn[key]:
             text = f"{what} ({ghost})" if key == "ghost" else what
             out.append((text, rgba))
+    return out + ground_entries(ground)
+
+
+def ground_entries(ground: Any) -> list[tuple[str, tuple[float, ...]]]:
+    """The legend's lines for a floor's patches, obstacles and bumps (none for a plain floor)."""
+    if ground is None or ground.plain:
+        return []
+    from ..sim.model import BUMP_RGBA, OBSTACLE_RGBA, PATCH_RGBA
+
+    out: list[tuple[str, tuple[float, ...]]] = []
+    if ground.patches:
+        mus = ", ".join(f"{p[4]:g}" for p in ground.patches[:3]) + (", ..." if len(ground.patches) > 3 else "")
+        out.append((f"floor of friction {mus}", PATCH_RGBA))
+    if ground.obstacles:
+        out.append(("obstacle" + ("s" if len(ground.obstacles) > 1 else ""), OBSTACLE_RGBA))
+    if ground.roughness_amplitude:
+        out.append((f"bumps up to {ground.roughness_amplitude * 100:g} cm", BUMP_RGBA))
     return out
 
 

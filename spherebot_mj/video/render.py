@@ -213,7 +213,7 @@ class FrameRenderer:
                 reserve = max(reserve, p.size_of(lines)[0] / opts.height)
         frame_cameras(self.model, frame if frame is not None else [tr.position],
                       radius=self.radius, aspect=opts.width / opts.height, reserve_top=reserve)
-        self._legend = legend(ghost=ghost, overlays=opts.overlays)
+        self._legend = legend(ghost=ghost, overlays=opts.overlays, ground=tr.scenario.ground)
         self._legend_frames = int(round(LEGEND_SECONDS * opts.fps))
         self._legend_patches: dict[str, np.ndarray | None] = {}  # per label (its font); None: no fit
         self.option = mujoco.MjvOption()

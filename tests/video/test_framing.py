@@ -4,6 +4,7 @@ colours and the status text fits every documented frame size."""
 import numpy as np
 import pytest
 
+import spherebot_mj as sb
 from spherebot_mj import scenario
 from spherebot_mj.sim import ideal
 from spherebot_mj.sim.model import compile_model
@@ -156,6 +157,10 @@ def test_legend_lists_what_is_drawn_and_shows_first():
     entries = palette.legend(ghost="paper model", overlays=frozenset(render.OVERLAYS))
     assert [t for t, _ in entries][0] == "line of sight Z_b" and len(entries) == 6
     assert len(palette.legend(ghost=None, overlays=frozenset({"trail"}))) == 1
+    rough = sb.load_scenario("patch-paper-a", **{"ground.obstacles": [[2, -2, 1, 1, 0.1, 0]],
+                                                  "ground.roughness_amplitude": 0.01}).ground
+    floor = palette.legend(ghost=None, overlays=frozenset({"trail"}), ground=rough)[1:]
+    assert [t for t, _ in floor] == ["floor of friction 0.05", "obstacle", "bumps up to 1 cm"]
     opts = VideoOptions(width=320, height=240, fps=10, speed=1.0)
     frames = list(render.frames(tr, opts, ghost=tr))
     def has_swatch(img):  # the legend's light box, in the lower half (the status text is on top)

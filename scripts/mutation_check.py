@@ -54,8 +54,8 @@ MUTATIONS = {
         "spherebot_mj/sim/ideal.py", "    return 0.0 if model == \"paper\" else scenario.robot.mass",
         "    return 0.0", FAST),
     "initial state: rolling velocity of the wrong sign": (
-        "spherebot_mj/sim/model.py", "    v0 = lever * np.array([spatial[1], -spatial[0], 0.0])",
-        "    v0 = lever * np.array([-spatial[1], spatial[0], 0.0])", ["tests/sim"]),
+        "spherebot_mj/sim/model.py", "    v0 = lever * np.array([o2 * n3 - o3 * n2,",
+        "    v0 = -lever * np.array([o2 * n3 - o3 * n2,", ["tests/sim"]),
     # the rules of issue #18: a failing law never passes, no stale result, slip over the whole run
     "compiled callback: a law's failure ignored (single run)": (
         "spherebot_mj/sim/closed_loop.py", "        if use_compiled and data.userdata[status]:",

@@ -11,6 +11,8 @@ from pathlib import Path
 
 import pytest
 
+from spherebot_mj.sim.trajectory import lock_matches
+
 ROOT = Path(__file__).resolve().parents[1]
 PYPI = "https://pypi.org/simple"
 # What uv says when it cannot reach the index (as opposed to a lock that is out of date).
@@ -81,6 +83,31 @@ def test_results_record_the_lock_they_were_installed_from():
     v = versions()
     data = (ROOT / "uv.lock").read_bytes()
     assert v["uv_lock"] == hashlib.sha256(data).hexdigest()[:16]
-    locked = {p["name"]: p["version"] for p in tomllib.loads(data.decode())["package"] if "version" in p}
     running = {"mujoco": mujoco.__version__, "numpy": numpy.__version__, "scipy": scipy.__version__}
-    assert v["uv_lock_matches"] is all(locked[k] == x for k, x in running.items())
+    assert v["uv_lock_matches"] is lock_matches(data, running)
+    stamp = Path(sys.prefix) / ".spherebot-sync"  # dev.sh synced this venv from the lock, --frozen
+    if stamp.exists() and stamp.read_text().split("\n")[0]:
+        assert v["uv_lock_matches"] is True, f"a venv synced from uv.lock runs {running}"
+
+
+def test_a_lock_may_pin_several_versions_of_a_package():
+    """uv.lock forks by Python version (numpy 2.4.6 for 3.11, 2.5.5 for 3.15 in this one): the
+    running version matches if the lock pins it at all."""
+    lock = b"""version = 1
+[[package]]
+name = "numpy"
+version = "2.4.6"
+resolution-markers = ["python_full_version < '3.12'"]
+[[package]]
+name = "numpy"
+version = "2.5.5"
+resolution-markers = ["python_full_version >= '3.15'"]
+[[package]]
+name = "mujoco"
+version = "4.1.0"
+"""
+    assert lock_matches(lock, {"numpy": "2.4.6", "mujoco": "4.1.0"})
+    assert lock_matches(lock, {"numpy": "2.5.5"})
+    assert not lock_matches(lock, {"numpy": "2.5.0", "mujoco": "4.1.0"})
+    assert not lock_matches(lock, {"scipy": "1.17.1"})  # not in the lock
+    assert not lock_matches(b"not toml [", {"numpy": "2.4.6"})

@@ -71,19 +71,28 @@ def _lock(mujoco: str, numpy: str, scipy: str) -> dict[str, Any]:
     wheel) and ``uv_lock_matches`` (whether MuJoCo, numpy and scipy as they run are the
     lock's versions: False after ``pip install -e .``, or ``dev.sh test --latest``)."""
     import hashlib
-    import tomllib
 
     path = Path(__file__).resolve().parents[2] / "uv.lock"
     if not path.is_file():
         return {"uv_lock": None, "uv_lock_matches": None}
     data = path.read_bytes()
-    try:
-        locked = {p["name"]: p.get("version") for p in tomllib.loads(data.decode("utf-8")).get("package", [])}
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError, TypeError, KeyError):
-        locked = {}
     running = {"mujoco": mujoco, "numpy": numpy, "scipy": scipy}
-    return {"uv_lock": hashlib.sha256(data).hexdigest()[:16],
-            "uv_lock_matches": all(locked.get(k) == v for k, v in running.items())}
+    return {"uv_lock": hashlib.sha256(data).hexdigest()[:16], "uv_lock_matches": lock_matches(data, running)}
+
+
+def lock_matches(lock: bytes, running: dict[str, str]) -> bool:
+    """Whether every package of ``running`` (name: version) runs at a version ``lock`` (a
+    uv.lock's bytes) pins. A lock may pin several versions of one package, one per range of
+    Python versions or platforms (numpy 2.4 for 3.11, 2.5 for 3.15, ...): any of them matches."""
+    import tomllib
+
+    locked: dict[str, set[str]] = {}
+    try:
+        for p in tomllib.loads(lock.decode("utf-8")).get("package", []):
+            locked.setdefault(p["name"], set()).add(p.get("version"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError, TypeError, KeyError):
+        return False
+    return all(v in locked.get(k, set()) for k, v in running.items())
 
 
 @dataclass

@@ -49,7 +49,8 @@ def ground_entries(ground: Any) -> list[tuple[str, tuple[float, ...]]]:
 
     out: list[tuple[str, tuple[float, ...]]] = []
     if ground.patches:
-        mus = ", ".join(f"{p[4]:g}" for p in ground.patches[:3]) + (", ..." if len(ground.patches) > 3 else "")
+        more = ", ..." if len(ground.patches) > 3 else ""
+        mus = ", ".join(f"{p[4]:g}" for p in ground.patches[:3]) + more
         out.append((f"floor of friction {mus}", PATCH_RGBA))
     if ground.obstacles:
         out.append(("obstacle" + ("s" if len(ground.obstacles) > 1 else ""), OBSTACLE_RGBA))

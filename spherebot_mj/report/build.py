@@ -128,7 +128,7 @@ def build(out: Path, *, jobs: int = 1) -> dict[str, Any]:
     if qs:
         sections.append(("On a slope: what do the claims become?", [_SLOPE_LEAD, *qs]))
     if qf:
-        sections.append(("On real ground: patches and obstacles", [floor_report.LEAD, *qf]))
+        sections.append(("On real ground: patches, obstacles and bumps", [floor_report.LEAD, *qf]))
     sections += [("Does the no-slip assumption hold under contact physics?", q2),
                  ("Is the controller robust under real contact, and where do the models part?",
                   [*q3, _robustness_html(out)]),

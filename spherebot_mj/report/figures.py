@@ -115,6 +115,18 @@ def _draw_ground(ax: Any, s: Any) -> None:
                         if i == 0 else None)
         box.set_transform(Affine2D().rotate_deg_around(x, y, yaw) + ax.transData)
         ax.add_patch(box)
+    if s.bumps:
+        from matplotlib.collections import PatchCollection
+        from matplotlib.patches import Circle
+
+        from ..sim.model import BUMP_RGBA
+
+        rho = 0.25 * g.roughness_wavelength
+        discs = [Circle((bx, by), rho) for bx, by, _, _ in s.bumps
+                 if x0 - rho <= bx <= x1 + rho and y0 - rho <= by <= y1 + rho]
+        ax.add_collection(PatchCollection(discs, facecolor=BUMP_RGBA[:3], alpha=0.5, lw=0, zorder=0))
+        ax.plot([], [], "o", color=BUMP_RGBA[:3], alpha=0.5,
+                label=f"bumps up to {g.roughness_amplitude * 100:g} cm")
     ax.set_xlim(x0, x1)
     ax.set_ylim(y0, y1)
 

@@ -1,4 +1,4 @@
-"""The report's "On real ground" section: friction patches and obstacles, from
+"""The report's "On real ground" section: friction patches, obstacles and bumps, from
 :mod:`spherebot_mj.validation.floor`."""
 
 from __future__ import annotations
@@ -10,13 +10,16 @@ from .page import MODEL_NAMES, num, table
 LEAD = (
     "<p>The paper's proof, and both idealized models, are for a plane of one friction with nothing on "
     "it. Here MuJoCo's ball meets patches of another friction (drawn yellow; the floor's friction is "
-    "set to the one under the ball before every step) and obstacles standing on the floor (grey), "
+    "set to the one under the ball before every step), obstacles standing on the floor (grey) and "
+    "bumps (smooth spherical caps, light brown), "
     "while the idealized models roll on the plain floor, so the gap between them is what the ground "
     "costs. A patch can be crossed without slip only where the friction the rolling model needs along "
     "its path stays below the patch's. Tipping a ball at rest over an obstacle of height h takes a "
     "torque above m g r sin θ, cos θ = (r − h) / r; its edge alone carries the ball over with friction "
     "above tan θ (with less the edge slips and only the floor's push and the ball's speed get it over; a "
-    "ball with speed can also do with less torque). The claims are measured below, not required.</p>")
+    "ball with speed can also do with less torque). A bump of height h cut from a sphere of radius R "
+    "takes that torque with cos θ = (r + R − h) / (r + R), from rest in the crease at its foot. The "
+    "claims are measured below, not required.</p>")
 
 
 def html(fl: dict[str, Any]) -> str:

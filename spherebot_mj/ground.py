@@ -137,16 +137,32 @@ def bumps(amplitude: float, wavelength: float, seed: int,
     collider (a height field's triangles have edges, and a ball rolling over them loses speed
     at each: ``scripts/study_ground.py``)."""
     rng = np.random.default_rng(seed)
-    n = int(round(2.0 * extent / wavelength))
+    n = bump_count(wavelength, extent)
     rho = 0.25 * wavelength
     out = []
-    for i in range(n):
+    for i in range(n):  # the grid centred on the origin, within the square
         for j in range(n):
-            x = -extent + (i + 0.5) * wavelength + rng.uniform(-rho, rho)
-            y = -extent + (j + 0.5) * wavelength + rng.uniform(-rho, rho)
+            x = (i - 0.5 * (n - 1)) * wavelength + rng.uniform(-rho, rho)
+            y = (j - 0.5 * (n - 1)) * wavelength + rng.uniform(-rho, rho)
             h = amplitude * rng.uniform(0.25, 1.0)
             out.append((float(x), float(y), float(h), float((rho * rho + h * h) / (2.0 * h))))
     return out
+
+
+def bump_count(wavelength: float, extent: float) -> int:
+    """Bumps a side: as many cells of ``wavelength`` as fit across 2 ``extent``."""
+    return int(math.floor(2.0 * extent / wavelength + 1e-9))
+
+
+SINK = 2e-3  # m, how far a resting ball may sink into the floor, for the clearance below
+
+
+def bump_reach(height: float, bump_radius: float, radius: float) -> float:
+    """The horizontal distance (m) from a bump's centre within which a ball of ``radius`` resting
+    on the floor touches it: sqrt((R + r + 1 mm)^2 - (R + r - h - SINK)^2), the ball's centre
+    taken :data:`SINK` low (it rests a fraction of a millimetre into the floor) and 1 mm to spare."""
+    a, b = bump_radius + radius + 1e-3, bump_radius + radius - height - SINK
+    return math.sqrt(a * a - b * b)
 
 
 def climb_friction(height: float, radius: float) -> float:

@@ -60,14 +60,17 @@ def test_the_friction_under_a_point():
     assert [ground.friction_under(x, y, patches, 1.0) for x, y in pts] == got.tolist()
 
 
-def _push(s, torque_world, seconds, *, v0=0.0):
+def _push(s, torque_world, seconds, *, v0=0.0, at=None):
     """Run MuJoCo's model of ``s`` with a constant world-frame torque on the shell (set as body
-    torques each step); returns t, centre (x, y, z), centre velocity, spatial angular velocity."""
+    torques each step); returns t, centre (x, y, z), centre velocity, spatial angular velocity.
+    ``at``: move the resting ball there first (x, y; m), at rest."""
     m = M.compile_model(s)
     d = mujoco.MjData(m)
     q, v = M.initial_state(s, m)
     d.qpos[:], d.qvel[:] = q, v
     floor = FloorFriction([m], [s])
+    if at is not None:
+        d.qpos[:2] = at
     mujoco.mj_forward(m, d)
     if v0:
         lever = d.qpos[2] - d.contact[0].pos[2]
@@ -249,6 +252,8 @@ def test_the_report_says_wheels_cannot_lift_the_ball_over_a_sill(floor_study):
     ({"ground.roughness_amplitude": 0.01, "ground.slope_deg": 2.0}, "level floor"),
     ({"ground.roughness_amplitude": 0.01, "ground.roughness_wavelength": 0.1, "ground.roughness_extent": 60},
      "at most 10000"),
+    ({"ground.roughness_amplitude": 1e-6}, "lost in the contact's softness"),
+    ({"ground.roughness_amplitude": 0.01, "ground.roughness_extent": 0.4}, "holds no bump"),
 ])
 def test_bad_roughness_is_one_line(over, words):
     with pytest.raises(ScenarioError) as err:
@@ -267,9 +272,15 @@ def test_bumps_are_smooth_caps_of_their_height_clear_of_the_start():
     s = _scenario(**rough)
     other = _scenario(**{**rough, "ground.roughness_seed": 5}).ground.bumps()
     assert every == _scenario(**rough).ground.bumps() != other
-    assert len(every) == 8 * 8 and len(s.bumps) == len(every) - 1  # round(6 / 0.8) = 8 a side
-    rho = 0.2
+    assert len(every) == 7 * 7  # floor(6 / 0.8) = 7 a side, centred on the origin, within the square
     b = np.array(every)
+    assert (np.abs(b[:, :2]) + 0.2 <= 3.0).all() and abs(b[:, :2].mean()) < 0.2
+    kept = np.array(s.bumps)
+    assert every[20] not in s.bumps and len(kept) < len(every)
+    for cx, cy in (every[20][:2], (0.0, 0.0)):  # nothing a ball resting at the start or the target touches
+        gap = np.hypot(kept[:, 0] - cx, kept[:, 1] - cy)
+        assert (gap >= [ground.bump_reach(h, R, 0.4) for h, R in kept[:, 2:]]).all()
+    rho = 0.2
     assert (b[:, 2] <= 0.03).all() and (b[:, 2] >= 0.0075).all()
     np.testing.assert_allclose(rho ** 2 + (b[:, 3] - b[:, 2]) ** 2, b[:, 3] ** 2)  # the rim on the floor
     gaps = np.hypot(b[:, None, 0] - b[None, :, 0], b[:, None, 1] - b[None, :, 1]) + 1e9 * np.eye(len(b))
@@ -289,21 +300,21 @@ def test_bumps_are_smooth_caps_of_their_height_clear_of_the_start():
 
 
 def test_a_bump_is_climbed_above_the_closed_form_torque_and_not_below():
-    """One bump (2 cm high, 0.5 m across: R = 1.57 m): from rest in the crease at its foot, tipping
+    """A bump (up to 2 cm high, 0.5 m across): from rest in the crease at its foot, tipping
     over it takes m g r sin(theta), cos(theta) = (r + R - h) / (r + R); 0.9 of it stays, 1.1 climbs
     over the top (measured: the threshold lies between 0.9 and 0.95 of it, the ball's sinking
     into both contacts flattening the crease a little)."""
     r, mgr = 0.4, 4.0 * 9.81 * 0.4
     one = {"ground.roughness_amplitude": 0.02, "ground.roughness_wavelength": 1.0,
-           "ground.roughness_extent": 0.5, "ground.roughness_seed": 2}
-    (x, y, h, R), = _scenario(**one).ground.bumps()
+           "ground.roughness_extent": 1.0, "ground.roughness_seed": 2}  # four, one a quadrant
+    x, y, h, R = _scenario(**one).ground.bumps()[0]
     need = ground.climb_torque(h, r, mgr, R)
     assert need == pytest.approx(mgr * math.sin(math.acos((r + R - h) / (r + R))))
-    foot = math.sqrt((R + r) ** 2 - (R + r - h) ** 2) + 1.5e-3  # the ball 0.5 mm clear of the bump
-    s = _scenario(**one, **{"initial.position": [x - foot, y]})
-    assert len(s.bumps) == 1
+    foot = math.sqrt((R + r) ** 2 - (R + r - h) ** 2)  # the crease, where the ball would touch both
+    s = _scenario(**one, **{"initial.position": [x - 2 * foot, y]})  # clear of it, then moved there
+    assert (x, y, h, R) in s.bumps
     for factor, climbs in ((0.9, False), (1.1, True)):
-        t, p, v, w = _push(s, [0.0, factor * need, 0.0], 4.0)
+        t, p, v, w = _push(s, [0.0, factor * need, 0.0], 4.0, at=(x - foot - 1.5e-3, y))  # 1.5 mm off
         if climbs:
             assert p[:, 0].max() > x + 0.1 and p[:, 2].max() - p[0, 2] > 0.9 * h
         else:  # it rocks into the crease (soft contact) by millimetres, no more (0.95: climbs)

@@ -11,6 +11,12 @@ from ..paths import writable_dir, writable_file
 from ..sim.run import MODELS
 from .progress import progress_bar
 
+# where a law's belief comes from, when not from a [controller] key of its own name
+BELIEVED_FROM = {"J1": "controller.inertia", "J2": "controller.inertia", "J3": "controller.inertia",
+                 "n1": "the floor's normal, ground.slope_deg and slope_azimuth_deg",
+                 "n2": "the floor's normal, ground.slope_deg and slope_azimuth_deg",
+                 "gravity": "simulation.gravity"}
+
 
 def run_model(scenario: Any, model: str) -> Any:
     """Simulate one model with a progress bar; returns the Trajectory."""
@@ -114,7 +120,7 @@ def cmd_laws(args: argparse.Namespace) -> int:
               f"{'parameter ' + law.direction if law.direction else 'checks.line_of_sight'}")
         for p in law.params:
             if p.name in law_mod.BELIEFS and p.default is None:
-                print(f"  {p.name:10s} believed (controller.{'inertia' if p.name[0] == 'J' else p.name})")
+                print(f"  {p.name:10s} believed ({BELIEVED_FROM.get(p.name, 'controller.' + p.name)})")
             else:
                 d = "no default: required" if p.default is None else f"default {p.default:g}"
                 print(f"  {p.name:10s} {d:22s} {p.help}")

@@ -30,9 +30,10 @@ import numpy as np
 
 from ..errors import ScenarioError
 
-# filled from what the controller believes: the robot's radius, mass and inertia, and what its
-# actuators can give (torque_budget N m, momentum_budget N m s: see Scenario.law_values)
-BELIEFS = ("radius", "mass", "J1", "J2", "J3", "torque_budget", "momentum_budget")
+# filled from what the controller believes: the robot's radius, mass and inertia, what its
+# actuators can give (torque_budget N m, momentum_budget N m s), the floor's normal (its
+# horizontal components n1, n2) and gravity (m/s^2): see Scenario.law_values
+BELIEFS = ("radius", "mass", "J1", "J2", "J3", "torque_budget", "momentum_budget", "n1", "n2", "gravity")
 # [controller] keys common to every law: no law parameter may take one of these names
 RESERVED = ("law", "params", "inertia", "rate", "noise_position", "noise_attitude",
             "noise_angular_velocity", "noise_wheel_speed", "noise_seed")

@@ -42,6 +42,7 @@ from ..errors import ScenarioError
 from .law import Law, Param, from_function
 from .los import los_law
 from .los_budget import los_budget
+from .los_slope import los_slope
 from .paper import torque_law
 
 BUILTIN: dict[str, Law] = {
@@ -76,6 +77,19 @@ BUILTIN: dict[str, Law] = {
                 Param("sigma_max", 1.0, "1/s, the outer loop's fastest double pole", positive=True),
                 Param("kw", 8.0, "1/s, inner-loop gain on w - w_d", positive=True),
                 Param("direction", 1.0, "+1: Z_b onto +Z_i; -1: onto -Z_i", choices=(1.0, -1.0))),
+    ),
+    "los-slope": Law(
+        name="los-slope", function=los_slope, builtin=True, spin="s", direction="direction",
+        guarantees=("position", "spin", "line_of_sight"),
+        summary="the line-of-sight law in the frame of the slope it believes (Z_b and the spin along "
+                "its normal) with gravity's moment fed forward: it holds the target on a slope",
+        params=(Param("radius"), Param("mass"), Param("J1"), Param("J2"), Param("J3"),
+                Param("n1"), Param("n2"), Param("gravity"),
+                Param("s", 1.0, "rad/s, spin about the normal at rest (sign: sense)", nonzero=True),
+                Param("sigma", 0.5, "1/s, double pole of the outer loop", positive=True),
+                Param("kw", 8.0, "1/s, inner-loop gain on w - w_d", positive=True),
+                Param("u_max", 2.0, "rad/s, bound on the commanded rolling rate", positive=True),
+                Param("direction", 1.0, "+1: Z_b onto +n; -1: onto -n", choices=(1.0, -1.0))),
     ),
 }
 

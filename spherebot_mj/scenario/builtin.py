@@ -70,6 +70,10 @@ for _law in ("paper", "los"):
         "ground": {"slope_deg": 5.0, "slope_azimuth_deg": 0.0},
         "checks": {**BUILTIN[f"{_law}-a"]["checks"], "required": ["no_warnings"]},
     }
+# ... and the line-of-sight law that believes the slope (control/los_slope.py): it holds the
+# target with Z_b and the spin along the normal, so its claims about the vertical still miss
+BUILTIN["slope-los-slope-a"] = {**BUILTIN["slope-los-a"], "name": "slope-los-slope-a",
+                                "controller": {"law": "los-slope"}}
 
 
 # Floors with more than one friction, or with something on them, between the paper's start

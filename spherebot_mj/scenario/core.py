@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from .. import ground
 from ..control import registry
 from ..control.law import Law
 from ..errors import ScenarioError, SpherebotWarning
@@ -203,13 +204,13 @@ class Scenario:
     @property
     def bumps(self) -> list[tuple[float, float, float, float]]:
         """The floor's bumps (x, y, height, sphere radius; m) that MuJoCo's model holds: the
-        ground's (:meth:`Ground.bumps`) less any the ball would touch at its start, resting on
-        the plain floor (its centre within sqrt((R + r)^2 - (R + r - h)^2) of the bump's, plus
-        1 mm), so that it starts at rest on the plain floor."""
+        ground's (:meth:`Ground.bumps`) less any a ball resting at the start or at the target
+        (the origin) would touch (:func:`spherebot_mj.ground.bump_reach`): it starts at rest on
+        the plain floor, and the target can be reached at rest."""
         r = self.robot.radius
         x0, y0 = self.initial.position
         return [(x, y, h, R) for x, y, h, R in self.ground.bumps()
-                if math.hypot(x - x0, y - y0) >= math.sqrt((R + r) ** 2 - (R + r - h) ** 2) + 1e-3]
+                if min(math.hypot(x - x0, y - y0), math.hypot(x, y)) >= ground.bump_reach(h, R, r)]
 
     @property
     def controller_radius(self) -> float:
@@ -264,8 +265,9 @@ class Scenario:
         """The numbers the law takes after ``w``, in its order: its parameters and beliefs
         (by default the robot's own, and with wheels the shell's inertia a torque acts on)."""
         c, rob = self.controller, self.robot
+        n = self.ground.normal
         robot = {"radius": rob.radius, "mass": rob.mass, **dict(zip(("J1", "J2", "J3"), self.plant_inertia)),
-                 **self.actuator_budget}
+                 **self.actuator_budget, "n1": n[0], "n2": n[1], "gravity": self.simulation.gravity}
         given = {k: v for k, v in (("radius", c.radius), ("mass", c.mass), ("torque_budget", c.torque_budget),
                                    ("momentum_budget", c.momentum_budget)) if v is not None}
         if c.inertia is not None:

@@ -208,6 +208,7 @@ class Contact:
 
 
 MAX_BUMPS = 10_000  # more would make every step's collision slow
+MIN_BUMP = 0.004  # m, the tallest bump at the least (the smallest is a quarter of it: 1 mm)
 
 
 @dataclass(frozen=True)
@@ -266,7 +267,19 @@ class Ground:
                 f"ground.roughness_amplitude = {self.roughness_amplitude:g} m is taller than a bump is wide "
                 f"({quarter:g} m, a quarter of ground.roughness_wavelength): lower it, or lengthen the "
                 "wavelength")
-        count = int(round(2.0 * self.roughness_extent / self.roughness_wavelength)) ** 2
+        if self.roughness_amplitude and self.roughness_amplitude < MIN_BUMP:
+            raise ScenarioError(
+                f"ground.roughness_amplitude = {self.roughness_amplitude:g} m: bumps lower than "
+                f"{MIN_BUMP:g} m are lost in the contact's softness (the ball rests about 0.4 mm into the "
+                "floor, and a bump's sphere metres wide would touch it far from the bump): give 0, or at "
+                "least that")
+        if self.roughness_amplitude and ground.bump_count(self.roughness_wavelength,
+                                                          self.roughness_extent) < 1:
+            raise ScenarioError(
+                f"ground.roughness_extent = {self.roughness_extent:g} m holds no bump of "
+                f"ground.roughness_wavelength = {self.roughness_wavelength:g} m: give an extent of at "
+                "least half the wavelength")
+        count = ground.bump_count(self.roughness_wavelength, self.roughness_extent) ** 2
         if self.roughness_amplitude and count > MAX_BUMPS:
             raise ScenarioError(f"ground.roughness_extent / roughness_wavelength make {count} bumps (at most "
                                 f"{MAX_BUMPS}): shrink the extent or lengthen the wavelength")

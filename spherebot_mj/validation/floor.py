@@ -139,10 +139,12 @@ def _bumps(s: Scenario, mj: Trajectory | None, most: float | None, mgr: float) -
         "steepest_deg": float(np.degrees(np.arcsin(min(1.0, rho / R)))),
         "climb_torque": need, "most_torque": most, "can_push_over": most is None or bool(most > need)}
     if mj is not None and len(mj):
-        d = np.hypot(mj.position[:, None, 0] - bumps[None, :, 0], mj.position[:, None, 1] - bumps[None, :, 1])
-        on = d < rho  # (N, n): the centre over a bump's footprint
+        from scipy.spatial import cKDTree
+
+        near = cKDTree(bumps[:, :2]).query(mj.position[:, :2], distance_upper_bound=rho)
+        on = np.isfinite(near[0])  # (N,): the centre over a bump's footprint, and which one
         rest = float(np.median(mj.position[: max(2, len(mj) // 100), 2]))
-        row.update(crossed=int(on.any(axis=0).sum()),
-                   time_on_s=float(on.any(axis=1).sum() / s.simulation.sample_rate),
+        row.update(crossed=len(set(near[1][on].tolist())),
+                   time_on_s=float(on.sum() / s.simulation.sample_rate),
                    rose=float(mj.position[:, 2].max() - rest))
     return row

@@ -116,6 +116,12 @@ MUTATIONS = {
     "patch: the batched engine steps a whole sample on one friction": (
         "spherebot_mj/sim/engine.py", "        if floor_friction:  # one step a call",
         "        if not floor_friction:  # one step a call", GROUND),
+    "los-slope: gravity's moment fed forward with the wrong sign": (
+        "spherebot_mj/control/los_slope.py", "    return (t1 + mgr * (r11 * n2 - r21 * n1),",
+        "    return (t1 - mgr * (r11 * n2 - r21 * n1),", ["tests/control/test_los_slope.py"]),
+    "los-slope: the line of sight's x part left in the world's frame": (
+        "spherebot_mj/control/los_slope.py", "    s13 = q11 * r13 + q21 * r23 + q31 * r33",
+        "    s13 = r13", ["tests/control/test_los_slope.py"]),
     "bump: the caps sunk to the floor (centre R below it, not R - h)": (
         "spherebot_mj/sim/model.py", "size=[radius, 0.0, 0.0], pos=[x, y, h - radius],",
         "size=[radius, 0.0, 0.0], pos=[x, y, -radius],", GROUND),

@@ -45,6 +45,12 @@ from .los_budget import los_budget
 from .los_slope import los_slope
 from .paper import torque_law
 
+# what the line-of-sight laws believe of the robot, and their loops' gains
+_ROBOT = (Param("radius"), Param("mass"), Param("J1"), Param("J2"), Param("J3"))
+_LOS_LOOP = (Param("sigma", 0.5, "1/s, double pole of the outer loop", positive=True),
+             Param("kw", 8.0, "1/s, inner-loop gain on w - w_d", positive=True),
+             Param("u_max", 2.0, "rad/s, bound on the commanded rolling rate", positive=True))
+
 BUILTIN: dict[str, Law] = {
     "paper": Law(
         name="paper", function=torque_law, builtin=True, lyapunov=True,
@@ -59,11 +65,9 @@ BUILTIN: dict[str, Law] = {
         guarantees=("position", "spin", "line_of_sight"),
         summary="position, line of sight and spin together: spin s about Z_b, outer loop "
                 "with a double pole at -sigma, computed torque on the rolling inertia",
-        params=(Param("radius"), Param("mass"), Param("J1"), Param("J2"), Param("J3"),
+        params=(*_ROBOT,
                 Param("s", 1.0, "rad/s, spin about the vertical at rest (sign: sense)", nonzero=True),
-                Param("sigma", 0.5, "1/s, double pole of the outer loop", positive=True),
-                Param("kw", 8.0, "1/s, inner-loop gain on w - w_d", positive=True),
-                Param("u_max", 2.0, "rad/s, bound on the commanded rolling rate", positive=True),
+                *_LOS_LOOP,
                 Param("direction", 1.0, "+1: Z_b onto +Z_i; -1: onto -Z_i", choices=(1.0, -1.0))),
     ),
     "los-budget": Law(
@@ -71,7 +75,7 @@ BUILTIN: dict[str, Law] = {
         guarantees=("position", "spin", "line_of_sight"),
         summary="the line-of-sight law within the actuators' budget: its rolling rate, outer pole "
                 "and position bound chosen from their torque and momentum (reaction wheels)",
-        params=(Param("radius"), Param("mass"), Param("J1"), Param("J2"), Param("J3"),
+        params=(*_ROBOT,
                 Param("torque_budget"), Param("momentum_budget"),
                 Param("s", 1.0, "rad/s, spin about the vertical at rest (sign: sense)", nonzero=True),
                 Param("sigma_max", 1.0, "1/s, the outer loop's fastest double pole", positive=True),
@@ -83,12 +87,10 @@ BUILTIN: dict[str, Law] = {
         guarantees=("position", "spin", "line_of_sight"),
         summary="the line-of-sight law in the frame of the slope it believes (Z_b and the spin along "
                 "its normal) with gravity's moment fed forward: it holds the target on a slope",
-        params=(Param("radius"), Param("mass"), Param("J1"), Param("J2"), Param("J3"),
+        params=(*_ROBOT,
                 Param("n1"), Param("n2"), Param("gravity"),
                 Param("s", 1.0, "rad/s, spin about the normal at rest (sign: sense)", nonzero=True),
-                Param("sigma", 0.5, "1/s, double pole of the outer loop", positive=True),
-                Param("kw", 8.0, "1/s, inner-loop gain on w - w_d", positive=True),
-                Param("u_max", 2.0, "rad/s, bound on the commanded rolling rate", positive=True),
+                *_LOS_LOOP,
                 Param("direction", 1.0, "+1: Z_b onto +n; -1: onto -n", choices=(1.0, -1.0))),
     ),
 }

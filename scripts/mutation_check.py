@@ -123,8 +123,8 @@ MUTATIONS = {
         "spherebot_mj/control/los_slope.py", "    s13 = q11 * r13 + q21 * r23 + q31 * r33",
         "    s13 = r13", ["tests/control/test_los_slope.py"]),
     "bump: the caps sunk to the floor (centre R below it, not R - h)": (
-        "spherebot_mj/sim/model.py", "size=[radius, 0.0, 0.0], pos=[x, y, h - radius],",
-        "size=[radius, 0.0, 0.0], pos=[x, y, -radius],", GROUND),
+        "spherebot_mj/sim/model.py", "pos=[foot[k] + (h - radius) * n[k] for k in range(3)],",
+        "pos=[foot[k] - radius * n[k] for k in range(3)],", GROUND),
     "bump: the climbing torque taken as a step's (the cap's radius ignored)": (
         "spherebot_mj/ground.py", "    c = (radius + bump_radius - height) / (radius + bump_radius)",
         "    c = (radius - height) / radius", GROUND),

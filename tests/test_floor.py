@@ -160,21 +160,28 @@ def test_a_step_is_climbed_above_the_closed_form_torque_and_not_below():
     assert ground.climb_torque(0.4, r, mgr) == math.inf
 
 
-def test_engines_refuse_what_they_cannot_measure():
-    from spherebot_mj.sim import engine, mjx_engine
+def test_mjx_refuses_real_ground():
+    from spherebot_mj.sim import mjx_engine
 
-    s = sb.load_scenario("sill-paper-a", **{"simulation.duration": 0.1})
-    with pytest.raises(mjx_engine.EngineError, match="obstacles"):
-        engine.simulate_batch([s])
     with pytest.raises(mjx_engine.EngineError, match="patches, obstacles and bumps"):
         mjx_engine.check_supported(sb.load_scenario("patch-paper-a"))
 
 
-def test_a_sweep_with_obstacles_is_refused_before_it_writes(tmp_path):
-    spec = {"name": "sills", "base": "sill-paper-a", "set": {"simulation.duration": 0.5}}
-    with pytest.raises(sb.EngineError, match="obstacles"):
-        sb.sweep(spec, tmp_path / "out")
-    assert not (tmp_path / "out").exists()
+@pytest.mark.parametrize("name", ["sill-paper-a", "rough-los-a"])
+def test_batched_runs_over_obstacles_and_bumps_are_the_single_runs(name):
+    """Off the plane the batched engine reads each robot's contacts from a forward of its own
+    model at the samples, as the single run does: the same trajectory and slip, bit for bit, and
+    the friction use within 1e-3 (the single run reads it before the step's forward)."""
+    from spherebot_mj.sim import engine
+
+    s = sb.load_scenario(name, **{"simulation.duration": 12.0})
+    single = sb.simulate(s, model="mujoco")
+    batch = engine.simulate_batch([s], record=True)
+    np.testing.assert_array_equal(batch.qpos[0, :, :3], single.position)
+    np.testing.assert_array_equal(batch.slip_speed[0], single.extras["slip_speed"])
+    assert np.nanmax(single.extras["slip_speed"]) > 0.01  # it met the sill or the bumps
+    np.testing.assert_allclose(batch.friction_utilization[0], single.extras["friction_utilization"],
+                               atol=1e-3)
 
 
 def test_batched_runs_on_a_patch_are_the_single_runs():
@@ -249,7 +256,6 @@ def test_the_report_says_wheels_cannot_lift_the_ball_over_a_sill(floor_study):
     ({"ground.roughness_amplitude": 0.3}, "taller than a bump is wide"),
     ({"ground.roughness_amplitude": 0.005, "ground.roughness_wavelength": 0.05, "ground.roughness_extent": 1},
      "finer than the solver"),
-    ({"ground.roughness_amplitude": 0.01, "ground.slope_deg": 2.0}, "level floor"),
     ({"ground.roughness_amplitude": 0.01, "ground.roughness_wavelength": 0.1, "ground.roughness_extent": 60},
      "at most 10000"),
     ({"ground.roughness_amplitude": 1e-6}, "lost in the contact's softness"),
@@ -336,3 +342,18 @@ def test_the_report_says_what_bumps_cost(tmp_path):
     assert wheeled["bumps"]["can_push_over"] is False and wheeled["bumps"]["climb_torque"] > 2.0
     ends = {m: r["position_error"] for m, r in wheeled["models"].items()}
     assert ends["mujoco"] > 1.0 and ends["rolling"] < 1e-3
+
+
+def test_bumps_on_a_slope_stand_on_the_plane_along_its_normal():
+    """On 5 degrees falling towards 30 degrees each bump is the level one tilted onto the plane:
+    a ray along -n from above its foot meets it h above the plane."""
+    s = sb.load_scenario("rough-los-a", **{"ground.slope_deg": 5.0, "ground.slope_azimuth_deg": 30.0})
+    m = M.compile_model(s)
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    n = np.array(s.ground.normal)
+    geomid = np.zeros(1, np.int32)
+    for x, y, h, _ in s.bumps[::20]:
+        foot = np.array([x, y, float(ground.height(x, y, n))])
+        dist = mujoco.mj_ray(m, d, foot + n, -n, None, 1, -1, geomid)
+        assert 1.0 - dist == pytest.approx(h, abs=1e-7) and m.geom(geomid[0]).name.startswith("bump")

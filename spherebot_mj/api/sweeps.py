@@ -69,24 +69,6 @@ def _check_for_mjx(spec: SweepSpec) -> None:
             mjx_engine.traced_law(s.law)
 
 
-def _check_obstacles(spec: SweepSpec) -> None:
-    """Refuse obstacles before anything is written: the batched engines' contact measures assume
-    the ball on the floor's plane (see :mod:`spherebot_mj.sim.engine`)."""
-    from ..errors import EngineError, SpherebotError
-
-    keys = ("ground.obstacles", "ground.roughness_amplitude")
-    varied = any(k in spec.grid or k in spec.random for k in keys)
-    try:
-        base = spec.scenario(0).ground.shapes
-    except SpherebotError:
-        base = False  # an invalid first draw is a row that says so
-    if varied or base:
-        raise EngineError(f"sweep {spec.name}: obstacles and bumps (ground.obstacles, "
-                          "ground.roughness_*) are not in the batched engines, "
-                          "whose contact measures assume the ball on the floor's plane: simulate or validate "
-                          "each scenario instead")
-
-
 @dataclass(frozen=True)
 class SweepTable:
     """The result of ``sweep``: one row per run, as ``results.csv`` holds it.
@@ -198,7 +180,6 @@ def sweep(
     eng = engine_info(engine, precision)  # before anything is written: a missing extra says so
     if engine == "mjx":
         _check_for_mjx(s)  # a law JAX cannot trace, an option MJX lacks: one line, now
-    _check_obstacles(s)
     if out is None:
         with tempfile.TemporaryDirectory(prefix=f"spherebot-sweep-{s.name}-") as tmp:
             table = _sweep(s, Path(tmp), eng, threads=threads, scheduler=scheduler, overwrite=False,

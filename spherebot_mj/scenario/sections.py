@@ -247,7 +247,7 @@ class Ground:
         if self.slope_deg >= 90.0:
             raise ScenarioError(f"ground.slope_deg = {self.slope_deg:g}: a slope is below 90 deg (90 is a "
                                 "wall): give the angle from the horizontal, e.g. 5")
-        for key in ("patches", "obstacles", "roughness_amplitude"):
+        for key in ("patches", "obstacles"):
             if getattr(self, key) and self.slope_deg != 0.0:
                 raise ScenarioError(f"ground.{key} on a slope (ground.slope_deg = {self.slope_deg:g}) is not "
                                     f"supported yet: give {key} on a level floor (slope_deg = 0)")

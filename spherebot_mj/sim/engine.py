@@ -44,9 +44,10 @@ from ..actuation import wheels, wheels_math
 from ..control import compiled, sensing
 from ..control.gains import Gains, saturate
 from ..control.law import check_start, failure_message, three_torques
-from ..errors import EngineError, LawError
+from ..errors import LawError
 from ..scenario import Scenario
 from . import divergence
+from .diagnostics import contact_diagnostics
 from .hook import control_hook
 from .model import compile_model, initial_state
 from .patches import FloorFriction
@@ -57,7 +58,8 @@ def structure_key(s: Scenario) -> tuple:
     sim, con = s.simulation, s.contact
     return (sim.timestep, sim.integrator, s.n_samples, sim.steps_per_sample, con.condim, con.cone,
             sensing.held(s), sensing.hold_steps(s), sensing.noisy(s), s.controller.law, s.law.fingerprint,
-            actuation.of(s).plan(s))
+            actuation.of(s).plan(s),
+            (len(s.ground.patches), len(s.ground.obstacles), tuple(s.bumps)))  # the ground's geoms (and mesh)
 
 
 @dataclass
@@ -160,12 +162,6 @@ def simulate_batch(
     s0 = scenarios[0]
     n, S, k = len(scenarios), s0.n_samples, s0.simulation.steps_per_sample
     law = s0.law
-    for s in scenarios:  # its contact measures are the plane's (see the module's docstring)
-        if s.ground.shapes:
-            raise EngineError(f"{s.name}: obstacles and bumps (ground.obstacles, ground.roughness_*) are "
-                              "not in the batched engine, whose "
-                              "contact measures assume the ball on the floor's plane: simulate or validate "
-                              "each scenario instead")
     if use_compiled and (controls is not None or not compiled.eligible(s0)):
         raise ValueError("the compiled controller runs a law without rate or noise, "
                          "and records no controls: pass use_compiled=False")
@@ -203,6 +199,9 @@ def simulate_batch(
     mu = np.array([s.contact.friction for s in scenarios])
     patches = [(j, s.ground.patches) for j, s in enumerate(scenarios) if s.ground.patches]
     floor_friction = FloorFriction(models, scenarios)  # set under each robot before every step
+    # robots with obstacles or bumps: their contact measures from a forward of their own model
+    shaped = [(j, models[j], mujoco.MjData(models[j]), FloorFriction([models[j]], [s]))
+              for j, s in enumerate(scenarios) if s.ground.shapes]
     g = np.array([s.simulation.gravity for s in scenarios])
     radius = np.array([s.robot.radius for s in scenarios])
     spin_rate = np.array([s.spin_rate for s in scenarios])  # what each robot's law claims
@@ -338,6 +337,13 @@ def simulate_batch(
             mu_b[:, j] = ground.friction_at(buf_q[:B, j, 0:2], p, mu[j])
         res = sample_metrics(buf_q[:B], buf_v[:B], buf_a[:B], radius=radius, mu=mu_b, g=g,
                              spin_rate=spin_rate, normal=normal)
+        for j, m_j, d_j, f_j in shaped:  # off the plane: MuJoCo's own contacts, as the single run reads
+            for b in range(B):
+                d_j.qpos[:], d_j.qvel[:] = buf_q[b, j], buf_v[b, j]
+                f_j.apply(d_j.qpos)
+                mujoco.mj_forward(m_j, d_j)
+                _, _, res["friction_utilization"][b, j], res["slip_speed"][b, j], _, _ = contact_diagnostics(
+                    m_j, d_j, mu[j], d_j.qvel)
         for name, arr in res.items():
             arr[buf_dead[:B]] = np.nan
             out[name][:, idx] = arr.T

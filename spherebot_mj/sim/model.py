@@ -106,9 +106,12 @@ BUMP_RGBA = (0.62, 0.56, 0.48, 1.0)  # light brown: the bumps of a rough floor
 HIDDEN_GROUP = 4  # geoms that collide but are drawn otherwise (renderers show groups 0-2)
 
 
-def _cap_mesh(bumps: list, rho: float, slices: int = 24, rings: int = 6) -> tuple[list[float], list[int]]:
+def _cap_mesh(bumps: list, rho: float, n: tuple = ground.E3, slices: int = 24,
+              rings: int = 6) -> tuple[list[float], list[int]]:
     """Vertices and triangles of every bump's cap (x, y, h, R each), for drawing only: a fan
-    about the top and ``rings`` rings down to the rim, where the cap meets the floor."""
+    about the top and ``rings`` rings down to the rim, where the cap meets the floor (on a
+    slope of normal ``n``, tilted onto the plane above each bump's (x, y))."""
+    Q = so3.quat_to_matrix(np.array(ground.quat(n)))
     vert: list[tuple[float, float, float]] = []
     face: list[tuple[int, int, int]] = []
     for x, y, h, R in bumps:
@@ -120,6 +123,10 @@ def _cap_mesh(bumps: list, rho: float, slices: int = 24, rings: int = 6) -> tupl
             radius, z = R * math.sin(a), h - R * (1.0 - math.cos(a))
             turns = [2.0 * math.pi * j / slices for j in range(slices)]
             vert += [(x + radius * math.cos(t), y + radius * math.sin(t), z) for t in turns]
+        if n != ground.E3:  # onto the plane: about the bump's foot, by the floor's tilt
+            z0 = float(ground.height(x, y, n))
+            vert[top:] = [tuple(np.array([x, y, z0]) + Q @ np.array([vx - x, vy - y, vz]))
+                          for vx, vy, vz in vert[top:]]
         face += [(top, top + 1 + j, top + 1 + (j + 1) % slices) for j in range(slices)]
         for k in range(rings - 1):
             r0, r1 = top + 1 + k * slices, top + 1 + (k + 1) * slices
@@ -142,12 +149,15 @@ def _ground_parts(spec: mujoco.MjSpec, scenario: Scenario) -> list:
         parts.append(world.add_geom(name=f"obstacle{i}", type=mujoco.mjtGeom.mjGEOM_BOX,
                                     size=[0.5 * length, 0.5 * width, 0.5 * height], pos=[x, y, 0.5 * height],
                                     quat=[np.cos(half), 0.0, 0.0, np.sin(half)], rgba=list(OBSTACLE_RGBA)))
+    n = g.normal  # on a slope each bump stands on the plane above (x, y), along its normal
     for i, (x, y, h, radius) in enumerate(scenario.bumps):  # spherical caps: MuJoCo's exact collider
+        foot = (x, y, float(ground.height(x, y, n)))
         parts.append(world.add_geom(name=f"bump{i}", type=mujoco.mjtGeom.mjGEOM_SPHERE,
-                                    size=[radius, 0.0, 0.0], pos=[x, y, h - radius], rgba=list(BUMP_RGBA),
-                                    group=HIDDEN_GROUP))
+                                    size=[radius, 0.0, 0.0],
+                                    pos=[foot[k] + (h - radius) * n[k] for k in range(3)],
+                                    rgba=list(BUMP_RGBA), group=HIDDEN_GROUP))
     if scenario.bumps:  # drawn as one fine mesh: a sphere metres wide is drawn in coarse facets
-        vert, face = _cap_mesh(scenario.bumps, 0.25 * g.roughness_wavelength)
+        vert, face = _cap_mesh(scenario.bumps, 0.25 * g.roughness_wavelength, n)
         spec.add_mesh(name="bumps", uservert=vert, userface=face)
         world.add_geom(name="bumps_drawn", type=mujoco.mjtGeom.mjGEOM_MESH, meshname="bumps", contype=0,
                        conaffinity=0, rgba=list(BUMP_RGBA))

@@ -415,16 +415,16 @@ BUILTIN: dict[str, dict[str, Any]] = {
 }
 
 
-# Where do the laws hold on real ground? Slope x friction x law, from random starts within 5 m
-# and random attitudes (the claims of the law: position and spin, and the line of sight for los),
-# 60 s, implicitfast; 144 runs, about a minute on 2 cores. Its report's "Why runs fail" says
+# Where do the laws hold on real ground? Slope x bumps x friction x law, from random starts within
+# 5 m and random attitudes (the claims of the law: position and spin, and the line of sight for
+# los), 60 s, implicitfast; 288 runs, about two minutes on 2 cores. Its report's "Why runs fail" says
 # which claim each run misses, and whether it slipped: on a slope no law here can come to rest
 # at its claimed end, and below tan(alpha) the ball cannot hold still at all.
 BUILTIN["terrain"] = {
     "name": "terrain", "base": "paper-a", "seed": 0,
     "set": {"simulation.duration": 60.0, "simulation.integrator": "implicitfast"},
-    "grid": {"ground.slope_deg": [0.0, 1.0, 2.0, 5.0], "contact.friction": [0.05, 0.2, 1.0],
-             "controller.law": ["paper", "los"]},
+    "grid": {"ground.slope_deg": [0.0, 1.0, 2.0, 5.0], "ground.roughness_amplitude": [0.0, 0.02],
+             "contact.friction": [0.05, 0.2, 1.0], "controller.law": ["paper", "los"]},
     "random": {"n": 6, "initial.rotation": {"dist": "uniform_so3"},
                "initial.position": {"dist": "uniform", "low": [-5.0, -5.0], "high": [5.0, 5.0]}},
     "keep_worst": 3,

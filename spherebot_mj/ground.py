@@ -17,6 +17,7 @@ Shapes: a leading batch (...,); ``n`` (3,) or (..., 3).
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -163,6 +164,57 @@ def bump_reach(height: float, bump_radius: float, radius: float) -> float:
     taken :data:`SINK` low (it rests a fraction of a millimetre into the floor) and 1 mm to spare."""
     a, b = bump_radius + radius + 1e-3, bump_radius + radius - height - SINK
     return math.sqrt(a * a - b * b)
+
+
+MIN_CELL = 0.5  # m: a flat height field of 0.5 m cells costs a ball rolling at 1 m/s 4.7 % in 5 s
+HEIGHTFIELD_SINK = 1e-3  # m, the field's 0 lies this far below the floor: flat parts never touch
+
+
+def read_heightfield(path: str) -> NDArray[np.float64]:
+    """:func:`_read_heightfield`, read once per version of the file."""
+    import os
+
+    try:
+        stamp = os.stat(path).st_mtime_ns
+    except OSError:
+        stamp = -1
+    return _cached_heightfield(str(path), stamp)
+
+
+@functools.lru_cache(maxsize=8)
+def _cached_heightfield(path: str, stamp: int) -> NDArray[np.float64]:
+    return _read_heightfield(path)
+
+
+def _read_heightfield(path: str) -> NDArray[np.float64]:
+    """The heights (rows along y, columns along x) of a .npy 2-D array or a .png's grey levels,
+    scaled to 0..1 (the lowest 0); a one-line ScenarioError for a file that cannot be read, is not
+    2-D, has fewer than 2 x 2 samples, or holds a non-finite value."""
+    from .errors import ScenarioError
+
+    key = f"ground.heightfield = {path!r}"
+    try:
+        if str(path).lower().endswith(".npy"):
+            h = np.load(path, allow_pickle=False)
+        elif str(path).lower().endswith(".png"):
+            import matplotlib.image
+
+            h = matplotlib.image.imread(path)
+            if h.ndim == 3:  # colour: the mean of its colour channels (alpha dropped)
+                h = h[..., :3].mean(axis=2)
+        else:
+            raise ScenarioError(f"{key}: give a .npy or a .png file")
+    except ScenarioError:
+        raise
+    except (OSError, ValueError, SyntaxError) as exc:
+        raise ScenarioError(f"{key}: cannot be read ({exc})") from None
+    h = np.asarray(h, dtype=float) if np.asarray(h).dtype.kind in "fiub" else np.zeros((0,))
+    if h.ndim != 2 or min(h.shape) < 2:
+        raise ScenarioError(f"{key}: must be a 2-D array of at least 2 x 2 heights, got shape {h.shape}")
+    if not np.isfinite(h).all():
+        raise ScenarioError(f"{key}: holds values that are not finite")
+    span = float(h.max() - h.min())
+    return (h - h.min()) / span if span > 0 else np.zeros_like(h)
 
 
 def climb_friction(height: float, radius: float) -> float:

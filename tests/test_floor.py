@@ -357,3 +357,70 @@ def test_bumps_on_a_slope_stand_on_the_plane_along_its_normal():
         foot = np.array([x, y, float(ground.height(x, y, n))])
         dist = mujoco.mj_ray(m, d, foot + n, -n, None, 1, -1, geomid)
         assert 1.0 - dist == pytest.approx(h, abs=1e-7) and m.geom(geomid[0]).name.startswith("bump")
+
+
+def _ridge(tmp_path, name="ridge.npy", cells=25):
+    """A 12 x 12 m field of 0.5 m cells, flat but for a ridge along y at x = 2 m."""
+    x = np.linspace(-6, 6, cells)
+    X, _ = np.meshgrid(x, x)
+    path = tmp_path / name
+    np.save(path, np.exp(-((X - 2.0) / 0.6) ** 2))
+    return path
+
+
+@pytest.mark.parametrize("make, over, words", [
+    (lambda p: None, {"ground.heightfield": "nope.npy", "ground.heightfield_size": [6, 6, 0.03]},
+     "cannot be read"),
+    (lambda p: np.save(p / "a.npy", np.zeros(5)), {"ground.heightfield_size": [6, 6, 0.03]}, "2-D array"),
+    (lambda p: np.save(p / "a.npy", np.full((5, 5), np.nan)), {"ground.heightfield_size": [6, 6, 0.03]},
+     "not finite"),
+    (lambda p: np.save(p / "a.npy", np.zeros((101, 101))), {"ground.heightfield_size": [6, 6, 0.03]},
+     "finer than MuJoCo's"),
+    (lambda p: np.save(p / "a.npy", np.zeros((5, 5))), {}, "needs ground.heightfield_size"),
+    (lambda p: np.save(p / "a.npy", np.zeros((5, 5))), {"ground.heightfield_size": [6, 6, 0.03],
+                                                         "ground.slope_deg": 2.0}, "not supported"),
+    (lambda p: (p / "a.txt").write_text("1 2"),
+     {"ground.heightfield": "a.txt", "ground.heightfield_size": [6, 6, 1]}, "give a .npy or a .png"),
+])
+def test_bad_heightfields_are_one_line(tmp_path, make, over, words):
+    make(tmp_path)
+    over = {"ground.heightfield": "a.npy", **over}
+    over["ground.heightfield"] = str(tmp_path / over["ground.heightfield"])
+    with pytest.raises(ScenarioError) as err:
+        sb.load_scenario("paper-a", **over)
+    assert words in str(err.value) and "\n" not in str(err.value)
+
+
+def test_a_heightfield_from_a_file_relative_to_the_scenario(tmp_path):
+    """NPY heights and the same as PNG grey levels give one field (to the PNG's 1/255); a relative
+    path is the scenario file's folder's; its surface is where the file says; the ball may not
+    start on a rise; its flat part, 1 mm below the floor, is never touched (a roll across it is
+    the plain floor's, bit for bit); the line-of-sight law crosses a 3 cm ridge and converges."""
+    import matplotlib.image
+
+    path = _ridge(tmp_path)
+    matplotlib.image.imsave(tmp_path / "ridge.png", np.load(path), cmap="gray", vmin=0, vmax=1)
+    np.testing.assert_allclose(ground.read_heightfield(str(tmp_path / "ridge.png")),
+                               ground.read_heightfield(str(path)), atol=1 / 255 + 1e-9)
+    (tmp_path / "s.toml").write_text('[ground]\nheightfield = "ridge.npy"\nheightfield_size = [6, 6, 0.03]\n'
+                                     '[controller]\nlaw = "los"\n[simulation]\nduration = 60.0\n')
+    s = sb.load_scenario(str(tmp_path / "s.toml"))
+    assert s.ground.heightfield == str(path)
+    m = M.compile_model(s)
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    geomid = np.zeros(1, np.int32)
+    for px, py in ((2.0, 0.0), (2.5, -3.0)):
+        top = 1.0 - mujoco.mj_ray(m, d, np.array([px, py, 1.0]), np.array([0.0, 0.0, -1.0]), None, 1, -1,
+                                  geomid)
+        assert top == pytest.approx(0.03 * math.exp(-((px - 2.0) / 0.6) ** 2) - 1e-3, abs=2e-4)
+    with pytest.raises(ScenarioError, match="start the ball where the field is flat"):
+        s.replace(**{"initial.position": [2.0, 1.0]})
+    flat = {"ground.heightfield": str(path), "ground.heightfield_size": [6, 6, 0.03],
+            "initial.position": [-3.0, 0.3]}
+    on_field = _push(_scenario(**flat), [0, 0, 0], 2.0, v0=1.0)
+    plane = _push(_scenario(**{"initial.position": [-3.0, 0.3]}), [0, 0, 0], 2.0, v0=1.0)
+    np.testing.assert_array_equal(on_field[1], plane[1])
+    tr = sb.simulate(s, model="mujoco")
+    assert tr.position[:, 2].max() - tr.position[0, 2] > 0.02  # it went over the ridge
+    assert np.hypot(*tr.position[-1, :2]) < 1e-3

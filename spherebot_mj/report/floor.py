@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from .page import MODEL_NAMES, num, table
+from .page import MODEL_NAMES, esc, num, table
 
 LEAD = (
     "<p>The paper's proof, and both idealized models, are for a plane of one friction with nothing on "
@@ -70,6 +70,16 @@ def html(fl: dict[str, Any]) -> str:
             f"in the crease at its foot; {most}. MuJoCo's centre crossed {b.get('crossed', '—')} of them, "
             f"over them {num(b.get('time_on_s'), 's')} in all, and rose by up to "
             f"{num(_mm(b.get('rose')), 'mm')}.</p>")
+    hf = fl.get("heightfield")
+    if hf:
+        hx, hy, top = hf["size"]
+        rose = num(_mm(hf.get("rose")), "mm")
+        parts.append(
+            f"<p>A height field from {esc(hf['file'])}: {hf['samples'][1]} × {hf['samples'][0]} "
+            f"samples over {2 * hx:g} × {2 * hy:g} m (cells of {hf['cell']:.3g} m), up to "
+            f"{top * 100:g} cm, its lowest value 1 mm below the floor. MuJoCo's ball meets its "
+            "triangles' edges, which cost a rolling ball speed (on a flat field of 0.5 m cells, 4.7 % "
+            f"in 5 s at 1 m/s: scripts/study_ground.py); its centre rose by up to {rose}.</p>")
     rows = [[MODEL_NAMES[m] + (" (plain floor)" if m != "mujoco" else ""), num(r["position_error"], "m"),
              num(r["spin_error"], "rad/s"), f"{r['tilt_deg']:.3g}°"] for m, r in fl["models"].items()]
     parts.append("<p>Where each run ended:</p>" + table(

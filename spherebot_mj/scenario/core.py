@@ -111,6 +111,7 @@ class Scenario:
                 raise ScenarioError(f"[{key}] must be a {cls.__name__}, got {value!r}")
         self._check_actuation()
         self._check_start_clear()
+        self._check_start_on_flat_field()
         self._check_bumps()
         rate, dt = self.controller.rate, self.simulation.timestep
         if rate is not None:
@@ -140,6 +141,22 @@ class Scenario:
                 f"ground.roughness_wavelength = {g.roughness_wavelength:g} m is finer than the solver "
                 f"resolves at simulation.timestep = {dt:g} s (a ball at 1 m/s would cross a bump in under "
                 f"{BUMP_STEPS} steps): give at least {need:g} m, or a smaller timestep")
+
+    def _check_start_on_flat_field(self) -> None:
+        """On a height field the ball starts where the field lies below the floor (its flat 0)."""
+        g, r = self.ground, self.robot.radius
+        if g.heightfield is None or g.heightfield_size is None:
+            return
+        hx, hy, top = g.heightfield_size
+        field = ground.read_heightfield(g.heightfield)
+        ys, xs = np.linspace(-hy, hy, field.shape[0]), np.linspace(-hx, hx, field.shape[1])
+        x0, y0 = self.initial.position
+        near = np.hypot(xs[None, :] - x0, ys[:, None] - y0) <= r
+        if near.any() and float(field[near].max()) * top > ground.HEIGHTFIELD_SINK:
+            rise = float(field[near].max()) * top
+            raise ScenarioError(f"initial.position = {list(self.initial.position)} is on ground.heightfield "
+                                f"where it rises {rise:.3g} m: start the ball where the field is flat (its "
+                                "lowest value)")
 
     def _check_start_clear(self) -> None:
         """The ball does not start inside an obstacle: its footprint's horizontal distance d from

@@ -241,6 +241,11 @@ class Ground:
     roughness_seed: int = field(0, kind="int", nonnegative=True, help="the bumps' places and heights")
     roughness_extent: float = field(6.0, positive=True,
                                     help="m, half the side of the rough square about the origin")
+    heightfield: str | None = field(None, kind="str", optional=True,
+                                    help="a .npy (2-D array) or .png (grey levels) of heights, rows along y")
+    heightfield_size: tuple[float, float, float] | None = field(
+        None, kind="vector", n=3, positive=True, optional=True,
+        help="m, [half x, half y, top]: the field spans |x|, |y| within them, its values scaled to 0..top")
 
     def __post_init__(self) -> None:
         check_section(self, "ground")
@@ -261,6 +266,7 @@ class Ground:
                 if x0 < a1 and a0 < x1 and y0 < b1 and b0 < y1:
                     raise ScenarioError(f"ground.patches[{i}] overlaps ground.patches[{j}]: patches may "
                                         "touch but not overlap (which friction would hold there?)")
+        self._check_heightfield()
         quarter = 0.25 * self.roughness_wavelength
         if self.roughness_amplitude > quarter:
             raise ScenarioError(
@@ -299,6 +305,27 @@ class Ground:
         for bit)."""
         return None if self.slope_deg == 0.0 else self.normal
 
+    def _check_heightfield(self) -> None:
+        if self.heightfield is None:
+            if self.heightfield_size is not None:
+                raise ScenarioError("ground.heightfield_size needs ground.heightfield (a .npy or .png file)")
+            return
+        if self.heightfield_size is None:
+            raise ScenarioError(f"ground.heightfield = {self.heightfield!r} needs ground.heightfield_size = "
+                                "[half x, half y, top] (m)")
+        if self.slope_deg or self.roughness_amplitude:
+            raise ScenarioError("ground.heightfield on a slope or with roughness_amplitude is not supported: "
+                                "give one kind of rough ground on a level floor")
+        h = ground.read_heightfield(self.heightfield)  # one-line errors for a bad file
+        hx, hy, _ = self.heightfield_size
+        cell = min(2.0 * hx / (h.shape[1] - 1), 2.0 * hy / (h.shape[0] - 1))
+        if cell < ground.MIN_CELL:
+            raise ScenarioError(
+                f"ground.heightfield {self.heightfield!r}: cells of {cell:.3g} m are finer than MuJoCo's "
+                f"height field resolves for a rolling ball (at least {ground.MIN_CELL:g} m: every triangle "
+                "edge costs it speed, scripts/study_ground.py): enlarge heightfield_size or give fewer "
+                "samples")
+
     @property
     def plain(self) -> bool:
         """A floor the idealized models describe: a plane of one friction, nothing on it."""
@@ -307,7 +334,7 @@ class Ground:
     @property
     def shapes(self) -> bool:
         """Something stands on the floor (obstacles or bumps): contacts off the plane."""
-        return bool(self.obstacles) or self.roughness_amplitude > 0.0
+        return bool(self.obstacles) or self.roughness_amplitude > 0.0 or self.heightfield is not None
 
     def bumps(self) -> list[tuple[float, float, float, float]]:
         """The bumps, (x, y, height, sphere radius) each (m): :func:`spherebot_mj.ground.bumps`."""

@@ -59,7 +59,8 @@ def structure_key(s: Scenario) -> tuple:
     return (sim.timestep, sim.integrator, s.n_samples, sim.steps_per_sample, con.condim, con.cone,
             sensing.held(s), sensing.hold_steps(s), sensing.noisy(s), s.controller.law, s.law.fingerprint,
             actuation.of(s).plan(s),
-            (len(s.ground.patches), len(s.ground.obstacles), tuple(s.bumps)))  # the ground's geoms (and mesh)
+            (len(s.ground.patches), len(s.ground.obstacles), tuple(s.bumps),  # the ground's geoms (and mesh)
+             s.ground.heightfield, s.ground.heightfield_size))
 
 
 @dataclass

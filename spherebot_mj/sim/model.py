@@ -161,6 +161,14 @@ def _ground_parts(spec: mujoco.MjSpec, scenario: Scenario) -> list:
         spec.add_mesh(name="bumps", uservert=vert, userface=face)
         world.add_geom(name="bumps_drawn", type=mujoco.mjtGeom.mjGEOM_MESH, meshname="bumps", contype=0,
                        conaffinity=0, rgba=list(BUMP_RGBA))
+    if g.heightfield is not None and g.heightfield_size is not None:  # its 0 a little below the floor:
+        hx, hy, top = g.heightfield_size  # only where it rises is it touched
+        field = ground.read_heightfield(g.heightfield)
+        spec.add_hfield(name="heightfield", size=[hx, hy, top, 0.05], nrow=field.shape[0],
+                        ncol=field.shape[1], userdata=field.ravel().tolist())
+        parts.append(world.add_geom(name="heightfield", type=mujoco.mjtGeom.mjGEOM_HFIELD,
+                                    hfieldname="heightfield", pos=[0.0, 0.0, -ground.HEIGHTFIELD_SINK],
+                                    rgba=list(BUMP_RGBA)))
     for i, (x0, y0, x1, y1, _) in enumerate(g.patches):
         world.add_geom(name=f"patch{i}", type=mujoco.mjtGeom.mjGEOM_BOX, contype=0, conaffinity=0,
                        size=[0.5 * (x1 - x0), 0.5 * (y1 - y0), 0.0005],
@@ -235,7 +243,8 @@ def rest_height(model: mujoco.MjModel, radius: float) -> float:
 
 _REST: dict[tuple, float] = {}
 _PLAIN = {"ground.slope_deg": 0.0, "ground.patches": [], "ground.obstacles": [],
-          "ground.roughness_amplitude": 0.0}  # the plain level floor
+          "ground.roughness_amplitude": 0.0, "ground.heightfield": None,
+          "ground.heightfield_size": None}  # the plain level floor
 
 
 def _rest_key(s: Scenario) -> tuple:

@@ -122,6 +122,16 @@ def floor(s: Scenario, main: dict[str, Trajectory | None]) -> dict[str, Any]:
         out["obstacles"].append(row)
     if s.bumps:
         out["bumps"] = _bumps(s, mj, most, mgr)
+    g = s.ground
+    if g.heightfield is not None and g.heightfield_size is not None:
+        field = ground.read_heightfield(g.heightfield)
+        hx, hy, top = g.heightfield_size
+        row = {"file": g.heightfield, "size": [hx, hy, top], "samples": list(field.shape),
+               "cell": min(2 * hx / (field.shape[1] - 1), 2 * hy / (field.shape[0] - 1))}
+        if mj is not None and len(mj):
+            rest = float(np.median(mj.position[: max(2, len(mj) // 100), 2]))
+            row["rose"] = float(mj.position[:, 2].max() - rest)
+        out["heightfield"] = row
     return out
 
 

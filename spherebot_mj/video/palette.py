@@ -56,6 +56,8 @@ def ground_entries(ground: Any) -> list[tuple[str, tuple[float, ...]]]:
         out.append(("obstacle" + ("s" if len(ground.obstacles) > 1 else ""), OBSTACLE_RGBA))
     if ground.roughness_amplitude:
         out.append((f"bumps up to {ground.roughness_amplitude * 100:g} cm", BUMP_RGBA))
+    if ground.heightfield is not None and ground.heightfield_size is not None:
+        out.append((f"height field up to {ground.heightfield_size[2] * 100:g} cm", BUMP_RGBA))
     return out
 
 

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import functools
 import math
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -114,22 +115,38 @@ def friction_at(xy: ArrayLike, patches: tuple, mu: float) -> NDArray[np.float64]
     in one (x_min <= x < x_max, y_min <= y < y_max), else ``mu``."""
     xy = np.asarray(xy, dtype=float)
     out = np.full(xy.shape[:-1], float(mu))
-    for x0, y0, x1, y1, m in patches:
-        inside = (xy[..., 0] >= x0) & (xy[..., 0] < x1) & (xy[..., 1] >= y0) & (xy[..., 1] < y1)
-        out = np.where(inside, m, out)
+    for patch in patches:
+        out = np.where(in_patch(xy[..., 0], xy[..., 1], patch), patch[4], out)
     return out
 
 
+def in_patch(x: Any, y: Any, patch: tuple) -> Any:
+    """Whether the points (x, y) (floats or arrays, m) lie in the patch (x_min <= x < x_max,
+    y_min <= y < y_max): the rule every consumer of a patch uses."""
+    x0, y0, x1, y1 = patch[:4]
+    return (x >= x0) & (x < x1) & (y >= y0) & (y < y1)
+
+
+def box_axes(x: Any, y: Any, box: tuple) -> tuple[Any, Any]:
+    """The points (x, y) (floats or arrays, m) in the axes of an obstacle [x, y, length, width,
+    height, yaw_deg]: along its length and across it, from its centre."""
+    c, s = math.cos(math.radians(box[5])), math.sin(math.radians(box[5]))
+    dx, dy = x - box[0], y - box[1]
+    return c * dx + s * dy, -s * dx + c * dy
+
+
 def friction_under(x: float, y: float, patches: tuple, mu: float) -> float:
-    """:func:`friction_at` of one point, on floats (called before every physics step)."""
-    for x0, y0, x1, y1, m in patches:
-        if x0 <= x < x1 and y0 <= y < y1:
-            return m
+    """:func:`friction_at` of one point, on floats (called before every physics step): the last
+    patch that holds it, as there."""
+    for patch in reversed(patches):
+        if in_patch(x, y, patch):
+            return patch[4]
     return mu
 
 
+@functools.lru_cache(maxsize=64)
 def bumps(amplitude: float, wavelength: float, seed: int,
-          extent: float) -> list[tuple[float, float, float, float]]:
+          extent: float) -> tuple[tuple[float, float, float, float], ...]:
     """Random bumps on the square |x|, |y| <= ``extent`` (m): one on each cell of a grid of
     spacing ``wavelength``, jittered by up to a quarter of it, a smooth spherical cap of height
     h ~ U(amplitude / 4, amplitude) and footprint radius rho = wavelength / 4 (so no two
@@ -147,7 +164,7 @@ def bumps(amplitude: float, wavelength: float, seed: int,
             y = (j - 0.5 * (n - 1)) * wavelength + rng.uniform(-rho, rho)
             h = amplitude * rng.uniform(0.25, 1.0)
             out.append((float(x), float(y), float(h), float((rho * rho + h * h) / (2.0 * h))))
-    return out
+    return tuple(out)
 
 
 def bump_count(wavelength: float, extent: float) -> int:

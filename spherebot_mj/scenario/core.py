@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import functools
 import math
 import os
 import warnings
@@ -165,8 +166,7 @@ class Scenario:
         r = self.robot.radius
         x0, y0 = self.initial.position
         for i, (x, y, length, width, height, yaw) in enumerate(self.ground.obstacles):
-            c, s = math.cos(math.radians(yaw)), math.sin(math.radians(yaw))
-            u, v = c * (x0 - x) + s * (y0 - y), -s * (x0 - x) + c * (y0 - y)  # in the box's axes
+            u, v = ground.box_axes(x0, y0, (x, y, length, width, height, yaw))
             d = math.hypot(max(abs(u) - 0.5 * length, 0.0), max(abs(v) - 0.5 * width, 0.0))
             reach = r if height >= r else math.sqrt(r * r - (r - height) ** 2)
             if d < reach:
@@ -218,16 +218,16 @@ class Scenario:
                 "\"implicit\" with wheels")
 
     # Derived quantities used by every consumer: computed here, never copied.
-    @property
-    def bumps(self) -> list[tuple[float, float, float, float]]:
+    @functools.cached_property
+    def bumps(self) -> tuple[tuple[float, float, float, float], ...]:
         """The floor's bumps (x, y, height, sphere radius; m) that MuJoCo's model holds: the
         ground's (:meth:`Ground.bumps`) less any a ball resting at the start or at the target
         (the origin) would touch (:func:`spherebot_mj.ground.bump_reach`): it starts at rest on
         the plain floor, and the target can be reached at rest."""
         r = self.robot.radius
         x0, y0 = self.initial.position
-        return [(x, y, h, R) for x, y, h, R in self.ground.bumps()
-                if min(math.hypot(x - x0, y - y0), math.hypot(x, y)) >= ground.bump_reach(h, R, r)]
+        return tuple((x, y, h, R) for x, y, h, R in self.ground.bumps()
+                     if min(math.hypot(x - x0, y - y0), math.hypot(x, y)) >= ground.bump_reach(h, R, r))
 
     @property
     def controller_radius(self) -> float:

@@ -336,10 +336,10 @@ class Ground:
         """Something stands on the floor (obstacles or bumps): contacts off the plane."""
         return bool(self.obstacles) or self.roughness_amplitude > 0.0 or self.heightfield is not None
 
-    def bumps(self) -> list[tuple[float, float, float, float]]:
+    def bumps(self) -> tuple[tuple[float, float, float, float], ...]:
         """The bumps, (x, y, height, sphere radius) each (m): :func:`spherebot_mj.ground.bumps`."""
         if not self.roughness_amplitude:
-            return []
+            return ()
         return ground.bumps(self.roughness_amplitude, self.roughness_wavelength, self.roughness_seed,
                             self.roughness_extent)
 

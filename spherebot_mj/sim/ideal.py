@@ -83,30 +83,42 @@ def angular_acceleration(
     return np.stack(np.broadcast_arrays(*out), axis=-1)
 
 
+def _applied(scenario: Scenario) -> Callable[..., tuple[float, float, float]]:
+    """The torque applied at (t, x, y, R, w): the scenario's law (no wheels: h = 0), within the
+    torque limit; a law that fails raises :class:`LawError` (``answered``, strict)."""
+    gains = Gains.from_scenario(scenario)
+    law, values, name = gains.law.bound(NO_MOMENTUM), gains.values, gains.law.name
+    lim = gains.torque_limit
+
+    def applied(t: float, px: float, py: float, R: tuple, w: tuple) -> tuple[float, float, float]:
+        tau = answered(name, law, t, px, py, R, w, *values)
+        assert tau is not None  # strict: a failure raised
+        t1, t2, t3 = tau
+        if lim is not None:
+            t1, t2, t3 = clip3(t1, t2, t3, lim)
+        return t1, t2, t3
+
+    return applied
+
+
 def rhs_factory(scenario: Scenario, model: str) -> Callable[[float, np.ndarray], np.ndarray]:
     """The ODE right-hand side f(t, y) on y = (x, y, R row-major (9), w (3)); floats inside.
 
     The control is the scenario's law (``controller.law``); a law that raises, or returns
     anything but three finite numbers, raises :class:`LawError` naming the time and state.
     """
-    gains = Gains.from_scenario(scenario)
-    law, values, name = gains.law.bound(NO_MOMENTUM), gains.values, gains.law.name  # no wheels: h = 0
-    r = scenario.robot.radius
-    J1, J2, J3 = scenario.robot.inertia
-    mr2 = plant_mass(scenario, model) * r * r
-    lim = gains.torque_limit
     n = sloped(scenario, model)
     if n is not None:
         return _sloped_rhs(scenario, model, n)
+    applied = _applied(scenario)
+    r = scenario.robot.radius
+    J1, J2, J3 = scenario.robot.inertia
+    mr2 = plant_mass(scenario, model) * r * r
 
     def rhs(t: float, y: np.ndarray) -> np.ndarray:
         px, py, r11, r12, r13, r21, r22, r23, r31, r32, r33, w1, w2, w3 = y.tolist()
         R = (r11, r12, r13, r21, r22, r23, r31, r32, r33)
-        tau = answered(name, law, t, px, py, R, (w1, w2, w3), *values)
-        assert tau is not None  # strict: a failure raised
-        t1, t2, t3 = tau
-        if lim is not None:
-            t1, t2, t3 = clip3(t1, t2, t3, lim)
+        t1, t2, t3 = applied(t, px, py, R, (w1, w2, w3))
         b = (t1 - (w2 * J3 * w3 - w3 * J2 * w2), t2 - (w3 * J1 * w1 - w1 * J3 * w3),
              t3 - (w1 * J2 * w2 - w2 * J1 * w1))
         a1, a2, a3 = solve_rolling(b, (r31, r32, r33), (J1, J2, J3), mr2)
@@ -135,22 +147,16 @@ def _sloped_rhs(scenario: Scenario, model: str, n: tuple[float, float, float]
                 ) -> Callable[[float, np.ndarray], np.ndarray]:
     """The rolling model on a slope: x' = (Omega x r n_p)_xy, and gravity's moment about the
     contact point joins the torque (:func:`spherebot_mj.ground.rolling_terms`)."""
-    gains = Gains.from_scenario(scenario)
-    law, values, name = gains.law.bound(NO_MOMENTUM), gains.values, gains.law.name
+    applied = _applied(scenario)
     r = scenario.robot.radius
     J1, J2, J3 = scenario.robot.inertia
     mass = plant_mass(scenario, model)
     mr2, mgr = mass * r * r, mass * scenario.simulation.gravity * r
-    lim = gains.torque_limit
 
     def rhs(t: float, y: np.ndarray) -> np.ndarray:
         px, py, r11, r12, r13, r21, r22, r23, r31, r32, r33, w1, w2, w3 = y.tolist()
         R = (r11, r12, r13, r21, r22, r23, r31, r32, r33)
-        tau = answered(name, law, t, px, py, R, (w1, w2, w3), *values)
-        assert tau is not None  # strict: a failure raised
-        t1, t2, t3 = tau
-        if lim is not None:
-            t1, t2, t3 = clip3(t1, t2, t3, lim)
+        t1, t2, t3 = applied(t, px, py, R, (w1, w2, w3))
         (vx, vy), nb, (g1, g2, g3) = ground.rolling_terms(R, (w1, w2, w3), n, r, mgr)
         b = (t1 + g1 - (w2 * J3 * w3 - w3 * J2 * w2), t2 + g2 - (w3 * J1 * w1 - w1 * J3 * w3),
              t3 + g3 - (w1 * J2 * w2 - w2 * J1 * w1))

@@ -24,7 +24,9 @@ Contact and integration defaults, and why (``scripts/study_contact.py``, paper-a
 
 from __future__ import annotations
 
+import dataclasses
 import math
+from collections.abc import Sequence
 from pathlib import Path
 
 import mujoco
@@ -35,6 +37,7 @@ from ..control.compiled import nuserdata as compiled_nuserdata  # the callback's
 from ..control.gains import CONTROLLER, Gains
 from ..errors import CallbackError
 from ..scenario import Scenario
+from ..scenario.sections import Ground
 
 BODY, GEOM, FLOOR, SITE, TARGET = "spherebot", "shell", "floor", "center", "target"
 _INTEGRATORS = {
@@ -106,8 +109,8 @@ BUMP_RGBA = (0.62, 0.56, 0.48, 1.0)  # light brown: the bumps of a rough floor
 HIDDEN_GROUP = 4  # geoms that collide but are drawn otherwise (renderers show groups 0-2)
 
 
-def _cap_mesh(bumps: list, rho: float, n: tuple = ground.E3, slices: int = 24,
-              rings: int = 6) -> tuple[list[float], list[int]]:
+def _cap_mesh(bumps: Sequence[tuple[float, float, float, float]], rho: float, n: tuple = ground.E3,
+              slices: int = 24, rings: int = 6) -> tuple[list[float], list[int]]:
     """Vertices and triangles of every bump's cap (x, y, h, R each), for drawing only: a fan
     about the top and ``rings`` rings down to the rim, where the cap meets the floor (on a
     slope of normal ``n``, tilted onto the plane above each bump's (x, y))."""
@@ -242,9 +245,7 @@ def rest_height(model: mujoco.MjModel, radius: float) -> float:
 
 
 _REST: dict[tuple, float] = {}
-_PLAIN = {"ground.slope_deg": 0.0, "ground.patches": [], "ground.obstacles": [],
-          "ground.roughness_amplitude": 0.0, "ground.heightfield": None,
-          "ground.heightfield_size": None}  # the plain level floor
+_PLAIN = {f"ground.{f.name}": f.default for f in dataclasses.fields(Ground)}  # the plain level floor
 
 
 def _rest_key(s: Scenario) -> tuple:

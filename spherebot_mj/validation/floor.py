@@ -19,7 +19,6 @@ The idealized models roll on the plain floor; MuJoCo's ball meets the patches an
 from __future__ import annotations
 
 import itertools
-import math
 from typing import Any
 
 import numpy as np
@@ -30,16 +29,12 @@ from ..sim.trajectory import Trajectory
 
 
 def _over_patch(xy: np.ndarray, patch: tuple) -> np.ndarray:
-    x0, y0, x1, y1, _ = patch
-    return (xy[:, 0] >= x0) & (xy[:, 0] < x1) & (xy[:, 1] >= y0) & (xy[:, 1] < y1)
+    return ground.in_patch(xy[:, 0], xy[:, 1], patch)
 
 
 def _over_box(xy: np.ndarray, box: tuple) -> np.ndarray:
-    x, y, length, width, _, yaw = box
-    c, s = math.cos(math.radians(yaw)), math.sin(math.radians(yaw))
-    u = c * (xy[:, 0] - x) + s * (xy[:, 1] - y)
-    v = -s * (xy[:, 0] - x) + c * (xy[:, 1] - y)
-    return (np.abs(u) <= 0.5 * length) & (np.abs(v) <= 0.5 * width)
+    u, v = ground.box_axes(xy[:, 0], xy[:, 1], box)
+    return (np.abs(u) <= 0.5 * box[2]) & (np.abs(v) <= 0.5 * box[3])
 
 
 def _peak(x: np.ndarray | None, where: np.ndarray) -> float | None:

@@ -10,6 +10,18 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 # The suite runs on every core already (pytest -n auto): validate inside a test makes its runs
 # one at a time unless the test asks for more (tests/validation/test_study.py does).
 os.environ.setdefault("SPHEREBOT_JOBS", "1")
+# One compiled-callback cache for the whole run (control/cache.py), made here in the controlling
+# process before pytest-xdist starts its workers, which inherit it (and so do the CLI's and
+# validate's processes): each law is compiled once per run, and never read from a cache that
+# an earlier run, or the user, left behind.
+if "PYTEST_XDIST_WORKER" not in os.environ and "SPHEREBOT_CACHE_DIR" not in os.environ:
+    import atexit
+    import shutil
+    import tempfile
+
+    _cache = tempfile.mkdtemp(prefix="spherebot-test-cache-")
+    os.environ["SPHEREBOT_CACHE_DIR"] = _cache
+    atexit.register(shutil.rmtree, _cache, True)
 
 import pytest
 

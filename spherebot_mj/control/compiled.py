@@ -57,7 +57,7 @@ import numpy as np
 from .. import actuation
 from ..actuation import wheels_math
 from ..errors import CallbackError, SpherebotWarning
-from . import layout, sensing
+from . import cache, layout, sensing
 from .gains import CONTROLLER
 from .law import Law
 
@@ -148,6 +148,14 @@ def _answers(scenario: Scenario) -> bool:
 
 
 _WARNED: set[tuple[str, str]] = set()
+_ORIGIN: dict[tuple[str, str, tuple[str, int]], str] = {}
+
+
+def origin(law: Law, plan: tuple[str, int] = ("body", 3)) -> str | None:
+    """Where this process got the callback of ``law`` and ``plan``: ``"disk cache"`` (numba's
+    cache, compiled by an earlier process), ``"compiled, cached"`` (compiled here and stored),
+    ``"compiled"`` (in memory: the cache is off or cannot be written), or None (not yet)."""
+    return _ORIGIN.get((law.name, law.fingerprint, plan))
 
 # d->userdata, word by word (see the module docstring)
 CAPTURE, ACC = 0, 1  # the engine's capture flag, and the acceleration it captured (3)
@@ -229,7 +237,9 @@ def _numba_reason(exc: BaseException) -> str:
 def callback(law: Law, plan: tuple[str, int] = ("body", 3)) -> Any:
     """The compiled ``mjcb_control`` of ``law`` (one version of its code) driving the actuation
     ``plan`` (:func:`sizes`): a ctypes function pointer, compiled once per law, plan and
-    process (about 0.6 s; not cached on disk, since the struct offsets are compiled in).
+    process, and from numba's cache on disk (:mod:`.cache`) once compiled by any process for
+    this law's code, the package's and the struct offsets (the first compile of a law takes a
+    few seconds; a cached one loads in a fraction of that).
     With wheels the law's body torque goes through the drive of
     :func:`spherebot_mj.actuation.wheels_math.command` (compiled with it), which reads its
     data from the numeric field after the law's values. Raises CallbackError when numba
@@ -254,13 +264,10 @@ def callback(law: Law, plan: tuple[str, int] = ("body", 3)) -> Any:
 
         return sig, codegen
 
-    try:
-        fn = _jitted(law.function, numba, {})  # with the helpers of its module (los_budget's core)
-        state = [types.UniTuple(types.float64, 3)] * (2 if law.uses_momentum else 1)  # w (and h)
-        fn.compile((types.float64, types.float64, types.UniTuple(types.float64, 9), *state,
-                    *([types.float64] * k)))
-    except Exception as exc:  # noqa: BLE001 - numba's errors are many; the message says it
-        raise CallbackError(_numba_reason(exc)) from None
+    fn = _jitted(law.function, numba, {})  # with the helpers of its module (los_budget's core)
+    state = [types.UniTuple(types.float64, 3)] * (2 if law.uses_momentum else 1)  # w (and h)
+    law_signature = (types.float64, types.float64, types.UniTuple(types.float64, 9), *state,
+                     *([types.float64] * k))
     entries = numba.njit(so3.quat_entries, error_model="numpy")
     nq, nv, nu = sizes(plan)
     nwheel = plan[1] if plan[0] == "wheels" else 0
@@ -334,10 +341,10 @@ def callback(law: Law, plan: tuple[str, int] = ("body", 3)) -> Any:
         "    flag[CAPTURE] = 0.0",
     ]
     source = "def control(m, d):\n" + "".join(f"    {line}\n" for line in body)
-    scope = {"numba": numba, "np": np, "as_doubles": as_doubles, "entries": entries, "law": fn,
-             "command": _jitted(wheels_math.command, numba, {}),
-             "momentum": _jitted(wheels_math.momentum, numba, {}),
-             "QPOS": dw_["qpos"], "QVEL": dw_["qvel"], "CTRL": dw_["ctrl"], "WARM": dw_["qacc_warmstart"],
+    functions = {"numba": numba, "np": np, "as_doubles": as_doubles, "entries": entries, "law": fn,
+                 "command": _jitted(wheels_math.command, numba, {}),
+                 "momentum": _jitted(wheels_math.momentum, numba, {})}
+    constants = {"QPOS": dw_["qpos"], "QVEL": dw_["qvel"], "CTRL": dw_["ctrl"], "WARM": dw_["qacc_warmstart"],
              "USER": dw_["userdata"], "TIME": dw_["time"], "DLAST": max(dw_.values()), "NU": mw_["nu"],
              "NQ": mw_["nq"], "NV": mw_["nv"],
              "NNUMERIC": mw_["nnumeric"], "NNUMERICDATA": mw_["nnumericdata"],
@@ -345,11 +352,20 @@ def callback(law: Law, plan: tuple[str, int] = ("body", 3)) -> Any:
              "NUSER": NUSERDATA, "STATUS": STATUS, "FAIL_TIME": FAIL_TIME, "FAIL_OUT": FAIL_OUT,
              "FAIL_STATE": FAIL_STATE, "RAISED": RAISED, "NOT_FINITE": NOT_FINITE, "CAPTURE": CAPTURE,
              "ACC": ACC, "CTRL_AT": CTRL_AT}
-    exec(compile(source, f"<spherebot_mj compiled callback of {law.name}>", "exec"), scope)
+    # from a file of the disk cache (control/cache.py) where it can be: numba then compiles it
+    # once per law, plan and package version, for every process, not once per process
+    control, from_file = cache.function(source, {**functions, **constants}, "control",
+                                        cache_key=cache.key(source, constants, law=law, plan=plan))
     try:
-        control: Any = scope["control"]
-        cf = numba.cfunc(types.void(types.voidptr, types.voidptr), error_model="numpy")(control)
-    except Exception as exc:  # noqa: BLE001
+        cf = numba.cfunc(types.void(types.voidptr, types.voidptr), error_model="numpy",
+                         cache=from_file)(control)
+    except Exception as exc:  # noqa: BLE001 - numba's errors are many; the message says it
+        try:  # the law alone: numba's words about the user's own code, where it fails
+            fn.compile(law_signature)
+        except Exception as law_exc:  # noqa: BLE001
+            raise CallbackError(_numba_reason(law_exc)) from None
         raise CallbackError(_numba_reason(exc)) from None
     _ALIVE.append(cf)  # the machine code lives as long as the CFunc: keep it for the process
+    _ORIGIN[(law.name, law.fingerprint, plan)] = (
+        "disk cache" if cf.cache_hits else "compiled, cached" if from_file else "compiled")
     return cf.ctypes

@@ -12,7 +12,7 @@ LAYERS = [
     {"_version", "errors", "so3", "paths", "ground"},  # ground: the floor's geometry, plain formulas
     {"measures"},
     {"actuation"},  # where the torque comes from (body torques, reaction wheels): plain physics
-    {"control"},  # laws are plain functions; a scenario names one and validates its parameters
+    {"control", "sensing"},  # laws are plain functions; a scenario names one and validates its parameters
     {"scenario"},
     {"sim"},
     {"checks"},

@@ -148,6 +148,10 @@ def summarize(tr: Trajectory) -> dict[str, Any]:
 
         out["wheels"] = assess(tr)
     ex = tr.extras
+    if "belief_position" in ex and len(tr):
+        from .belief import summary as belief_summary
+
+        out["belief"] = belief_summary(tr)
     if "mu_required" in ex:
         out["max_mu_required"] = float(np.max(ex["mu_required"]))
     if "slip_speed" in ex:

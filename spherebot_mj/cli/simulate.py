@@ -76,6 +76,11 @@ def cmd_simulate(args: argparse.Namespace) -> int:
               f"{slip_window(c['settle_time'])}, max friction utilization "
               f"{'n/a' if util is None else f'{util:.3f}'}, max penetration "
               f"{c['max_penetration'] * 1e3:.3f} mm" + contact_gaps(c).replace(";", ","))
+    if "belief" in summary:  # the law read the estimate: what the robot believes, against the truth
+        from ..checks.belief import sentence
+
+        b = summary["belief"]
+        print(f"  the robot {sentence(b)}; {b['fixes']} position fixes fused")
     if "max_mu_required" in summary:
         print(f"  max friction coefficient needed to roll: {summary['max_mu_required']:.3f}")
     print(f"  wrote {out}/metrics.json and {out}/trajectory.npz")

@@ -32,14 +32,24 @@ BLOCK = 1024
 
 
 def hold_steps(s: Scenario) -> int:
-    """Physics steps per controller update (1: every step, or every call without a rate)."""
+    """Physics steps per controller update (1: every step, or every call without a rate); a law
+    reading the estimate updates with the estimator, at ``sensing.rate``."""
     c = s.controller
+    if estimated(s):
+        assert s.sensing is not None
+        return int(round(1.0 / (s.sensing.rate * s.simulation.timestep)))
     return 1 if c.rate is None else int(round(1.0 / (c.rate * s.simulation.timestep)))
 
 
 def held(s: Scenario) -> bool:
-    """True when the control is computed once per update and held (rate or noise set)."""
-    return s.controller.rate is not None or noisy(s)
+    """True when the control is computed once per update and held (rate or noise set, or the
+    law reads the estimator's belief)."""
+    return s.controller.rate is not None or noisy(s) or estimated(s)
+
+
+def estimated(s: Scenario) -> bool:
+    """True when the law reads the estimator's belief (``[sensing] state = "estimated"``)."""
+    return s.sensing is not None and s.sensing.estimated
 
 
 def noisy(s: Scenario) -> bool:

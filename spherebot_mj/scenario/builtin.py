@@ -96,6 +96,21 @@ for _name, _base, _ground in (("patch-paper-a", "paper-a", {"patches": _STRIP}),
                       "checks": {**BUILTIN[_base]["checks"], "required": ["no_warnings"]}}
 
 
+# What the robot knows ([sensing]): its law reads the built-in estimator's belief (an IMU at the
+# centre with the ICM-42688-P's noise, Mahony's filter, no-slip odometry), not the truth. The
+# claims are judged on the truth, and reported as the robot believes them too; measured, not
+# required. Across the wet strip on odometry alone; the line-of-sight law with the gyro biased
+# by the datasheet's zero-rate tolerance (0.5 deg/s on each axis), without and with position
+# fixes at 10 Hz (1 cm of noise).
+_IMU = {"state": "estimated", "rate": 200.0}
+_BIASED = {**_IMU, "gyro_bias": [0.0087, -0.0087, 0.0087]}
+for _name, _base, _sensing in (("odometry-patch-paper-a", "patch-paper-a", _IMU),
+                               ("imu-los-a", "los-a", _BIASED),
+                               ("imu-fix-los-a", "los-a", {**_BIASED, "fix_rate": 10.0, "fix_noise": 0.01})):
+    BUILTIN[_name] = {**BUILTIN[_base], "name": _name, "sensing": _sensing,
+                      "checks": {**BUILTIN[_base]["checks"], "required": ["no_warnings"]}}
+
+
 def builtin(name: str) -> Scenario:
     """A built-in scenario by name (see :data:`BUILTIN`)."""
     if name not in BUILTIN:

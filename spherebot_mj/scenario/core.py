@@ -40,6 +40,7 @@ from .sections import (  # the package re-exports the sections' constants from s
     Simulation,
     Wheels,
 )
+from .sensing import Sensing
 
 SECTIONS: dict[str, type] = {
     "robot": Robot,
@@ -51,8 +52,9 @@ SECTIONS: dict[str, type] = {
     "wheels": Wheels,
     "simulation": Simulation,
     "checks": Checks,
+    "sensing": Sensing,
 }
-OPTIONAL_SECTIONS = ("wheels",)  # None unless the scenario has them (and then not written out)
+OPTIONAL_SECTIONS = ("wheels", "sensing")  # None unless the scenario has them (and then not written out)
 
 
 # What recording one run takes per output sample, at most (MuJoCo's: state, torque, contact
@@ -101,6 +103,7 @@ class Scenario:
     wheels: Wheels | None = None  # with actuators.kind = "wheels" (default wheels if not given)
     simulation: Simulation = dataclasses.field(default_factory=Simulation)
     checks: Checks = dataclasses.field(default_factory=Checks)
+    sensing: Sensing | None = None  # what the robot measures; None: its law reads the truth
 
     def __post_init__(self) -> None:
         check_name(self.name, "name")
@@ -114,6 +117,7 @@ class Scenario:
         self._check_start_clear()
         self._check_start_on_flat_field()
         self._check_bumps()
+        self._check_sensing()
         rate, dt = self.controller.rate, self.simulation.timestep
         if rate is not None:
             hold = 1.0 / (rate * dt)
@@ -131,6 +135,36 @@ class Scenario:
                 f"{sim.sample_rate:g} Hz is {n:.3g} samples, about {need / 2**30:.3g} GiB to record one "
                 f"run (this machine has {have / 2**30:.3g} GiB): shorten simulation.duration or lower "
                 "simulation.sample_rate")
+
+    def _check_sensing(self) -> None:
+        """[sensing] against the physics step, the shell and the controller's own keys."""
+        se, dt, c = self.sensing, self.simulation.timestep, self.controller
+        if se is None:
+            return
+        for key, period in (("rate", 1.0 / se.rate), ("latency", se.latency)):
+            steps = period / dt
+            if (key == "rate" and steps < 1 - 1e-9) or abs(steps - round(steps)) > 1e-6 * max(steps, 1.0):
+                raise ScenarioError(
+                    f"sensing.{key} = {getattr(se, key):g} {'Hz' if key == 'rate' else 's'} must be a whole "
+                    f"number of physics steps ({1 / dt:g} Hz)")
+        if se.fix_rate:
+            per = se.rate / se.fix_rate
+            if abs(per - round(per)) > 1e-6 * per:
+                raise ScenarioError(f"sensing.fix_rate = {se.fix_rate:g} Hz must divide sensing.rate = "
+                                    f"{se.rate:g} Hz (a fix arrives at an estimator update)")
+        if math.hypot(*se.imu_mount) >= self.robot.radius:
+            raise ScenarioError(f"sensing.imu_mount = {list(se.imu_mount)} lies outside the shell (radius "
+                                f"{self.robot.radius:g} m): mount the IMU inside the ball")
+        if se.estimated:
+            noisy = [k for k in ("noise_position", "noise_attitude", "noise_angular_velocity",
+                                 "noise_wheel_speed") if getattr(c, k)]
+            if noisy:
+                raise ScenarioError(f"controller.{noisy[0]} with [sensing] state = \"estimated\": the "
+                                    "estimator's sensors carry their own noise; set controller.noise_* to 0")
+            if c.rate is not None and abs(c.rate - se.rate) > 1e-9 * se.rate:
+                raise ScenarioError(f"controller.rate = {c.rate:g} Hz with [sensing] state = \"estimated\": "
+                                    f"the law updates with the estimator at sensing.rate = {se.rate:g} Hz; "
+                                    "remove controller.rate")
 
     def _check_bumps(self) -> None:
         """Bumps the solver resolves: at 1 m/s the ball crosses a bump's half-width (a quarter of

@@ -37,7 +37,7 @@ from ..control.gains import Gains
 from ..control.law import check_start, failure_message, three_torques
 from ..errors import CallbackError, DivergenceError, LawError
 from ..scenario import Scenario
-from . import divergence
+from . import divergence, sensed
 from .diagnostics import DIAGNOSTICS as _DIAGNOSTICS
 from .diagnostics import contact_diagnostics
 from .hook import control_hook
@@ -175,8 +175,15 @@ def simulate(
             raise CallbackError("use_compiled=True: the compiled callback runs no controller rate or "
                                 "noise; pass use_compiled=None or False")
         compiled.check(model, data, nvalues=len(law.params), plan=plan, ndata=len(act.data(scenario)))
+    estimator = None
     if use_compiled:
         callback: Any = compiled.callback(law, plan)
+    elif sensing.estimated(scenario):  # the law reads the estimator's belief
+        callback = sensed.make_callback(scenario, _checked(law, law.name), scenario.law_values, clock,
+                                        model, qpos0)
+        estimator = callback.estimator
+        rec["belief"] = np.empty((n, sensed.BELIEF))
+        mujoco.mj_forward(model, data)  # the IMU's first reading: the sensors at the start
     else:
         callback = make_callback(Gains.from_scenario(scenario), scenario=scenario, clock=clock)
     per_step = sensing.held(scenario) and not use_compiled  # the held callback reads the clock
@@ -214,6 +221,8 @@ def simulate(
         diag = contact_diagnostics(model, data, mu, qvel, body=body)
         for name, value in zip(_DIAGNOSTICS, diag):
             rec[name][i] = value
+        if estimator is not None:
+            rec["belief"][i] = sensed.belief_row(estimator)
 
     filled = 0
     next_report = 1.0
@@ -287,6 +296,8 @@ def _trajectory(scenario: Scenario, rec: dict, n: int, info: dict) -> Trajectory
     qpos, qvel = rec["qpos"][:n], rec["qvel"][:n]
     extras = {name: rec[name][:n] for name in _DIAGNOSTICS}
     extras.update(qpos=qpos, qvel=qvel, linear_velocity=qvel[:, 0:3])
+    if "belief" in rec:
+        extras.update(sensed.extras(rec["belief"][:n]))
     delivered = rec["torque"][:n].copy()
     torque = delivered
     if scenario.wheels is not None:  # the motors' torques, and what they give the shell

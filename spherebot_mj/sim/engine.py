@@ -44,7 +44,7 @@ from ..actuation import wheels, wheels_math
 from ..control import compiled, sensing
 from ..control.gains import Gains, saturate
 from ..control.law import check_start, failure_message, three_torques
-from ..errors import LawError
+from ..errors import LawError, ScenarioError
 from ..scenario import Scenario
 from . import divergence
 from .diagnostics import contact_diagnostics
@@ -161,6 +161,9 @@ def simulate_batch(
         raise ValueError("scenarios of one batch must share timestep, integrator, duration, "
                          f"sample rate, condim, cone, controller rate/noise and law; got {len(keys)} kinds")
     s0 = scenarios[0]
+    if sensing.estimated(s0):
+        raise ScenarioError(f"{s0.name}: [sensing] state = \"estimated\" runs in single MuJoCo runs "
+                            "(simulate, validate); the batched engine has no estimator yet: remove [sensing]")
     n, S, k = len(scenarios), s0.n_samples, s0.simulation.steps_per_sample
     law = s0.law
     if use_compiled and (controls is not None or not compiled.eligible(s0)):

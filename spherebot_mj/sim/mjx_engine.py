@@ -92,6 +92,9 @@ CHECKED_KEYS = ("simulation.integrator", "simulation.solver", "simulation.noslip
 def check_supported(s: Scenario) -> None:
     """A one-line EngineError for a scenario MJX-JAX cannot simulate as asked."""
     sim = s.simulation
+    if s.sensing is not None and s.sensing.estimated:
+        raise EngineError(f"{s.name}: [sensing] state = \"estimated\" is not in the MJX engine (it reads the "
+                          "truth): use simulate or validate")
     if s.wheels is not None:
         raise EngineError(f"{s.name}: reaction wheels are not in the MJX engine (its controller applies "
                           "body torques): use --engine mujoco")

@@ -100,7 +100,24 @@ def build_spec(scenario: Scenario, *, scene: str = "scene.xml") -> mujoco.MjSpec
     # the law's values, then what the actuation's drive reads (see control.gains; never empty)
     spec.add_numeric(name=CONTROLLER, data=(g.numeric() + actuation.of(scenario).data(scenario)) or [0.0])
     spec.nuserdata = compiled_nuserdata(actuation.of(scenario).plan(scenario))
+    if scenario.sensing is not None and scenario.sensing.estimated:
+        _add_imu(spec, scenario)
     return spec
+
+
+IMU_SITE, GYRO, ACCELEROMETER = "imu", "gyro", "accelerometer"
+
+
+def _add_imu(spec: mujoco.MjSpec, scenario: Scenario) -> None:
+    """The IMU: a site at ``sensing.imu_mount`` (body axes), MuJoCo's gyro and accelerometer on
+    it (noise-free: :mod:`spherebot_mj.sensing.imu` adds the errors). Only a scenario whose law
+    reads the estimate has them, so every other model is as it was."""
+    assert scenario.sensing is not None
+    spec.body(BODY).add_site(name=IMU_SITE, pos=list(scenario.sensing.imu_mount), size=[0.01, 0, 0], group=5)
+    spec.add_sensor(name=GYRO, type=mujoco.mjtSensor.mjSENS_GYRO, objtype=mujoco.mjtObj.mjOBJ_SITE,
+                    objname=IMU_SITE)
+    spec.add_sensor(name=ACCELEROMETER, type=mujoco.mjtSensor.mjSENS_ACCELEROMETER,
+                    objtype=mujoco.mjtObj.mjOBJ_SITE, objname=IMU_SITE)
 
 
 PATCH_RGBA = (0.94, 0.89, 0.26, 0.85)  # Okabe-Ito yellow: floor of another friction

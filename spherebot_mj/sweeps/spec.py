@@ -77,6 +77,9 @@ def _valid_keys(laws: set[str]) -> list[str]:
 
 
 def _check_key(key: str, where: str, laws: set[str]) -> None:
+    if key.startswith("sensing."):
+        raise SpecError(f"{where} {key}: sweeps read the truth; a law on the estimated state runs in "
+                        "single MuJoCo runs (simulate, validate), the batched engine has no estimator yet")
     valid = _valid_keys(laws)
     if key not in valid:
         raise unknown_key_error(key, where, valid)

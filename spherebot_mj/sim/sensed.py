@@ -1,0 +1,86 @@
+"""The MuJoCo callback of a law that reads the estimate, not the truth (``[sensing] state =
+"estimated"``).
+
+At every update (``sensing.rate``; the first call of each ``hold``-th physics step) it reads
+MuJoCo's gyro and accelerometer at the IMU's site, lets the run's
+:class:`~spherebot_mj.sensing.estimator.Estimator` update its belief (the sensors' errors and
+the fixes from outside are the estimator's), calls the law on that belief, and queues the
+motors' commands to take effect ``sensing.latency`` later (zero torque until the first
+arrives). The accelerometer reads the acceleration of the physics step before (MuJoCo
+computes acceleration sensors after the control callback): a delay of one step, as a real
+IMU's sample is older than the command it serves. Python only: the compiled callback and the
+batched engines read the truth.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Callable
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from .. import actuation, so3
+from ..control import sensing
+from ..scenario import Scenario
+from ..sensing.estimator import Estimator
+from .model import ACCELEROMETER, GYRO
+
+
+def make_callback(scenario: Scenario, law: Callable[..., Any], values: tuple[float, ...], clock: Any,
+                  model: mujoco.MjModel, qpos0: np.ndarray) -> Callable[..., None]:
+    """The held callback of a law on the estimate; ``law(t, x, y, R, w, values, h)`` checks its
+    answer. The callback's ``estimator`` attribute is the run's estimator (for recording)."""
+    se = scenario.sensing
+    assert se is not None
+    act = actuation.of(scenario)
+    drive, momentum = act.drive(scenario), act.momentum(scenario)
+    hold = sensing.hold_steps(scenario)
+    lag = int(round(se.latency / scenario.simulation.timestep))
+    gyro = model.sensor_adr[model.sensor(GYRO).id]
+    acc = model.sensor_adr[model.sensor(ACCELEROMETER).id]
+    estimator = Estimator(scenario, tuple(float(v) for v in qpos0[3:7]), float(qpos0[0]), float(qpos0[1]))
+    queue: deque[tuple[int, np.ndarray]] = deque()
+    last: dict[str, Any] = {"step": -1, "ctrl": np.zeros(model.nu)}
+
+    def callback(_m: mujoco.MjModel, d: mujoco.MjData) -> None:
+        if last["step"] != clock.step:
+            last["step"] = clock.step
+            if clock.step % hold == 0:
+                data = d.sensordata
+                estimator.update(float(d.time), data[gyro:gyro + 3].tolist(), data[acc:acc + 3].tolist(),
+                                 (float(d.qpos[0]), float(d.qpos[1])))
+                x, y, R, w = estimator.belief()
+                # the shell's rate as estimated; the wheels' speeds as their encoders read them (exactly)
+                measured = [0.0, 0.0, 0.0, *w, *d.qvel.tolist()[6:]]
+                t1, t2, t3 = law(d.time, x, y, R, w, values, momentum(measured))
+                c = np.empty(model.nu)
+                drive(t1, t2, t3, measured, c)
+                queue.append((clock.step + lag, c))
+            while queue and queue[0][0] <= clock.step:
+                last["ctrl"] = queue.popleft()[1]
+        d.ctrl[:] = last["ctrl"]
+
+    callback.estimator = estimator  # type: ignore[attr-defined]
+    return callback
+
+
+BELIEF = 13  # recorded per sample: x, y (m), quaternion (w, x, y, z), gyro bias and body rate
+# (rad/s, body), the fixes fused so far; as of the estimator's last update
+
+
+def belief_row(estimator: Estimator) -> list[float]:
+    """What the estimator believes now, as recorded: (x, y, qw, qx, qy, qz, b1, b2, b3, w1, w2,
+    w3, fixes)."""
+    return [estimator.position.x, estimator.position.y, *estimator.q, *estimator.bias, *estimator.w,
+            float(estimator.fixes)]
+
+
+def extras(rows: np.ndarray) -> dict[str, np.ndarray]:
+    """The trajectory's belief arrays from the recorded rows (N, :data:`BELIEF`)."""
+    q = rows[:, 2:6]
+    return {"belief_position": rows[:, 0:2].copy(), "belief_quaternion": q.copy(),
+            "belief_rotation": so3.quat_to_matrix(q) if len(q) else np.empty((0, 3, 3)),
+            "belief_gyro_bias": rows[:, 6:9].copy(), "belief_angular_velocity": rows[:, 9:12].copy(),
+            "belief_fixes": rows[:, 12].copy()}

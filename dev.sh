@@ -84,7 +84,7 @@ if [ -n "$latest" ]; then
   find_uv
   echo "installing the newest allowed versions into $LATEST ..." >&2
   "$UV" venv --quiet --clear --python "$PY_EXE" "$LATEST"
-  "$UV" pip install --quiet --python "$LATEST/bin/python" -e ".[test]"
+  "$UV" pip install --quiet --compile-bytecode --python "$LATEST/bin/python" -e ".[test]"
   # What this run is made of (compare with uv.lock), so that a failure can be pinned on a release.
   "$UV" pip list --python "$LATEST/bin/python" 2>/dev/null \
     | awk 'BEGIN {printf "newest allowed:"} $1 ~ /^(mujoco|mujoco-mjx|numpy|scipy|numba|jax|matplotlib)$/ {
@@ -113,7 +113,10 @@ if [ "$have_key" != "$KEY" ] || [ "$need" != "$have" ]; then
   echo "$what $VENV from uv.lock (extras: ${need:-none}) ..." >&2
   extra_args=()
   for e in $need; do extra_args+=(--extra "$e"); done
-  UV_PROJECT_ENVIRONMENT="$VENV" "$UV" sync --quiet --frozen --python "$PY_EXE" \
+  # --compile-bytecode: every package's .pyc written once here, so no process compiles numba's,
+  # SciPy's or MuJoCo's sources again on import (where PYTHONDONTWRITEBYTECODE is set, as on some
+  # CI machines, every process did: 2-3 s each; docs/performance.md)
+  UV_PROJECT_ENVIRONMENT="$VENV" "$UV" sync --quiet --frozen --compile-bytecode --python "$PY_EXE" \
     ${extra_args[@]+"${extra_args[@]}"}
   printf '%s\n%s\n' "$KEY" "$need" >"$stamp"
 fi

@@ -11,6 +11,7 @@ nav:
   - Scenarios: scenarios.md
   - Sweeps: sweeps.md
   - Control laws: laws.md
+  - What the robot knows: sensing.md
   - Results: results.md
   - Performance: performance.md
   - Development: development.md

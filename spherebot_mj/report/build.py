@@ -11,6 +11,7 @@ from ..sim.trajectory import write_json
 from ..validation import analysis
 from ..video import palette
 from . import figures as fg
+from . import belief as belief_report
 from . import floor as floor_report
 from .page import (
     CSS,
@@ -122,6 +123,13 @@ def build(out: Path, *, jobs: int = 1) -> dict[str, Any]:
                    floor_report.html(a["floor"][n])]
             if shown[n]:
                 qf.append(img(rel(draw(n, "xy_path", figdir / f"{n}-xy.png")), "xy path"))
+    qb = []
+    for n in a["scenarios"]:
+        b = a["runs"][n].get("mujoco", {}).get("belief")
+        if b is not None:
+            qb += [f"<h3>{esc(n)} <small>(law {esc(a['laws'][n])})</small></h3>",
+                   belief_report.html(n, b, scen[n]["sensing"]),
+                   img(rel(draw(n, "belief", figdir / f"{n}-belief.png")), "belief")]
     sections = [("Do the laws' claims hold?", q1)]
     if qw:
         sections.append(("Can real wheels make the torque?", [_WHEELS_LEAD, *qw]))
@@ -129,6 +137,8 @@ def build(out: Path, *, jobs: int = 1) -> dict[str, Any]:
         sections.append(("On a slope: what do the claims become?", [_SLOPE_LEAD, *qs]))
     if qf:
         sections.append(("On real ground: patches, obstacles and bumps", [floor_report.LEAD, *qf]))
+    if qb:
+        sections.append(("What the robot believes", [belief_report.LEAD, *qb]))
     sections += [("Does the no-slip assumption hold under contact physics?", q2),
                  ("Is the controller robust under real contact, and where do the models part?",
                   [*q3, _robustness_html(out)]),

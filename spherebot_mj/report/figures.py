@@ -342,3 +342,29 @@ def wheels(runs: Runs, name: str, path: Path) -> Path | None:
     _motor_curve(axes[2], runs.get("mujoco", next(iter(runs.values()))), w)
     fig.suptitle(f"{name}: the wheels against their limits (MuJoCo solid, rolling model dashed)")
     return _save(fig, path)
+
+
+def belief(runs: Runs, name: str, path: Path) -> Path | None:
+    """What the robot believed against the truth (MuJoCo's run on the estimated state): the
+    position error as it is and as the robot believes it, with the gap between them; the line of
+    sight's tilt, true and believed, and the believed attitude's heading error."""
+    from ..checks import belief as bf
+
+    tr = runs.get("mujoco")
+    if tr is None or not bf.has_belief(tr) or not len(tr):
+        return None
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4))
+    believed = np.hypot(*tr.extras["belief_position"].T)
+    axes[0].semilogy(tr.t, _positive(metrics.position_error(tr)), color="#d62728", label="true (MuJoCo)")
+    axes[0].semilogy(tr.t, _positive(believed), color="#0072b2", ls="--", label="as the robot believes")
+    axes[0].semilogy(tr.t, _positive(bf.gap(tr)), color="#555555", lw=1, ls=":", label="belief − truth")
+    axes[0].axhline(tr.scenario.checks.position_tolerance, color="gray", lw=1, ls="-.", label="tolerance")
+    _time_axis(axes[0], "distance from the target (m)")
+    Rb = tr.extras["belief_rotation"]
+    axes[1].plot(tr.t, metrics.los_tilt_deg(tr), color="#d62728", label="tilt of Z_b, true")
+    axes[1].plot(tr.t, np.degrees(np.arccos(np.clip(Rb[:, 2, 2], -1, 1))), color="#0072b2", ls="--",
+                 label="tilt of Z_b, believed")
+    axes[1].plot(tr.t, np.abs(bf.heading_error_deg(tr)), color="#009e73", lw=1, label="heading error, |deg|")
+    _time_axis(axes[1], "angle (deg)")
+    fig.suptitle(f"{name}: what the robot believes (its law reads the estimate) against the truth")
+    return _save(fig, path)

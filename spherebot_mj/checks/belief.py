@@ -39,10 +39,9 @@ def heading_error_deg(tr: Trajectory) -> np.ndarray:
     return np.degrees(np.arctan2(E[:, 1, 0] - E[:, 0, 1], E[:, 0, 0] + E[:, 1, 1]))
 
 
-def summary(tr: Trajectory) -> dict[str, Any]:
-    """The belief at the end against the truth, as plain data (see the module docstring)."""
-    from . import metrics
-
+def summary(tr: Trajectory, true: dict[str, Any]) -> dict[str, Any]:
+    """The belief at the end against the truth (``true``: the run's final state, as
+    :func:`spherebot_mj.checks.metrics.final_state` gives it), as plain data."""
     ex, ch = tr.extras, tr.scenario.checks
     bp, Rb, wb = ex["belief_position"][-1], ex["belief_rotation"][-1], ex["belief_angular_velocity"][-1]
     g = gap(tr)
@@ -51,7 +50,6 @@ def summary(tr: Trajectory) -> dict[str, Any]:
         "los_tilt_deg": float(np.degrees(np.arccos(np.clip(Rb[2, 2], -1.0, 1.0)))),
         "spin_error": float(measures.spin_error(Rb[None], wb[None], tr.scenario.spin_rate)[0]),
     }
-    true = metrics.final_state(tr)
     T = float(tr.t[-1] - tr.t[0]) or 1.0
     return {
         "believed": believed,

@@ -151,7 +151,7 @@ def summarize(tr: Trajectory) -> dict[str, Any]:
     if "belief_position" in ex and len(tr):
         from .belief import summary as belief_summary
 
-        out["belief"] = belief_summary(tr)
+        out["belief"] = belief_summary(tr, out["final"])
     if "mu_required" in ex:
         out["max_mu_required"] = float(np.max(ex["mu_required"]))
     if "slip_speed" in ex:

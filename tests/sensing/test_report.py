@@ -15,7 +15,9 @@ def test_the_report_says_what_the_robot_believes(tmp_path):
     a = report.build(tmp_path)
     page = (tmp_path / "report.html").read_text()
     tr = Trajectory.load(tmp_path / "runs" / s.name / "main" / "mujoco.npz")
-    b = belief.summary(tr)
+    from spherebot_mj.checks.metrics import final_state
+
+    b = belief.summary(tr, final_state(tr))
     assert "What the robot believes" in page and esc(belief.sentence(b)) in page
     assert (tmp_path / "figures" / f"{s.name}-belief.png").stat().st_size > 10_000
     assert b["fixes"] == 8 * 10 + 1  # 10 Hz from t = 0 over 8 s

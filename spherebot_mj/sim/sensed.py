@@ -14,6 +14,7 @@ batched engines read the truth.
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from collections.abc import Callable
 from typing import Any
@@ -41,6 +42,7 @@ def make_callback(scenario: Scenario, law: Callable[..., Any], values: tuple[flo
     gyro = model.sensor_adr[model.sensor(GYRO).id]
     acc = model.sensor_adr[model.sensor(ACCELEROMETER).id]
     estimator = Estimator(scenario, tuple(float(v) for v in qpos0[3:7]), float(qpos0[0]), float(qpos0[1]))
+    encoders = Encoders(se.encoder_cpr, model.nq - 7, hold * scenario.simulation.timestep)
     queue: deque[tuple[int, np.ndarray]] = deque()
     last: dict[str, Any] = {"step": -1, "ctrl": np.zeros(model.nu)}
 
@@ -52,8 +54,8 @@ def make_callback(scenario: Scenario, law: Callable[..., Any], values: tuple[flo
                 estimator.update(float(d.time), data[gyro:gyro + 3].tolist(), data[acc:acc + 3].tolist(),
                                  (float(d.qpos[0]), float(d.qpos[1])))
                 x, y, R, w = estimator.belief()
-                # the shell's rate as estimated; the wheels' speeds as their encoders read them (exactly)
-                measured = [0.0, 0.0, 0.0, *w, *d.qvel.tolist()[6:]]
+                # the shell's rate as estimated; the wheels' speeds as their encoders read them
+                measured = [0.0, 0.0, 0.0, *w, *encoders.speeds(d)]
                 t1, t2, t3 = law(d.time, x, y, R, w, values, momentum(measured))
                 c = np.empty(model.nu)
                 drive(t1, t2, t3, measured, c)
@@ -64,6 +66,25 @@ def make_callback(scenario: Scenario, law: Callable[..., Any], values: tuple[flo
 
     callback.estimator = estimator  # type: ignore[attr-defined]
     return callback
+
+
+class Encoders:
+    """The wheels' speeds as their encoders give them: with ``cpr`` counts a revolution, the
+    counts gained since the last update over its interval ``dt`` (s), 2 pi dN / (cpr dt); with
+    ``cpr`` 0, the speeds themselves. The first update has no interval yet: it reads 0."""
+
+    def __init__(self, cpr: int, k: int, dt: float):
+        self._cpr, self._k, self._dt = cpr, k, dt
+        self._last: list[float] | None = None
+
+    def speeds(self, d: mujoco.MjData) -> list[float]:
+        if not self._cpr:
+            return d.qvel.tolist()[6:6 + self._k]
+        counts = [math.floor(a * self._cpr / (2.0 * math.pi)) for a in d.qpos.tolist()[7:7 + self._k]]
+        last, self._last = self._last, counts
+        if last is None:
+            return [0.0] * self._k
+        return [2.0 * math.pi * (n - m) / (self._cpr * self._dt) for n, m in zip(counts, last)]
 
 
 BELIEF = 13  # recorded per sample: x, y (m), quaternion (w, x, y, z), gyro bias and body rate

@@ -105,3 +105,31 @@ def test_estimated_state_refuses_the_controllers_own_noise_and_the_batched_engin
     e = with_sensing(quiet("paper-a", **{"simulation.duration": 0.1}), state="estimated")
     with pytest.raises(ScenarioError, match="batched engine has no estimator"):
         engine.simulate_batch([e])
+
+
+def test_encoders_read_the_wheels_to_their_resolution():
+    """A wheel turning at W reads 2 pi dN / (cpr dt): a whole number of counts over the interval,
+    within one count (1.23 rad/s at 1024 counts and 200 Hz) of W; a run through encoders of 4096
+    counts stays within a centimetre of the run on the exact speeds."""
+    from spherebot_mj.sim import sensed
+
+    class D:
+        def __init__(self, angle, speed):
+            self.qpos = np.array([0, 0, 0, 1, 0, 0, 0, angle, 0.0, 0.0])
+            self.qvel = np.array([0, 0, 0, 0, 0, 0, speed, 0.0, 0.0])
+
+    enc = sensed.Encoders(1024, 3, 0.005)
+    W = 40.0
+    first = enc.speeds(D(1.0, W))
+    second = enc.speeds(D(1.0 + W * 0.005, W))
+    assert first == [0.0, 0.0, 0.0]
+    step = 2 * np.pi / (1024 * 0.005)  # rad/s per count in one interval
+    assert abs(second[0] - W) < step and abs(second[0] / step - round(second[0] / step)) < 1e-9
+    assert sensed.Encoders(0, 3, 0.005).speeds(D(1.0, W)) == [W, 0.0, 0.0]
+    with pytest.raises(ScenarioError, match="without wheels"):
+        dataclasses.replace(quiet("paper-a"), sensing=Sensing(state="estimated", encoder_cpr=1024))
+    s = quiet("wheels-los-a", **{"simulation.duration": 2.0})
+    exact = closed_loop.simulate(with_sensing(s, state="estimated", **PERFECT))
+    counted = closed_loop.simulate(with_sensing(s, state="estimated", encoder_cpr=4096, **PERFECT))
+    differ = np.abs(exact.position - counted.position).max()
+    assert len(exact) == len(counted) == 201 and 0 < differ < 0.01, differ

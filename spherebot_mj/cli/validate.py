@@ -102,7 +102,7 @@ def add(sub: Any) -> None:
     v.add_argument("--out", default="results/validate", help="output folder (default %(default)s)")
     v.add_argument("--full", action="store_true",
                    help="enlarged mass and timestep studies on every scenario (about 4 minutes "
-                        "for the eleven defaults on 2 cores)")
+                        "for the twelve defaults on 2 cores)")
     v.add_argument("--no-videos", action="store_true", help="skip the report's videos")
     v.add_argument("--jobs", type=int, default=None, metavar="N",
                    help="runs, videos and figures made at once, each in a process of its own "

@@ -167,6 +167,11 @@ def _validate(scenarios: list[Scenario], out: Path, opts: Any, *, keep: bool, vi
 
     jobs = study.available_cpus() if jobs is None else jobs
     say(f"validating {', '.join(s.name for s in scenarios)} into {out}/ ({jobs} at a time)")
+    from ..checks import feasibility
+
+    for s in scenarios:  # known before any run: a finding, not an error (the runs go on)
+        if (f := feasibility.assess(s)) is not None and not f.feasible:
+            say(f"{s.name}: {f.sentence()}")
     t0 = time.perf_counter()
     study.execute(scenarios, out, opts, log=say, jobs=jobs)
     say(f"        simulations {time.perf_counter() - t0:5.1f} s")

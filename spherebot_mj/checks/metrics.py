@@ -147,6 +147,10 @@ def summarize(tr: Trajectory) -> dict[str, Any]:
         from .wheels import assess
 
         out["wheels"] = assess(tr)
+        from .feasibility import assess as feasible
+
+        if (f := feasible(tr.scenario, tr.model)) is not None:  # known before the run
+            out["feasibility"] = {**f.as_dict(), "sentence": f.sentence()}
     ex = tr.extras
     if "mu_required" in ex:
         out["max_mu_required"] = float(np.max(ex["mu_required"]))

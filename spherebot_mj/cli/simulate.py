@@ -36,6 +36,10 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
     out = writable_dir(args.out or f"results/{scenario.name}-{args.model}")
     (out / "scenario.toml").write_text(sc.to_toml(scenario))
+    from ..checks import feasibility
+
+    if (f := feasibility.assess(scenario, args.model)) is not None and not f.feasible:
+        print(f"{scenario.name}: {f.sentence()}", flush=True)  # a finding: the run goes on
     try:
         tr = run_model(scenario, args.model)
     except SimulationError as exc:

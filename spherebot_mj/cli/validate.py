@@ -40,6 +40,12 @@ def _verdict_table(a: dict[str, Any]) -> str:
             label = check.replace("_", " ")
             lines.append(f"{n:10s} {label + (' *' if req else ''):16s} "
                          + " ".join(f"{x:>22s}" for x in cells))
+        bad = {m: f for m, f in a.get("feasibility", {}).get(n, {}).items() if not f["feasible"]}
+        if bad:  # predicted before the runs, from the start's momentum (checks/feasibility.py)
+            held = all(not f["claims_met"] for f in bad.values())
+            first = next(iter(bad.values()))["sentence"]
+            lines.append(f"{n:10s} {'feasible':16s} NO in {', '.join(bad)}: {first}; "
+                         f"{'the runs failed, as predicted' if held else 'yet a run met its claims'}")
         ns = a["no_slip"].get(n, {})
         lines.append(f"{n:10s} {'no-slip':16s} {ns.get('verdict', '')}")
         law = next((c for c in a["checks"] if c["scenario"] == n and c["check"] == "law_answered"), None)

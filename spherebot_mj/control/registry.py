@@ -6,6 +6,8 @@
 * ``"los"``: the line-of-sight law (``los``);
 * ``"los-budget"``: the line-of-sight law within the actuators' torque and momentum
   (``los_budget``);
+* ``"los-momentum"``: the same, budgeting the momentum a spinning or moving start holds
+  (``los_momentum``);
 * ``"path/to/file.py:function"`` or ``"package.module:function"``: a user's law that
   follows the contract of ``law``.
 
@@ -42,6 +44,7 @@ from ..errors import ScenarioError
 from .law import Law, Param, from_function
 from .los import los_law
 from .los_budget import los_budget
+from .los_momentum import los_momentum
 from .los_slope import los_slope
 from .paper import torque_law
 
@@ -81,6 +84,21 @@ BUILTIN: dict[str, Law] = {
                 Param("sigma_max", 1.0, "1/s, the outer loop's fastest double pole", positive=True),
                 Param("kw", 8.0, "1/s, inner-loop gain on w - w_d", positive=True),
                 Param("direction", 1.0, "+1: Z_b onto +Z_i; -1: onto -Z_i", choices=(1.0, -1.0))),
+    ),
+    "los-momentum": Law(
+        name="los-momentum", function=los_momentum, builtin=True, spin="s", direction="direction",
+        guarantees=("position", "spin", "line_of_sight"), uses_momentum=True,
+        summary="the line-of-sight law within the wheels' budget from any start: its rolling rate "
+                "bounded by what holding the momentum about the contact point costs while spinning",
+        params=(*_ROBOT,
+                Param("torque_budget"), Param("momentum_budget"),
+                Param("s", 1.0, "rad/s, spin about the vertical at rest (sign: sense)", nonzero=True),
+                Param("sigma_max", 1.0, "1/s, the outer loop's fastest double pole", positive=True),
+                Param("kw", 8.0, "1/s, inner-loop gain on w - w_d", positive=True),
+                Param("direction", 1.0, "+1: Z_b onto +Z_i; -1: onto -Z_i", choices=(1.0, -1.0)),
+                Param("load", 0.9, "share of the derated stall torque the steady load may take",
+                      positive=True),
+                Param("u_min", 0.05, "rad/s, the least bound on the rolling rate", positive=True)),
     ),
     "los-slope": Law(
         name="los-slope", function=los_slope, builtin=True, spin="s", direction="direction",

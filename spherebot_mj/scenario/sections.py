@@ -67,7 +67,8 @@ class Controller:
     """
 
     law: str = field("paper", kind="str",
-                     help="control law: paper, los, los-budget, file.py:function or module:function")
+                     help="control law: paper, los, los-budget, los-momentum, file.py:function or "
+                          "module:function")
     params: tuple[tuple[str, float], ...] = ()
     radius: float | None = field(
         None, positive=True, optional=True, help="m, radius the controller assumes"

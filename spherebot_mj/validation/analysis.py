@@ -98,6 +98,7 @@ def analyze(
     result: dict[str, Any] = {
         "scenarios": [s.name for s in scenarios], "claims": [], "checks": [], "runs": {},
         "laws": {s.name: s.controller.law for s in scenarios},
+        "feasibility": {},
         "differences": {}, "no_slip": {}, "mass_study": {}, "numerics": {}, "wheels": {}, "slope": {},
         "floor": {},
         "contact_checks": manifest["contact_checks"], "failures": [],
@@ -137,6 +138,8 @@ def analyze(
             assert tr is not None
             result["runs"][n][m] = summary = metrics.summarize(tr)
             result["claims"] += [c.as_dict() for c in claims.check_all(tr, req)]
+            if (f := summary.get("feasibility")) is not None:
+                _feasibility(result, n, m, f, req)
             for name, c in summary.get("wheels", {}).get("checks", {}).items():
                 # the wheels within their limits decide the exit status of a wheeled scenario
                 result["checks"].append({"scenario": n, "model": m, "check": WHEEL_CHECKS[name],
@@ -171,6 +174,26 @@ def analyze(
         })
     result["passed"] = all(c["holds"] for c in result["claims"] + result["checks"] if c["required"])
     return result
+
+
+def _feasibility(result: dict[str, Any], n: str, m: str, f: dict[str, Any], req: tuple[str, ...]) -> None:
+    """The closed-form prediction (:mod:`spherebot_mj.checks.feasibility`) against what the run
+    did: an infeasible start's claims are marked so, and the verdict says whether it failed as
+    predicted. A finding, never required."""
+    mine = [c for c in result["claims"] if c["scenario"] == n and c["model"] == m]
+    met = all(c["holds"] for c in mine if c["required"])
+    if not f["feasible"]:
+        for c in mine:
+            c["infeasible"] = True
+            c["statement"] += " (infeasible, predicted before the run)"
+    agrees = met == f["feasible"] or f["feasible"]  # a feasible start may still fail: necessary only
+    outcome = "met" if met else "missed"
+    result["feasibility"].setdefault(n, {})[m] = {**f, "claims_met": met, "agrees": agrees}
+    result["checks"].append({
+        "scenario": n, "model": m, "check": "feasible", "holds": bool(f["feasible"]), "required": False,
+        "detail": f"{f['sentence']}; the run then {outcome} its required claims"
+                  + ("" if f["feasible"] else " (as predicted)" if agrees else
+                     " (against the prediction: check the bounds)")})
 
 
 def _no_slip(s, main, T, manifest) -> dict[str, Any]:

@@ -1,0 +1,79 @@
+"""The line-of-sight law that budgets the momentum the start gave it (``law = "los-momentum"``).
+
+`los-budget` (:mod:`.los_budget`) bounds its rolling rate by what rolling while spinning costs
+*from rest*, where the momentum about the contact point M is 0, and spends the whole stall
+torque on it. From a spinning or moving start it saturates a motor in every sample and falls
+into a limit cycle (wheels-los-a spinning at w = (0, 0, 1): 4.99 m off after 60 s). This law
+reads M from the state and the wheels' momentum (it asks for ``wheel_momentum``), and budgets
+what holding it costs:
+
+* **The load of rolling while spinning, with momentum.** M is constant on a level floor. Rolling
+  at the horizontal spatial rate U while spinning at s about the vertical, the shell and the
+  ball hold (J + m r^2) U across and J_3 s along the vertical, the wheels the rest of M, and the
+  motors must turn that in the body: in the world frame they supply
+  Omega x M - m r^2 s e3 x U, whose horizontal part is e3 x (s M_h - (M_z + m r^2 s) U).
+  So |U| <= (load T' - |s| |M_h|) / |M_z + m r^2 s|, with T' the stall torque derated by the
+  back-EMF of the fastest wheel, T (1 - max_i |h_i| / (I_a W0)), and ``load`` (0.9) the share
+  of it the steady load may take: the rest is the inner loop's. From rest (M = 0) it is
+  `los-budget`'s m r^2 |U| |s| <= T, less the headroom.
+* **The momentum of rolling** and **accelerating**: as `los-budget`, u_max <= I_a W0 / (3 (J +
+  m r^2)) and sigma <= T' / ((J + m r^2) u_max), at most ``sigma_max``; the position error the
+  outer loop sees is bounded at p_max = 2 u_max / sigma.
+
+The bound never falls below ``u_min`` (0.05 rad/s): a start whose end state the wheels cannot
+hold (:mod:`spherebot_mj.checks.feasibility`) is refused by no law, it just fails. Measured in
+the rolling model, 120 s, the default wheels, from (4, 3): see docs/laws.md. The outer and
+inner loops are `los`'s (:func:`.los.line_of_sight`). Plain arithmetic (numba, numpy alike).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .los import line_of_sight
+
+
+def los_momentum(x, y, R, w, wheel_momentum, radius, mass, J1, J2, J3,  # type: ignore[no-untyped-def]
+                 torque_budget, momentum_budget, s=1.0, sigma_max=1.0, kw=8.0, direction=1.0,
+                 load=0.9, u_min=0.05):
+    """Body torque (N m) of the line-of-sight law with its rolling rate bounded by the load of
+    holding the momentum about the contact point while spinning; see the module docstring.
+
+    Args: as :func:`.los_budget.los_budget`, with ``wheel_momentum`` h (3, N m s, body frame),
+      ``load`` the share of the derated stall torque the steady load may take, ``u_min`` the
+      least rolling-rate bound (rad/s)."""
+    r11, r12, r13, r21, r22, r23, r31, r32, r33 = R
+    w1, w2, w3 = w
+    h1, h2, h3 = wheel_momentum
+    mr2 = mass * radius * radius
+    # M = R (J w + h) + m r^2 Omega_h, world frame
+    l1, l2, l3 = J1 * w1 + h1, J2 * w2 + h2, J3 * w3 + h3
+    o1 = r11 * w1 + r12 * w2 + r13 * w3
+    o2 = r21 * w1 + r22 * w2 + r23 * w3
+    m1 = r11 * l1 + r12 * l2 + r13 * l3 + mr2 * o1
+    m2 = r21 * l1 + r22 * l2 + r23 * l3 + mr2 * o2
+    m3 = r31 * l1 + r32 * l2 + r33 * l3
+    mh = np.sqrt(m1 * m1 + m2 * m2)
+    c = abs(m3 + mr2 * s) + 1e-9  # the load per unit rolling rate (N m s)
+    # the stall torque derated by the back-EMF of the fastest wheel (branch-free max, clamp at 0)
+    a1, a2, a3 = abs(h1), abs(h2), abs(h3)
+    hm = (a1 + a2 + abs(a1 - a2)) * 0.5
+    hm = (hm + a3 + abs(hm - a3)) * 0.5
+    der = 1.0 - hm / momentum_budget
+    tq = torque_budget * (der + abs(der)) * 0.5 + 1e-9
+    u_t = (load * tq - abs(s) * mh) / c
+    u_t = (u_t + u_min + abs(u_t - u_min)) * 0.5  # max(u_min, u_t)
+    a, b = (J1 + J2 + abs(J1 - J2)) * 0.5, J3
+    roll = (a + b + abs(a - b)) * 0.5 + mr2  # the largest moment plus m r^2
+    i_t = 1.0 / u_t
+    i_h = 3.0 * roll / momentum_budget
+    iu = (0.5 + i_t + abs(0.5 - i_t)) * 0.5  # 1 / min(2, u_t)
+    iu = (iu + i_h + abs(iu - i_h)) * 0.5  # 1 / min(2, u_t, u_h)
+    u_max = 1.0 / iu
+    i_s = roll * u_max / tq
+    i_m = 1.0 / sigma_max
+    isig = (i_m + i_s + abs(i_m - i_s)) * 0.5  # 1 / min(sigma_max, T' / (roll u_max))
+    sigma = 1.0 / isig
+    p_max = 2.0 * u_max * isig
+    return line_of_sight(x, y, R, w, radius, mass, J1, J2, J3, s, sigma, kw, u_max, direction,
+                         1.0 / (p_max * p_max))

@@ -13,8 +13,10 @@ what holding it costs:
   motors must turn that in the body: in the world frame they supply
   Omega x M - m r^2 s e3 x U, whose horizontal part is e3 x (s M_h - (M_z + m r^2 s) U).
   So |U| <= (load T' - |s| |M_h|) / |M_z + m r^2 s|, with T' the stall torque derated by the
-  back-EMF of the fastest wheel, T (1 - max_i |h_i| / (I_a W0)), and ``load`` (0.9) the share
-  of it the steady load may take: the rest is the inner loop's. From rest (M = 0) it is
+  back-EMF of the wheels that carry that horizontal load, T (1 - |(R h)_h| / (I_a W0)) (they
+  hold the horizontal part of the wheels' momentum; the vertical wheel may hold the spin's,
+  fast, without costing this torque), and ``load`` (0.9) the share of it the steady load may
+  take: the rest is the inner loop's. From rest (M = 0) it is
   `los-budget`'s m r^2 |U| |s| <= T, less the headroom.
 * **The momentum of rolling** and **accelerating**: as `los-budget`, u_max <= I_a W0 / (3 (J +
   m r^2)) and sigma <= T' / ((J + m r^2) u_max), at most ``sigma_max``; the position error the
@@ -55,11 +57,11 @@ def los_momentum(x, y, R, w, wheel_momentum, radius, mass, J1, J2, J3,  # type: 
     m3 = r31 * l1 + r32 * l2 + r33 * l3
     mh = np.sqrt(m1 * m1 + m2 * m2)
     c = abs(m3 + mr2 * s) + 1e-9  # the load per unit rolling rate (N m s)
-    # the stall torque derated by the back-EMF of the fastest wheel (branch-free max, clamp at 0)
-    a1, a2, a3 = abs(h1), abs(h2), abs(h3)
-    hm = (a1 + a2 + abs(a1 - a2)) * 0.5
-    hm = (hm + a3 + abs(hm - a3)) * 0.5
-    der = 1.0 - hm / momentum_budget
+    # the stall torque derated by the back-EMF of the wheels that carry the load: they hold the
+    # horizontal part of the wheels' momentum (R h)_h (clamped at 0, branch-free)
+    g1 = r11 * h1 + r12 * h2 + r13 * h3
+    g2 = r21 * h1 + r22 * h2 + r23 * h3
+    der = 1.0 - np.sqrt(g1 * g1 + g2 * g2) / momentum_budget
     tq = torque_budget * (der + abs(der)) * 0.5 + 1e-9
     u_t = (load * tq - abs(s) * mh) / c
     u_t = (u_t + u_min + abs(u_t - u_min)) * 0.5  # max(u_min, u_t)

@@ -3,6 +3,13 @@ the law's claims, staying within their limits, in at least :data:`TARGET` of the
 which is the smallest of them (the least momentum it can hold, I_a W0, then the least torque)
 such that every larger wheel of the sweep passes too; with the Wilson interval of its rate,
 since a cell of 20 runs at 19/20 is an observation, not a guarantee.
+
+Two questions kept apart (where the sweep's rows carry ``feasible``, the closed-form bounds of
+:mod:`spherebot_mj.checks.feasibility`): *can* these wheels meet the claims from starts like
+these (the share of the starts the bounds allow, and of those, how many the law brought home
+within the horizon: the rate is over the feasible starts), and *how fast* (the settling times
+of the runs that converged, a column of their own). A figure draws each run's horizontal
+momentum about the contact point against the most its wheels can hold, coloured by outcome.
 """
 
 from __future__ import annotations
@@ -45,52 +52,105 @@ def section(cols: dict[str, np.ndarray], spec: dict[str, Any], figdir: Path, out
     torque = _value(spec, cols, "wheels.max_torque", grid_index)
     ok = cols["converged"].astype(bool) & cols["wheels_within_limits"].astype(bool)
     saturated = ~cols["wheels_within_limits"].astype(bool)
+    split = "feasible" in cols  # rows that carry the closed-form prediction
+    feasible = cols["feasible"].astype(bool) if split else np.ones(len(ok), bool)
+    settle = cols["settling_time"].astype(float) if "settling_time" in cols else np.full(len(ok), np.nan)
     points: dict[tuple[float, float, float], np.ndarray] = {}
     for key in sorted(set(zip(axial, speed, torque))):
         points[key] = (axial == key[0]) & (speed == key[1]) & (torque == key[2])
-    share = {key: ok[m].sum() / m.sum() for key, m in points.items()}
+    # the rate over the starts the bounds allow (every start, for rows without the prediction)
+    share = {key: ok[m & feasible].sum() / max(int((m & feasible).sum()), 1) for key, m in points.items()}
     # a cell counts when it and every cell at least as large on all three axes pass: the answer
     # cannot be a small cell that passed by luck beside larger ones that did not
     robust = {key: all(v >= TARGET for other, v in share.items()
                        if all(o >= c for o, c in zip(other, key))) for key in points}
     rows, best = [], None
     for (ia, w0, ts), m in sorted(points.items(), key=lambda kv: (kv[0][0] * kv[0][1], kv[0][2])):
-        k, n = int(ok[m].sum()), int(m.sum())
-        lo, hi = wilson(k, n)
-        passes = k / n >= TARGET
-        if robust[(ia, w0, ts)] and best is None:
+        mf = m & feasible
+        k, n = int(ok[mf].sum()), int(mf.sum())
+        lo, hi = wilson(k, n) if n else (0.0, 1.0)
+        passes = n > 0 and k / n >= TARGET
+        if robust[(ia, w0, ts)] and best is None and n:
             best = (ia, w0, ts, k, n, lo, hi)
-        rows.append([f"{ia:g}", f"{w0:g}", f"{ia * w0:.3g}", f"{ts:g}", f"{k}/{n} ({k / n:.0%})",
-                     f"{lo:.0%} – {hi:.0%}", f"{int(saturated[m].sum())}",
-                     "✔" if robust[(ia, w0, ts)] else "✔ (a larger cell fails)" if passes else ""])
+        times = settle[m & ok]
+        times = times[np.isfinite(times)]
+        when = f"{np.median(times):.0f} s ({times.min():.0f}–{times.max():.0f})" if times.size else "–"
+        row = [f"{ia:g}", f"{w0:g}", f"{ia * w0:.3g}", f"{ts:g}"]
+        if split:
+            against = int((ok & m & ~feasible).sum())  # infeasible yet met the claims: a contradiction
+            row += [f"{n}/{int(m.sum())}" + (f" ({against} infeasible met them!)" if against else "")]
+        row += [f"{k}/{n} ({k / n:.0%})" if n else "–", f"{lo:.0%} – {hi:.0%}" if n else "–", when,
+                f"{int(saturated[m].sum())}",
+                "✔" if robust[(ia, w0, ts)] and n else "✔ (a larger cell fails)" if passes else ""]
+        rows.append(row)
+    of = "of their feasible starts" if split else "of their runs"
     if best is None and any(v >= TARGET for v in share.values()):
-        answer = (f"<p><b>No wheels of this sweep meet the claims in {TARGET:.0%} of their runs as every "
+        answer = (f"<p><b>No wheels of this sweep meet the claims in {TARGET:.0%} {of} as every "
                   "larger wheel does</b>: some cells passed beside larger ones that did not (marked in the "
                   "table), which is noise at this many runs per cell; more runs (random.n) will tell.</p>")
     elif best is None:
-        answer = (f"<p><b>No wheels of this sweep meet the claims in {TARGET:.0%} of their runs</b>: "
+        answer = (f"<p><b>No wheels of this sweep meet the claims in {TARGET:.0%} {of}</b>: "
                   "larger wheels, stronger motors, or a gentler law are needed.</p>")
     else:
         ia, w0, ts, k, n, lo, hi = best
         answer = (
-            f"<p><b>The smallest wheels that met the claims in at least {TARGET:.0%} of their runs</b>, "
+            f"<p><b>The smallest wheels that met the claims in at least {TARGET:.0%} {of}</b>, "
             "as did every larger wheel of the sweep (every claim the law guarantees, with every "
             f"wheel below 95 % of its no-load speed): axial inertia {ia:g} kg m², no-load speed "
             f"{w0:g} rad/s (it holds {ia * w0:.3g} N m s), stall torque {ts:g} N m: {k} of {n} runs. "
             "That is what was observed, not a guarantee: the 95 % interval of its success rate is "
             f"{lo:.0%} – {hi:.0%}; more runs per cell (random.n) narrow it.</p>")
-    pic = _picture(points, ok, axial, speed, torque, figdir / "wheel-sizing.png")
-    return ["<h2>Which wheels are enough?</h2>", answer,
-            f'<img src="{esc(str(pic.relative_to(out)))}" alt="wheel sizing">',
-            table(["I_a (kg m²)", "W0 (rad/s)", "momentum held at W0 (N m s)", "stall torque (N m)",
-                   "meet the claims within limits", "95 % interval", "runs with a wheel past 95 % of W0",
-                   f"≥ {TARGET:.0%}"], rows)]
+    parts = ["<h2>Which wheels are enough?</h2>", answer]
+    if split:
+        parts.append(
+            "<p>A start is <i>feasible</i> for a wheel when the bounds allow it: the momentum about the "
+            "contact point it holds, conserved on level ground, must sit in the wheels at the claimed end "
+            "while the ball spins, within the motors' torque (less the back-EMF) and speed "
+            "(<code>checks/feasibility.py</code>). No law meets the claims from an infeasible start; the "
+            "rate is over the feasible ones, and how fast the converged runs settled is a column of its "
+            f"own. Of {int(feasible.sum())} feasible runs {int(ok[feasible].sum())} met the claims; of "
+            f"{int((~feasible).sum())} infeasible runs {int(ok[~feasible].sum())} did.</p>")
+    pic = _picture(points, ok, axial, speed, torque, figdir / "wheel-sizing.png", feasible)
+    parts.append(f'<img src="{esc(str(pic.relative_to(out)))}" alt="wheel sizing">')
+    if split and "momentum_horizontal" in cols:
+        region = _region(cols, ok, feasible, figdir / "wheel-sizing-feasible.png")
+        parts.append(f'<img src="{esc(str(region.relative_to(out)))}" alt="feasible region">')
+    head = ["I_a (kg m²)", "W0 (rad/s)", "momentum held at W0 (N m s)", "stall torque (N m)"]
+    if split:
+        head += ["feasible starts"]
+    head += ["meet the claims within limits" + (" (of the feasible)" if split else ""), "95 % interval",
+             "settling time of those, median (range)", "runs with a wheel past 95 % of W0",
+             f"≥ {TARGET:.0%}"]
+    return parts + [table(head, rows)]
+
+
+def _region(cols: dict[str, np.ndarray], ok: np.ndarray, feasible: np.ndarray, path: Path) -> Path:
+    """Each run's |M_h| (N m s) against the most its wheels hold at the claimed end (the closed
+    form, where one applies), coloured by outcome: the diagonal is the bound."""
+    x, y = cols["horizontal_limit"].astype(float), cols["momentum_horizontal"].astype(float)
+    fig, ax = plt.subplots(figsize=(5.6, 4.4))
+    for mask, colour, marker, label in (
+            (feasible & ok, "#009E73", "o", "feasible, met the claims"),
+            (feasible & ~ok, "#E69F00", "o", "feasible, missed them"),
+            (~feasible & ~ok, "#555555", "x", "infeasible, missed them"),
+            (~feasible & ok, "#CC79A7", "*", "infeasible, met them (against the bound)")):
+        if mask.any():
+            ax.scatter(x[mask], y[mask], s=18, c=colour, marker=marker, label=f"{label} ({int(mask.sum())})")
+    top = float(np.nanmax(np.concatenate([x, y]))) if np.isfinite(np.concatenate([x, y])).any() else 1.0
+    ax.plot([0, top], [0, top], "k--", lw=1, label="|M_h| = the wheels' limit")
+    ax.set_xlabel("the most the wheels hold spinning at the end, (s/T)² + (1/(I_a W0))² = 1/H² (N m s)")
+    ax.set_ylabel("the start's |M_h| about the contact point (N m s)")
+    ax.set_title("feasible region: below the diagonal")
+    ax.legend(fontsize=7, loc="upper left")
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return path
 
 
 def _picture(points: dict, ok: np.ndarray, axial: np.ndarray, speed: np.ndarray, torque: np.ndarray,
-             path: Path) -> Path:
-    """One panel per stall torque: the share of runs that meet the claims within limits over
-    axial inertia x no-load speed, the cells at or above the target outlined."""
+             path: Path, feasible: np.ndarray) -> Path:
+    """One panel per stall torque: the share of the feasible runs that meet the claims within
+    limits over axial inertia x no-load speed, the cells at or above the target outlined."""
     torques = sorted(set(torque.tolist()))
     ias, w0s = sorted(set(axial.tolist())), sorted(set(speed.tolist()))
     fig, axes = plt.subplots(1, len(torques), figsize=(4.2 * len(torques), 3.8), squeeze=False)
@@ -98,7 +158,8 @@ def _picture(points: dict, ok: np.ndarray, axial: np.ndarray, speed: np.ndarray,
         grid = np.full((len(w0s), len(ias)), np.nan)
         for (ia, w0, t), m in points.items():
             if t == ts:
-                grid[w0s.index(w0), ias.index(ia)] = ok[m].mean()
+                mf = m & feasible
+                grid[w0s.index(w0), ias.index(ia)] = ok[mf].mean() if mf.any() else np.nan
         im = ax.imshow(grid, origin="lower", vmin=0, vmax=1, cmap="viridis", aspect="auto")
         for i in range(len(w0s)):
             for j in range(len(ias)):

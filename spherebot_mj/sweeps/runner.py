@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from ..actuation import wheels
-from ..checks import claims, metrics
+from ..checks import claims, feasibility, metrics
 from ..control import registry
 from ..errors import SpherebotError
 from ..sim.trajectory import _atomic_write, write_json
@@ -98,7 +98,7 @@ def rows_for(spec: SweepSpec, results: Any, order: list[int], scenarios: list[An
                               and np.nanmax(slip[after]) <= ch.slip_tolerance),
             "diverged": not ok and not law_failed, "law_failed": law_failed,
             "diverged_reason": reason or "",
-            **_wheel_columns(results, j, ok),
+            **_wheel_columns(results, j, ok), **_feasibility_columns(s),
             "wall_time_s": results.wall_time_s / len(order),
         })
         rows.append(row)
@@ -119,6 +119,18 @@ def _wheel_columns(results: Any, j: int, ok: bool) -> dict[str, Any]:
     frac = w["peak_speed_fraction"]
     row["wheels_within_limits"] = bool(ok and frac is not None and frac <= wheels.NEAR_NO_LOAD)
     return row
+
+
+def _feasibility_columns(s: Any) -> dict[str, Any]:
+    """A wheeled robot's start against the closed-form bounds (checks/feasibility.py), known
+    before the run: ``feasible``, its horizontal momentum about the contact point
+    ``momentum_horizontal`` (N m s) and the most the wheels hold so, ``horizontal_limit`` (N m s;
+    NaN where no closed form applies); none where the bounds do not apply."""
+    f = feasibility.assess(s, "mujoco")
+    if f is None:
+        return {}
+    return {"feasible": f.feasible, "momentum_horizontal": f.horizontal,
+            "horizontal_limit": f.horizontal_limit if f.horizontal_limit is not None else float("nan")}
 
 
 def _invalid_row(spec: SweepSpec, index: int, reason: str) -> dict[str, Any]:

@@ -431,17 +431,28 @@ BUILTIN["terrain"] = {
 }
 
 
-# Which wheels does the line-of-sight law need? Wheel inertia x top speed x motor torque, from
-# random starts within 5 m, the law within the wheels' budget (los-budget): 36 kinds of wheel, 20
-# runs of 60 s each (about 9 minutes on 2 cores); its report names the smallest wheels that meet
-# the claims, within their limits, in at least 95 % of runs.
+# Which wheels does the line-of-sight law need, from starts that hold momentum? Wheel inertia x
+# top speed x motor torque, the law that budgets the start's momentum (los-momentum), from random
+# starts within 5 m in four attitudes (upright, the paper's 45 degrees, on its side, upside down)
+# spinning at up to 2 rad/s about Z_b and kicked at up to 0.3 rad/s across it (rolling at up to
+# 0.17 m/s): 12 kinds of wheel, 16 runs of 150 s each, long enough to tell "converges" from "how
+# fast" (the settling time is a column of its own; the claims are judged over the last 5 %).
+# Each row says whether the closed-form bounds (checks/feasibility.py) allow its start; its report
+# names the smallest wheels that meet the claims, within their limits, in at least 95 % of their
+# feasible runs, and draws the feasible region.
+_S2 = math.sqrt(0.5)
+_ATTITUDES = [[[1, 0, 0], [0, 1, 0], [0, 0, 1]], [[1, 0, 0], [0, _S2, -_S2], [0, _S2, _S2]],
+              [[0, 0, 1], [0, 1, 0], [-1, 0, 0]], [[1, 0, 0], [0, -1, 0], [0, 0, -1]]]
 BUILTIN["wheel-sizing"] = {
     "name": "wheel-sizing", "base": "wheels-los-a", "seed": 0,
-    "grid": {"wheels.inertia": [[0.002, 0.001], [0.003, 0.0015], [0.005, 0.0025], [0.008, 0.004]],
-             "wheels.max_speed": [300.0, 450.0, 600.0],
-             "wheels.max_torque": [0.2, 0.35, 0.5]},
-    "random": {"n": 20, "initial.rotation": {"dist": "uniform_so3"},
-               "initial.position": {"dist": "uniform", "low": [-5.0, -5.0], "high": [5.0, 5.0]}},
+    "set": {"controller.law": "los-momentum", "simulation.duration": 150.0, "checks.tail_fraction": 0.05},
+    "grid": {"wheels.inertia": [[0.003, 0.0015], [0.005, 0.0025], [0.008, 0.004]],
+             "wheels.max_speed": [450.0, 600.0],
+             "wheels.max_torque": [0.35, 0.5]},
+    "random": {"n": 16, "initial.rotation": {"dist": "choice", "values": _ATTITUDES},
+               "initial.position": {"dist": "uniform", "low": [-5.0, -5.0], "high": [5.0, 5.0]},
+               "initial.angular_velocity": {"dist": "uniform", "low": [-0.3, -0.3, -2.0],
+                                            "high": [0.3, 0.3, 2.0]}},
     "keep_worst": 3,
 }
 

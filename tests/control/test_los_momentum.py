@@ -20,7 +20,8 @@ def bound(x, y, R, w, h, T, H, s, load=0.9, u_min=0.05, sigma_max=1.0):
     Rm = np.array(R).reshape(3, 3)
     Om = Rm @ np.array(w)
     M = Rm @ (np.array(J) * w + np.array(h)) + m * r * r * np.array([Om[0], Om[1], 0.0])
-    Tp = T * max(0.0, 1.0 - max(abs(v) for v in h) / H)
+    hw = Rm @ np.array(h)
+    Tp = T * max(0.0, 1.0 - math.hypot(hw[0], hw[1]) / H)
     u_t = max(u_min, (load * Tp - abs(s) * math.hypot(M[0], M[1])) / abs(M[2] + m * r * r * s))
     roll = max(J) + m * r * r
     u_max = min(2.0, u_t, H / (3 * roll))

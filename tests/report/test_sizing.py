@@ -36,3 +36,27 @@ def test_a_cell_that_passed_beside_a_larger_failing_one_is_not_the_answer(tmp_pa
 
 def test_no_wheel_passes(tmp_path):
     assert "No wheels of this sweep meet the claims" in answer([1, 2, 3, 18], tmp_path)
+
+
+def test_the_rate_is_over_the_feasible_starts_and_the_settling_time_is_its_own_column(tmp_path):
+    """Rows that carry the closed-form prediction: an infeasible start that failed does not count
+    against its wheels; the settling time of the converged runs is a column; the feasible region
+    is drawn. (0.002, 600): 18 of 18 feasible starts met the claims, 2 infeasible ones failed."""
+    n = 20
+    spec = {"grid": GRID, "n_random": n, "set": {}, "base": {"wheels": {}}}
+    feasible = np.ones(4 * n, bool)
+    feasible[n:n + 2] = False  # the second cell, (0.002, 600)
+    converged = np.concatenate([np.arange(n) < k for k in (10, 20, 20, 20)])
+    converged[n:n + 2] = False
+    cols = {"run": np.arange(4 * n), "converged": converged, "wheels_within_limits": np.ones(4 * n, bool),
+            "feasible": feasible, "settling_time": np.where(converged, 40.0 + np.arange(4 * n) % 7, np.nan),
+            "momentum_horizontal": np.linspace(0.0, 0.6, 4 * n), "horizontal_limit": np.full(4 * n, 0.49)}
+    html = "".join(sizing.section(cols, spec, tmp_path, tmp_path, grid_index, wilson))
+    assert "axial inertia 0.002 kg m², no-load speed 600 rad/s" in html and "18 of 18 runs" in html
+    assert "of their feasible starts" in html and "18/20" in html
+    assert "43 s (40–46)" in html  # median (range) of the settling times
+    assert (tmp_path / "wheel-sizing-feasible.png").stat().st_size > 1000
+    # without the prediction the same runs are 18 of 20, below the target: the answer moves up
+    del cols["feasible"]
+    plain = "".join(sizing.section(cols, spec, tmp_path, tmp_path, grid_index, wilson))
+    assert "axial inertia 0.005 kg m², no-load speed 300 rad/s" in plain and "20 of 20 runs" in plain

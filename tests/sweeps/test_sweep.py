@@ -273,3 +273,26 @@ def test_a_sweep_over_ground_says_why_its_runs_fail(tmp_path):
     assert "line_of_sight not within tolerance" in page  # the los rows' own claim
     level = [r for r in rows if r["ground.slope_deg"] == "0.0" and r["contact.friction"] == "1.0"]
     assert {r["controller.law"] for r in level} == {"paper", "los"}
+
+
+def test_wheel_sizing_samples_spinning_moving_starts_on_both_sides_of_the_bounds():
+    """The built-in wheel-sizing draws starts spinning at up to 2 rad/s about Z_b and kicked
+    across it, under los-momentum, over a horizon long enough to converge at all (150 s), and
+    its rows carry the closed-form prediction: for the smallest wheels of its grid some starts
+    are feasible and some are not (the original sampled only starts at rest: all feasible)."""
+    from spherebot_mj.checks import feasibility
+    from spherebot_mj.sweeps import runner
+
+    spec = sweep.load("wheel-sizing")
+    cell = {"wheels.inertia": [0.003, 0.0015], "wheels.max_torque": 0.35, "wheels.max_speed": 450.0}
+    smallest = [i for i in range(spec.n_runs) if all(spec.parameters(i)[k] == v for k, v in cell.items())]
+    scen = [spec.scenario(i) for i in smallest]
+    assert all(s.controller.law == "los-momentum" and s.simulation.duration >= 120 for s in scen)
+    spins = [abs(float(np.array(s.initial.angular_velocity)[2])) for s in scen]
+    assert max(spins) > 1.5
+    cols = [runner._feasibility_columns(s) for s in scen]
+    assert {c["feasible"] for c in cols} == {True, False}
+    for c, s in zip(cols, scen):
+        f = feasibility.assess(s, "mujoco")
+        assert c["momentum_horizontal"] == f.horizontal
+        assert c["horizontal_limit"] == pytest.approx(feasibility.horizontal_limit(1.0, 0.35, 0.003, 450.0))

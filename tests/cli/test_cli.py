@@ -119,3 +119,21 @@ def test_divergence_exits_1_and_keeps_the_partial_run(tmp_path):
     assert "Traceback" not in res.stderr and "WARNING" not in res.stderr
     with np.load(out / "trajectory.partial.npz", allow_pickle=False) as z:
         assert len(z["t"]) > 1
+
+
+def test_simulate_says_before_running_that_no_law_can_reach_an_infeasible_start(tmp_path):
+    """The paper's 45 degree start with a body spin of 2 rad/s, through the default wheels: the
+    sentence comes first, the run goes on (exit 0), and metrics.json holds the prediction."""
+    p = tmp_path / "spun.toml"
+    p.write_text('[controller]\nlaw = "los-momentum"\n[actuators]\nkind = "wheels"\n'
+                 "[initial]\nposition = [4.0, 3.0]\nrotation = [[1, 0, 0], [0, 0.7071067811865476, "
+                 "-0.7071067811865476], [0, 0.7071067811865476, 0.7071067811865476]]\n"
+                 "angular_velocity = [0, 0, 2]\n[simulation]\nduration = 1.0\n"
+                 '[checks]\nrequired = ["position", "spin", "line_of_sight"]\n')
+    res = run("simulate", str(p), "--model", "rolling", "--out", str(tmp_path / "out"))
+    assert res.returncode == 0, res.stderr
+    first = res.stdout.splitlines()[0]
+    assert "no law can meet the claims from this start with these wheels: it needs 1.61 N m, " \
+           "the wheels give 0.5" in first
+    f = json.loads((tmp_path / "out" / "metrics.json").read_text())["feasibility"]
+    assert f["feasible"] is False and f["torque_needed"] == pytest.approx(1.612, abs=1e-3)

@@ -64,3 +64,23 @@ def test_from_rest_it_is_the_budget_bound_less_the_headroom():
 def test_it_asks_for_the_wheels_momentum_and_claims_the_line_of_sight():
     law = BUILTIN["los-momentum"]
     assert law.uses_momentum and "line_of_sight" in law.guarantees
+
+
+def test_compiled_into_mujoco_it_follows_the_rolling_model_from_a_spinning_start():
+    """Upright at (4, 3) spinning at the target rate, the default wheels, 10 s: MuJoCo (the law
+    compiled into mjcb_control with the wheels' momentum) follows the rolling model within 5 mm
+    and neither saturates a motor (los-budget: a motor at its limit in every sample)."""
+    from spherebot_mj import scenario
+    from spherebot_mj.checks import wheels as wheel_checks
+    from spherebot_mj.sim import closed_loop, ideal
+
+    s = scenario.load("wheels-los-a").replace(**{
+        "controller.law": "los-momentum", "initial.rotation": [[1, 0, 0], [0, 1, 0], [0, 0, 1]],
+        "initial.angular_velocity": [0.0, 0.0, 1.0], "simulation.duration": 10.0})
+    mj, rl = closed_loop.simulate(s), ideal.simulate(s, "rolling")
+    assert mj.info["controller"]["path"] == "compiled"
+    assert np.abs(mj.position[:, :2] - rl.position[:, :2]).max() < 5e-3
+    for tr in (mj, rl):
+        assert wheel_checks.assess(tr)["saturated_fraction"] < 0.05
+    old = ideal.simulate(s.replace(**{"controller.law": "los-budget"}), "rolling")
+    assert wheel_checks.assess(old)["saturated_fraction"] > 0.9

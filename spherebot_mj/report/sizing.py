@@ -136,9 +136,10 @@ def _region(cols: dict[str, np.ndarray], ok: np.ndarray, feasible: np.ndarray, p
             (~feasible & ok, "#CC79A7", "*", "infeasible, met them (against the bound)")):
         if mask.any():
             ax.scatter(x[mask], y[mask], s=18, c=colour, marker=marker, label=f"{label} ({int(mask.sum())})")
-    top = float(np.nanmax(np.concatenate([x, y]))) if np.isfinite(np.concatenate([x, y])).any() else 1.0
+    top = 1.25 * float(np.nanmax(x)) if np.isfinite(x).any() else 1.0
     ax.plot([0, top], [0, top], "k--", lw=1, label="|M_h| = the wheels' limit")
-    ax.set_xlabel("the most the wheels hold spinning at the end, (s/T)² + (1/(I_a W0))² = 1/H² (N m s)")
+    ax.set_xlim(0, top)
+    ax.set_xlabel("the most |M_h| the wheels hold at the claimed end (N m s)")
     ax.set_ylabel("the start's |M_h| about the contact point (N m s)")
     ax.set_title("feasible region: below the diagonal")
     ax.legend(fontsize=7, loc="upper left")

@@ -96,6 +96,11 @@ def simulate(scenario: str | Path | Scenario, model: str = "mujoco", *,
     model: ``"mujoco"`` (contact physics, the controller in ``mjcb_control``), ``"rolling"``
     (exact rolling without slip) or ``"paper"`` (the paper's idealized model).
 
+    Through reaction wheels, whether any law can meet the claims from the start at all is known
+    before the run: ``spherebot_mj.checks.feasibility.assess(scenario)`` (its ``sentence()``:
+    "no law can meet the claims from this start with these wheels: it needs X N m, the wheels
+    give Y"), and ``metrics(trajectory).details["feasibility"]`` holds it with the run.
+
     Args:
       scenario: a ``Scenario``, a built-in name or a TOML path.
       model: ``"mujoco"``, ``"rolling"`` or ``"paper"``.

@@ -16,8 +16,12 @@ what holding it costs:
   back-EMF of the wheels that carry that horizontal load, T (1 - |(R h)_h| / (I_a W0)) (they
   hold the horizontal part of the wheels' momentum; the vertical wheel may hold the spin's,
   fast, without costing this torque), and ``load`` (0.9) the share of it the steady load may
-  take: the rest is the inner loop's. From rest (M = 0) it is
-  `los-budget`'s m r^2 |U| |s| <= T, less the headroom.
+  take: the rest is the inner loop's. That bound holds whichever way the ball rolls; along the
+  direction d the outer loop rolls (that of the plain law's U at the fastest pole ``sigma_max``)
+  the load |s M_h - c lam d| <= load T' (c = M_z + m r^2 s) allows the larger
+  lam = (p + sqrt(p^2 - s^2 |M_h|^2 + (load T')^2)) / |c|, p = s sign(c) M_h . d, where rolling
+  turns the momentum the way holding it needs; the law takes the larger of the two. From rest
+  (M = 0) both are `los-budget`'s m r^2 |U| |s| <= T, less the headroom.
 * **The momentum of rolling** and **accelerating**: as `los-budget`, u_max <= I_a W0 / (3 (J +
   m r^2)) and sigma <= T' / ((J + m r^2) u_max), at most ``sigma_max``; the position error the
   outer loop sees is bounded at p_max = 2 u_max / sigma.
@@ -63,7 +67,20 @@ def los_momentum(x, y, R, w, wheel_momentum, radius, mass, J1, J2, J3,  # type: 
     g2 = r21 * h1 + r22 * h2 + r23 * h3
     der = 1.0 - np.sqrt(g1 * g1 + g2 * g2) / momentum_budget
     tq = torque_budget * (der + abs(der)) * 0.5 + 1e-9
-    u_t = (load * tq - abs(s) * mh) / c
+    L = load * tq
+    u_w = (L - abs(s) * mh) / c  # whichever way it rolls (the triangle inequality)
+    # the way the outer loop rolls: the direction d of the plain law's U at its fastest pole
+    # (Omega_h = (-Im U, Re U)); along d the load |s M_h - c lam d| <= L allows lam up to
+    # (p + sqrt(p^2 - s^2 |M_h|^2 + L^2)) / |c|, p = s sign(c) M_h . d: more where rolling
+    # turns the momentum the way holding it needs
+    g = sigma_max * sigma_max / s
+    ur = g * y / radius - 2.0 * sigma_max * direction * r13 + (s - g) * direction * r23
+    ui = -g * x / radius - 2.0 * sigma_max * direction * r23 - (s - g) * direction * r13
+    nd = np.sqrt(ur * ur + ui * ui) + 1e-12
+    p = s * (m1 * -ui + m2 * ur) / nd * (m3 + mr2 * s) / c
+    disc = p * p - s * s * mh * mh + L * L
+    u_t = (p + np.sqrt((disc + abs(disc)) * 0.5)) / c
+    u_t = (u_t + u_w + abs(u_t - u_w)) * 0.5  # at least the bound whichever way it rolls
     u_t = (u_t + u_min + abs(u_t - u_min)) * 0.5  # max(u_min, u_t)
     a, b = (J1 + J2 + abs(J1 - J2)) * 0.5, J3
     roll = (a + b + abs(a - b)) * 0.5 + mr2  # the largest moment plus m r^2

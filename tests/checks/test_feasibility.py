@@ -106,3 +106,16 @@ def test_an_infeasible_start_fails_and_a_feasible_spinning_one_converges():
     assert metrics.los_tilt_deg(tr)[-1] < good.checks.los_tolerance_deg
     assert metrics.spin_error(tr)[-1] < good.checks.spin_tolerance
     assert wheel_checks.assess(tr)["saturated_fraction"] < 0.05
+
+
+def test_the_paper_start_spinning_about_the_vertical_is_feasible_and_los_momentum_brings_it_home():
+    """The paper's 45 degree start spinning at 1.5 rad/s about the vertical: M = (0, -0.075,
+    0.675) N m s, feasible; los-budget ends 5.24 m off after 60 s (a motor at its limit in every
+    sample), los-momentum settles within 95 s (measured: 71 s) in the rolling model."""
+    s = start(R45, (0.0, 1.5 * S, 1.5 * S), **{"controller.law": "los-momentum", "simulation.duration": 95.0})
+    f = fz.assess(s)
+    assert f.feasible and f.horizontal == pytest.approx(0.075, abs=1e-3)
+    tr = ideal.simulate(s, "rolling")
+    assert metrics.position_error(tr)[-1] < s.checks.position_tolerance
+    assert metrics.los_tilt_deg(tr)[-1] < s.checks.los_tolerance_deg
+    assert wheel_checks.assess(tr)["saturated_fraction"] < 0.05

@@ -22,7 +22,16 @@ def bound(x, y, R, w, h, T, H, s, load=0.9, u_min=0.05, sigma_max=1.0):
     M = Rm @ (np.array(J) * w + np.array(h)) + m * r * r * np.array([Om[0], Om[1], 0.0])
     hw = Rm @ np.array(h)
     Tp = T * max(0.0, 1.0 - math.hypot(hw[0], hw[1]) / H)
-    u_t = max(u_min, (load * Tp - abs(s) * math.hypot(M[0], M[1])) / abs(M[2] + m * r * r * s))
+    c = M[2] + m * r * r * s
+    L, Mh = load * Tp, np.array([M[0], M[1]])
+    # the plain law's U at sigma_max (complex), and the direction it rolls: Omega_h = (-Im U, Re U)
+    U = (-1j * sigma_max ** 2 / s * complex(x, y) / r
+         - (2 * sigma_max + 1j * (s - sigma_max ** 2 / s)) * complex(Rm[0, 2], Rm[1, 2]))
+    d = np.array([-U.imag, U.real]) / abs(U)
+    # the largest lam >= 0 with |s M_h - c lam d| <= L, and at least the bound for any direction
+    p = s * np.sign(c) * (Mh @ d)
+    along = (p + math.sqrt(max(0.0, p * p - s * s * (Mh @ Mh) + L * L))) / abs(c)
+    u_t = max(u_min, along, (L - abs(s) * math.hypot(*Mh)) / abs(c))
     roll = max(J) + m * r * r
     u_max = min(2.0, u_t, H / (3 * roll))
     sigma = min(sigma_max, Tp / (roll * u_max))

@@ -79,3 +79,15 @@ def uncompilable(x, y, R, w, kv=1.0):
     """Damping, through a Python dict numba cannot type: runs on the Python path."""
     _CACHE["last"] = (x, y)
     return -kv * w[0], -kv * w[1], -kv * w[2]
+
+
+def jitter(x, y, R, w, amp=0.2, bias=0.0):
+    """A bounded pseudo-random torque, |tau_i| <= amp (N m): a hash of the state, so it jumps
+    between any two calls, the stages of one RK4 step included (a rough power signal for the
+    energy balance), yet is a function of the state, as a law must be."""
+    s = 1.0e5 * (x + 1.3 * y) + 1.0e3 * (0.7 * w[0] - 0.4 * w[1] + 0.9 * w[2])
+    a = math.sin(s) * 43758.5453
+    b = math.sin(1.7 * s + 1.0) * 24634.6345
+    c = math.sin(2.3 * s + 2.0) * 13713.9187
+    return (bias + amp * (2.0 * (a - math.floor(a)) - 1.0), amp * (2.0 * (b - math.floor(b)) - 1.0),
+            amp * (2.0 * (c - math.floor(c)) - 1.0))

@@ -68,8 +68,9 @@ _ALIVE: list[Any] = []
 
 
 def nuserdata(plan: tuple[str, int]) -> int:
-    """The userdata words of a spherebot model with the actuation ``plan``."""
-    return NUSERDATA + (plan[1] if plan[0] == "wheels" else 0)
+    """The userdata words of a spherebot model with the actuation ``plan`` (a wheeled one: the
+    motors' commands, then :data:`NTALLY` words of the motors' work, :mod:`spherebot_mj.sim.work`)."""
+    return NUSERDATA + (plan[1] + NTALLY if plan[0] == "wheels" else 0)
 
 
 def sizes(plan: tuple[str, int]) -> tuple[int, int, int]:
@@ -156,6 +157,7 @@ RAISED, NOT_FINITE = 1.0, 2.0  # status values (0: the law has answered every ca
 CTRL_AT = FAIL_STATE + 12  # after x, y, quaternion (w, x, y, z), body angular velocity, wheels' momentum:
 # the motors' commands at the captured sample's state (one per motor of a wheeled model)
 NUSERDATA = CTRL_AT  # the words every spherebot model has; a wheeled one has one more per motor
+NTALLY = 10  # a wheeled model's last words: the motors' work at every stage (spherebot_mj.sim.work)
 
 
 @functools.lru_cache(maxsize=1)
@@ -332,11 +334,23 @@ def callback(law: Law, plan: tuple[str, int] = ("body", 3)) -> Any:
         "    flag[ACC + 1] = acc[1]",
         "    flag[ACC + 2] = acc[2]",
         "    flag[CAPTURE] = 0.0",
+        # wheels: the motors' work at this stage, with its weight, when the loop asks (sim/work.py)
+        *([f"if mw[NUSERDATA] >= {NUSERDATA + nwheel + NTALLY}:",
+           f"    tw = numba.carray(as_doubles(dw[USER]), ({NUSERDATA + nwheel + NTALLY},))",
+           f"    o = {NUSERDATA + nwheel}",
+           "    if tw[o] > 0.0:",
+           "        p = 0.0",
+           f"        for i in range({nwheel}):",
+           "            qi = motor(c[i], v[6 + i], tw[o + 7], tw[o + 8], tw[o + 9])",
+           f"            p += (qi - u[{k} + 1 + {W} * i + 7] * v[6 + i]) * v[6 + i]",
+           "        tw[o + 1] += tw[o + 3 + int(tw[o] - 1.0) % int(tw[o + 2])] * p",
+           "        tw[o] += 1.0"] if nwheel else []),
     ]
     source = "def control(m, d):\n" + "".join(f"    {line}\n" for line in body)
     scope = {"numba": numba, "np": np, "as_doubles": as_doubles, "entries": entries, "law": fn,
              "command": _jitted(wheels_math.command, numba, {}),
              "momentum": _jitted(wheels_math.momentum, numba, {}),
+             "motor": _jitted(wheels_math.motor, numba, {}),
              "QPOS": dw_["qpos"], "QVEL": dw_["qvel"], "CTRL": dw_["ctrl"], "WARM": dw_["qacc_warmstart"],
              "USER": dw_["userdata"], "TIME": dw_["time"], "DLAST": max(dw_.values()), "NU": mw_["nu"],
              "NQ": mw_["nq"], "NV": mw_["nv"],

@@ -44,6 +44,8 @@ from .hook import control_hook
 from .model import BODY, compile_model, initial_state
 from .patches import FloorFriction
 from .trajectory import Trajectory
+from .work import Paused, arm, work
+from .work import tally as work_tally
 
 
 class Clock:
@@ -83,6 +85,20 @@ def make_callback(
     law, values = _checked(gains.law, gains.law.name), gains.values
     act = actuation.of(scenario) if scenario is not None else body_torque
     drive, momentum = act.drive(scenario), act.momentum(scenario)
+    if scenario is not None and scenario.wheels is not None:  # the motors' work, stage by stage
+        plain = _make_callback(law, values, scenario, clock, drive, momentum)
+        add = work_tally(scenario)
+
+        def tallied(m: mujoco.MjModel, d: mujoco.MjData) -> None:
+            plain(m, d)
+            add(d)
+
+        return tallied
+    return _make_callback(law, values, scenario, clock, drive, momentum)
+
+
+def _make_callback(law: Any, values: tuple[float, ...], scenario: Scenario | None, clock: Clock | None,
+                   drive: Any, momentum: Any) -> Callable[..., None]:
     if scenario is None or not sensing.held(scenario):
 
         def callback(_m: mujoco.MjModel, d: mujoco.MjData) -> None:
@@ -185,6 +201,9 @@ def simulate(
 
     status = compiled.STATUS
     floor_friction = FloorFriction([model], [scenario])
+    tally = arm(model, data, scenario) if scenario.wheels is not None else None  # sim/work.py
+    if tally is not None:
+        rec["work"] = np.empty(n)
 
     def advance(nstep: int) -> bool:
         """nstep physics steps; False on a divergence: a reset (time off) or any warning.
@@ -208,6 +227,11 @@ def simulate(
         if use_compiled and data.userdata[status]:
             raise LawError(compiled.failure(law, scenario.law_values, data.userdata))
 
+    def forward() -> None:
+        """mj_forward at the state in data: a look, not a step, so the motors' work is not tallied."""
+        with Paused(data, tally):
+            mujoco.mj_forward(model, data)
+
     def record(i: int, qvel: np.ndarray) -> None:
         rec["qvel"][i] = qvel
         rec["torque"][i] = data.actuator_force
@@ -221,11 +245,13 @@ def simulate(
     with control_hook(callback) as messages:
         for i in range(n):
             rec["qpos"][i] = data.qpos
+            if tally is not None:
+                rec["work"][i] = work(data, tally)  # at this sample's state, before its steps
             qvel, t_i = data.qvel.copy(), data.time
             try:
                 if i == n - 1 or rk4:
                     floor_friction.apply(data.qpos)
-                    mujoco.mj_forward(model, data)
+                    forward()
                     law_answered()  # the law at this sample's state, before it is recorded
                     record(i, qvel)
                     filled = i + 1
@@ -239,7 +265,7 @@ def simulate(
                     if not advance(1):  # keep the sample: forward its state again to record it
                         reason = _reason(data, messages)
                         data.qpos[:], data.qvel[:], data.time = rec["qpos"][i], qvel, t_i
-                        mujoco.mj_forward(model, data)
+                        forward()
                         law_answered()
                         record(i, qvel)
                         _diverged(scenario, reason, t_i, 1, rec, i + 1)
@@ -292,6 +318,8 @@ def _trajectory(scenario: Scenario, rec: dict, n: int, info: dict) -> Trajectory
     if scenario.wheels is not None:  # the motors' torques, and what they give the shell
         W = qvel[:, 6:]
         extras.update(wheel_speed=W.copy(), motor_torque=delivered)
+        if "work" in rec:  # J, at each sample: the power reaching the rotors, at the physics rate
+            extras["wheel_work"] = rec["work"][:n].copy()
         torque = wheels.equivalent_torque(qvel[:, 3:6], W, delivered, scenario)
     return Trajectory(
         t=scenario.sample_times[:n], position=qpos[:, 0:3].copy(),

@@ -91,3 +91,8 @@ def jitter(x, y, R, w, amp=0.2, bias=0.0):
     c = math.sin(2.3 * s + 2.0) * 13713.9187
     return (bias + amp * (2.0 * (a - math.floor(a)) - 1.0), amp * (2.0 * (b - math.floor(b)) - 1.0),
             amp * (2.0 * (c - math.floor(c)) - 1.0))
+
+
+def overdrive(x, y, R, w, tau=100.0):
+    """A constant (tau, -tau, tau) N m: 200 times what the default wheels' 0.5 N m motors give."""
+    return tau, -tau, tau

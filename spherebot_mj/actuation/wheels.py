@@ -262,32 +262,85 @@ def power(q: np.ndarray, W: np.ndarray) -> np.ndarray:
     return np.sum(q * W, axis=-1)
 
 
+def copper(tau_s: float, w0: float) -> float | None:
+    """Ohm per (N m / A)^2, R / k^2 = W0 / tau_s (s / (N m s^2) = W per (N m)^2): the winding's
+    loss per squared torque of the DC motor that MuJoCo's affine actuator models. With V the
+    voltage, i the current, R the winding's resistance and k the torque constant, q = k i and
+    V = R i + k W give q = (k V_max / R) v - (k^2 / R) W for v = V / V_max: so tau_s = k V_max / R
+    and tau_s / W0 = k^2 / R. 0 for ideal motors (no loss); None for a motor with a stall
+    torque but no back-EMF (max_speed = inf), which has no such electrical model."""
+    if math.isinf(tau_s):
+        return 0.0
+    if math.isinf(w0):
+        return None
+    return w0 / tau_s
+
+
+def electrical_power(q: np.ndarray, W: np.ndarray, tau_s: float, w0: float) -> np.ndarray | None:
+    """(..., k) W: what each motor draws from its supply, V i = q W + q^2 W0 / tau_s (the
+    mechanical power and the copper loss, :func:`copper`), for torques ``q`` (N m) at speeds ``W``
+    (rad/s). Negative where a braking motor returns power (q W < -q^2 W0 / tau_s). The current
+    limit (MuJoCo's forcerange, |q| <= tau_s) keeps the voltage this implies within +-V_max."""
+    r = copper(tau_s, w0)
+    return None if r is None else q * W + r * q * q
+
+
 def summary(t: np.ndarray, W: np.ndarray, q: np.ndarray, tau_s: float, w0: float) -> dict[str, Any]:
     """What the wheels of one run did, from samples t (N,), speeds W (N, k), motor torques q
     (N, k): peak and final speeds (rad/s), peak motor torque (N m), the fraction of samples
-    with any motor at its limit, the mechanical energy drawn (J: each motor's positive power
-    q_i W_i, summed over the motors and integrated on the sample grid; none is recovered when a
-    wheel brakes, nor passed from a braking motor to another; no copper losses), the peak of
-    that power (W), and the energy a shared supply would draw, where a braking motor powers the
-    others (the positive part of sum_i q_i W_i, integrated)."""
+    with any motor at its limit (the whole run, and its last :data:`TAIL`), and energies
+    integrated on the sample grid (J), peaks of power (W):
+
+    * ``mechanical_work``: each motor's positive mechanical power q_i W_i, summed over the motors
+      (no regeneration: none is recovered when a wheel brakes, nor passed from a braking motor
+      to another), ``peak_mechanical_power`` its peak; ``mechanical_work_shared_bus`` the
+      positive part of sum_i q_i W_i (a braking motor powers the others). Not what a supply
+      delivers: the windings lose q^2 W0 / tau_s on top (:func:`electrical_power`);
+    * ``electrical_energy``: what the supply delivers, each motor's positive electrical power
+      summed (no regeneration), ``peak_electrical_power`` its peak (what the supply must be
+      able to give); ``electrical_energy_shared_bus`` the positive part of the sum (a braking
+      motor's returned power feeds the others; nothing goes back into the supply);
+      ``copper_loss`` the windings' share. None for a motor without an electrical model.
+    """
     finite = np.isfinite(q).all(axis=1) & np.isfinite(W).all(axis=1)
+    keys = ("peak_wheel_speed", "final_wheel_speed", "peak_motor_torque", "saturated_fraction",
+            "saturated_tail_fraction", "mechanical_work", "peak_mechanical_power",
+            "mechanical_work_shared_bus", "electrical_energy", "peak_electrical_power",
+            "electrical_energy_shared_bus", "copper_loss", "peak_speed_fraction")
     if not finite.any():
-        return {"peak_wheel_speed": None, "final_wheel_speed": None, "peak_motor_torque": None,
-                "saturated_fraction": None, "energy_drawn": None, "peak_power": None,
-                "energy_drawn_shared_bus": None, "peak_speed_fraction": None}
+        return dict.fromkeys(keys)
     W, q, tt = W[finite], q[finite], t[finite]
     P = np.maximum(q * W, 0.0).sum(axis=-1)  # what the motors draw, wheel by wheel: no regeneration
     bus = np.maximum(power(q, W), 0.0)  # a shared supply: a braking motor powers the others
     dt = float(tt[1] - tt[0]) if len(tt) > 1 else 0.0
     peak = float(np.abs(W).max())
-    return {
+    limited = at_limit(q, W, tau_s, w0).any(axis=1)
+    out = {
         "peak_wheel_speed": peak, "final_wheel_speed": W[-1].tolist(),
         "peak_speed_fraction": peak / w0 if np.isfinite(w0) else 0.0,
         "peak_motor_torque": float(np.abs(q).max()),
-        "saturated_fraction": float(at_limit(q, W, tau_s, w0).any(axis=1).mean()),
-        "energy_drawn": float(P.sum() * dt), "peak_power": float(P.max()),
-        "energy_drawn_shared_bus": float(bus.sum() * dt),
+        "saturated_fraction": float(limited.mean()),
+        "saturated_tail_fraction": float(limited[tail(len(limited)):].mean()),
+        "mechanical_work": float(P.sum() * dt), "peak_mechanical_power": float(P.max()),
+        "mechanical_work_shared_bus": float(bus.sum() * dt),
+        "electrical_energy": None, "peak_electrical_power": None,
+        "electrical_energy_shared_bus": None, "copper_loss": None,
     }
+    Pe = electrical_power(q, W, tau_s, w0)
+    if Pe is not None:
+        each = np.maximum(Pe, 0.0).sum(axis=-1)
+        out.update(electrical_energy=float(each.sum() * dt), peak_electrical_power=float(each.max()),
+                   electrical_energy_shared_bus=float(np.maximum(Pe.sum(axis=-1), 0.0).sum() * dt),
+                   copper_loss=float((Pe - q * W).sum() * dt))
+    return out
+
+
+TAIL = 0.25  # the run's last quarter: where a law that settles has left its motors' limits
+
+
+def tail(n: int) -> int:
+    """The first of ``n`` samples in the run's last :data:`TAIL` (at least the last sample)."""
+    return min(int(n * (1.0 - TAIL)), n - 1)
 
 
 def momentum(scenario: Scenario) -> Any:

@@ -66,6 +66,13 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         print(f"  law {ctl['law']} ({ctl['path']}); peak motor torque {g(wh['peak_motor_torque'])} N m "
               f"(stall {w.max_torque:g}), peak torque on the shell {g(summary['max_torque'])} N m; peak "
               f"wheel speed {g(wh['peak_wheel_speed'], '.4g')} rad/s (no-load {w.max_speed:g})")
+        print(f"  supply: electrical energy {g(wh['electrical_energy'], '.4g')} J, peak electrical power "
+              f"{g(wh['peak_electrical_power'], '.4g')} W (q W + q^2 W0 / T_s a motor, no regeneration; "
+              f"{g(wh['electrical_energy_shared_bus'], '.4g')} J from a shared supply, of which copper loss "
+              f"{g(wh['copper_loss'], '.4g')} J); mechanical work {g(wh['mechanical_work'], '.4g')} J")
+        sat = wh.get("checks", {}).get("saturation")
+        if sat is not None:
+            print(f"  {'' if sat['holds'] else 'WARNING: '}motors at their limit: {sat['detail']}")
     ly = summary["lyapunov"]
     print(f"  settling time {'never' if settle is None else f'{settle:.2f} s'}"
           + ("" if ly is None else f"; V non-increasing: {ly['non_increasing']}"))

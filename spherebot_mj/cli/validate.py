@@ -30,7 +30,7 @@ def _verdict_table(a: dict[str, Any]) -> str:
                     cells.append(f"{'ok  ' if c['holds'] else 'FAIL'} {c['value']:9.3g} {c['unit']}")
             lines.append(f"{n:10s} {claim + (' *' if req else ''):16s} "
                          + " ".join(f"{x:>22s}" for x in cells))
-        for check in ("no_warnings", "wheels", "momentum", "energy"):
+        for check in ("no_warnings", "wheels", "saturation", "momentum", "energy"):
             found = [next((c for c in a["checks"] if c["scenario"] == n and c["model"] == m
                            and c["check"] == check), None) for m in models]
             if not any(found):

@@ -70,7 +70,7 @@ _ALIVE: list[Any] = []
 def nuserdata(plan: tuple[str, int]) -> int:
     """The userdata words of a spherebot model with the actuation ``plan`` (a wheeled one: the
     motors' commands, then :data:`NTALLY` words of the motors' work, :mod:`spherebot_mj.sim.work`)."""
-    return NUSERDATA + (plan[1] + NTALLY if plan[0] == "wheels" else 0)
+    return NUSERDATA + (3 * plan[1] + NTALLY if plan[0] == "wheels" else 0)
 
 
 def sizes(plan: tuple[str, int]) -> tuple[int, int, int]:
@@ -157,7 +157,7 @@ RAISED, NOT_FINITE = 1.0, 2.0  # status values (0: the law has answered every ca
 CTRL_AT = FAIL_STATE + 12  # after x, y, quaternion (w, x, y, z), body angular velocity, wheels' momentum:
 # the motors' commands at the captured sample's state (one per motor of a wheeled model)
 NUSERDATA = CTRL_AT  # the words every spherebot model has; a wheeled one has one more per motor
-NTALLY = 10  # a wheeled model's last words: the motors' work at every stage (spherebot_mj.sim.work)
+NTALLY = 10  # a wheeled model's last words, and 2 a motor: the motors' work (spherebot_mj.sim.work)
 
 
 @functools.lru_cache(maxsize=1)
@@ -334,16 +334,19 @@ def callback(law: Law, plan: tuple[str, int] = ("body", 3)) -> Any:
         "    flag[ACC + 1] = acc[1]",
         "    flag[ACC + 2] = acc[2]",
         "    flag[CAPTURE] = 0.0",
-        # wheels: the motors' work at this stage, with its weight, when the loop asks (sim/work.py)
-        *([f"if mw[NUSERDATA] >= {NUSERDATA + nwheel + NTALLY}:",
-           f"    tw = numba.carray(as_doubles(dw[USER]), ({NUSERDATA + nwheel + NTALLY},))",
+        # wheels: the motors' impulse at this stage, with its weight, when the loop asks (sim/work.py)
+        *([f"if mw[NUSERDATA] >= {NUSERDATA + 3 * nwheel + NTALLY}:",
+           f"    tw = numba.carray(as_doubles(dw[USER]), ({NUSERDATA + 3 * nwheel + NTALLY},))",
            f"    o = {NUSERDATA + nwheel}",
            "    if tw[o] > 0.0:",
-           "        p = 0.0",
+           "        j = int(tw[o] - 1.0) % int(tw[o + 2])",
            f"        for i in range({nwheel}):",
+           "            if j == 0:  # a step begins: the last one's work, its impulse on its mean speed",
+           f"                tw[o + 1] += tw[o + 10 + i] * (0.5 * (tw[o + {10 + nwheel} + i] + v[6 + i]))",
+           "                tw[o + 10 + i] = 0.0",
+           f"                tw[o + {10 + nwheel} + i] = v[6 + i]",
            "            qi = motor(c[i], v[6 + i], tw[o + 7], tw[o + 8], tw[o + 9])",
-           f"            p += (qi - u[{k} + 1 + {W} * i + 7] * v[6 + i]) * v[6 + i]",
-           "        tw[o + 1] += tw[o + 3 + int(tw[o] - 1.0) % int(tw[o + 2])] * p",
+           f"            tw[o + 10 + i] += tw[o + 3 + j] * (qi - u[{k} + 1 + {W} * i + 7] * v[6 + i])",
            "        tw[o] += 1.0"] if nwheel else []),
     ]
     source = "def control(m, d):\n" + "".join(f"    {line}\n" for line in body)

@@ -230,22 +230,35 @@ def _wheels_html(a: dict[str, Any], n: str, scen: dict[str, Any]) -> str:
         w = run["wheels"]
         c = w.get("checks", {})
         lim = c.get("within_limits", {})
+        sat = c.get("saturation", {})
+        held = lim.get("holds") and sat.get("holds", True)
         peak = f"{num(w['peak_wheel_speed'], 'rad/s')} ({w['peak_speed_fraction']:.0%})"
+        tail = w.get("saturated_tail_fraction")
         rows.append([MODEL_NAMES[m], peak,
-                     f"{w['saturated_fraction']:.1%}", num(w["peak_motor_torque"], "N m"),
-                     f'{num(w["energy_drawn"], "J")} ({num(w.get("energy_drawn_shared_bus"), "J")})',
-                     num(w["peak_power"], "W"),
+                     f"{w['saturated_fraction']:.1%}" + ("" if tail is None else f" ({tail:.0%})"),
+                     num(w["peak_motor_torque"], "N m"),
+                     f'{num(w.get("electrical_energy"), "J")} ({num(w.get("electrical_energy_shared_bus"), "J")})',
+                     num(w.get("peak_electrical_power"), "W"),
+                     f'{num(w.get("mechanical_work"), "J")} ({num(w.get("mechanical_work_shared_bus"), "J")})',
                      num(c.get("momentum", {}).get("value"), "N m s"),
                      num(c.get("energy", {}).get("value"), "J"),
-                     "✔" if lim.get("holds") else "✘"])
-        classes.append([""] * 8 + ["ok" if lim.get("holds") else "bad"])
+                     "✔" if held else "✘"])
+        classes.append([""] * 9 + ["ok" if held else "bad"])
     text = (f"<p>Wheels: {len(wh.get('axes', []))} on the axes {esc(wh.get('axes'))}, axial inertia "
             f"{num(wh.get('inertia', [None])[0], 'kg m²')}, motors of {num(wh.get('max_torque'), 'N m')} "
             f"stall torque and {num(wh.get('max_speed'), 'rad/s')} no-load speed; the gyroscopic "
             f"compensation {'on' if wh.get('gyroscopic_compensation', True) else 'off'}.</p>")
-    text += table(["model", "peak wheel speed (of no-load)", "time with a motor at its limit",
-                   "peak motor torque", "energy drawn (a shared supply)", "peak power", "momentum drift",
+    text += table(["model", "peak wheel speed (of no-load)", "time with a motor at its limit (last quarter)",
+                   "peak motor torque", "electrical energy from the supply (shared supply)",
+                   "peak electrical power", "mechanical work (shared supply)", "momentum drift",
                    "energy balance residual", "within limits"], rows, classes)
+    text += ("<p>Electrical energy: what the motors' supply delivers, V i = q W + q² W0 / T_s a motor "
+             "(the mechanical power and the windings' copper loss, from the DC motor's stall torque T_s and "
+             "no-load speed W0), each motor's positive part (no regeneration; in brackets, a supply shared "
+             "by the motors, a braking one feeding the others), integrated on the sample grid. The "
+             "mechanical work (the motors' q W alone) is not what a battery must hold. Within limits: "
+             "below 95 % of the no-load speed, and the motors at their limit in at most half of the run's "
+             "last quarter.</p>")
     books = a["wheels"].get(n, {})
     items = []
     for m, b in books.items():

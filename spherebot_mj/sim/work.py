@@ -1,24 +1,32 @@
 """The motors' work, tallied at the physics rate: what the wheels' energy balance compares the
 kinetic energy with (:mod:`spherebot_mj.checks.wheels`).
 
-The power that reaches the rotors, sum_i (q_i - b W_i) W_i (motor torque q_i, bearing friction
-b, wheel speed W_i), is added up at every call of the controller inside ``mj_step``, with the
-weight the integrator gives that call: RK4 calls it at its four stages (t, t + h/2, t + h/2,
-t + h) and advances the state by h (k1 + 2 k2 + 2 k3 + k4) / 6, so the stages weigh h/6, h/3,
-h/3, h/6; the other integrators call it once a step, weight h. The sum is then the work the
-integrator itself applied, whatever the law does between two samples or two stages (a law that
-jumps at every call included), where a quadrature of the recorded samples can only guess.
+What reaches rotor i is the torque q_i - b W_i (motor torque q_i, bearing friction b, wheel
+speed W_i). The integrator does not apply it at one instant: RK4 calls the controller at its
+four stages (t, t + h/2, t + h/2, t + h) and advances the velocities by h (a1 + 2 a2 + 2 a3 +
+a4) / 6; the other integrators call it once a step, weight h. The tally adds up, step by step,
+the impulse the integrator applied to each rotor, J_i = sum_stages weight (q_i - b W_i), and
+charges it at the step's mean speed (W_i(t) + W_i(t + h)) / 2. With MuJoCo's mass matrix
+constant in these coordinates (the rotors at the centre, the shell's angular velocity in its
+own frame), that is the work of the integrator's own update, exactly: T(t + h) - T(t) =
+(v(t) + v(t + h))/2 . M (v(t + h) - v(t)). So what the balance leaves is what the physics
+leaves (the contact's work, the discrete gyroscopic terms), whatever the law does between two
+samples or two stages: a law that jumps at every call included, where a quadrature of the
+recorded samples can only guess (:func:`~spherebot_mj.checks.wheels.assess`).
 
-The tally lives in the last :data:`~spherebot_mj.control.compiled.NTALLY` words of a wheeled
-model's ``d->userdata``, after the motors' commands, so the compiled callback keeps it in C and
-the Python callback in the same words (:func:`tally`):
+The tally lives in the last words of a wheeled model's ``d->userdata``, after the motors'
+commands, so the compiled callback keeps it in C and the Python callback in the same words
+(:func:`tally`), k motors:
 
     [0] 0: off (the loop's own ``mj_forward`` calls, the batched engine); n > 0: on, n - 1
-        controller calls tallied so far
-    [1] the work so far (J)         [2] calls a step (4 for RK4, else 1)
-    [3:7] each call's weight (s)    [7:10] the motors' gain, bias and limit (wheels.motors)
+        controller calls tallied so far        [1] the work of the steps closed (J)
+    [2] calls a step (4 for RK4, else 1)       [3:7] each call's weight (s)
+    [7:10] the motors' gain, bias and limit (wheels.motors)
+    [10:10+k] each rotor's impulse in the open step (N m s)
+    [10+k:10+2k] each rotor's speed at the open step's start (rad/s)
 
-The motor torque is the very arithmetic of MuJoCo's affine actuator
+A step is closed at the first call of the next (or by :func:`work`, from the state now). The
+motor torque is the very arithmetic of MuJoCo's affine actuator
 (:func:`~spherebot_mj.actuation.wheels_math.motor`), at the stage's command and speed.
 Nothing here writes what the physics reads: a tallied run is bit for bit an untallied one.
 """
@@ -46,12 +54,15 @@ def offset(scenario: Scenario) -> int:
 def arm(model: mujoco.MjModel, data: mujoco.MjData, scenario: Scenario) -> int:
     """Start the tally at zero work (on); returns its offset in userdata."""
     o = offset(scenario)
-    assert model.nuserdata >= o + NTALLY
+    assert model.nuserdata >= o + NTALLY + 2 * len(scenario.wheels.axes)  # type: ignore[union-attr]
     h = model.opt.timestep
     rk4 = model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
     weights = [h * c for c in RK4_WEIGHTS] if rk4 else [h, 0.0, 0.0, 0.0]
     gain, bias, limit = wheels.motors(scenario)
-    data.userdata[o:o + NTALLY] = [1.0, 0.0, 4.0 if rk4 else 1.0, *weights, gain, bias, limit]
+    k = len(scenario.wheels.axes)  # type: ignore[union-attr]
+    W = data.qvel[6:6 + k].tolist()
+    data.userdata[o:o + NTALLY + 2 * k] = [1.0, 0.0, 4.0 if rk4 else 1.0, *weights, gain, bias, limit,
+                                           *([0.0] * k), *W]
     return o
 
 
@@ -73,8 +84,16 @@ class Paused:
 
 
 def work(data: mujoco.MjData, o: int | None) -> float:
-    """J: the work tallied so far (NaN without a tally)."""
-    return float(data.userdata[o + 1]) if o is not None else float("nan")
+    """J: the work tallied up to the state now, the open step closed at it (NaN without a tally)."""
+    if o is None:
+        return float("nan")
+    u = data.userdata
+    k = (len(u) - o - NTALLY) // 2
+    W = data.qvel[6:6 + k].tolist()
+    total = float(u[o + 1])
+    for i in range(k):
+        total += float(u[o + 10 + i]) * (0.5 * (float(u[o + 10 + k + i]) + W[i]))
+    return total
 
 
 def tally(scenario: Scenario) -> Any:
@@ -90,10 +109,14 @@ def tally(scenario: Scenario) -> Any:
         if n > 0.0:
             W, c = d.qvel[6:6 + k].tolist(), d.ctrl.tolist()
             gain, bias, limit = float(u[o + 7]), float(u[o + 8]), float(u[o + 9])
-            p = 0.0
+            j = int(n - 1.0) % int(u[o + 2])
             for i in range(k):
-                p += (wm.motor(c[i], W[i], gain, bias, limit) - b * W[i]) * W[i]
-            u[o + 1] += u[o + 3 + int(n - 1.0) % int(u[o + 2])] * p
+                if j == 0:  # a step begins: the last one's work, its impulse on its mean speed
+                    u[o + 1] += u[o + 10 + i] * (0.5 * (u[o + 10 + k + i] + W[i]))
+                    u[o + 10 + i] = 0.0
+                    u[o + 10 + k + i] = W[i]
+                qi = wm.motor(c[i], W[i], gain, bias, limit)
+                u[o + 10 + i] += u[o + 3 + j] * (qi - b * W[i])
             u[o] = n + 1.0
 
     return add

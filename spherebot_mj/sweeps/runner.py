@@ -106,7 +106,7 @@ def rows_for(spec: SweepSpec, results: Any, order: list[int], scenarios: list[An
 
 
 WHEEL_COLUMNS = ("peak_wheel_speed", "peak_speed_fraction", "saturated_fraction", "peak_motor_torque",
-                 "energy_drawn", "peak_power")
+                 "mechanical_work", "electrical_energy", "peak_electrical_power")
 
 
 def _wheel_columns(results: Any, j: int, ok: bool) -> dict[str, Any]:

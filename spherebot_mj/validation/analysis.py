@@ -46,7 +46,8 @@ def load(out: Path) -> tuple[dict[str, Any], dict[str, Trajectory]]:
 
 
 # the wheels' checks (checks/wheels.py) by the names validate's verdicts give them
-WHEEL_CHECKS = {"within_limits": "wheels", "momentum": "momentum", "energy": "energy"}
+WHEEL_CHECKS = {"within_limits": "wheels", "momentum": "momentum", "energy": "energy",
+                "saturation": "saturation"}
 
 
 def partials(out: Path, manifest: dict[str, Any]) -> dict[str, Trajectory]:
@@ -138,9 +139,11 @@ def analyze(
             result["runs"][n][m] = summary = metrics.summarize(tr)
             result["claims"] += [c.as_dict() for c in claims.check_all(tr, req)]
             for name, c in summary.get("wheels", {}).get("checks", {}).items():
-                # the wheels within their limits decide the exit status of a wheeled scenario
+                # the wheels within their limits, and motors that have left theirs by the last
+                # quarter, decide the exit status of a wheeled scenario
                 result["checks"].append({"scenario": n, "model": m, "check": WHEEL_CHECKS[name],
-                                         "holds": c["holds"], "required": name == "within_limits",
+                                         "holds": c["holds"],
+                                         "required": name in ("within_limits", "saturation"),
                                          "detail": c["detail"]})
         main = {m: T.get(f"{n}/main/{m}") for m in MODELS}
         result["differences"][n] = {

@@ -98,6 +98,16 @@ MUTATIONS = {
     "shell: the bearings' friction of the wrong sign": (
         "spherebot_mj/actuation/wheels_math.py", "        n = q[i] - p[o + 7] * W[i]",
         "        n = q[i] + p[o + 7] * W[i]", WHEELS),
+    # the wheels' checks of issue #25: an energy term of the wrong sign, a momentum leak of 5e-3 N m s
+    # (the old tolerances, 181 J with a rough law and 0.03 N m s, let both through)
+    "energy balance: the bearings' friction tallied with the wrong sign": (
+        "spherebot_mj/control/compiled.py",
+        '           f"            tw[o + 10 + i] += tw[o + 3 + j] * (qi - u[{k} + 1 + {W} * i + 7] * v[6 + i])",',
+        '           f"            tw[o + 10 + i] += tw[o + 3 + j] * (qi + u[{k} + 1 + {W} * i + 7] * v[6 + i])",',
+        WHEELS),
+    "momentum: a leak of 5e-3 N m s (damping on the ball's free joint)": (
+        "spherebot_mj/sim/model.py", "    opt.noslip_iterations = sim.noslip_iterations\n",
+        "    opt.noslip_iterations = sim.noslip_iterations\n    spec.joint('root').damping = 2e-4\n", WHEELS),
     "wheel limit: judged at the no-load speed, which a wheel never reaches": (
         "spherebot_mj/actuation/wheels.py", "NEAR_NO_LOAD = 0.95", "NEAR_NO_LOAD = 1.0", WHEELS),
     "los-budget: the momentum bound ignored": (

@@ -247,9 +247,10 @@ def test_the_checks_of_a_wheeled_run():
     s = wheeled("los-a", **{"simulation.duration": 10.0})
     tr = ideal.simulate(s, "rolling")
     out = wheel_checks.assess(tr)
-    assert set(out["checks"]) == {"within_limits", "momentum", "energy"}
-    assert all(c["holds"] for c in out["checks"].values()), out["checks"]
-    assert out["saturated_fraction"] > 0.5  # the realistic motors saturate at once
+    assert set(out["checks"]) == {"within_limits", "momentum", "energy", "saturation"}
+    assert all(c["holds"] for k, c in out["checks"].items() if k != "saturation"), out["checks"]
+    # the plain los law asks more than the 0.5 N m motors give for the whole 10 s: saturated
+    assert out["saturated_fraction"] > 0.5 and not out["checks"]["saturation"]["holds"]
     small = wheel_checks.assess(ideal.simulate(s.replace(**{"wheels.max_speed": 150.0}), "rolling"))
     assert not small["checks"]["within_limits"]["holds"]  # 150 rad/s wheels run into their limit
 
@@ -286,3 +287,73 @@ def test_measured_wheel_speeds_are_noisy_the_same_way_on_both_held_paths():
     a, b = closed_loop.simulate(s), closed_loop.simulate(clean)
     assert not np.array_equal(a.extras["qpos"], b.extras["qpos"])
     assert np.array_equal(engine.simulate_batch([s], record=True).qpos[0], a.extras["qpos"])
+
+
+def test_the_supply_delivers_the_motor_model_s_electrical_energy_closed_form():
+    """The DC motor behind MuJoCo's affine actuator (q = T_s (v - W / W0)) has R / k^2 = W0 / T_s:
+    held at stall a motor draws T_s W0 (0.5 N m x 600 rad/s = 300 W), all of it copper loss; a
+    constant torque q spinning up a rotor of inertia I from rest draws, over a time T,
+    q^2 T^2 / (2 I) (the work) + q^2 W0 / T_s T (the windings). A braking motor returns power:
+    a shared supply counts it, a motor's own does not."""
+    ts, w0, inertia, q0, T = 0.5, 600.0, 0.005, 0.2, 2.0
+    assert wheels.copper(ts, w0) == 1200.0
+    t = np.linspace(0.0, T, 200001)
+    W = np.stack([q0 * t / inertia, np.zeros_like(t), -q0 * t / inertia], axis=1)  # two spin up, one holds
+    q = np.stack([np.full_like(t, q0), np.full_like(t, ts), np.full_like(t, -q0)], axis=1)
+    out = wheels.summary(t, W, q, ts, w0)
+    spin_up = q0 * q0 * T * T / (2 * inertia) + q0 * q0 * w0 / ts * T
+    stall = ts * w0 * T  # 300 W for 2 s
+    assert out["electrical_energy"] == pytest.approx(2 * spin_up + stall, rel=1e-4)
+    assert out["copper_loss"] == pytest.approx((2 * q0 * q0 + ts * ts) * w0 / ts * T, rel=1e-4)
+    assert out["mechanical_work"] == pytest.approx(q0 * q0 * T * T / inertia, rel=1e-4)
+    peak = 2 * (q0 * q0 * T / inertia + q0 * q0 * w0 / ts) + ts * w0
+    assert out["peak_electrical_power"] == pytest.approx(peak, rel=1e-9)
+    # a third motor braking its wheel at -400 rad/s with 0.05 N m: -20 W of work, 3 W of copper loss
+    assert wheels.electrical_power(np.array(0.05), np.array(-400.0), ts, w0) == pytest.approx(-17.0)
+    W[:, 2], q[:, 2] = -400.0, 0.05
+    brake = wheels.summary(t, W, q, ts, w0)
+    assert brake["electrical_energy"] == pytest.approx(spin_up + stall, rel=1e-4)  # it gives its own supply nothing
+    assert brake["electrical_energy_shared_bus"] == pytest.approx(spin_up + stall - 17.0 * T, rel=1e-4)
+    assert wheels.copper(math.inf, math.inf) == 0.0 and wheels.copper(0.5, math.inf) is None
+
+
+def test_a_law_asking_far_more_than_the_motors_give_fails_the_saturation_check():
+    """(100, -100, 100) N m through 0.5 N m motors: a motor at its limit in every sample, the
+    required saturation check fails; the paper's law, at its limits on the way, has left them
+    by the last quarter and passes. Their supply peaks at three motors at stall, 3 T_s W0."""
+    over = wheeled("los-a", **{"controller.law": laws.spec("overdrive"), "simulation.duration": 3.0})
+    out = wheel_checks.assess(closed_loop.simulate(over))
+    assert out["saturated_tail_fraction"] == 1.0 and not out["checks"]["saturation"]["holds"]
+    assert out["peak_electrical_power"] == pytest.approx(3 * 0.5 * 600.0, rel=1e-9)
+    tr = ideal.simulate(scenario.load("wheels-paper-a"), "rolling")
+    ok = wheel_checks.assess(tr)
+    assert ok["saturated_fraction"] > 0.1 and ok["checks"]["saturation"]["holds"], ok["checks"]["saturation"]
+
+
+def test_the_energy_balance_is_exact_at_the_physics_rate_for_a_law_that_jumps():
+    """A bounded pseudo-random law (tests/laws.py:jitter) changes its torque at every stage of
+    every RK4 step, and the bearings lose 0.0003 N m s: the work tallied at every stage closes the
+    balance to 1e-6 of the energy turned over (measured 2e-8), while the sample grid's quadrature
+    cannot even see the friction: its error estimate, the old check's tolerance, exceeds twice
+    the friction's work (what a friction of the wrong sign would leave)."""
+    s = wheeled("los-a", **{"controller.law": laws.spec("jitter"), "controller.amp": 0.3,
+                            "controller.bias": 0.05, "wheels.friction": 0.0003, "simulation.duration": 5.0})
+    tr = closed_loop.simulate(s)
+    energy = wheel_checks.assess(tr)["checks"]["energy"]
+    assert energy["holds"], energy
+    W, q = tr.wheel_speed, tr.motor_torque
+    dt = tr.t[1] - tr.t[0]
+    friction = 0.0003 * np.sum(W * W) * dt
+    assert energy["tolerance"] < 0.01 * friction  # a friction of the wrong sign, or none, fails it
+    P = wheels.power(q, W) - 0.0003 * np.sum(W * W, axis=1)
+    quad = np.sum(np.abs(np.diff(P, 2))) * dt / 12.0
+    assert quad > 2 * friction, (quad, friction)
+
+
+def test_mujoco_keeps_the_momentum_to_its_measured_tolerance_with_the_motors_working():
+    """wheels-los-a's first 20 s (the motors at their limit on the way): the momentum about the
+    contact point drifts 1.9e-4 N m s, within the check's 2.1e-3 (7e-4 of I_a W0), and a leak
+    of 5e-3 N m s would not be."""
+    tr = closed_loop.simulate(scenario.load("wheels-los-a").replace(**{"simulation.duration": 20.0}))
+    m = wheel_checks.assess(tr)["checks"]["momentum"]
+    assert m["holds"] and m["tolerance"] < 5e-3, m

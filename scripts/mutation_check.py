@@ -105,9 +105,11 @@ MUTATIONS = {
         '           f"            tw[o + 10 + i] += tw[o + 3 + j] * (qi - u[{k} + 1 + {W} * i + 7] * v[6 + i])",',
         '           f"            tw[o + 10 + i] += tw[o + 3 + j] * (qi + u[{k} + 1 + {W} * i + 7] * v[6 + i])",',
         WHEELS),
-    "momentum: a leak of 5e-3 N m s (damping on the ball's free joint)": (
-        "spherebot_mj/sim/model.py", "    opt.noslip_iterations = sim.noslip_iterations\n",
-        "    opt.noslip_iterations = sim.noslip_iterations\n    spec.joint('root').damping = 2e-4\n", WHEELS),
+    "momentum: a leak of 5e-3 N m s (damping on a wheeled ball's free joint)": (
+        "spherebot_mj/actuation/wheels.py", '    body = spec.body("spherebot")\n',
+        '    body = spec.body("spherebot")\n    spec.joint("root").damping = [2e-4, 0.0, 0.0]\n',
+        ["tests/actuation/test_wheels.py::test_mujoco_keeps_the_momentum_to_its_measured_tolerance_with_the_"
+         "motors_working"]),
     "wheel limit: judged at the no-load speed, which a wheel never reaches": (
         "spherebot_mj/actuation/wheels.py", "NEAR_NO_LOAD = 0.95", "NEAR_NO_LOAD = 1.0", WHEELS),
     "los-budget: the momentum bound ignored": (

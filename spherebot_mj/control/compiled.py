@@ -27,6 +27,8 @@ What the callback reads:
   more. The loops read the status after every call of ``mj_step`` and stop that run with
   the law's failure (:func:`failure`), as the Python callback does: a failing law never
   runs on with its last torque, and nothing is printed from inside MuJoCo.
+* with wheels, the motors' work at every call while the single run asks for it (its last
+  :data:`NTALLY` + 2 k words; :mod:`spherebot_mj.sim.work` says what they hold).
 
 The byte offsets of those fields inside MuJoCo's structs are derived from
 ``mujoco.introspect``'s description of them (:mod:`.layout`: a ``ctypes.Structure``, so

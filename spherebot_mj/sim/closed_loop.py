@@ -14,6 +14,10 @@ qacc), which silently restarts time and clears the warning counters. After every
 call the loop checks that time advanced by exactly those steps and that no warning
 counter rose, and raises :class:`DivergenceError` with the time and state.
 
+The motors' work (wheels, RK4): tallied inside the callback at every stage of every step
+(:mod:`spherebot_mj.sim.work`), paused for the loop's own ``mj_forward`` calls, read at
+every sample into ``extras["wheel_work"]``.
+
 Recording (``scenario.simulation.sample_rate``): the state, and contact
 diagnostics at that same state: read from the derived fields right after the
 interval's first step (for euler and the implicit integrators they describe the
@@ -201,7 +205,9 @@ def simulate(
 
     status = compiled.STATUS
     floor_friction = FloorFriction([model], [scenario])
-    tally = arm(model, data, scenario) if scenario.wheels is not None else None  # sim/work.py
+    # the motors' work at the physics rate (sim/work.py): RK4's update is the tally's exactly; the
+    # other integrators treat the bearings' damping (euler) or the back-EMF (implicit) implicitly
+    tally = arm(model, data, scenario) if scenario.wheels is not None and rk4 else None
     if tally is not None:
         rec["work"] = np.empty(n)
 

@@ -20,9 +20,11 @@ invariants the physics keeps (:mod:`spherebot_mj.actuation.wheels`).
   is exact but for what the physics itself does (the soft contact, the discrete gyroscopic
   terms). Tolerance :data:`ENERGY_TOL` of the energy turned over, max T + int sum_i |(q_i - b
   W_i) W_i| dt: measured (residual / turnover) 4e-9 to 2e-8 on the four wheeled built-ins over
-  60 s, 2e-8 for a law that jumps at every call (``tests/laws.py:jitter``, the motors at their
-  limit 88 % of the time), 2e-8 again at a 2 ms step; a friction of the wrong sign or a term
-  left out costs its whole size. Where no tally was kept (the idealized models, whose solver
+  60 s; for a law that jumps at every call (``tests/laws.py:jitter``) 2e-8 over 20 s with the
+  motors at their limit 88 % of the time (and again at a 2 ms step), 5e-9 over 5 s and 3.9e-7
+  over 60 s pushing the ball about (1e-3 J of 2582 J: the soft contact's own work), so the
+  tolerance is 26 times the largest; a friction of the wrong sign or a term left out costs its
+  whole size (the test's 0.0003 N m s bearings: 2.4 J against a tolerance of 2.5e-4 J). Where no tally was kept (the idealized models, whose solver
   has its own error control, and the batched engine), the work is the trapezoid rule's on the
   sample grid, within 1e-3 of the energy scale plus that rule's error, estimated as
   sum h |P_{i+1} - 2 P_i + P_{i-1}| / 12 (the power is only known at the samples).
@@ -46,7 +48,7 @@ from ..actuation import wheels
 from ..sim.trajectory import Trajectory
 
 MOMENTUM_TOL = {"paper": 1e-6, "rolling": 1e-6, "mujoco": 7e-4}  # of I_a W0 (see the docstring)
-ENERGY_TOL = 1e-6  # of the energy turned over, with the work tallied at the physics rate (docstring)
+ENERGY_TOL = 1e-5  # of the energy turned over, with the work tallied at the physics rate (docstring)
 GRID_ENERGY_TOL = 1e-3  # of max(T, |work|), plus the quadrature's error, with the work from the samples
 SATURATED_TAIL = 0.5  # the largest fraction of the last quarter's samples with a motor at its limit
 

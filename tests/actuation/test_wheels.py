@@ -333,7 +333,7 @@ def test_a_law_asking_far_more_than_the_motors_give_fails_the_saturation_check()
 def test_the_energy_balance_is_exact_at_the_physics_rate_for_a_law_that_jumps():
     """A bounded pseudo-random law (tests/laws.py:jitter) changes its torque at every stage of
     every RK4 step, and the bearings lose 0.0003 N m s: the work tallied at every stage closes the
-    balance to 1e-6 of the energy turned over (measured 2e-8), while the sample grid's quadrature
+    balance to 1e-5 of the energy turned over (measured 5e-9), while the sample grid's quadrature
     cannot even see the friction: its error estimate, the old check's tolerance, exceeds twice
     the friction's work (what a friction of the wrong sign would leave)."""
     s = wheeled("los-a", **{"controller.law": laws.spec("jitter"), "controller.amp": 0.3,

@@ -32,7 +32,7 @@ def test_rk4_weights_are_its_stages():
 
 def test_the_compiled_and_python_callbacks_tally_the_same_work_and_leave_the_physics_alone():
     """Bit for bit the same tally on both paths, and the same trajectory as the batched engine,
-    which keeps none; the work is the kinetic energy's change to 1e-6 of the turnover."""
+    which keeps none; the work is the kinetic energy's change within 1e-5 J (measured 1e-7)."""
     s = jittery()
     a, b = closed_loop.simulate(s), closed_loop.simulate(s, use_compiled=False)
     assert a.info["controller"]["path"] == "compiled" and b.info["controller"]["path"] == "python"

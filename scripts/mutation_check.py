@@ -102,8 +102,7 @@ MUTATIONS = {
     # (the old tolerances, 181 J with a rough law and 0.03 N m s, let both through)
     "energy balance: the bearings' friction tallied with the wrong sign": (
         "spherebot_mj/control/compiled.py",
-        '           f"            tw[o + 10 + i] += tw[o + 3 + j] * (qi - u[{k} + 1 + {W} * i + 7] * v[6 + i])",',
-        '           f"            tw[o + 10 + i] += tw[o + 3 + j] * (qi + u[{k} + 1 + {W} * i + 7] * v[6 + i])",',
+        "(qi - u[{k} + 1 + {W} * i + 7] * v[6 + i])", "(qi + u[{k} + 1 + {W} * i + 7] * v[6 + i])",
         WHEELS),
     "momentum: a leak of 5e-3 N m s (damping on a wheeled ball's free joint)": (
         "spherebot_mj/actuation/wheels.py", '    body = spec.body("spherebot")\n',

@@ -24,10 +24,11 @@ invariants the physics keeps (:mod:`spherebot_mj.actuation.wheels`).
   motors at their limit 88 % of the time (and again at a 2 ms step), 5e-9 over 5 s and 3.9e-7
   over 60 s pushing the ball about (1e-3 J of 2582 J: the soft contact's own work), so the
   tolerance is 26 times the largest; a friction of the wrong sign or a term left out costs its
-  whole size (the test's 0.0003 N m s bearings: 2.4 J against a tolerance of 2.5e-4 J). Where no tally was kept (the idealized models, whose solver
-  has its own error control, and the batched engine), the work is the trapezoid rule's on the
-  sample grid, within 1e-3 of the energy scale plus that rule's error, estimated as
-  sum h |P_{i+1} - 2 P_i + P_{i-1}| / 12 (the power is only known at the samples).
+  whole size (the test's 0.0003 N m s bearings: 2.4 J against a tolerance of 2.5e-4 J). Where
+  no tally was kept (the idealized models, whose solver has its own error control, the batched
+  engine, and MuJoCo's other integrators), the work is the trapezoid rule's on the sample grid,
+  within 1e-3 of the energy scale plus that rule's error, estimated as sum h |P_{i+1} - 2 P_i +
+  P_{i-1}| / 12 (the power is only known at the samples).
 * ``saturation``: the motors at their limit (:func:`~spherebot_mj.actuation.wheels.at_limit`)
   in at most :data:`SATURATED_TAIL` of the samples of the run's last quarter
   (:data:`~spherebot_mj.actuation.wheels.TAIL`): a law that has settled has left its motors'
@@ -121,14 +122,14 @@ def assess(tr: Trajectory) -> dict[str, Any]:
                               "detail": f"|R M(t) - R M(0)| <= {drift:.3g} N m s (tolerance {tol:.3g})"}
     T = wheels.kinetic_energy(tr.angular_velocity, tr.wheel_speed, v, s, mass)
     P = wheels.power(tr.motor_torque, tr.wheel_speed) - w.friction * np.sum(tr.wheel_speed ** 2, axis=1)
-    if finite.all() and flat and s.ground.plain:  # rolling without slip loses no energy (a patch makes it slip)
+    if finite.all() and flat and s.ground.plain:  # rolling without slip loses no energy (a patch: slip)
         checks["energy"] = _energy(tr, T, P)
     if out["saturated_tail_fraction"] is not None:
         f = out["saturated_tail_fraction"]
         checks["saturation"] = {
             "holds": bool(f <= SATURATED_TAIL), "value": f, "tolerance": SATURATED_TAIL,
-            "detail": f"a motor at its limit in {f:.0%} of the last quarter (at most {SATURATED_TAIL:.0%}), "
-                      f"{out['saturated_fraction']:.0%} of the whole run"}
+            "detail": f"a motor at its limit in {f:.0%} of the run's last quarter (at most "
+                      f"{SATURATED_TAIL:.0%}), {out['saturated_fraction']:.0%} of the whole run"}
     if s.contact.torsional_friction > 0:
         g = s.simulation.gravity
         predicted = capacity / (s.contact.torsional_friction * s.robot.mass * g)

@@ -68,11 +68,11 @@ def cmd_simulate(args: argparse.Namespace) -> int:
               f"wheel speed {g(wh['peak_wheel_speed'], '.4g')} rad/s (no-load {w.max_speed:g})")
         print(f"  supply: electrical energy {g(wh['electrical_energy'], '.4g')} J, peak electrical power "
               f"{g(wh['peak_electrical_power'], '.4g')} W (q W + q^2 W0 / T_s a motor, no regeneration; "
-              f"{g(wh['electrical_energy_shared_bus'], '.4g')} J from a shared supply, of which copper loss "
+              f"a shared supply {g(wh['electrical_energy_shared_bus'], '.4g')} J; the windings' copper loss "
               f"{g(wh['copper_loss'], '.4g')} J); mechanical work {g(wh['mechanical_work'], '.4g')} J")
         sat = wh.get("checks", {}).get("saturation")
-        if sat is not None:
-            print(f"  {'' if sat['holds'] else 'WARNING: '}motors at their limit: {sat['detail']}")
+        if sat is not None:  # validate fails such a run (a required check); here a warning
+            print(f"  {'saturation ok' if sat['holds'] else 'WARNING: saturated'}: {sat['detail']}")
     ly = summary["lyapunov"]
     print(f"  settling time {'never' if settle is None else f'{settle:.2f} s'}"
           + ("" if ly is None else f"; V non-increasing: {ly['non_increasing']}"))

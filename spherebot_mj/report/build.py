@@ -219,6 +219,11 @@ _WHEELS_LEAD = (
     "bookkeeping says the wheels must hold at the end.</p>")
 
 
+def _pair(w: dict[str, Any], key: str) -> str:
+    """An energy, each motor alone, and (in brackets) from a shared supply."""
+    return f'{num(w.get(key), "J")} ({num(w.get(key + "_shared_bus"), "J")})'
+
+
 def _wheels_html(a: dict[str, Any], n: str, scen: dict[str, Any]) -> str:
     """The wheels of one scenario: their summary per model and the end state's bookkeeping."""
     wh = scen.get("wheels", {})
@@ -237,9 +242,8 @@ def _wheels_html(a: dict[str, Any], n: str, scen: dict[str, Any]) -> str:
         rows.append([MODEL_NAMES[m], peak,
                      f"{w['saturated_fraction']:.1%}" + ("" if tail is None else f" ({tail:.0%})"),
                      num(w["peak_motor_torque"], "N m"),
-                     f'{num(w.get("electrical_energy"), "J")} ({num(w.get("electrical_energy_shared_bus"), "J")})',
-                     num(w.get("peak_electrical_power"), "W"),
-                     f'{num(w.get("mechanical_work"), "J")} ({num(w.get("mechanical_work_shared_bus"), "J")})',
+                     _pair(w, "electrical_energy"), num(w.get("peak_electrical_power"), "W"),
+                     _pair(w, "mechanical_work"),
                      num(c.get("momentum", {}).get("value"), "N m s"),
                      num(c.get("energy", {}).get("value"), "J"),
                      "✔" if held else "✘"])

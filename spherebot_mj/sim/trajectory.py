@@ -32,7 +32,7 @@ UNITS = {
     "torque": "N m, applied, body frame (wheels: what they give the shell, -sum (q_i - b W_i) a_i - w x h)",
     "wheel_speed": "rad/s, each wheel's speed relative to the shell",
     "motor_torque": "N m, each motor's torque on its wheel, as delivered (after the motor curve)",
-    "wheel_work": "J, the work reaching the rotors since the start, sum_i (q_i - b W_i) W_i at every stage of the physics",
+    "wheel_work": "J, the work reaching the rotors since the start, tallied at every stage of the physics",
     "mu_required": "1, |F_horizontal| / (m g) for rolling without slip",
     "angular_acceleration": "rad/s^2, body frame",
     "normal_force": "N, sum over contacts",

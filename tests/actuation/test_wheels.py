@@ -312,7 +312,7 @@ def test_the_supply_delivers_the_motor_model_s_electrical_energy_closed_form():
     assert wheels.electrical_power(np.array(0.05), np.array(-400.0), ts, w0) == pytest.approx(-17.0)
     W[:, 2], q[:, 2] = -400.0, 0.05
     brake = wheels.summary(t, W, q, ts, w0)
-    assert brake["electrical_energy"] == pytest.approx(spin_up + stall, rel=1e-4)  # it gives its own supply nothing
+    assert brake["electrical_energy"] == pytest.approx(spin_up + stall, rel=1e-4)  # its own supply: nothing
     assert brake["electrical_energy_shared_bus"] == pytest.approx(spin_up + stall - 17.0 * T, rel=1e-4)
     assert wheels.copper(math.inf, math.inf) == 0.0 and wheels.copper(0.5, math.inf) is None
 

@@ -314,7 +314,7 @@ def summary(t: np.ndarray, W: np.ndarray, q: np.ndarray, tau_s: float, w0: float
     bus = np.maximum(power(q, W), 0.0)  # a shared supply: a braking motor powers the others
     dt = float(tt[1] - tt[0]) if len(tt) > 1 else 0.0
     peak = float(np.abs(W).max())
-    limited = at_limit(q, W, tau_s, w0).any(axis=1)
+    limited = np.asarray(at_limit(q, W, tau_s, w0).any(axis=1))  # (N,) bool
     out = {
         "peak_wheel_speed": peak, "final_wheel_speed": W[-1].tolist(),
         "peak_speed_fraction": peak / w0 if np.isfinite(w0) else 0.0,

@@ -98,6 +98,17 @@ MUTATIONS = {
     "shell: the bearings' friction of the wrong sign": (
         "spherebot_mj/actuation/wheels_math.py", "        n = q[i] - p[o + 7] * W[i]",
         "        n = q[i] + p[o + 7] * W[i]", WHEELS),
+    # the wheels' checks of issue #25: an energy term of the wrong sign, a momentum leak of 5e-3 N m s
+    # (the old tolerances, 181 J with a rough law and 0.03 N m s, let both through)
+    "energy balance: the bearings' friction tallied with the wrong sign": (
+        "spherebot_mj/control/compiled.py",
+        "(qi - u[{k} + 1 + {W} * i + 7] * v[6 + i])", "(qi + u[{k} + 1 + {W} * i + 7] * v[6 + i])",
+        WHEELS),
+    "momentum: a leak of 5e-3 N m s (damping on a wheeled ball's free joint)": (
+        "spherebot_mj/actuation/wheels.py", '    body = spec.body("spherebot")\n',
+        '    body = spec.body("spherebot")\n    spec.joint("root").damping = [2e-4, 0.0, 0.0]\n',
+        ["tests/actuation/test_wheels.py::test_mujoco_keeps_the_momentum_to_its_measured_tolerance_with_the_"
+         "motors_working"]),
     "wheel limit: judged at the no-load speed, which a wheel never reaches": (
         "spherebot_mj/actuation/wheels.py", "NEAR_NO_LOAD = 0.95", "NEAR_NO_LOAD = 1.0", WHEELS),
     "los-budget: the momentum bound ignored": (

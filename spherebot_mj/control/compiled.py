@@ -27,6 +27,8 @@ What the callback reads:
   more. The loops read the status after every call of ``mj_step`` and stop that run with
   the law's failure (:func:`failure`), as the Python callback does: a failing law never
   runs on with its last torque, and nothing is printed from inside MuJoCo.
+* with wheels, the motors' work at every call while the single run asks for it (its last
+  :data:`NTALLY` + 2 k words; :mod:`spherebot_mj.sim.work` says what they hold).
 
 The byte offsets of those fields inside MuJoCo's structs are derived from
 ``mujoco.introspect``'s description of them (:mod:`.layout`: a ``ctypes.Structure``, so
@@ -68,8 +70,9 @@ _ALIVE: list[Any] = []
 
 
 def nuserdata(plan: tuple[str, int]) -> int:
-    """The userdata words of a spherebot model with the actuation ``plan``."""
-    return NUSERDATA + (plan[1] if plan[0] == "wheels" else 0)
+    """The userdata words of a spherebot model with the actuation ``plan`` (a wheeled one: the
+    motors' commands, then :data:`NTALLY` words of the motors' work, :mod:`spherebot_mj.sim.work`)."""
+    return NUSERDATA + (3 * plan[1] + NTALLY if plan[0] == "wheels" else 0)
 
 
 def sizes(plan: tuple[str, int]) -> tuple[int, int, int]:
@@ -164,6 +167,7 @@ RAISED, NOT_FINITE = 1.0, 2.0  # status values (0: the law has answered every ca
 CTRL_AT = FAIL_STATE + 12  # after x, y, quaternion (w, x, y, z), body angular velocity, wheels' momentum:
 # the motors' commands at the captured sample's state (one per motor of a wheeled model)
 NUSERDATA = CTRL_AT  # the words every spherebot model has; a wheeled one has one more per motor
+NTALLY = 10  # a wheeled model's last words, and 2 a motor: the motors' work (spherebot_mj.sim.work)
 
 
 @functools.lru_cache(maxsize=1)
@@ -339,11 +343,26 @@ def callback(law: Law, plan: tuple[str, int] = ("body", 3)) -> Any:
         "    flag[ACC + 1] = acc[1]",
         "    flag[ACC + 2] = acc[2]",
         "    flag[CAPTURE] = 0.0",
+        # wheels: the motors' impulse at this stage, with its weight, when the loop asks (sim/work.py)
+        *([f"if mw[NUSERDATA] >= {NUSERDATA + 3 * nwheel + NTALLY}:",
+           f"    tw = numba.carray(as_doubles(dw[USER]), ({NUSERDATA + 3 * nwheel + NTALLY},))",
+           f"    o = {NUSERDATA + nwheel}",
+           "    if tw[o] > 0.0:",
+           "        j = int(tw[o] - 1.0) % int(tw[o + 2])",
+           f"        for i in range({nwheel}):",
+           "            if j == 0:  # a step begins: the last one's work, its impulse on its mean speed",
+           f"                tw[o + 1] += tw[o + 10 + i] * (0.5 * (tw[o + {10 + nwheel} + i] + v[6 + i]))",
+           "                tw[o + 10 + i] = 0.0",
+           f"                tw[o + {10 + nwheel} + i] = v[6 + i]",
+           "            qi = motor(c[i], v[6 + i], tw[o + 7], tw[o + 8], tw[o + 9])",
+           f"            tw[o + 10 + i] += tw[o + 3 + j] * (qi - u[{k} + 1 + {W} * i + 7] * v[6 + i])",
+           "        tw[o] += 1.0"] if nwheel else []),
     ]
     source = "def control(m, d):\n" + "".join(f"    {line}\n" for line in body)
     functions = {"numba": numba, "np": np, "as_doubles": as_doubles, "entries": entries, "law": fn,
                  "command": _jitted(wheels_math.command, numba, {}),
-                 "momentum": _jitted(wheels_math.momentum, numba, {})}
+                 "momentum": _jitted(wheels_math.momentum, numba, {}),
+                 "motor": _jitted(wheels_math.motor, numba, {})}
     constants = {"QPOS": dw_["qpos"], "QVEL": dw_["qvel"], "CTRL": dw_["ctrl"], "WARM": dw_["qacc_warmstart"],
              "USER": dw_["userdata"], "TIME": dw_["time"], "DLAST": max(dw_.values()), "NU": mw_["nu"],
              "NQ": mw_["nq"], "NV": mw_["nv"],

@@ -202,6 +202,13 @@ def simulate(
         callback = sensed.make_callback(scenario, _checked(law, law.name), scenario.law_values, clock,
                                         model, qpos0)
         estimator = callback.estimator
+        if scenario.wheels is not None:  # the motors' work, stage by stage, as make_callback's
+            on_estimate, add = callback, work_tally(scenario)
+
+            def callback(m: mujoco.MjModel, d: mujoco.MjData) -> None:
+                on_estimate(m, d)
+                add(d)
+
         rec["belief"] = np.empty((n, sensed.BELIEF))
         mujoco.mj_forward(model, data)  # the IMU's first reading: the sensors at the start
     else:

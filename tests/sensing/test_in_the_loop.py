@@ -133,3 +133,7 @@ def test_encoders_read_the_wheels_to_their_resolution():
     counted = closed_loop.simulate(with_sensing(s, state="estimated", encoder_cpr=4096, **PERFECT))
     differ = np.abs(exact.position - counted.position).max()
     assert len(exact) == len(counted) == 201 and 0 < differ < 0.01, differ
+    from spherebot_mj.checks.metrics import summarize
+
+    # the motors' work is tallied on the estimate's callback too: the energy balance closes
+    assert summarize(counted)["wheels"]["checks"]["energy"]["holds"]

@@ -413,8 +413,8 @@ def test_a_heightfield_from_a_file_relative_to_the_scenario(tmp_path):
     for px, py in ((2.0, 0.0), (2.5, -3.0)):
         top = 1.0 - mujoco.mj_ray(m, d, np.array([px, py, 1.0]), np.array([0.0, 0.0, -1.0]), None, 1, -1,
                                   geomid)
-        assert top == pytest.approx(0.03 * math.exp(-((px - 2.0) / 0.6) ** 2) - 1e-3, abs=2e-4)
-    with pytest.raises(ScenarioError, match="start the ball where the field is flat"):
+        assert top == pytest.approx(0.031 * math.exp(-((px - 2.0) / 0.6) ** 2) - 1e-3, abs=2e-4)  # top at 3 cm
+    with pytest.raises(ScenarioError, match="where the field is flat"):
         s.replace(**{"initial.position": [2.0, 1.0]})
     flat = {"ground.heightfield": str(path), "ground.heightfield_size": [6, 6, 0.03],
             "initial.position": [-3.0, 0.3]}
@@ -424,3 +424,57 @@ def test_a_heightfield_from_a_file_relative_to_the_scenario(tmp_path):
     tr = sb.simulate(s, model="mujoco")
     assert tr.position[:, 2].max() - tr.position[0, 2] > 0.02  # it went over the ridge
     assert np.hypot(*tr.position[-1, :2]) < 1e-3
+
+
+def _header_only(path, shape, dtype="<f8"):
+    """A .npy of ``shape`` whose data is a hole (a sparse file): its header says what it holds."""
+    with open(path, "wb") as f:
+        np.lib.format.write_array_header_1_0(f, {"descr": dtype, "fortran_order": False, "shape": shape})
+        f.truncate(f.tell() + int(np.prod(shape)) * np.dtype(dtype).itemsize)
+
+
+@pytest.mark.parametrize("shape, size, words", [
+    ((4000, 4000), [6, 6, 0.03], "finer than MuJoCo's"),  # 128 MB: once loaded whole, then refused
+    ((4000, 4000), [1000, 1000, 0.03], "more than"),  # 128 MB of 0.5 m cells: once accepted
+])
+def test_a_heightfield_is_judged_by_its_header_before_it_is_loaded(tmp_path, monkeypatch, shape, size, words):
+    path = tmp_path / "big.npy"
+    _header_only(path, shape)
+
+    def loaded(*_a, **_k):
+        raise AssertionError("the height field was loaded before it was checked")
+
+    monkeypatch.setattr(np, "load", loaded)
+    with pytest.raises(ScenarioError, match=words) as err:
+        sb.load_scenario("paper-a", **{"ground.heightfield": str(path), "ground.heightfield_size": size})
+    assert "\n" not in str(err.value)
+
+
+@pytest.mark.parametrize("content", [b"\x00garbage" * 10, b"\x93NUMPY\x01\x00garbage", b""])
+def test_a_file_that_is_not_a_heightfield_is_called_so(tmp_path, content):
+    """Not numpy's advice to load it with allow_pickle: the file is not a height field."""
+    (tmp_path / "a.npy").write_bytes(content)
+    (tmp_path / "b.png").write_bytes(content)
+    for name in ("a.npy", "b.png"):
+        with pytest.raises(ScenarioError, match="is not a height field") as err:
+            sb.load_scenario("paper-a", **{"ground.heightfield": str(tmp_path / name),
+                                           "ground.heightfield_size": [6, 6, 0.03]})
+        assert "allow_pickle" not in str(err.value) and "\n" not in str(err.value)
+    np.save(tmp_path / "o.npy", np.array([[object(), 1], [2, 3]], dtype=object), allow_pickle=True)
+    with pytest.raises(ScenarioError, match="is not a height field"):
+        sb.load_scenario("paper-a", **{"ground.heightfield": str(tmp_path / "o.npy"),
+                                       "ground.heightfield_size": [6, 6, 0.03]})
+
+
+def test_nothing_may_stand_on_the_target(tmp_path):
+    """The ball comes to rest at the origin: an obstacle there, or a height field rising there, would
+    make the target unreachable at rest; both are refused, as at the start."""
+    with pytest.raises(ScenarioError, match="the target .* inside ground.obstacles\\[0\\]"):
+        sb.load_scenario("paper-a", **{"ground.obstacles": [[0.0, 0.0, 0.5, 0.5, 0.1, 0.0]]})
+    with pytest.raises(ScenarioError, match="the target .* on ground.heightfield"):
+        x = np.linspace(-6, 6, 25)
+        X, Y = np.meshgrid(x, x)
+        np.save(tmp_path / "hill.npy", np.exp(-(X ** 2 + Y ** 2) / 0.5))
+        sb.load_scenario("paper-a", **{"ground.heightfield": str(tmp_path / "hill.npy"),
+                                       "ground.heightfield_size": [6, 6, 0.03]})
+    sb.load_scenario("paper-a", **{"ground.obstacles": [[1.0, 0.0, 0.1, 0.5, 0.1, 0.0]]})  # beside it: fine

@@ -1,7 +1,8 @@
 """MuJoCo's contact against closed forms, independent of the controller.
 
 Each check uses the scenario's radius, mass, contact and integration settings on a
-*uniform solid ball* (I = 2/5 m r^2, for which the textbook answers hold):
+*uniform solid ball* (I = 2/5 m r^2, for which the textbook answers hold), on the plain floor
+(:func:`plain_floor`: the scenario's patches, obstacles, bumps and height field left out):
 
 * ``slide_to_roll``: launched sliding at v0 without spin, friction brakes it until
   it rolls, at v = 5/7 v0, reached at t = 2 v0 / (7 mu g).
@@ -64,7 +65,21 @@ class CheckResult:
                     holds=self.holds)
 
 
+def plain_floor(scenario: Scenario) -> Scenario:
+    """``scenario`` on the plain floor: without the patches, obstacles, bumps and height field
+    that MuJoCo alone meets (its slope, if any, kept). The closed forms are for a plane of one
+    friction, and the incline check's tilted gravity would roll its ball, while it settles, into
+    whatever stands on the user's ground."""
+    g = scenario.ground
+    if not g.patches and not g.shapes:
+        return scenario
+    flat = dataclasses.replace(g, patches=(), obstacles=(), roughness_amplitude=0.0, heightfield=None,
+                               heightfield_size=None)
+    return dataclasses.replace(scenario, ground=flat)
+
+
 def _uniform_ball(scenario: Scenario, gravity: tuple[float, float, float] | None = None):
+    scenario = plain_floor(scenario)
     if scenario.wheels is not None:  # the contact's checks are of a solid ball: no rotors inside
         from ..scenario import Actuators
 

@@ -406,7 +406,8 @@ def _numerics_html(study: dict[str, Any]) -> str:
 def _contact_checks_html(a: dict[str, Any]) -> str:
     out = ["<p>MuJoCo's contact against closed forms, independent of the controller, with each "
            "scenario's contact settings, on a uniform solid ball (I = 2/5 m r²) of the scenario's "
-           "radius and mass. Each check states its tolerance and why: the soft contact lets the "
+           "radius and mass, on the plain floor (without any patches, obstacles, bumps or height field: the "
+           "closed forms are for a plane of one friction). Each check states its tolerance and why: the soft contact lets the "
            "ball rest slightly inside the floor, so it rolls on a lever shorter by half the "
            "penetration (relative errors of a few 1e-4; 1e-3 allowed); the time to start rolling "
            "is limited by the contact's time constant solref[0] (MuJoCo's convex contact, asked to "

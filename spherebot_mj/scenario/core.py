@@ -143,37 +143,43 @@ class Scenario:
                 f"resolves at simulation.timestep = {dt:g} s (a ball at 1 m/s would cross a bump in under "
                 f"{BUMP_STEPS} steps): give at least {need:g} m, or a smaller timestep")
 
+    def _places(self) -> tuple[tuple[str, tuple[float, float]], ...]:
+        """Where the ball must be able to rest on the plain floor: its start and the target."""
+        return ((f"initial.position = {list(self.initial.position)} puts the ball", self.initial.position),
+                ("the target (the origin, where the ball comes to rest) lies", (0.0, 0.0)))
+
     def _check_start_on_flat_field(self) -> None:
-        """On a height field the ball starts where the field lies below the floor (its flat 0)."""
+        """On a height field the ball starts, and comes to rest at the target, where the field
+        lies below the floor (its flat lowest value)."""
         g, r = self.ground, self.robot.radius
         if g.heightfield is None or g.heightfield_size is None:
             return
         hx, hy, top = g.heightfield_size
         field = ground.read_heightfield(g.heightfield)
         ys, xs = np.linspace(-hy, hy, field.shape[0]), np.linspace(-hx, hx, field.shape[1])
-        x0, y0 = self.initial.position
-        near = np.hypot(xs[None, :] - x0, ys[:, None] - y0) <= r
-        if near.any() and float(field[near].max()) * top > ground.HEIGHTFIELD_SINK:
-            rise = float(field[near].max()) * top
-            raise ScenarioError(f"initial.position = {list(self.initial.position)} is on ground.heightfield "
-                                f"where it rises {rise:.3g} m: start the ball where the field is flat (its "
-                                "lowest value)")
+        for what, (x0, y0) in self._places():
+            near = np.hypot(xs[None, :] - x0, ys[:, None] - y0) <= r
+            if not near.any():
+                continue
+            rise = float(field[near].max()) * (top + ground.HEIGHTFIELD_SINK) - ground.HEIGHTFIELD_SINK
+            if rise > 0.0:
+                raise ScenarioError(f"{what} on ground.heightfield where it rises {rise:.3g} m: start the "
+                                    "ball, and put the target, where the field is flat (its lowest value)")
 
     def _check_start_clear(self) -> None:
-        """The ball does not start inside an obstacle: its footprint's horizontal distance d from
-        the start must exceed the sphere's reach at the box's top, sqrt(r^2 - (r - h)^2) (r if
-        h >= r)."""
+        """The ball does not start inside an obstacle, nor does one stand on the target (where the
+        ball comes to rest): the footprint's horizontal distance d from the point must exceed the
+        sphere's reach at the box's top, sqrt(r^2 - (r - h)^2) (r if h >= r)."""
         r = self.robot.radius
-        x0, y0 = self.initial.position
-        for i, (x, y, length, width, height, yaw) in enumerate(self.ground.obstacles):
-            u, v = ground.box_axes(x0, y0, (x, y, length, width, height, yaw))
-            d = math.hypot(max(abs(u) - 0.5 * length, 0.0), max(abs(v) - 0.5 * width, 0.0))
-            reach = r if height >= r else math.sqrt(r * r - (r - height) ** 2)
-            if d < reach:
-                raise ScenarioError(f"initial.position = {list(self.initial.position)} puts the ball inside "
-                                    f"ground.obstacles[{i}] ({d:.3g} m from its footprint, within the ball's "
-                                    f"{reach:.3g} m reach at its {height:g} m top): start the ball clear "
-                                    "of it")
+        for what, (x0, y0) in self._places():
+            for i, (x, y, length, width, height, yaw) in enumerate(self.ground.obstacles):
+                u, v = ground.box_axes(x0, y0, (x, y, length, width, height, yaw))
+                d = math.hypot(max(abs(u) - 0.5 * length, 0.0), max(abs(v) - 0.5 * width, 0.0))
+                reach = r if height >= r else math.sqrt(r * r - (r - height) ** 2)
+                if d < reach:
+                    raise ScenarioError(f"{what} inside ground.obstacles[{i}] ({d:.3g} m from its footprint, "
+                                        f"within the ball's {reach:.3g} m reach at its {height:g} m top): keep "
+                                        "the start and the target clear of it")
 
     def _check_actuation(self) -> None:
         """The actuators against the robot, the start and the integrator (one line each)."""

@@ -245,7 +245,8 @@ class Ground:
                                     help="a .npy (2-D array) or .png (grey levels) of heights, rows along y")
     heightfield_size: tuple[float, float, float] | None = field(
         None, kind="vector", n=3, positive=True, optional=True,
-        help="m, [half x, half y, top]: the field spans |x|, |y| within them, its values scaled to 0..top")
+        help="m, [half x, half y, top]: the field spans |x|, |y| within them, its values scaled from 1 mm "
+             "below the floor (its lowest) to top above it (its highest)")
 
     def __post_init__(self) -> None:
         check_section(self, "ground")
@@ -316,15 +317,22 @@ class Ground:
         if self.slope_deg or self.roughness_amplitude:
             raise ScenarioError("ground.heightfield on a slope or with roughness_amplitude is not supported: "
                                 "give one kind of rough ground on a level floor")
-        h = ground.read_heightfield(self.heightfield)  # one-line errors for a bad file
+        shape = ground.heightfield_shape(self.heightfield)  # from its header: nothing loaded yet
         hx, hy, _ = self.heightfield_size
-        cell = min(2.0 * hx / (h.shape[1] - 1), 2.0 * hy / (h.shape[0] - 1))
-        if cell < ground.MIN_CELL:
+        cell = min(2.0 * hx / (shape[1] - 1), 2.0 * hy / (shape[0] - 1)) if len(shape) == 2 else 0.0
+        if len(shape) == 2 and min(shape) >= 2 and cell < ground.MIN_CELL:
             raise ScenarioError(
                 f"ground.heightfield {self.heightfield!r}: cells of {cell:.3g} m are finer than MuJoCo's "
                 f"height field resolves for a rolling ball (at least {ground.MIN_CELL:g} m: every triangle "
                 "edge costs it speed, scripts/study_ground.py): enlarge heightfield_size or give fewer "
                 "samples")
+        ground.check_heightfield_size(self.heightfield, shape)  # too many, or not 2-D
+        ground.read_heightfield(self.heightfield)  # one-line errors for what only its values show
+
+    @property
+    def files(self) -> tuple[str, ...]:
+        """The data files this ground reads (its height field's), for the digests of stored runs."""
+        return () if self.heightfield is None else (self.heightfield,)
 
     @property
     def plain(self) -> bool:

@@ -165,9 +165,10 @@ def _ground_parts(spec: mujoco.MjSpec, scenario: Scenario) -> list:
         world.add_geom(name="bumps_drawn", type=mujoco.mjtGeom.mjGEOM_MESH, meshname="bumps", contype=0,
                        conaffinity=0, rgba=list(BUMP_RGBA))
     if g.heightfield is not None and g.heightfield_size is not None:  # its 0 a little below the floor:
-        hx, hy, top = g.heightfield_size  # only where it rises is it touched
+        hx, hy, top = g.heightfield_size  # only where it rises is it touched; its highest at top
         field = ground.read_heightfield(g.heightfield)
-        spec.add_hfield(name="heightfield", size=[hx, hy, top, 0.05], nrow=field.shape[0],
+        spec.add_hfield(name="heightfield", size=[hx, hy, top + ground.HEIGHTFIELD_SINK, 0.05],
+                        nrow=field.shape[0],
                         ncol=field.shape[1], userdata=field.ravel().tolist())
         parts.append(world.add_geom(name="heightfield", type=mujoco.mjtGeom.mjGEOM_HFIELD,
                                     hfieldname="heightfield", pos=[0.0, 0.0, -ground.HEIGHTFIELD_SINK],

@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from .. import ground
 from ..actuation import wheels
 from ..checks import claims, metrics
 from ..control import registry
@@ -246,6 +247,11 @@ def prepare(spec: SweepSpec, out: Path, *, overwrite: bool = False, chunk_size: 
                     raise SweepError(f"{out} holds rows computed with other versions ({changed}): rerun "
                                      "with --overwrite to recompute them all here, or resume under the "
                                      "old versions")
+                files = {p: ground.file_digest(p) for p in spec.files()}
+                edited = [p for p, d in meta.get("files", {}).items() if files.get(p, d) != d]
+                if edited and same_spec:
+                    raise SweepError(f"{out} holds rows computed from another version of {edited[0]} (the "
+                                     "file has changed since): rerun with --overwrite to recompute them")
                 raise SweepError(
                     f"{out} holds results of another sweep spec ({meta.get('name', '?')}, digest "
                     f"{meta.get('digest', '?')}): use another --out, or --overwrite to discard them"
@@ -258,6 +264,7 @@ def prepare(spec: SweepSpec, out: Path, *, overwrite: bool = False, chunk_size: 
     out.mkdir(parents=True, exist_ok=True)
     (out / "chunks").mkdir(exist_ok=True)
     write_json(meta_path, {"name": spec.name, "digest": digest, "spec_digest": spec.digest(),
+                           "files": {p: ground.file_digest(p) for p in spec.files()},
                            "n_runs": spec.n_runs, "chunk_size": chunk_size, "versions": _versions(engine),
                            "environment": _environment(),
                            "engine": engine or engine_info(), "spec": dataclasses.asdict(spec),

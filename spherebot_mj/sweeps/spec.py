@@ -42,6 +42,7 @@ from typing import Any
 
 import numpy as np
 
+from .. import ground
 from .. import scenario as sc
 from ..control import registry
 from ..errors import ScenarioError, SpherebotWarning
@@ -113,8 +114,19 @@ class SweepSpec:
         v = versions()
         pinned = {k: v[k] for k in ("spherebot_mj", "spherebot_mj_source", "mujoco", "numpy", "scipy")}
         code = {law.name: law.fingerprint for law in self.laws()}  # a user's edited law file
-        data = json.dumps({"spec": spec, "versions": pinned, "laws": code}, sort_keys=True, default=str)
+        files = {path: ground.file_digest(path) for path in self.files()}  # an edited height field
+        data = json.dumps({"spec": spec, "versions": pinned, "laws": code, "files": files}, sort_keys=True,
+                          default=str)
         return hashlib.sha256(data.encode()).hexdigest()[:16]
+
+    def files(self) -> list[str]:
+        """The data files this sweep's runs may read (the base's height field, and those [set],
+        [grid] or a [random] choice name), sorted."""
+        key = "ground.heightfield"
+        drawn = self.random.get(key, {})
+        names = {self.base.get("ground", {}).get("heightfield"), self.set.get(key), *self.grid.get(key, []),
+                 *(drawn.get("values", []) if drawn.get("dist") == "choice" else [])}
+        return sorted(x for x in names if isinstance(x, str))
 
     def laws(self) -> list[Any]:
         """The laws this sweep may run (the base's, and those [set] or [grid] choose), resolved

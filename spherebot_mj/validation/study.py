@@ -288,14 +288,22 @@ def available_cpus() -> int:
 
 
 def _digest(run: Run) -> str:
-    """What decides a run's result: its scenario, model, the code of its law and the versions
-    (the package's own source included) that compute it."""
+    """What decides a run's result: its scenario, model, the code of its law, the bytes of every
+    data file it reads (a height field) and the versions (the package's own source included)
+    that compute it."""
     v = versions()
     data = json.dumps({"scenario": sc.to_dict(run.scenario), "model": run.model,
-                       "law": run.scenario.law.fingerprint,
+                       "law": run.scenario.law.fingerprint, "files": files_digest(run.scenario),
                        "versions": {k: v[k] for k in PINNED}},
                       sort_keys=True, default=str)
     return hashlib.sha256(data.encode()).hexdigest()[:16]
+
+
+def files_digest(s: Scenario) -> dict[str, str]:
+    """The SHA-256 of each data file the scenario reads, by path (:attr:`Ground.files`)."""
+    from .. import ground
+
+    return {path: ground.file_digest(path) for path in s.ground.files}
 
 
 def _previous_runs(out: Path) -> dict[str, dict[str, Any]]:

@@ -13,6 +13,7 @@ import pytest
 
 from spherebot_mj import sweeps as sweep
 from spherebot_mj.report import sweep as sweep_report
+from spherebot_mj.sweeps import runner
 from spherebot_mj.sweeps.spec import SpecError
 
 SPEC = """
@@ -273,3 +274,28 @@ def test_a_sweep_over_ground_says_why_its_runs_fail(tmp_path):
     assert "line_of_sight not within tolerance" in page  # the los rows' own claim
     level = [r for r in rows if r["ground.slope_deg"] == "0.0" and r["contact.friction"] == "1.0"]
     assert {r["controller.law"] for r in level} == {"paper", "los"}
+
+
+def test_an_edited_heightfield_is_not_reused(tmp_path):
+    """The bytes of every data file a sweep's runs read are in its digest: field B copied over
+    field A is another sweep, whose folder is not resumed from A's rows but refused, naming the
+    file (--overwrite recomputes)."""
+    x = np.linspace(-6, 6, 25)
+    X, _ = np.meshgrid(x, x)
+    field = tmp_path / "field.npy"
+    np.save(field, np.exp(-((X - 2.0) / 0.6) ** 2))
+    (tmp_path / "hf.toml").write_text(
+        'name = "hf"\nbase = "paper-a"\n[set]\n"simulation.duration" = 0.3\n'
+        f'"ground.heightfield" = "{field}"\n"ground.heightfield_size" = [6, 6, 0.05]\n'
+        '[grid]\n"contact.friction" = [1.0]\n')
+    spec = sweep.load(tmp_path / "hf.toml")
+    assert spec.files() == [str(field)]
+    before = spec.digest()
+    runner.prepare(spec, tmp_path / "out")
+    assert runner.prepare(spec, tmp_path / "out") == runner.CHUNK_SIZE  # the same: resumed
+    np.save(field, np.exp(-((X - 2.5) / 0.6) ** 2))
+    assert spec.digest() != before
+    with pytest.raises(sweep.SweepError, match="another version of") as err:
+        runner.prepare(spec, tmp_path / "out")
+    assert str(field) in str(err.value)
+    runner.prepare(spec, tmp_path / "out", overwrite=True)

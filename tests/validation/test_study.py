@@ -295,3 +295,32 @@ def test_a_slope_is_reported_against_its_closed_forms(tmp_path):
     page = (tmp_path / "report.html").read_text()
     assert "On a slope: what do the claims become?" in page and "(knows no slope)" in page
     assert analysis.analyze(tmp_path)["slope"] == json.loads((tmp_path / "metrics.json").read_text())["slope"]
+
+
+def _field(path, ridge_x):
+    """A 12 x 12 m field of 0.5 m cells, flat but for a ridge along y at x = ``ridge_x`` (m)."""
+    x = np.linspace(-6, 6, 25)
+    X, _ = np.meshgrid(x, x)
+    np.save(path, np.exp(-((X - ridge_x) / 0.6) ** 2))
+
+
+def test_an_edited_heightfield_is_recomputed_and_validate_reports_it(tmp_path):
+    """The bytes of the height field are in every run's digest: a field copied over the file makes
+    every run again (it used to reuse field A's runs). And the closed-form contact checks run on
+    the plain floor: a legal 5 cm ridge once aborted validate after all its runs."""
+    field = tmp_path / "field.npy"
+    _field(field, 2.0)
+    s = scenario.load("paper-a").replace(**{"simulation.duration": 0.5, "ground.heightfield": str(field),
+                                             "ground.heightfield_size": [6, 6, 0.05]})
+    tiny = study.Options(masses=(), timesteps=(), integrators=())
+    first = study.execute([s], tmp_path / "out", tiny, log=lambda _s: None, jobs=1)
+    assert all(c["holds"] for c in first["contact_checks"][s.name])
+    again = []
+    study.execute([s], tmp_path / "out", tiny, log=again.append, jobs=1)
+    assert sum("reused" in x for x in again) == 5  # the same file: reused
+    _field(field, 2.5)  # field B over field A, the scenario's text unchanged
+    third = []
+    study.execute([s], tmp_path / "out", tiny, log=third.append, jobs=1)
+    assert not any("reused" in x for x in third)
+    manifest = json.loads((tmp_path / "out" / "manifest.json").read_text())
+    assert manifest["complete"] and all(c["holds"] for c in manifest["contact_checks"][s.name])

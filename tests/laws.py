@@ -79,3 +79,8 @@ def uncompilable(x, y, R, w, kv=1.0):
     """Damping, through a Python dict numba cannot type: runs on the Python path."""
     _CACHE["last"] = (x, y)
     return -kv * w[0], -kv * w[1], -kv * w[2]
+
+
+def push(x, y, R, w, tau=20.0):
+    """A constant torque tau (N m) about the world y axis: rolls the ball towards +x."""
+    return R[3] * tau, R[4] * tau, R[5] * tau

@@ -200,6 +200,35 @@ def test_batched_runs_on_a_patch_are_the_single_runs():
     np.testing.assert_allclose(b, a, rtol=0.01, atol=2e-3)
 
 
+def test_a_wet_patch_wets_what_stands_on_it():
+    """The friction under the ball is set on the floor and on every bump, obstacle and height field
+    too: on top of a bump in a patch of 0.05 every contact has 0.05 (the bump once kept the floor's
+    1.0); off the patch the floor's; and the batched engine gives the single run's trajectory over
+    bumps in a patch, bit for bit."""
+    from spherebot_mj.sim import engine
+
+    for over in ({"ground.roughness_amplitude": 0.02, "ground.roughness_seed": 1},
+                 {"ground.obstacles": [[2.0, 0.0, 0.1, 8.0, 0.02, 0.0]]}):
+        s = _scenario(**over, **{"ground.patches": [[-6.0, -6.0, 6.0, 6.0, 0.05]]})
+        m = M.compile_model(s)
+        d = mujoco.MjData(m)
+        top = (*s.bumps[0][:2], s.bumps[0][2]) if s.bumps else (2.0, 0.0, 0.02)
+        for where, mu in ((top, 0.05), ((8.0, 0.0, 0.0), 1.0)):  # on top of it; off the patch
+            d.qpos[:7] = [where[0], where[1], where[2] + 0.3996, 1.0, 0.0, 0.0, 0.0]
+            FloorFriction([m], [s]).apply(d.qpos)
+            mujoco.mj_forward(m, d)
+            met = {m.geom(g).name for i in range(d.ncon) for g in (d.contact[i].geom1, d.contact[i].geom2)}
+            assert met - {"shell", "floor"} if mu < 1 else met == {"shell", "floor"}
+            assert d.ncon and all(d.contact[i].friction[0] == mu for i in range(d.ncon))
+    s = sb.load_scenario("rough-los-a", **{"simulation.duration": 12.0,
+                                            "ground.patches": [[1.0, -5.0, 3.5, 5.0, 0.05]]})
+    single = sb.simulate(s, model="mujoco")
+    batch = engine.simulate_batch([s], record=True)
+    np.testing.assert_array_equal(batch.qpos[0, :, :3], single.position)
+    plain = sb.simulate(s.replace(**{"ground.patches": []}), model="mujoco")
+    assert not np.array_equal(plain.position, single.position)  # the patch changed the run
+
+
 def test_wheels_keep_their_momentum_on_a_patch():
     """Friction acts at the contact point, patch or not: the momentum about it stays the wheels'
     (the check holds on a floor with a strip as on the plain floor)."""

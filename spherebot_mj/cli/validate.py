@@ -30,7 +30,7 @@ def _verdict_table(a: dict[str, Any]) -> str:
                     cells.append(f"{'ok  ' if c['holds'] else 'FAIL'} {c['value']:9.3g} {c['unit']}")
             lines.append(f"{n:10s} {claim + (' *' if req else ''):16s} "
                          + " ".join(f"{x:>22s}" for x in cells))
-        for check in ("no_warnings", "wheels", "momentum", "energy"):
+        for check in ("no_warnings", "wheels", "momentum", "energy", "contact_physical"):
             found = [next((c for c in a["checks"] if c["scenario"] == n and c["model"] == m
                            and c["check"] == check), None) for m in models]
             if not any(found):
@@ -42,6 +42,10 @@ def _verdict_table(a: dict[str, Any]) -> str:
                          + " ".join(f"{x:>22s}" for x in cells))
         ns = a["no_slip"].get(n, {})
         lines.append(f"{n:10s} {'no-slip':16s} {ns.get('verdict', '')}")
+        bad = next((c for c in a["checks"] if c["scenario"] == n and c["check"] == "contact_physical"
+                    and not c["holds"]), None)
+        if bad is not None:
+            lines.append(f"{n:10s} {'ARTEFACT *':16s} MuJoCo's run is {bad['detail']}")
         law = next((c for c in a["checks"] if c["scenario"] == n and c["check"] == "law_answered"), None)
         if law is not None:
             lines.append(f"{n:10s} {'law answered *':16s} " + ("ok in every run" if law["holds"] else

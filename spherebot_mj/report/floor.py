@@ -25,6 +25,12 @@ LEAD = (
 def html(fl: dict[str, Any]) -> str:
     """One scenario's patches and obstacles, and where each model's run ended."""
     parts = []
+    art = fl.get("artefact") or {}
+    if art.get("artefact"):
+        parts.append("<p class=\"bad\"><b>MuJoCo's run is a contact artefact, not a result</b>: "
+                     + esc("; ".join(art["reasons"])) + ". What it did on this ground (below) says nothing "
+                     "about the robot: a rigid ball would not (see <code>spherebot_mj/checks/artefacts.py</code> "
+                     "for the limits and why).</p>")
     if fl["patches"]:
         rows = []
         for p in fl["patches"]:
@@ -51,7 +57,8 @@ def html(fl: dict[str, Any]) -> str:
             rows.append([f"{h * 100:g} cm high, {length:g} × {width:g} m at ({x:g}, {y:g}), {yaw:g}°",
                          num(o["climb_torque"], "N m"), grip, torque, can,
                          "—" if crossed is None
-                         else (f"yes, at {o['first_over_s']:.3g} s" if crossed else "no"),
+                         else (f"yes, at {o['first_over_s']:.3g} s" + (" (an artefact)" if art.get("artefact")
+                                                                       else "") if crossed else "no"),
                          num(_mm(o.get("rose")), "mm"), num(o.get("peak_torque"), "N m")])
         parts.append(table(["obstacle", "torque to tip over from rest", "edge friction to carry it",
                             "the actuators' most on the shell (any direction)", "torque enough from rest",

@@ -27,7 +27,8 @@ code{background:#f2f2f2;padding:0 .2em}
 
 MODEL_NAMES = {"paper": "paper model", "rolling": "rolling model", "mujoco": "MuJoCo"}
 CHECK_NAMES = {"no_warnings": "no warnings or divergence", "wheels": "wheels within their limits",
-               "momentum": "momentum about the contact point kept", "energy": "energy balance"}
+               "momentum": "momentum about the contact point kept", "energy": "energy balance",
+               "contact_physical": "contact physical (no artefact)"}
 CLAIM_NAMES = {"position": "(a) position → origin", "spin": "(b) spin R ω → s e3",
                "line_of_sight": "(c) line of sight"}
 

@@ -84,8 +84,9 @@ def build_spec(scenario: Scenario, *, scene: str = "scene.xml") -> mujoco.MjSpec
         geom.condim = con.condim
         geom.solref = list(con.solref)
         geom.solimp = list(con.solimp)
-    if scenario.ground.patches:  # the floor's friction decides its contacts (it changes under the ball)
-        spec.geom(FLOOR).priority = 1
+    if scenario.ground.patches:  # the ground's friction decides its contacts (it changes under the ball)
+        for geom in contacts[1:]:  # the floor, and what stands on it: a wet patch wets its bumps too
+            geom.priority = 1
     opt = spec.option
     opt.timestep = sim.timestep
     opt.integrator = _INTEGRATORS[sim.integrator]
@@ -101,6 +102,14 @@ def build_spec(scenario: Scenario, *, scene: str = "scene.xml") -> mujoco.MjSpec
     spec.add_numeric(name=CONTROLLER, data=(g.numeric() + actuation.of(scenario).data(scenario)) or [0.0])
     spec.nuserdata = compiled_nuserdata(actuation.of(scenario).plan(scenario))
     return spec
+
+
+def ground_geoms(model: mujoco.MjModel) -> list[int]:
+    """The ids of the geoms the ball meets on the ground: the floor, the obstacles, the bumps
+    and the height field (by the names :func:`build_spec` gives them)."""
+    names = [model.geom(i).name for i in range(model.ngeom)]
+    return [i for i, n in enumerate(names)
+            if n in (FLOOR, "heightfield") or (n.startswith(("obstacle", "bump")) and n[-1].isdigit())]
 
 
 PATCH_RGBA = (0.94, 0.89, 0.26, 0.85)  # Okabe-Ito yellow: floor of another friction

@@ -26,10 +26,15 @@ FLOOR = "floor"
 
 
 class FloorFriction:
-    """The floors of the robots of ``scenarios`` that have patches, each in its own model."""
+    """The floors of the robots of ``scenarios`` that have patches, each in its own model, and
+    whatever stands on them (obstacles, bumps, a height field: :func:`.model.ground_geoms`),
+    which take the friction under the ball too (a wet patch has wet bumps; the contact point
+    on a bump lies within r sin(theta) of the point below the centre, as on the floor)."""
 
     def __init__(self, models: Sequence[Any], scenarios: Sequence[Any]) -> None:
-        self.rows = [(j, m.geom_friction[m.geom(FLOOR).id], s.ground.patches, s.contact.friction)
+        from .model import ground_geoms
+
+        self.rows = [(j, [m.geom_friction[i] for i in ground_geoms(m)], s.ground.patches, s.contact.friction)
                      for j, (m, s) in enumerate(zip(models, scenarios)) if s.ground.patches]
 
     def __bool__(self) -> bool:
@@ -39,5 +44,7 @@ class FloorFriction:
         """Set each floor's sliding friction to the one under its robot's centre; ``qpos`` is
         (N, nq) over the robots of ``scenarios`` (or (nq,) for one)."""
         q = np.atleast_2d(qpos)
-        for j, friction, patches, mu in self.rows:
-            friction[0] = ground.friction_under(float(q[j, 0]), float(q[j, 1]), patches, mu)
+        for j, frictions, patches, mu in self.rows:
+            under = ground.friction_under(float(q[j, 0]), float(q[j, 1]), patches, mu)
+            for friction in frictions:
+                friction[0] = under

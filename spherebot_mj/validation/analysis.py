@@ -13,7 +13,7 @@ import numpy as np
 
 from .. import scenario as sc
 from .. import so3
-from ..checks import claims, metrics
+from ..checks import artefacts, claims, metrics
 from ..control import registry
 from ..sim.run import MODELS
 from ..sim.trajectory import Trajectory, versions
@@ -137,6 +137,12 @@ def analyze(
             assert tr is not None
             result["runs"][n][m] = summary = metrics.summarize(tr)
             result["claims"] += [c.as_dict() for c in claims.check_all(tr, req)]
+            if m == "mujoco":  # a contact artefact is no result: required, whatever checks.required says
+                verdict = artefacts.assess(tr)
+                summary["artefact"] = verdict
+                result["checks"].append({"scenario": n, "model": m, "check": "contact_physical",
+                                         "holds": not verdict["artefact"], "required": True,
+                                         "detail": artefacts.detail(verdict)})
             for name, c in summary.get("wheels", {}).get("checks", {}).items():
                 # the wheels within their limits decide the exit status of a wheeled scenario
                 result["checks"].append({"scenario": n, "model": m, "check": WHEEL_CHECKS[name],

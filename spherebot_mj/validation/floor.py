@@ -13,7 +13,9 @@ The idealized models roll on the plain floor; MuJoCo's ball meets the patches an
   in any direction (an upper bound: the edge takes the part about its own axis), and the
   friction tan(theta) with which the edge alone can carry the ball over
   (:func:`spherebot_mj.ground.climb_friction`; with less the edge slips, and only the floor's
-  push and the ball's speed can get it over) against the contact's.
+  push and the ball's speed can get it over) against the contact's;
+* MuJoCo's run: whether it is a contact artefact (:mod:`spherebot_mj.checks.artefacts`: deep
+  penetration, force spikes, a wall climbed), which the report then says instead of a result.
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from .. import ground, measures
+from ..checks import artefacts
 from ..scenario import Scenario
 from ..sim.trajectory import Trajectory
 
@@ -97,6 +100,8 @@ def floor(s: Scenario, main: dict[str, Trajectory | None]) -> dict[str, Any]:
             off = ~on
             row["peak_slip_elsewhere"] = _peak(slip, off)
         out["patches"].append(row)
+    if mj is not None and len(mj):
+        out["artefact"] = artefacts.assess(mj)
     most = most_shell_torque(s)
     r, mgr = s.robot.radius, s.robot.mass * s.simulation.gravity * s.robot.radius
     for i, box in enumerate(s.ground.obstacles):

@@ -324,3 +324,23 @@ def test_an_edited_heightfield_is_recomputed_and_validate_reports_it(tmp_path):
     assert not any("reused" in x for x in third)
     manifest = json.loads((tmp_path / "out" / "manifest.json").read_text())
     assert manifest["complete"] and all(c["holds"] for c in manifest["contact_checks"][s.name])
+
+
+def test_a_wall_climbed_in_mujoco_is_reported_as_an_artefact(tmp_path):
+    """20 N m into a wall taller than the radius: the report and validate's summary call MuJoCo's
+    run a contact artefact with its reasons, and it does not count as a result (validate fails)."""
+    from spherebot_mj.cli.validate import _verdict_table
+    from tests import laws
+
+    s = scenario.load("paper-a").replace(**{
+        "controller.law": laws.spec("push"), "initial.position": [1.4, 0.0], "simulation.duration": 2.0,
+        "ground.obstacles": [[2.7, 0.0, 0.2, 4.0, 0.5, 0.0]]})
+    tiny = study.Options(masses=(), timesteps=(), integrators=())
+    study.execute([s], tmp_path, tiny, log=lambda _s: None, jobs=1)
+    a = report.build(tmp_path)
+    check = next(c for c in a["checks"] if c["check"] == "contact_physical")
+    assert not check["holds"] and check["required"] and not a["passed"]
+    assert "contact artefact" in check["detail"] and "into what it met" in check["detail"]
+    assert "ARTEFACT" in _verdict_table(a)
+    page = (tmp_path / "report.html").read_text()
+    assert "contact artefact, not a result" in page and "(an artefact)" not in page  # it hopped, did not cross

@@ -109,6 +109,31 @@ def friction_needed(a: ArrayLike, n: ArrayLike, g: float) -> NDArray[np.float64]
     return np.linalg.norm(tangential, axis=-1) / (g * n[..., 2])
 
 
+def paper_rest(n: ArrayLike, *, weight_lever: float, radius: float, kp: float, kv: float,
+               inertia: float) -> tuple[float, float, float]:
+    """Where the paper's law holds a ball on the plane of normal ``n`` (world): (x, y) of the
+    centre (m) and the spin c (rad/s) about the normal, exactly, for a ball of equal moments
+    ``inertia`` (kg m^2; with unequal ones it creeps around this point on a loop of a few mm).
+
+    At rest the centre is fixed and no-slip lets the ball spin only about the normal,
+    Omega = c n. The law's torque in world axes is then constant,
+    J/2 e3 x Omega - kp r (x e2 - y e1) - kv (Omega - e3) (its feedforward's J^-1 terms cancel
+    for equal moments), and with gravity's moment about the contact point, m g r e3 x n
+    (``weight_lever`` = m g r), it must vanish: three linear equations in (x, y, c). Its normal
+    part fixes the spin, its part across the slope the distance downhill, its part down the
+    slope an offset across it (kv sin(alpha) / (kp r cos(alpha)): the damping's pull towards
+    the vertical spin). Linearised (r and J dropped against m g r, cos(alpha) against 1) it is
+    the familiar m g sin(alpha) / kp downhill: on 10 deg with kp = 3, 2.271 m against the exact
+    2.341 m (in the plane), 0.147 m across."""
+    n = np.asarray(n, dtype=float)
+    e3 = np.asarray(E3)
+    exn = np.cross(e3, n)
+    A = np.column_stack([-kp * radius * np.array([0.0, 1.0, 0.0]), kp * radius * np.array([1.0, 0.0, 0.0]),
+                         0.5 * inertia * exn - kv * n])
+    x, y, c = np.linalg.solve(A, -(kv * e3 + weight_lever * exn))
+    return float(x), float(y), float(c)
+
+
 # --- a level floor's patches and obstacles (MuJoCo's alone; the idealized models roll on the plane)
 def friction_at(xy: ArrayLike, patches: tuple, mu: float) -> NDArray[np.float64]:
     """The sliding friction (...,) under the points ``xy`` (..., 2): a patch's where a point lies

@@ -84,3 +84,13 @@ def uncompilable(x, y, R, w, kv=1.0):
 def push(x, y, R, w, tau=20.0):
     """A constant torque tau (N m) about the world y axis: rolls the ball towards +x."""
     return R[3] * tau, R[4] * tau, R[5] * tau
+
+
+def los_slope_believing(x, y, R, w, radius, mass, J1, J2, J3, gravity, slope_deg=4.0, azimuth_deg=120.0):
+    """``los-slope`` believing the slope ``slope_deg`` falling towards ``azimuth_deg`` (deg),
+    whatever the floor: the wrapper that showed a wrong belief matters."""
+    from spherebot_mj.control.los_slope import los_slope
+
+    a, p = math.radians(slope_deg), math.radians(azimuth_deg)
+    return los_slope(x, y, R, w, radius, mass, J1, J2, J3, math.sin(a) * math.cos(p), math.sin(a) * math.sin(p),
+                     gravity)

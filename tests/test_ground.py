@@ -118,3 +118,90 @@ def test_bad_ground_is_one_line(changes, message):
     with pytest.raises(ScenarioError, match=message) as info:
         scenario.load("paper-a").replace(**changes)
     assert "\n" not in str(info.value)
+
+
+def test_the_paper_s_rest_on_a_slope_is_solved_exactly():
+    """On 10 deg with kp = 3 the linearisation m g sin(alpha) / kp says 2.271 m downhill; the law's
+    torque against gravity's moment, solved, says 2.341 m from the target in the plane and 0.147 m
+    across. A ball of equal moments ends there in the rolling model to 1e-9 m, spinning about the
+    normal at the solved rate; one of unequal moments (0.3, 0.4, 0.5) creeps around it within 1 cm."""
+    import warnings
+
+    import spherebot_mj as sb
+    from spherebot_mj import measures
+    from spherebot_mj.errors import SpherebotWarning
+
+    over = {"ground.slope_deg": 10.0, "ground.slope_azimuth_deg": 30.0, "controller.kp": 3.0,
+            "simulation.duration": 100.0}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SpherebotWarning)  # equal moments: outside the paper's Assumption 1
+        s = sb.load_scenario("paper-a", **over, **{"robot.inertia": [0.4, 0.4, 0.4]})
+    n = np.array(s.ground.normal)
+    x, y, c = ground.paper_rest(n, weight_lever=4.0 * 9.81 * 0.4, radius=0.4, kp=3.0, kv=1.0, inertia=0.4)
+    at = ground.in_plane([x, y], n)
+    assert np.linalg.norm(at) == pytest.approx(2.3408, abs=1e-4)
+    assert abs(at @ np.cross(n, ground.downhill(n))) == pytest.approx(0.1469, abs=1e-4)
+    assert 4.0 * 9.81 * math.sin(math.radians(10.0)) / 3.0 == pytest.approx(2.2713, abs=1e-4)  # 3.1 % short
+    tr = sb.simulate(s, model="rolling")
+    np.testing.assert_allclose(tr.position[-1, :2], [x, y], atol=1e-9)
+    assert float(n @ (tr.rotation[-1] @ tr.angular_velocity[-1])) == pytest.approx(c, abs=1e-9)
+    tr = sb.simulate(sb.load_scenario("paper-a", **over), model="rolling")  # J = (0.3, 0.4, 0.5)
+    loop = tr.position[-2000:, :2]
+    assert np.linalg.norm(loop.mean(axis=0) - [x, y]) < 0.01 and np.ptp(loop, axis=0).max() < 0.01
+    assert float(measures.position_error(tr.position[-1:, :2], n)[0]) == pytest.approx(2.341, abs=0.012)
+
+
+def _independent_incline(alpha, phi, J, m, r, g, t):
+    """A ball of body inertia diag(J) released at rest, R = I, rolling without slip on the plane:
+    d/dt (R J R^T Omega + m r^2 (I - n n^T) Omega) = m g r e3 x n about the contact point, in
+    world axes, written here apart from the package's rolling model. (centre along d, across the
+    slope, friction needed) at the times t."""
+    from scipy.integrate import solve_ivp
+
+    n, e3, Jb = np.array(ground.normal(alpha, phi)), np.array([0.0, 0.0, 1.0]), np.diag(J)
+
+    def hat(v):
+        return np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
+
+    def f(_t, u):
+        R, Om = u[:9].reshape(3, 3), u[9:12]
+        Jw = R @ Jb @ R.T
+        dOm = np.linalg.solve(Jw + m * r * r * (np.eye(3) - np.outer(n, n)),
+                              m * g * r * np.cross(e3, n) - (hat(Om) @ Jw - Jw @ hat(Om)) @ Om)
+        return np.concatenate([(hat(Om) @ R).ravel(), dOm, r * np.cross(Om, n)])
+
+    sol = solve_ivp(f, (0.0, t[-1]), np.concatenate([np.eye(3).ravel(), np.zeros(6)]), t_eval=t,
+                    rtol=1e-12, atol=1e-12)
+    d = ground.downhill(n)
+    acc = np.array([r * np.cross(f(0.0, u)[9:12], n) for u in sol.y.T])
+    p = sol.y[12:15].T
+    return p @ d, p @ np.cross(n, d), ground.friction_needed(acc, n, g)
+
+
+def test_the_incline_closed_forms_need_a_principal_axis_across_the_slope():
+    """a = g sin(alpha) / (1 + k) and mu >= tan(alpha) k / (1 + k) hold when the axis across the
+    slope is a principal axis (the tests above). Towards 37 deg with J = diag(0.3, 0.4, 0.5) it is
+    not: the ball goes 1.0929 m down in 2 s, between what k = J1 and k = J3 give and what no
+    principal moment gives, drifts 2.3 cm across, and at 60 deg needs friction up to 4.26 (a principal axis:
+    0.67). The rolling model agrees with an independent ODE."""
+    m, r = 4.0, 0.4
+    for alpha in (5.0, 60.0):
+        s = incline(alpha, 37.0)
+        tr = ideal.simulate(s, "rolling")
+        along, across, mu = _independent_incline(alpha, 37.0, s.robot.inertia, m, r, G, tr.t)
+        n = np.array(s.ground.normal)
+        d = ground.downhill(n)
+        np.testing.assert_allclose(tr.position @ d - tr.position[0] @ d, along, atol=1e-8)
+        np.testing.assert_allclose(tr.position @ np.cross(n, d) - tr.position[0] @ np.cross(n, d), across,
+                                   atol=1e-8)
+        np.testing.assert_allclose(tr.extras["mu_required"], mu, rtol=1e-6, atol=1e-9)
+        if alpha == 5.0:
+            assert along[-1] == pytest.approx(1.0929, abs=1e-4) and across[-1] == pytest.approx(0.0232, abs=1e-4)
+            reach = [G * math.sin(math.radians(alpha)) / (1 + J / (m * r * r)) * 2.0 for J in (0.5, 0.3)]
+            assert reach[0] < along[-1] < reach[1]
+            k = G * math.sin(math.radians(alpha)) * 2.0 / along[-1] - 1  # the k its end point would say
+            assert min(abs(k * m * r * r / J - 1) for J in s.robot.inertia) > 0.01  # no moment of the body's
+        else:
+            k = 0.4 / (m * r * r)
+            assert mu.max() == pytest.approx(4.26, abs=0.01)
+            assert math.tan(math.radians(60.0)) * k / (1 + k) == pytest.approx(0.666, abs=1e-3)

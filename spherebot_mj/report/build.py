@@ -286,7 +286,15 @@ def _slope_html(sl: dict[str, Any]) -> str:
             f"the least spin error at rest is |s| sin α = {sl['least_spin_error_at_rest']:.3g} rad/s.")
     if sl["paper_offset_predicted"] is not None:
         text += (f" The paper's law holds the ball where its position torque meets gravity's moment: "
-                 f"m g sin α / kp = {sl['paper_offset_predicted']:.3g} m downhill.")
+                 f"m g sin α / kp = {sl['paper_offset_predicted']:.3g} m downhill, linearised.")
+    rest = sl.get("paper_rest")
+    if rest:
+        text += (f" Exactly (the law's torque, with the spin about the normal no-slip allows, against "
+                 f"gravity's moment, solved: ground.paper_rest) {rest['downhill']:.4g} m downhill and "
+                 f"{rest['across']:.3g} m across, {rest['distance']:.4g} m from the target, spinning at "
+                 f"{rest['spin']:.4g} rad/s about the normal"
+                 + ("" if rest["equal_moments"] else " (for a ball of equal moments, their mean; with unequal "
+                    "ones it creeps around that point on a loop of a few mm)") + ".")
     rows = []
     for m, r in sl["models"].items():
         rows.append([MODEL_NAMES[m] + ("" if r["knows_the_slope"] else " (knows no slope)"),

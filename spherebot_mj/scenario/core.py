@@ -295,6 +295,11 @@ class Scenario:
                                    ("momentum_budget", c.momentum_budget)) if v is not None}
         if c.inertia is not None:
             given.update(zip(("J1", "J2", "J3"), c.inertia))
+        if c.slope_deg is not None or c.slope_azimuth_deg is not None:  # a believed floor
+            g = self.ground
+            believed = ground.normal(g.slope_deg if c.slope_deg is None else c.slope_deg,
+                                     g.slope_azimuth_deg if c.slope_azimuth_deg is None else c.slope_azimuth_deg)
+            given.update(n1=believed[0], n2=believed[1])
         return self.law.values(c.law_params, given, robot)
 
     @property

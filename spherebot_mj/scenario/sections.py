@@ -62,8 +62,10 @@ class Controller:
     (``file.py:function``, ``package.module:function``); ``params`` holds that law's
     parameters (given or defaulted, validated for that law), which a TOML
     ``[controller]`` table writes as keys beside ``law``. ``radius``, ``mass`` and
-    ``inertia`` are what every law believes (None: the robot's own), and ``torque_budget``
-    and ``momentum_budget`` what it believes its actuators give (None: what they do give).
+    ``inertia`` are what every law believes (None: the robot's own), ``torque_budget``
+    and ``momentum_budget`` what it believes its actuators give (None: what they do give), and
+    ``slope_deg`` and ``slope_azimuth_deg`` the floor it believes (None: the ground's; a law
+    taking the normal's ``n1``, ``n2`` reads them).
     """
 
     law: str = field("paper", kind="str",
@@ -87,6 +89,13 @@ class Controller:
         None, positive=True, optional=True, infinite=True,
         help="N m s, the momentum the law believes one wheel holds (default: wheels.inertia[0] x "
              "wheels.max_speed; inf for body torques)")
+    slope_deg: float | None = field(
+        None, nonnegative=True, optional=True,
+        help="deg, the floor's slope the law believes (a law taking n1, n2: los-slope; default: "
+             "ground.slope_deg)")
+    slope_azimuth_deg: float | None = field(
+        None, optional=True,
+        help="deg, the downhill direction the law believes (default: ground.slope_azimuth_deg)")
     rate: float | None = field(
         None, positive=True, optional=True,
         help="Hz, controller update rate (zero-order hold); default: continuous",
@@ -102,6 +111,9 @@ class Controller:
 
     def __post_init__(self) -> None:
         check_section(self, "controller")
+        if self.slope_deg is not None and self.slope_deg >= 90.0:
+            raise ScenarioError(f"controller.slope_deg = {self.slope_deg:g}: a believed slope is below 90 deg "
+                                "(from the horizontal), e.g. 5")
         if self.inertia is not None:
             _check_inertia(self.inertia, "controller.inertia")
         given = self.params

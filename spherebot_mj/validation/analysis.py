@@ -266,8 +266,18 @@ def _slope(s: sc.Scenario, main: dict[str, Trajectory | None]) -> dict[str, Any]
         "least_spin_error_at_rest": float(abs(s.spin_rate) * np.sin(alpha)),
         "paper_offset_predicted": (float(m * g * np.sin(alpha) / s.controller.law_params["kp"])
                                    if s.controller.law == "paper" else None),
+        "paper_rest": None,
         "models": {},
     }
+    if s.controller.law == "paper":  # the exact rest point beside the linearisation above
+        p = s.controller.law_params
+        believed = s.controller.inertia or s.plant_inertia  # the J of the law's feedforward
+        x, y, c = ground.paper_rest(n, weight_lever=m * g * s.robot.radius, radius=s.controller_radius,
+                                    kp=p["kp"], kv=p["kv"], inertia=float(np.mean(believed)))
+        at = ground.in_plane([x, y], n)
+        out["paper_rest"] = {"x": x, "y": y, "spin": c, "downhill": float(at @ d), "across": float(at @ across),
+                             "distance": float(np.linalg.norm(at)),
+                             "equal_moments": bool(np.ptp(believed) == 0.0 and np.ptp(s.plant_inertia) == 0.0)}
     for model, tr in main.items():
         if tr is None or len(tr) < 2:
             continue

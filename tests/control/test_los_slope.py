@@ -91,3 +91,43 @@ def test_it_pays_gravity_s_moment():
                              9.81))
     expected = -ground.gravity_moment(Rm, n, 4.0 * 9.81 * 0.4)
     np.testing.assert_allclose(tau, expected + np.cross(w, np.array([0.3, 0.4, 0.5]) * w), atol=1e-9)
+
+
+def test_a_wrong_belief_of_the_slope_is_given_by_its_keys():
+    """controller.slope_deg and controller.slope_azimuth_deg are the law's belief, by default the
+    floor's: believing 4 deg on a 5 deg slope (falling towards 120 deg) is the wrapper law that
+    believes it, bit for bit, and costs the target 2.9 cm (the feedforward's error left as an
+    offset); 100 deg instead of 120 costs 5.0 cm, level ground 14.7 cm; the right belief nothing."""
+    from tests import laws
+
+    s = sb.load_scenario("slope-los-a", **{**SLOPE, "ground.slope_azimuth_deg": 120.0})
+    n = np.array(s.ground.normal)
+
+    def miss(**over):
+        tr = sb.simulate(s.replace(**over), model="rolling")
+        return tr, float(measures.position_error(tr.position[-1:, :2], n)[0])
+
+    assert s.replace(**{"controller.slope_deg": 5.0}).law_values == s.law_values  # the default: the floor's
+    four, cost = miss(**{"controller.slope_deg": 4.0})
+    wrapper, _ = miss(**{"controller.law": laws.spec("los_slope_believing")})
+    np.testing.assert_array_equal(four.position, wrapper.position)
+    assert cost == pytest.approx(0.029, abs=1e-3)
+    assert miss(**{"controller.slope_azimuth_deg": 100.0})[1] == pytest.approx(0.050, abs=1e-3)
+    assert miss(**{"controller.slope_deg": 0.0})[1] == pytest.approx(0.147, abs=1e-3)
+    assert miss()[1] < 1e-6
+    with pytest.raises(sb.ScenarioError, match="controller.slope_deg = 90"):
+        s.replace(**{"controller.slope_deg": 90.0})
+
+
+def test_the_belief_of_the_slope_reaches_every_path():
+    """The batched engine (sweeps) and MuJoCo's single run take the believed slope alike: bit for
+    bit with implicitfast, and a believed 4 deg is not the floor's 5 deg."""
+    from spherebot_mj.sim import engine
+
+    s = sb.load_scenario("slope-los-a", **{**SLOPE, "simulation.duration": 5.0,
+                                           "simulation.integrator": "implicitfast"})
+    wrong = s.replace(**{"controller.slope_deg": 4.0, "controller.slope_azimuth_deg": 20.0})
+    batch = engine.simulate_batch([s, wrong], record=True)
+    single = sb.simulate(wrong, model="mujoco")
+    np.testing.assert_array_equal(batch.qpos[1, :, :3], single.position)
+    assert np.abs(batch.qpos[1, -1, :2] - batch.qpos[0, -1, :2]).max() > 1e-3

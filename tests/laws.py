@@ -92,5 +92,5 @@ def los_slope_believing(x, y, R, w, radius, mass, J1, J2, J3, gravity, slope_deg
     from spherebot_mj.control.los_slope import los_slope
 
     a, p = math.radians(slope_deg), math.radians(azimuth_deg)
-    return los_slope(x, y, R, w, radius, mass, J1, J2, J3, math.sin(a) * math.cos(p), math.sin(a) * math.sin(p),
-                     gravity)
+    n1, n2 = math.sin(a) * math.cos(p), math.sin(a) * math.sin(p)
+    return los_slope(x, y, R, w, radius, mass, J1, J2, J3, n1, n2, gravity)

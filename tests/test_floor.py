@@ -442,7 +442,8 @@ def test_a_heightfield_from_a_file_relative_to_the_scenario(tmp_path):
     for px, py in ((2.0, 0.0), (2.5, -3.0)):
         top = 1.0 - mujoco.mj_ray(m, d, np.array([px, py, 1.0]), np.array([0.0, 0.0, -1.0]), None, 1, -1,
                                   geomid)
-        assert top == pytest.approx(0.031 * math.exp(-((px - 2.0) / 0.6) ** 2) - 1e-3, abs=2e-4)  # top at 3 cm
+        # the field's highest at 3 cm above the floor, its lowest 1 mm below it
+        assert top == pytest.approx(0.031 * math.exp(-((px - 2.0) / 0.6) ** 2) - 1e-3, abs=2e-4)
     with pytest.raises(ScenarioError, match="where the field is flat"):
         s.replace(**{"initial.position": [2.0, 1.0]})
     flat = {"ground.heightfield": str(path), "ground.heightfield_size": [6, 6, 0.03],

@@ -196,7 +196,8 @@ def test_the_incline_closed_forms_need_a_principal_axis_across_the_slope():
                                    atol=1e-8)
         np.testing.assert_allclose(tr.extras["mu_required"], mu, rtol=1e-6, atol=1e-9)
         if alpha == 5.0:
-            assert along[-1] == pytest.approx(1.0929, abs=1e-4) and across[-1] == pytest.approx(0.0232, abs=1e-4)
+            assert along[-1] == pytest.approx(1.0929, abs=1e-4)
+            assert across[-1] == pytest.approx(0.0232, abs=1e-4)
             reach = [G * math.sin(math.radians(alpha)) / (1 + J / (m * r * r)) * 2.0 for J in (0.5, 0.3)]
             assert reach[0] < along[-1] < reach[1]
             k = G * math.sin(math.radians(alpha)) * 2.0 / along[-1] - 1  # the k its end point would say

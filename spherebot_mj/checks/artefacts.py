@@ -71,13 +71,14 @@ def assess(tr: Trajectory) -> dict[str, Any]:
                        "holds)")
     if force > FORCE_LIMIT:
         i = int(np.argmax(ex["normal_force"]))
-        reasons.append(f"the contact pushed with {force:.3g} m g at {tr.t[i]:.3g} s, beyond {FORCE_LIMIT:g} m g")
+        reasons.append(f"the contact pushed with {force:.3g} m g at {tr.t[i]:.3g} s, beyond "
+                       f"{FORCE_LIMIT:g} m g")
     for k, box in enumerate(s.ground.obstacles):
         over = _over_box(tr.position[:, :2], box)
         if box[4] >= r and over.any():
+            when = tr.t[int(np.argmax(over))]
             reasons.append(f"the centre got over ground.obstacles[{k}] ({box[4]:g} m tall, not less than the "
-                           f"radius {r:g} m) at {tr.t[int(np.argmax(over))]:.3g} s, which no torque does to a "
-                           "rigid ball")
+                           f"radius {r:g} m) at {when:.3g} s, which no torque does to a rigid ball")
     if not s.ground.shapes:  # a plane (patches are flush with it)
         longest, airborne = contact_loss(tr.t, ex["contact_count"] == 0, s.contact.solref[0])
         if airborne:
@@ -93,5 +94,6 @@ def detail(a: dict[str, Any]) -> str:
         return "a contact artefact, not a result: " + "; ".join(a["reasons"])
     if a["max_penetration_over_radius"] is None:
         return "no contact diagnostics"
-    return (f"deepest penetration {a['max_penetration_over_radius']:.2g} r (limit {a['penetration_limit']:g} r), "
+    return (f"deepest penetration {a['max_penetration_over_radius']:.2g} r "
+            f"(limit {a['penetration_limit']:g} r), "
             f"largest push {a['max_normal_force_over_weight']:.3g} m g (limit {a['force_limit']:g} m g)")

@@ -293,8 +293,8 @@ def _slope_html(sl: dict[str, Any]) -> str:
                  f"gravity's moment, solved: ground.paper_rest) {rest['downhill']:.4g} m downhill and "
                  f"{rest['across']:.3g} m across, {rest['distance']:.4g} m from the target, spinning at "
                  f"{rest['spin']:.4g} rad/s about the normal"
-                 + ("" if rest["equal_moments"] else " (for a ball of equal moments, their mean; with unequal "
-                    "ones it creeps around that point on a loop of a few mm)") + ".")
+                 + ("" if rest["equal_moments"] else " (for a ball of equal moments, their mean; with "
+                    "unequal ones it creeps around that point on a loop of a few mm)") + ".")
     rows = []
     for m, r in sl["models"].items():
         rows.append([MODEL_NAMES[m] + ("" if r["knows_the_slope"] else " (knows no slope)"),
@@ -415,7 +415,8 @@ def _contact_checks_html(a: dict[str, Any]) -> str:
     out = ["<p>MuJoCo's contact against closed forms, independent of the controller, with each "
            "scenario's contact settings, on a uniform solid ball (I = 2/5 m r²) of the scenario's "
            "radius and mass, on the plain floor (without any patches, obstacles, bumps or height field: the "
-           "closed forms are for a plane of one friction). Each check states its tolerance and why: the soft contact lets the "
+           "closed forms are for a plane of one friction). Each check states its tolerance and why: the "
+           "soft contact lets the "
            "ball rest slightly inside the floor, so it rolls on a lever shorter by half the "
            "penetration (relative errors of a few 1e-4; 1e-3 allowed); the time to start rolling "
            "is limited by the contact's time constant solref[0] (MuJoCo's convex contact, asked to "

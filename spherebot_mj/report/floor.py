@@ -29,7 +29,8 @@ def html(fl: dict[str, Any]) -> str:
     if art.get("artefact"):
         parts.append("<p class=\"bad\"><b>MuJoCo's run is a contact artefact, not a result</b>: "
                      + esc("; ".join(art["reasons"])) + ". What it did on this ground (below) says nothing "
-                     "about the robot: a rigid ball would not (see <code>spherebot_mj/checks/artefacts.py</code> "
+                     "about the robot: a rigid ball would not (see "
+                     "<code>spherebot_mj/checks/artefacts.py</code> "
                      "for the limits and why).</p>")
     if fl["patches"]:
         rows = []

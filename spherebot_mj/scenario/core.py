@@ -178,8 +178,8 @@ class Scenario:
                 reach = r if height >= r else math.sqrt(r * r - (r - height) ** 2)
                 if d < reach:
                     raise ScenarioError(f"{what} inside ground.obstacles[{i}] ({d:.3g} m from its footprint, "
-                                        f"within the ball's {reach:.3g} m reach at its {height:g} m top): keep "
-                                        "the start and the target clear of it")
+                                        f"within the ball's {reach:.3g} m reach at its {height:g} m top): "
+                                        "keep the start and the target clear of it")
 
     def _check_actuation(self) -> None:
         """The actuators against the robot, the start and the integrator (one line each)."""
@@ -297,8 +297,9 @@ class Scenario:
             given.update(zip(("J1", "J2", "J3"), c.inertia))
         if c.slope_deg is not None or c.slope_azimuth_deg is not None:  # a believed floor
             g = self.ground
-            believed = ground.normal(g.slope_deg if c.slope_deg is None else c.slope_deg,
-                                     g.slope_azimuth_deg if c.slope_azimuth_deg is None else c.slope_azimuth_deg)
+            slope = g.slope_deg if c.slope_deg is None else c.slope_deg
+            azimuth = g.slope_azimuth_deg if c.slope_azimuth_deg is None else c.slope_azimuth_deg
+            believed = ground.normal(slope, azimuth)
             given.update(n1=believed[0], n2=believed[1])
         return self.law.values(c.law_params, given, robot)
 

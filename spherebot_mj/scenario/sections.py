@@ -112,8 +112,8 @@ class Controller:
     def __post_init__(self) -> None:
         check_section(self, "controller")
         if self.slope_deg is not None and self.slope_deg >= 90.0:
-            raise ScenarioError(f"controller.slope_deg = {self.slope_deg:g}: a believed slope is below 90 deg "
-                                "(from the horizontal), e.g. 5")
+            raise ScenarioError(f"controller.slope_deg = {self.slope_deg:g}: a believed slope is below "
+                                "90 deg (from the horizontal), e.g. 5")
         if self.inertia is not None:
             _check_inertia(self.inertia, "controller.inertia")
         given = self.params

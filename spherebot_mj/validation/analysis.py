@@ -275,9 +275,10 @@ def _slope(s: sc.Scenario, main: dict[str, Trajectory | None]) -> dict[str, Any]
         x, y, c = ground.paper_rest(n, weight_lever=m * g * s.robot.radius, radius=s.controller_radius,
                                     kp=p["kp"], kv=p["kv"], inertia=float(np.mean(believed)))
         at = ground.in_plane([x, y], n)
-        out["paper_rest"] = {"x": x, "y": y, "spin": c, "downhill": float(at @ d), "across": float(at @ across),
-                             "distance": float(np.linalg.norm(at)),
-                             "equal_moments": bool(np.ptp(believed) == 0.0 and np.ptp(s.plant_inertia) == 0.0)}
+        equal = bool(np.ptp(believed) == 0.0 and np.ptp(s.plant_inertia) == 0.0)
+        out["paper_rest"] = {"x": x, "y": y, "spin": c, "downhill": float(at @ d),
+                             "across": float(at @ across), "distance": float(np.linalg.norm(at)),
+                             "equal_moments": equal}
     for model, tr in main.items():
         if tr is None or len(tr) < 2:
             continue

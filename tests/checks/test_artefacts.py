@@ -13,8 +13,8 @@ WALL = [[2.7, 0.0, 0.2, 4.0, 0.5, 0.0]]  # 0.5 m tall, taller than the 0.4 m rad
 
 
 def wall(mu, seconds=2.0, start=1.4):
-    return sb.load_scenario("paper-a", **{"controller.law": laws.spec("push"), "initial.position": [start, 0.0],
-                                          "ground.obstacles": WALL, "contact.friction": mu,
+    return sb.load_scenario("paper-a", **{"controller.law": laws.spec("push"), "ground.obstacles": WALL,
+                                          "initial.position": [start, 0.0], "contact.friction": mu,
                                           "simulation.duration": seconds})
 
 
@@ -44,7 +44,8 @@ def test_a_centre_over_a_wall_is_an_artefact():
     on_top = dataclasses.replace(tr, position=tr.position + [1.3, 0.0, 0.5])  # the same run, moved onto it
     assert any("got over ground.obstacles[0]" in r for r in artefacts.assess(on_top)["reasons"])
     assert not any("got over" in r for r in artefacts.assess(tr)["reasons"])
-    low = dataclasses.replace(on_top, scenario=tr.scenario.replace(**{"ground.obstacles": [[2.7, 0, 0.2, 4, 0.1, 0]]}))
+    step = tr.scenario.replace(**{"ground.obstacles": [[2.7, 0, 0.2, 4, 0.1, 0]]})
+    low = dataclasses.replace(on_top, scenario=step)
     assert not any("got over" in r for r in artefacts.assess(low)["reasons"])
 
 

@@ -343,4 +343,5 @@ def test_a_wall_climbed_in_mujoco_is_reported_as_an_artefact(tmp_path):
     assert "contact artefact" in check["detail"] and "into what it met" in check["detail"]
     assert "ARTEFACT" in _verdict_table(a)
     page = (tmp_path / "report.html").read_text()
-    assert "contact artefact, not a result" in page and "(an artefact)" not in page  # it hopped, did not cross
+    assert "contact artefact, not a result" in page
+    assert "(an artefact)" not in page  # it hopped, but did not cross the wall

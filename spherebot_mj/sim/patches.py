@@ -6,7 +6,8 @@ sqrt(2 r p) of one (p the ball's penetration, 17 mm for the paper's robot) the b
 touches the next box's edge, whose tilted contact pushes it back (a slow ball bounced off a
 seam). So the floor stays one plane, its geom has priority (its friction decides the contact),
 and before every step each robot's model gets the friction under its centre (on a level floor
-the contact point lies below it): :func:`spherebot_mj.ground.friction_under`. Within a step
+the contact point lies below it): :func:`spherebot_mj.ground.friction_under`. So do the
+obstacles, bumps and height field standing on it (with priority too): a wet patch has wet bumps. Within a step
 (RK4's four stages too) the friction holds, so a patch's edge is resolved to one step's travel
 (1 mm at 1 m/s and 1 ms). Every path that steps a model with patches (the single run, the
 batched engine, the viewer) calls :meth:`FloorFriction.apply` before each ``mj_step``, one
@@ -21,8 +22,6 @@ from typing import Any
 import numpy as np
 
 from .. import ground
-
-FLOOR = "floor"
 
 
 class FloorFriction:

@@ -38,3 +38,21 @@ def test_checks_fail_when_physics_is_wrong():
     slippery = S.replace(**{"contact.friction": 0.001})
     res = contact_checks.torque_rolling(slippery, tau=5.0)
     assert res.relative_error > 0.5 and not res.holds  # and the verdict says so
+
+
+def test_the_checks_run_on_the_plain_floor_whatever_the_ground(tmp_path):
+    """The closed forms are for a plane of one friction: on a legal 5 cm ridge (away from the start
+    and the target) or a wall, the checks give the plain floor's results, bit for bit (the incline
+    check's tilted gravity once rolled its ball, while it settled, up the ridge: validate aborted
+    after all its runs, with no report)."""
+    import numpy as np
+
+    x = np.linspace(-6, 6, 25)
+    X, _ = np.meshgrid(x, x)
+    np.save(tmp_path / "ridge.npy", np.exp(-((X - 2.0) / 0.6) ** 2))
+    plain = [c.measured for c in contact_checks.run_all(S)]
+    for over in ({"ground.heightfield": str(tmp_path / "ridge.npy"), "ground.heightfield_size": [6, 6, 0.05]},
+                 {"ground.obstacles": [[1.5, 0.0, 0.2, 4.0, 0.5, 0.0]],
+                  "ground.patches": [[-1.0, -1.0, 9.0, 1.0, 0.05]]}):
+        got = contact_checks.run_all(S.replace(**over))
+        assert [c.measured for c in got] == plain and all(c.holds for c in got)

@@ -155,7 +155,8 @@ def test_names_given_as_one_string_are_names_not_letters(short_run):
     b = sb.render_frames(short_run, overlays=["axes", "text"], width=64, height=48, fps=4, speed=1.0)
     assert np.array_equal(a, b)
     r = sb.validate([sb.load_scenario("paper-a", simulation__duration=3.0)], require="position, spin")
-    assert {v.check for v in r.verdicts if v.required} == {"position", "spin", "law_answered"}
+    always = {"law_answered", "contact_physical"}  # required whatever is asked
+    assert {v.check for v in r.verdicts if v.required} == {"position", "spin", *always}
 
 
 def test_api_errors_name_the_api_parameter_then_the_flag(tmp_path):

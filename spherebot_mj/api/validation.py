@@ -28,7 +28,8 @@ class Verdict:
     ``check``: ``position``, ``spin``, ``line_of_sight`` (the paper's claims, judged on
     the run's tail), ``no_warnings`` (ran to the end without divergence or warnings) or
     ``law_answered`` (model ``"every run"``: the law answered with three finite torques in
-    every run of the study; always required).
+    every run of the study; always required) or ``contact_physical`` (model ``"mujoco"``: its
+    main run is no contact artefact, :mod:`spherebot_mj.checks.artefacts`; always required).
     ``value``: the largest error over the tail, in ``unit`` (None when not evaluated).
     ``required``: whether it decides ``ValidationResult.passed``.
     """

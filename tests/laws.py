@@ -96,3 +96,18 @@ def jitter(x, y, R, w, amp=0.2, bias=0.0):
 def overdrive(x, y, R, w, tau=100.0):
     """A constant (tau, -tau, tau) N m: 200 times what the default wheels' 0.5 N m motors give."""
     return tau, -tau, tau
+
+
+def push(x, y, R, w, tau=20.0):
+    """A constant torque tau (N m) about the world y axis: rolls the ball towards +x."""
+    return R[3] * tau, R[4] * tau, R[5] * tau
+
+
+def los_slope_believing(x, y, R, w, radius, mass, J1, J2, J3, gravity, slope_deg=4.0, azimuth_deg=120.0):
+    """``los-slope`` believing the slope ``slope_deg`` falling towards ``azimuth_deg`` (deg),
+    whatever the floor: the wrapper that showed a wrong belief matters."""
+    from spherebot_mj.control.los_slope import los_slope
+
+    a, p = math.radians(slope_deg), math.radians(azimuth_deg)
+    n1, n2 = math.sin(a) * math.cos(p), math.sin(a) * math.sin(p)
+    return los_slope(x, y, R, w, radius, mass, J1, J2, J3, n1, n2, gravity)

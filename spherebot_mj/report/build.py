@@ -313,7 +313,15 @@ def _slope_html(sl: dict[str, Any]) -> str:
             f"the least spin error at rest is |s| sin α = {sl['least_spin_error_at_rest']:.3g} rad/s.")
     if sl["paper_offset_predicted"] is not None:
         text += (f" The paper's law holds the ball where its position torque meets gravity's moment: "
-                 f"m g sin α / kp = {sl['paper_offset_predicted']:.3g} m downhill.")
+                 f"m g sin α / kp = {sl['paper_offset_predicted']:.3g} m downhill, linearised.")
+    rest = sl.get("paper_rest")
+    if rest:
+        text += (f" Exactly (the law's torque, with the spin about the normal no-slip allows, against "
+                 f"gravity's moment, solved: ground.paper_rest) {rest['downhill']:.4g} m downhill and "
+                 f"{rest['across']:.3g} m across, {rest['distance']:.4g} m from the target, spinning at "
+                 f"{rest['spin']:.4g} rad/s about the normal"
+                 + ("" if rest["equal_moments"] else " (for a ball of equal moments, their mean; with "
+                    "unequal ones it creeps around that point on a loop of a few mm)") + ".")
     rows = []
     for m, r in sl["models"].items():
         rows.append([MODEL_NAMES[m] + ("" if r["knows_the_slope"] else " (knows no slope)"),
@@ -433,7 +441,9 @@ def _numerics_html(study: dict[str, Any]) -> str:
 def _contact_checks_html(a: dict[str, Any]) -> str:
     out = ["<p>MuJoCo's contact against closed forms, independent of the controller, with each "
            "scenario's contact settings, on a uniform solid ball (I = 2/5 m r²) of the scenario's "
-           "radius and mass. Each check states its tolerance and why: the soft contact lets the "
+           "radius and mass, on the plain floor (without any patches, obstacles, bumps or height field: the "
+           "closed forms are for a plane of one friction). Each check states its tolerance and why: the "
+           "soft contact lets the "
            "ball rest slightly inside the floor, so it rolls on a lever shorter by half the "
            "penetration (relative errors of a few 1e-4; 1e-3 allowed); the time to start rolling "
            "is limited by the contact's time constant solref[0] (MuJoCo's convex contact, asked to "

@@ -62,8 +62,10 @@ class Controller:
     (``file.py:function``, ``package.module:function``); ``params`` holds that law's
     parameters (given or defaulted, validated for that law), which a TOML
     ``[controller]`` table writes as keys beside ``law``. ``radius``, ``mass`` and
-    ``inertia`` are what every law believes (None: the robot's own), and ``torque_budget``
-    and ``momentum_budget`` what it believes its actuators give (None: what they do give).
+    ``inertia`` are what every law believes (None: the robot's own), ``torque_budget``
+    and ``momentum_budget`` what it believes its actuators give (None: what they do give), and
+    ``slope_deg`` and ``slope_azimuth_deg`` the floor it believes (None: the ground's; a law
+    taking the normal's ``n1``, ``n2`` reads them).
     """
 
     law: str = field("paper", kind="str",
@@ -88,6 +90,13 @@ class Controller:
         None, positive=True, optional=True, infinite=True,
         help="N m s, the momentum the law believes one wheel holds (default: wheels.inertia[0] x "
              "wheels.max_speed; inf for body torques)")
+    slope_deg: float | None = field(
+        None, nonnegative=True, optional=True,
+        help="deg, the floor's slope the law believes (a law taking n1, n2: los-slope; default: "
+             "ground.slope_deg)")
+    slope_azimuth_deg: float | None = field(
+        None, optional=True,
+        help="deg, the downhill direction the law believes (default: ground.slope_azimuth_deg)")
     rate: float | None = field(
         None, positive=True, optional=True,
         help="Hz, controller update rate (zero-order hold); default: continuous",
@@ -103,6 +112,9 @@ class Controller:
 
     def __post_init__(self) -> None:
         check_section(self, "controller")
+        if self.slope_deg is not None and self.slope_deg >= 90.0:
+            raise ScenarioError(f"controller.slope_deg = {self.slope_deg:g}: a believed slope is below "
+                                "90 deg (from the horizontal), e.g. 5")
         if self.inertia is not None:
             _check_inertia(self.inertia, "controller.inertia")
         given = self.params
@@ -246,7 +258,8 @@ class Ground:
                                     help="a .npy (2-D array) or .png (grey levels) of heights, rows along y")
     heightfield_size: tuple[float, float, float] | None = field(
         None, kind="vector", n=3, positive=True, optional=True,
-        help="m, [half x, half y, top]: the field spans |x|, |y| within them, its values scaled to 0..top")
+        help="m, [half x, half y, top]: the field spans |x|, |y| within them, its values scaled from 1 mm "
+             "below the floor (its lowest) to top above it (its highest)")
 
     def __post_init__(self) -> None:
         check_section(self, "ground")
@@ -317,15 +330,22 @@ class Ground:
         if self.slope_deg or self.roughness_amplitude:
             raise ScenarioError("ground.heightfield on a slope or with roughness_amplitude is not supported: "
                                 "give one kind of rough ground on a level floor")
-        h = ground.read_heightfield(self.heightfield)  # one-line errors for a bad file
+        shape = ground.heightfield_shape(self.heightfield)  # from its header: nothing loaded yet
         hx, hy, _ = self.heightfield_size
-        cell = min(2.0 * hx / (h.shape[1] - 1), 2.0 * hy / (h.shape[0] - 1))
-        if cell < ground.MIN_CELL:
+        cell = min(2.0 * hx / (shape[1] - 1), 2.0 * hy / (shape[0] - 1)) if len(shape) == 2 else 0.0
+        if len(shape) == 2 and min(shape) >= 2 and cell < ground.MIN_CELL:
             raise ScenarioError(
                 f"ground.heightfield {self.heightfield!r}: cells of {cell:.3g} m are finer than MuJoCo's "
                 f"height field resolves for a rolling ball (at least {ground.MIN_CELL:g} m: every triangle "
                 "edge costs it speed, scripts/study_ground.py): enlarge heightfield_size or give fewer "
                 "samples")
+        ground.check_heightfield_size(self.heightfield, shape)  # too many, or not 2-D
+        ground.read_heightfield(self.heightfield)  # one-line errors for what only its values show
+
+    @property
+    def files(self) -> tuple[str, ...]:
+        """The data files this ground reads (its height field's), for the digests of stored runs."""
+        return () if self.heightfield is None else (self.heightfield,)
 
     @property
     def plain(self) -> bool:

@@ -84,8 +84,9 @@ def build_spec(scenario: Scenario, *, scene: str = "scene.xml") -> mujoco.MjSpec
         geom.condim = con.condim
         geom.solref = list(con.solref)
         geom.solimp = list(con.solimp)
-    if scenario.ground.patches:  # the floor's friction decides its contacts (it changes under the ball)
-        spec.geom(FLOOR).priority = 1
+    if scenario.ground.patches:  # the ground's friction decides its contacts (it changes under the ball)
+        for geom in contacts[1:]:  # the floor, and what stands on it: a wet patch wets its bumps too
+            geom.priority = 1
     opt = spec.option
     opt.timestep = sim.timestep
     opt.integrator = _INTEGRATORS[sim.integrator]
@@ -118,6 +119,14 @@ def _add_imu(spec: mujoco.MjSpec, scenario: Scenario) -> None:
                     objname=IMU_SITE)
     spec.add_sensor(name=ACCELEROMETER, type=mujoco.mjtSensor.mjSENS_ACCELEROMETER,
                     objtype=mujoco.mjtObj.mjOBJ_SITE, objname=IMU_SITE)
+
+
+def ground_geoms(model: mujoco.MjModel) -> list[int]:
+    """The ids of the geoms the ball meets on the ground: the floor, the obstacles, the bumps
+    and the height field (by the names :func:`build_spec` gives them)."""
+    names = [model.geom(i).name for i in range(model.ngeom)]
+    return [i for i, n in enumerate(names)
+            if n in (FLOOR, "heightfield") or (n.startswith(("obstacle", "bump")) and n[-1].isdigit())]
 
 
 PATCH_RGBA = (0.94, 0.89, 0.26, 0.85)  # Okabe-Ito yellow: floor of another friction
@@ -182,9 +191,10 @@ def _ground_parts(spec: mujoco.MjSpec, scenario: Scenario) -> list:
         world.add_geom(name="bumps_drawn", type=mujoco.mjtGeom.mjGEOM_MESH, meshname="bumps", contype=0,
                        conaffinity=0, rgba=list(BUMP_RGBA))
     if g.heightfield is not None and g.heightfield_size is not None:  # its 0 a little below the floor:
-        hx, hy, top = g.heightfield_size  # only where it rises is it touched
+        hx, hy, top = g.heightfield_size  # only where it rises is it touched; its highest at top
         field = ground.read_heightfield(g.heightfield)
-        spec.add_hfield(name="heightfield", size=[hx, hy, top, 0.05], nrow=field.shape[0],
+        spec.add_hfield(name="heightfield", size=[hx, hy, top + ground.HEIGHTFIELD_SINK, 0.05],
+                        nrow=field.shape[0],
                         ncol=field.shape[1], userdata=field.ravel().tolist())
         parts.append(world.add_geom(name="heightfield", type=mujoco.mjtGeom.mjGEOM_HFIELD,
                                     hfieldname="heightfield", pos=[0.0, 0.0, -ground.HEIGHTFIELD_SINK],

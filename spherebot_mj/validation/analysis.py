@@ -13,7 +13,7 @@ import numpy as np
 
 from .. import scenario as sc
 from .. import so3
-from ..checks import claims, metrics
+from ..checks import artefacts, claims, metrics
 from ..control import registry
 from ..sim.run import MODELS
 from ..sim.trajectory import Trajectory, versions
@@ -141,6 +141,12 @@ def analyze(
             result["claims"] += [c.as_dict() for c in claims.check_all(tr, req)]
             if (f := summary.get("feasibility")) is not None:
                 _feasibility(result, n, m, f, req)
+            if m == "mujoco":  # a contact artefact is no result: required, whatever checks.required says
+                verdict = artefacts.assess(tr)
+                summary["artefact"] = verdict
+                result["checks"].append({"scenario": n, "model": m, "check": "contact_physical",
+                                         "holds": not verdict["artefact"], "required": True,
+                                         "detail": artefacts.detail(verdict)})
             for name, c in summary.get("wheels", {}).get("checks", {}).items():
                 # the wheels within their limits, and motors that have left theirs by the last
                 # quarter, decide the exit status of a wheeled scenario
@@ -286,8 +292,19 @@ def _slope(s: sc.Scenario, main: dict[str, Trajectory | None]) -> dict[str, Any]
         "least_spin_error_at_rest": float(abs(s.spin_rate) * np.sin(alpha)),
         "paper_offset_predicted": (float(m * g * np.sin(alpha) / s.controller.law_params["kp"])
                                    if s.controller.law == "paper" else None),
+        "paper_rest": None,
         "models": {},
     }
+    if s.controller.law == "paper":  # the exact rest point beside the linearisation above
+        p = s.controller.law_params
+        believed = s.controller.inertia or s.plant_inertia  # the J of the law's feedforward
+        x, y, c = ground.paper_rest(n, weight_lever=m * g * s.robot.radius, radius=s.controller_radius,
+                                    kp=p["kp"], kv=p["kv"], inertia=float(np.mean(believed)))
+        at = ground.in_plane([x, y], n)
+        equal = bool(np.ptp(believed) == 0.0 and np.ptp(s.plant_inertia) == 0.0)
+        out["paper_rest"] = {"x": x, "y": y, "spin": c, "downhill": float(at @ d),
+                             "across": float(at @ across), "distance": float(np.linalg.norm(at)),
+                             "equal_moments": equal}
     for model, tr in main.items():
         if tr is None or len(tr) < 2:
             continue

@@ -13,6 +13,7 @@ import pytest
 
 from spherebot_mj import sweeps as sweep
 from spherebot_mj.report import sweep as sweep_report
+from spherebot_mj.sweeps import runner
 from spherebot_mj.sweeps.spec import SpecError
 
 SPEC = """
@@ -296,3 +297,28 @@ def test_wheel_sizing_samples_spinning_moving_starts_on_both_sides_of_the_bounds
         f = feasibility.assess(s, "mujoco")
         assert c["momentum_horizontal"] == f.horizontal
         assert c["horizontal_limit"] == pytest.approx(feasibility.horizontal_limit(1.0, 0.35, 0.003, 450.0))
+
+
+def test_an_edited_heightfield_is_not_reused(tmp_path):
+    """The bytes of every data file a sweep's runs read are in its digest: field B copied over
+    field A is another sweep, whose folder is not resumed from A's rows but refused, naming the
+    file (--overwrite recomputes)."""
+    x = np.linspace(-6, 6, 25)
+    X, _ = np.meshgrid(x, x)
+    field = tmp_path / "field.npy"
+    np.save(field, np.exp(-((X - 2.0) / 0.6) ** 2))
+    (tmp_path / "hf.toml").write_text(
+        'name = "hf"\nbase = "paper-a"\n[set]\n"simulation.duration" = 0.3\n'
+        f'"ground.heightfield" = "{field}"\n"ground.heightfield_size" = [6, 6, 0.05]\n'
+        '[grid]\n"contact.friction" = [1.0]\n')
+    spec = sweep.load(tmp_path / "hf.toml")
+    assert spec.files() == [str(field)]
+    before = spec.digest()
+    runner.prepare(spec, tmp_path / "out")
+    assert runner.prepare(spec, tmp_path / "out") == runner.CHUNK_SIZE  # the same: resumed
+    np.save(field, np.exp(-((X - 2.5) / 0.6) ** 2))
+    assert spec.digest() != before
+    with pytest.raises(sweep.SweepError, match="another version of") as err:
+        runner.prepare(spec, tmp_path / "out")
+    assert str(field) in str(err.value)
+    runner.prepare(spec, tmp_path / "out", overwrite=True)

@@ -295,3 +295,49 @@ def test_a_slope_is_reported_against_its_closed_forms(tmp_path):
     page = (tmp_path / "report.html").read_text()
     assert "On a slope: what do the claims become?" in page and "(knows no slope)" in page
     assert analysis.analyze(tmp_path)["slope"] == json.loads((tmp_path / "metrics.json").read_text())["slope"]
+
+
+def _field(path, ridge_x):
+    """A 12 x 12 m field of 0.5 m cells, flat but for a ridge along y at x = ``ridge_x`` (m)."""
+    x = np.linspace(-6, 6, 25)
+    X, _ = np.meshgrid(x, x)
+    np.save(path, np.exp(-((X - ridge_x) / 0.6) ** 2))
+
+
+def test_an_edited_heightfield_is_recomputed(tmp_path):
+    """The bytes of the height field are in every run's digest: a field copied over the file makes
+    every run again (it used to reuse field A's runs, and validate PASSED on A's results)."""
+    field = tmp_path / "field.npy"
+    _field(field, -3.0)  # behind the start (4, 3), away from the target
+    s = scenario.load("paper-a").replace(**{"simulation.duration": 0.5, "ground.heightfield": str(field),
+                                             "ground.heightfield_size": [6, 6, 0.05]})
+    tiny = study.Options(masses=(), timesteps=(), integrators=())
+    study.execute([s], tmp_path / "out", tiny, log=lambda _s: None, jobs=1)
+    again = []
+    study.execute([s], tmp_path / "out", tiny, log=again.append, jobs=1)
+    assert sum("reused" in x for x in again) == 5  # the same file: reused
+    _field(field, -2.5)  # field B over field A, the scenario's text unchanged
+    third = []
+    study.execute([s], tmp_path / "out", tiny, log=third.append, jobs=1)
+    assert not any("reused" in x for x in third)
+
+
+def test_a_wall_climbed_in_mujoco_is_reported_as_an_artefact(tmp_path):
+    """20 N m into a wall taller than the radius: the report and validate's summary call MuJoCo's
+    run a contact artefact with its reasons, and it does not count as a result (validate fails)."""
+    from spherebot_mj.cli.validate import _verdict_table
+    from tests import laws
+
+    s = scenario.load("paper-a").replace(**{
+        "controller.law": laws.spec("push"), "initial.position": [1.4, 0.0], "simulation.duration": 2.0,
+        "ground.obstacles": [[2.7, 0.0, 0.2, 4.0, 0.5, 0.0]]})
+    tiny = study.Options(masses=(), timesteps=(), integrators=())
+    study.execute([s], tmp_path, tiny, log=lambda _s: None, jobs=1)
+    a = report.build(tmp_path)
+    check = next(c for c in a["checks"] if c["check"] == "contact_physical")
+    assert not check["holds"] and check["required"] and not a["passed"]
+    assert "contact artefact" in check["detail"] and "into what it met" in check["detail"]
+    assert "ARTEFACT" in _verdict_table(a)
+    page = (tmp_path / "report.html").read_text()
+    assert "contact artefact, not a result" in page
+    assert "(an artefact)" not in page  # it hopped, but did not cross the wall

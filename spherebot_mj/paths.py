@@ -1,10 +1,15 @@
 """Output paths: every file a run writes stays under the folder the user chose, and an
-output folder that cannot be written is refused before any simulation starts."""
+output folder that cannot be written is refused before any simulation starts, and a folder
+is written by one process at a time (:func:`locked`)."""
 
 from __future__ import annotations
 
+import contextlib
 import os
+import socket
 import tempfile
+import time
+from collections.abc import Iterator
 from pathlib import Path
 
 from .errors import UsageError
@@ -46,3 +51,44 @@ def writable_file(path: str | Path, *, option: str = "--out") -> Path:
     if p.is_dir():
         raise UsageError(f"{option} {path}: is a folder; give a file name")
     return p
+
+
+LOCK_FILE = ".spherebot.lock"
+
+
+@contextlib.contextmanager
+def locked(folder: Path, *, what: str, label: str | None = None) -> Iterator[None]:
+    """Hold ``folder`` for one writer while the block runs, or raise a one-line UsageError
+    naming the writer that holds it (``what`` it is, its pid, host and start time), that
+    begins with ``label`` (default ``--out FOLDER``).
+
+    The lock is ``flock`` on ``folder/.spherebot.lock``, taken without waiting: the kernel
+    releases it when its holder ends, however it ends, so a file left by a dead process
+    never blocks (its text, who wrote it, is only for the message). Where ``fcntl`` is
+    missing (Windows) the folder is not locked.
+    """
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not POSIX
+        yield
+        return
+    path = Path(folder) / LOCK_FILE
+    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            holder = os.pread(fd, 1000, 0).decode("utf-8", "replace").strip() or "another process"
+            raise UsageError(f"{label or f'--out {folder}'}: {holder} is writing there now; wait "
+                             "for it to end, or choose another folder") from None
+        start = time.strftime("%Y-%m-%d %H:%M:%S %Z")
+        text = f"{what} (pid {os.getpid()} on {socket.gethostname()}, started {start})"
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, text.encode("utf-8"), 0)
+        try:
+            yield
+        finally:
+            os.ftruncate(fd, 0)  # released: no one's name stays in it
+            fcntl.flock(fd, fcntl.LOCK_UN)
+    finally:
+        os.close(fd)

@@ -204,7 +204,10 @@ def _draw_all(out: Path, figures: dict[str, list[tuple[str, str, tuple[Any, ...]
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
+    from ..validation.workers import capped
+
+    with ProcessPoolExecutor(max_workers=capped(jobs, len(figures)),
+                             mp_context=multiprocessing.get_context("spawn")) as pool:
         for f in [pool.submit(_draw_group, out, n, group) for n, group in figures.items()]:
             f.result()
 

@@ -27,6 +27,7 @@ from ..scenario import Scenario
 from ..sim import run as sim_run
 from ..sim.run import MODELS
 from ..sim.trajectory import Trajectory, versions, write_json
+from . import workers
 
 MANIFEST = "manifest.json"
 # what a stored result depends on, of versions(): reuse a run only if all of them are the same
@@ -152,6 +153,19 @@ def _pool(jobs: int) -> Any:
     return ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn"))
 
 
+def workers_for(jobs: int, tasks: int, log: Callable[[str], None]) -> int:
+    """The worker processes for ``tasks`` runs at ``jobs`` at a time: at most the runs and the
+    CPUs (:func:`.workers.capped`), and 1 (in this process, with a note) when the main script
+    calls validate outside its ``__main__`` guard (:func:`.workers.unguarded_call`)."""
+    n = workers.capped(jobs, tasks)
+    if n > 1:
+        where = workers.unguarded_call()
+        if where is not None:
+            log(workers.NOTE.format(where=where, jobs=n))
+            return 1
+    return n
+
+
 def execute(
     scenarios: list[Scenario], out: Path, options: Options, *, log: Callable[[str], None] = print,
     jobs: int | None = None,
@@ -159,7 +173,8 @@ def execute(
     """Run everything, store it under ``out``; returns the manifest (also written).
 
     ``jobs``: runs simulated at once, each in its own process (default: the CPUs this process
-    may use; 1: one after another, in this process). Every run is deterministic, so the
+    may use; 1: one after another, in this process; never more processes than runs or CPUs:
+    :func:`workers_for`). Every run is deterministic, so the
     stored runs and the manifest are the same whatever ``jobs`` (the manifest lists the runs in
     plan order; only the timings differ).
     """
@@ -207,7 +222,8 @@ def execute(
         return {"key": run.key, "group": run.group, "scenario": run.scenario.name, "model": run.model,
                 "params": run.params, "digest": _digest(run), **got, "file": str(path.relative_to(out))}
 
-    pool = _pool(jobs)
+    n_workers = workers_for(jobs, total, log)
+    pool = _pool(n_workers)
     try:
         todo = list(runs)
         futures: dict[Any, Run] = {}
@@ -246,7 +262,7 @@ def execute(
         checks[s.name] = [c.as_dict() for c in contact_checks.run_all(s)]
         log(f"        {s.name}: closed-form contact checks {time.perf_counter() - t0:5.1f} s")
     manifest = {**head, "complete": True, "runs": listed(), "contact_checks": checks,
-                "wall_time_s": time.perf_counter() - start, "jobs": jobs}
+                "wall_time_s": time.perf_counter() - start, "jobs": n_workers}
     write_json(out / MANIFEST, manifest)
     return manifest
 
@@ -281,10 +297,7 @@ def available_cpus() -> int:
 
             raise UsageError(f"SPHEREBOT_JOBS={env!r}: must be a whole number >= 1 (1: one run at a time)")
         return int(env)
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # not Linux
-        return max(1, os.cpu_count() or 1)
+    return workers.cpus()
 
 
 def _digest(run: Run) -> str:

@@ -290,7 +290,8 @@ def report_videos(
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
+    with ProcessPoolExecutor(max_workers=min(jobs, len(todo)),
+                             mp_context=multiprocessing.get_context("spawn")) as pool:
         for n, path in zip(todo, pool.map(_report_video, [out] * len(todo), todo, [opts] * len(todo))):
             log(f"        {n}: video {path.relative_to(out)}")
             written.append(path)

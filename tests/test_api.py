@@ -301,3 +301,64 @@ def test_a_sweep_without_out_leaves_no_folder_and_keeps_its_rows(tmp_path, monke
     assert kept.path == tmp_path / "s" / "results.csv"
     same = ("run", "contact.friction", "final_position_error", "converged")
     assert [[r[k] for k in same] for r in kept.rows()] == [[r[k] for k in same] for r in rows]
+
+
+def test_numpy_integers_are_whole_numbers_for_jobs_threads_and_chunk_size(monkeypatch, tmp_path):
+    """They were refused ("must be a whole number") while numpy floats and arrays were taken."""
+    from spherebot_mj.api import sweeps as api_sweeps
+    from spherebot_mj.api import validation as api_validation
+
+    got = {}
+    monkeypatch.setattr(api_validation, "_validate", lambda *a, **kw: got.update(jobs=kw["jobs"]))
+    monkeypatch.setattr(api_sweeps, "_sweep", lambda *a, **kw: got.update(kw))
+    sb.validate(["paper-a"], jobs=np.int64(2))
+    assert got["jobs"] == 2 and type(got["jobs"]) is int
+    sb.sweep("robustness", tmp_path, threads=np.int32(0), chunk_size=np.uint8(4))
+    assert (got["threads"], got["chunk_size"]) == (0, 4) and type(got["chunk_size"]) is int
+    for bad in (np.float64(2.0), True, np.int64(0)):
+        with pytest.raises(UsageError, match=r"jobs = .* \(--jobs\): must be a whole number >= 1"):
+            sb.validate(["paper-a"], jobs=bad)
+        with pytest.raises(UsageError, match=r"chunk_size = .* \(--chunk-size\)"):
+            sb.sweep("robustness", None, chunk_size=bad)
+    with pytest.raises(UsageError, match=r"threads = -1 \(--threads\): must be a whole number >= 0"):
+        sb.sweep("robustness", None, threads=np.int64(-1))
+
+
+@pytest.mark.parametrize("require", ["", " , ", ","])
+def test_a_require_that_names_no_check_is_refused(require):
+    with pytest.raises(UsageError, match=r"\(--require\) names no check: give some of position"):
+        sb.validate(["paper-a"], require=require)
+
+
+def test_a_scenario_built_before_its_law_file_was_edited_says_it_runs_the_old_code(tmp_path):
+    """docs/laws.md: an edited file runs as edited in a scenario loaded after the edit; one built
+    before runs the code it was built with, and says so."""
+    import warnings
+
+    from spherebot_mj.errors import SpherebotWarning
+
+    law = tmp_path / "k.py"
+    law.write_text("def f(x, y, R, w):\n    return 0.5 * R[3], 0.5 * R[4], 0.5 * R[5]\n")
+    old = sb.load_scenario("paper-a", controller__law=f"{law}:f", simulation__duration=0.5)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", SpherebotWarning)  # unchanged: nothing to say
+        before = sb.simulate(old, "paper")
+    law.write_text("def f(x, y, R, w):\n    return 0.1 * R[3], 0.1 * R[4], 0.1 * R[5]\n")
+    with pytest.warns(SpherebotWarning, match=rf"its law file {law} was edited after the scenario was "
+                                              "built; it runs the code it was built with: load the "
+                                              "scenario again"):
+        stale = sb.simulate(old, "paper")
+    assert np.array_equal(stale.torque, before.torque)  # the code it was built with ...
+    fresh = sb.simulate(sb.load_scenario("paper-a", controller__law=f"{law}:f",
+                                         simulation__duration=0.5), "paper")
+    assert np.allclose(fresh.torque[0], 0.2 * before.torque[0])  # ... and the edited code, reloaded
+
+
+def test_ghost_none_is_no_ghost_as_on_the_command_line():
+    from spherebot_mj.api import media
+
+    tr = sb.simulate(sb.load_scenario("paper-a", simulation__duration=0.1), "paper")
+    assert media._prepare(tr, "none", False, None)[1] is None
+    with pytest.raises(UsageError) as err:
+        media._prepare(tr, "nobody", False, None)
+    assert "--ghost" not in str(err.value) and 'or None (or "none") for no ghost' in str(err.value)

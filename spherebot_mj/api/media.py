@@ -54,10 +54,12 @@ def _prepare(tr: Trajectory, ghost: Trajectory | str | None, side_by_side: bool,
 
     check_trajectory(tr, "trajectory", samples=2)
     opts = VideoOptions(overlays=overlay_names(overlays), **kw)
+    if isinstance(ghost, str) and ghost == "none":  # as --ghost none says it
+        ghost = None
     if ghost is not None and not isinstance(ghost, Trajectory):
         if not isinstance(ghost, str) or ghost not in MODELS:
-            raise UsageError(f"ghost = {short_repr(ghost)} (--ghost): give a Trajectory, or a model name "
-                             f"({', '.join(MODELS)}) to simulate, or None")
+            raise UsageError(f"ghost = {short_repr(ghost)}: give a Trajectory, or a model name "
+                             f"({', '.join(MODELS)}) to simulate, or None (or \"none\") for no ghost")
         from .runs import simulate
 
         ghost = None if ghost == tr.model else simulate(tr.scenario, ghost)
@@ -83,7 +85,8 @@ def render_frames(
     Args:
       trajectory: the run to show (any model; a stored one from ``Trajectory.load``).
       ghost: a second run drawn as a translucent ball (or, ``side_by_side``, in its own
-        pane); a model name (``"paper"``, ``"rolling"``, ``"mujoco"``) simulates it.
+        pane); a model name (``"paper"``, ``"rolling"``, ``"mujoco"``) simulates it;
+        None or ``"none"`` (as ``--ghost none``): no ghost.
       side_by_side: the ghost's model in a pane of its own, right of the first.
       width: pixels per pane (even, 16 to 8192).
       height: pixels (even, 16 to 8192).

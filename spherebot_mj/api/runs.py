@@ -20,6 +20,20 @@ def short_repr(value: Any, limit: int = 60) -> str:
     return text if len(text) <= limit else text[:limit - 3] + "..."
 
 
+def whole(name: str, value: Any, flag: str, *, least: int, hint: str = "") -> int | None:
+    """``value`` as an ``int`` (any whole number: ``int``, ``numpy.int64``, ..., not a bool),
+    None unchanged; else a one-line UsageError naming the parameter and its flag."""
+    import numbers
+
+    if value is None:
+        return None
+    whole_number = isinstance(value, numbers.Integral) and not isinstance(value, bool)
+    if not whole_number or value < least:
+        shown = int(value) if whole_number else short_repr(value)
+        raise UsageError(f"{name} = {shown} ({flag}): must be a whole number >= {least}{hint}")
+    return int(value)
+
+
 def writable(path: Any, name: str, flag: str, *, file: bool = False) -> Path:
     """``paths.writable_dir`` (or ``writable_file``) of ``path``, its one-line error naming
     the parameter, then the command line's flag: ``out = /x (--out): cannot write there``."""
@@ -78,6 +92,21 @@ def load_scenario(name_or_path: str | Path | Scenario, /, **overrides: Any) -> S
     return s.replace(**{key.replace("__", "."): _plain(value) for key, value in overrides.items()})
 
 
+def warn_if_edited(scenario: Scenario, *, stacklevel: int = 3) -> None:
+    """A ``SpherebotWarning`` when ``scenario``'s law file was edited after the scenario was
+    built: the scenario runs the code it was built with, as its stored digests say."""
+    import warnings
+
+    from ..control import registry
+    from ..errors import SpherebotWarning
+
+    path = registry.edited(scenario.law)
+    if path is not None:
+        warnings.warn(f"{scenario.name}: its law file {path} was edited after the scenario was built; "
+                      "it runs the code it was built with: load the scenario again to run the edited "
+                      "file", SpherebotWarning, stacklevel=stacklevel)
+
+
 def _plain(value: Any) -> Any:
     """numpy scalars and arrays as the Python numbers and lists a scenario file holds
     (``np.float32(3.0)``, ``np.array([1.0, 2.0])``); other values unchanged."""
@@ -115,7 +144,9 @@ def simulate(scenario: str | Path | Scenario, model: str = "mujoco", *,
 
     if not isinstance(model, str) or model not in MODELS:
         raise UsageError(f"model = {short_repr(model)} (--model): models are {', '.join(MODELS)}")
-    return run.simulate(load_scenario(scenario), model, progress=progress)
+    s = load_scenario(scenario)
+    warn_if_edited(s)
+    return run.simulate(s, model, progress=progress)
 
 
 @dataclass(frozen=True)

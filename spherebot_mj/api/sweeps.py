@@ -158,7 +158,7 @@ def sweep(
       log: called with one line per kept run (default: silent).
     """
     from ..sweeps.runner import ENGINES, engine_info
-    from .runs import short_repr, writable
+    from .runs import short_repr, whole, writable
 
     if out is not None and not isinstance(out, (str, os.PathLike)):
         raise UsageError(f"out = {short_repr(out)} (--out): give a folder's path, or None for a "
@@ -168,14 +168,10 @@ def sweep(
     if not isinstance(precision, str) or precision not in PRECISIONS:
         raise UsageError(f"precision = {short_repr(precision)} (--precision): choose "
                          f"{' or '.join(PRECISIONS)}")
-    for name, value in (("chunk_size", chunk_size), ("threads", threads)):
-        if value is not None and (isinstance(value, bool) or not isinstance(value, int)):
-            raise UsageError(f"{name} = {short_repr(value)} (--{name.replace('_', '-')}): must be "
-                             "a whole number")
-    if chunk_size is not None and chunk_size < 1:
-        raise UsageError(f"chunk_size = {chunk_size} (--chunk-size): must be >= 1")
-    if threads < 0:
-        raise UsageError(f"threads = {threads} (--threads): must be >= 0 (0: all CPUs)")
+    chunk_size = whole("chunk_size", chunk_size, "--chunk-size", least=1)
+    threads = whole("threads", threads, "--threads", least=0, hint=" (0: all CPUs)")
+    if threads is None:
+        raise UsageError("threads = None (--threads): must be a whole number >= 0 (0: all CPUs)")
     s = load_sweep(spec)
     eng = engine_info(engine, precision)  # before anything is written: a missing extra says so
     if engine == "mjx":
@@ -191,9 +187,12 @@ def sweep(
                           diverged=table.diverged, slip_free=table.slip_free,
                           law_failed=table.law_failed, summary=summary,
                           csv_text=text)
-    return _sweep(s, writable(out, "out", "--out"), eng, threads=threads,
-                  scheduler=scheduler, overwrite=overwrite, chunk_size=chunk_size, report=report,
-                  keep=keep, progress=progress, log=log)
+    from ..paths import locked
+
+    folder = writable(out, "out", "--out")
+    with locked(folder, what=f"sweep {s.name}", label=f"out = {out} (--out)"):  # one writer at a time
+        return _sweep(s, folder, eng, threads=threads, scheduler=scheduler, overwrite=overwrite,
+                      chunk_size=chunk_size, report=report, keep=keep, progress=progress, log=log)
 
 
 def _sweep(s: SweepSpec, folder: Path, eng: dict[str, str], *, threads: int, scheduler: str | None,

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import sys
 import tempfile
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import asdict, dataclass, field
@@ -113,13 +114,16 @@ def validate(
       robustness: run the built-in robustness sweep into the report.
       log: called with one line per step (default: silent).
       jobs: runs simulated at once, each in its own process (default: every CPU this process
-        may use; 1: one after another, in this process). The results do not depend on it.
+        may use; 1: one after another, in this process; never more processes than runs or
+        CPUs). The results do not depend on it. A script that calls ``validate`` outside
+        ``if __name__ == "__main__":`` runs them in this process, with a note (a worker
+        process would run the script again).
     """
-    from ..scenario import REQUIRED_CHOICES
     from ..validation import study
-    from .runs import load_scenario, short_repr
+    from .runs import load_scenario, short_repr, warn_if_edited, whole
 
     say = log or (lambda line: None)
+    note = log or (lambda line: print(line, file=sys.stderr, flush=True))  # said even when silent
     if isinstance(scenarios, (str, os.PathLike, Scenario)):
         scenarios = [scenarios]  # one scenario, not the letters of its name
     if isinstance(scenarios, (bytes, dict)) or not isinstance(scenarios, Iterable):
@@ -130,42 +134,64 @@ def validate(
     if out is None and videos:
         raise UsageError("videos=True needs out=...: the videos go into the report's folder")
     loaded = [load_scenario(s) for s in scenarios]
+    for s in loaded:
+        warn_if_edited(s)
     if not loaded:
         raise UsageError("no scenarios to validate: name at least one (e.g. paper-a)")
     if len({s.name for s in loaded}) < len(loaded):
         raise UsageError("two scenarios share a name: give each scenario file a distinct 'name'")
-    if require is not None:
-        if isinstance(require, str):  # one name, or names separated by commas as --require takes
-            require = [x.strip() for x in require.split(",") if x.strip()]
-        elif not isinstance(require, Iterable):
-            raise UsageError(f"require = {short_repr(require)} (--require): give check names "
-                             f"({', '.join(REQUIRED_CHOICES)}) as a list or one comma-separated string")
-        require = tuple(require)
-        for x in require:
-            if not isinstance(x, str) or x not in REQUIRED_CHOICES:
-                raise UsageError(f"require = {short_repr(x)} (--require): valid checks are "
-                                 f"{', '.join(REQUIRED_CHOICES)}")
-    if jobs is not None and (isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1):
-        raise UsageError(f"jobs = {short_repr(jobs)} (--jobs): must be a whole number >= 1 (1: serial)")
+    require = _checked_require(require)
+    jobs = whole("jobs", jobs, "--jobs", least=1, hint=" (1: serial)")
     opts = study.Options.full(require=require) if full else study.Options(require=require)
     if out is None:
         with tempfile.TemporaryDirectory(prefix="spherebot-validate-") as tmp:
             return _validate(loaded, Path(tmp), opts, keep=False, videos=False,
-                             robustness=robustness, say=say, jobs=jobs)
+                             robustness=robustness, say=say, jobs=jobs, note=note)
+    from ..paths import locked
     from .runs import writable
 
-    return _validate(loaded, writable(out, "out", "--out"), opts, keep=True, videos=videos,
-                     robustness=robustness, say=say, jobs=jobs)
+    folder = writable(out, "out", "--out")
+    with locked(folder, what="validate", label=f"out = {out} (--out)"):  # one writer at a time
+        return _validate(loaded, folder, opts, keep=True, videos=videos, robustness=robustness,
+                         say=say, jobs=jobs, note=note)
+
+
+def _checked_require(require: Any) -> tuple[str, ...] | None:
+    """``require`` as a tuple of check names (a list, or one comma-separated string as
+    ``--require`` takes), or None; a one-line UsageError on anything else, an empty string
+    included (it names no check: None keeps the scenarios' own)."""
+    from ..scenario import REQUIRED_CHOICES
+    from .runs import short_repr
+
+    if require is None:
+        return None
+    valid = ", ".join(REQUIRED_CHOICES)
+    if isinstance(require, str):  # one name, or names separated by commas as --require takes
+        names = [x.strip() for x in require.split(",") if x.strip()]
+        if not names:
+            raise UsageError(f"require = {require!r} (--require) names no check: give some of {valid}, "
+                             "or None for the scenarios' own checks.required")
+        require = names
+    elif not isinstance(require, Iterable):
+        raise UsageError(f"require = {short_repr(require)} (--require): give check names "
+                         f"({valid}) as a list or one comma-separated string")
+    require = tuple(require)
+    for x in require:
+        if not isinstance(x, str) or x not in REQUIRED_CHOICES:
+            raise UsageError(f"require = {short_repr(x)} (--require): valid checks are {valid}")
+    return require
 
 
 def _validate(scenarios: list[Scenario], out: Path, opts: Any, *, keep: bool, videos: bool,
-              robustness: bool, say: Callable[[str], None], jobs: int | None) -> ValidationResult:
+              robustness: bool, say: Callable[[str], None], jobs: int | None,
+              note: Callable[[str], None]) -> ValidationResult:
     import time
 
     from ..errors import SpherebotError
     from ..validation import analysis, study
 
-    jobs = study.available_cpus() if jobs is None else jobs
+    # never more processes than CPUs; none when the main script would re-run this call in them
+    jobs = study.workers_for(study.available_cpus() if jobs is None else jobs, sys.maxsize, note)
     say(f"validating {', '.join(s.name for s in scenarios)} into {out}/ ({jobs} at a time)")
     t0 = time.perf_counter()
     study.execute(scenarios, out, opts, log=say, jobs=jobs)

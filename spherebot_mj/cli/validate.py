@@ -66,7 +66,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
     from ..api import validate
 
     result = validate(args.scenario or DEFAULT_SCENARIOS, out=args.out, full=args.full,
-                      require=_parse_require(args.require), videos=videos,
+                      require=args.require, videos=videos,
                       robustness=not args.no_robustness, log=log, jobs=args.jobs)
     assert result.out is not None
     print(_verdict_table(result.analysis))
@@ -89,13 +89,6 @@ def cmd_report(args: argparse.Namespace) -> int:
     return 0 if a["passed"] else 1
 
 
-def _parse_require(text: str | None) -> tuple[str, ...] | None:
-    """``--require a,b`` as names; ``validate`` checks them."""
-    if text is None:
-        return None
-    return tuple(x.strip() for x in text.split(",") if x.strip())
-
-
 def add(sub: Any) -> None:
     v = sub.add_parser("validate", help="compare the three models on scenarios; write a report")
     v.add_argument("scenario", nargs="*", help=f"scenarios (default: {' '.join(DEFAULT_SCENARIOS)})")
@@ -106,7 +99,8 @@ def add(sub: Any) -> None:
     v.add_argument("--no-videos", action="store_true", help="skip the report's videos")
     v.add_argument("--jobs", type=int, default=None, metavar="N",
                    help="runs, videos and figures made at once, each in a process of its own "
-                        "(default: every CPU; 1: one after another); the results do not depend on it")
+                        "(default: every CPU; 1: one after another; never more processes than "
+                        "runs or CPUs); the results do not depend on it")
     v.add_argument("--no-robustness", action="store_true",
                    help="skip the built-in robustness sweep section")
     v.add_argument("--require", metavar="CHECKS",

@@ -170,6 +170,28 @@ def fingerprint(spec: str) -> str:
     return resolve(spec).fingerprint
 
 
+def edited(law: Law) -> str | None:
+    """The file of a user's ``law`` when it now holds other code than the law was built from
+    (edited since: a scenario built before keeps running the code it was built with), else
+    None (a built-in law, a pinned or stored one, or a file gone or unchanged)."""
+    if law.builtin or law.source is None or ":" not in law.name:
+        return None
+    where = law.name.rpartition(":")[0]
+    if where.endswith(".py"):
+        path: str | None = where
+    else:
+        try:
+            found = importlib.util.find_spec(where)
+        except (ImportError, ValueError):
+            return None
+        path = found.origin if found is not None and found.has_location else None
+    try:
+        data = Path(path).read_bytes() if path else None
+    except OSError:
+        return None
+    return path if data is not None and _sha(data) != law.fingerprint else None
+
+
 @contextlib.contextmanager
 def pinned(sources: Mapping[str, str] | None) -> Iterator[None]:
     """Within the block, the laws named in ``sources`` (spec -> source text, as stored with a

@@ -11,7 +11,7 @@ import pytest
 from spherebot_mj import report, scenario
 from spherebot_mj.sim import closed_loop
 from spherebot_mj.sim import ideal as ideal_mod
-from spherebot_mj.validation import study
+from spherebot_mj.validation import study, workers
 
 SMALL = study.Options(masses=(0.1,), timesteps=(0.002,), integrators=("rk4",))
 
@@ -295,3 +295,67 @@ def test_a_slope_is_reported_against_its_closed_forms(tmp_path):
     page = (tmp_path / "report.html").read_text()
     assert "On a slope: what do the claims become?" in page and "(knows no slope)" in page
     assert analysis.analyze(tmp_path)["slope"] == json.loads((tmp_path / "metrics.json").read_text())["slope"]
+
+
+def test_two_validates_into_one_folder_cannot_mix(tmp_path):
+    """A second validate into a folder that a first one is writing stops at once, in one line
+    naming the first (exit 2), and the first's results are its own: its paper model's final
+    error is that of the paper model run alone on its scenario (they once were the second's)."""
+    import time
+
+    from spherebot_mj.paths import LOCK_FILE
+    from spherebot_mj.sim import ideal
+
+    for name, kp in (("a", 5.0), ("b", 1.0)):  # the same scenario name, other gains
+        (tmp_path / f"{name}.toml").write_text(f'name = "same"\n[controller]\nkp = {kp}\n'
+                                               '[simulation]\nduration = 0.5\n')
+    cmd = [sys.executable, "-m", "spherebot_mj.cli", "validate", "--out", "v", "--no-videos",
+           "--no-robustness", "--jobs", "1"]
+    first = subprocess.Popen([*cmd, "a.toml"], cwd=tmp_path, stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, text=True)
+    lock = tmp_path / "v" / LOCK_FILE
+    deadline = time.monotonic() + 120
+    while not (lock.exists() and f"pid {first.pid}" in lock.read_text()):
+        assert first.poll() is None and time.monotonic() < deadline, "the first never took the folder"
+        time.sleep(0.1)
+    second = run_cli(*cmd[3:], "b.toml", cwd=tmp_path)
+    assert first.poll() is None, "the first validate ended before the second was refused: make it longer"
+    assert second.returncode == 2 and "Traceback" not in second.stderr, second.stderr
+    assert second.stderr.count("\n") == 1 and f"validate (pid {first.pid} on " in second.stderr
+    assert "is writing there now" in second.stderr
+    _, err = first.communicate(timeout=600)
+    assert first.returncode == 1, err[-2000:]  # 0.5 s: too short to converge
+    m = json.loads((tmp_path / "v" / "metrics.json").read_text())
+    alone = ideal.simulate(scenario.load(tmp_path / "a.toml"), "paper")
+    assert m["runs"]["same"]["paper"]["final"]["position_error"] == pytest.approx(
+        float(np.hypot(*alone.position[-1, :2])), rel=1e-9)
+
+
+def test_a_plain_script_without_the_main_guard_validates(tmp_path):
+    """Worker processes re-run the main script: one that calls validate at its top level, as a
+    first script does, used to crash (freeze_support, BrokenProcessPool); it runs in its own
+    process instead, and says so in one line."""
+    (tmp_path / "first.py").write_text(
+        "import spherebot_mj as sb\n"
+        "s = sb.load_scenario('paper-a', simulation__duration=0.5)\n"
+        "r = sb.validate([s], jobs=2)\n"
+        "print('passed', r.passed, len(r.verdicts))\n")
+    res = subprocess.run([sys.executable, "first.py"], cwd=tmp_path, capture_output=True, text=True,
+                         timeout=600)
+    assert res.returncode == 0 and "Traceback" not in res.stderr, res.stderr[-3000:]
+    assert res.stdout.startswith("passed False")  # 0.5 s is too short to converge
+    note = ('note: first.py:3 calls validate outside `if __name__ == "__main__":`, so its runs are made '
+            "one after another in this process (worker processes re-run the script); put the call under "
+            "that guard to run 2 at a time")
+    assert res.stderr.strip() == (note if workers.cpus() > 1 else "")  # one CPU: one at a time anyway
+
+
+def test_jobs_beyond_the_runs_or_the_cpus_start_no_more_processes(tmp_path, monkeypatch):
+    """--jobs 1000 on 2 cores used to start 25 processes (3.4 GB, slower than --jobs 2)."""
+    asked = []
+    monkeypatch.setattr(study, "_pool", lambda n: asked.append(n))  # None: the runs go serially
+    s = scenario.load("paper-a").replace(**{"simulation.duration": 0.2})
+    m = study.execute([s], tmp_path, study.Options(masses=(), timesteps=(), integrators=()),
+                      log=lambda _s: None, jobs=1000)
+    assert len(m["runs"]) == 5  # 3 models and the friction bracket
+    assert asked == [min(5, workers.cpus())] == [m["jobs"]]

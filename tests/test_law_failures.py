@@ -245,3 +245,37 @@ def test_validate_fails_when_the_law_fails_in_any_run_of_its_study(tmp_path):
     a = analysis.analyze(tmp_path / "out")
     check = next(c for c in a["checks"] if c["check"] == "law_answered")
     assert not a["passed"] and not check["holds"] and "too light" in check["detail"]
+
+
+@pytest.mark.parametrize("model", ["paper", "rolling"])
+def test_a_wheel_that_diverges_is_the_models_divergence_not_the_laws_failure(model, recwarn):
+    """A wheel at 1e9 rad/s (accepted, with a warning) used to end in numpy's overflow warnings
+    and "law 'paper' returned (nan, nan, nan)": the solver had fed the law a NaN state. The
+    body-torque path said the model diverged; so does this one now, and nothing else."""
+    import warnings
+
+    from spherebot_mj.errors import DivergenceError, SpherebotWarning
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SpherebotWarning)
+        s = scenario.load("wheels-paper-a").replace(**{"initial.wheel_speeds": [1e9, 0.0, 0.0],
+                                                       "simulation.duration": 1.0})
+    with pytest.raises(DivergenceError, match=f"the {model} model diverged by t = .*the state is beyond"):
+        ideal.simulate(s, model)
+    assert not [w for w in recwarn if issubclass(w.category, RuntimeWarning)]
+
+
+@pytest.mark.parametrize("model", ["paper", "rolling"])
+def test_an_idealized_runs_partial_keeps_every_sample_before_the_law_failed(tmp_path, model):
+    """The samples of the solver's step that failed used to be dropped (e.g. 83 kept where the
+    run reaches 105 samples before x = 4.1). Oracle: the same law without its failure, run to the
+    end: the partial is its samples before the first beyond x = 4.1 (the law's limit), alike
+    within the solver's tolerances."""
+    spec = law_file(tmp_path, "raise", 4.1)
+    partial = run(scenario_with(spec, model), model)[1]
+    whole = ideal.simulate(scenario_with(law_file(tmp_path, "raise", 99.0), model), model)
+    first_beyond = int(np.argmax(whole.position[:, 0] > 4.1))
+    assert first_beyond > 10
+    assert len(partial) == first_beyond
+    assert np.allclose(partial.position, whole.position[:first_beyond], atol=1e-6)
+    assert np.isfinite(partial.torque).all()  # every kept sample's law answered

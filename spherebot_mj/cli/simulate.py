@@ -41,7 +41,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     except SimulationError as exc:
         if exc.partial is not None and len(exc.partial):
             path = exc.partial.save(out / "trajectory.partial.npz")
-            exc.args = (f"{exc.args[0]} (the {len(exc.partial)} samples before it: {path})",)
+            n = len(exc.partial)
+            exc.args = (f"{exc.args[0]} (the {n} sample{'' if n == 1 else 's'} before it: {path})",)
         raise
     tr.save(out / "trajectory.npz")
     summary = metrics(tr).to_dict()

@@ -119,3 +119,11 @@ def test_divergence_exits_1_and_keeps_the_partial_run(tmp_path):
     assert "Traceback" not in res.stderr and "WARNING" not in res.stderr
     with np.load(out / "trajectory.partial.npz", allow_pickle=False) as z:
         assert len(z["t"]) > 1
+
+
+def test_a_run_that_fails_at_once_keeps_its_one_sample_in_words(tmp_path):
+    (tmp_path / "now.py").write_text("def f(x, y, R, w):\n    raise ValueError('no')\n")
+    (tmp_path / "now.toml").write_text('[controller]\nlaw = "now.py:f"\n')
+    res = run("simulate", "now.toml", "--model", "rolling", "--out", "o", cwd=tmp_path)
+    assert res.returncode == 1 and res.stderr.count("\n") == 1, res.stderr
+    assert "(the 1 sample before it: " in res.stderr  # it said "the 1 samples"

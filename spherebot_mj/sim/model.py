@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -35,7 +36,7 @@ import numpy as np
 from .. import actuation, ground, so3
 from ..control.compiled import nuserdata as compiled_nuserdata  # the callback's capture and status
 from ..control.gains import CONTROLLER, Gains
-from ..errors import CallbackError
+from ..errors import CallbackError, SpherebotWarning
 from ..scenario import Scenario
 from ..scenario.sections import Ground
 
@@ -278,7 +279,12 @@ def initial_state(scenario: Scenario, model: mujoco.MjModel) -> tuple[np.ndarray
     n = scenario.ground.normal
     if key not in _REST:  # a sweep settles each kind of robot once
         plain = n == ground.E3 and scenario.ground.plain
-        level = model if plain else compile_model(scenario.replace(**_PLAIN))
+        if plain:
+            level = model
+        else:
+            with warnings.catch_warnings():  # the scenario's own warnings were said when it was made
+                warnings.simplefilter("ignore", SpherebotWarning)
+                level = compile_model(scenario.replace(**_PLAIN))
         _REST[key] = rest_height(level, r)
     d = _REST[key]
     x0, y0 = scenario.initial.position

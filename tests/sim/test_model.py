@@ -121,3 +121,20 @@ def test_written_xml_starts_where_the_scenario_starts_and_says_the_controller_is
     np.testing.assert_allclose(d.qpos, q, atol=1e-6)
     np.testing.assert_allclose(d.qvel, v, atol=1e-6)
     assert d.qpos[0] == -5.0 and d.qvel[3:6].tolist() == [0.3, -0.2, 1.0]
+
+
+def test_a_small_mass_on_real_ground_settles_without_repeating_its_warning():
+    """validate's mass study on a floor with patches (or bumps, or a height field) printed the
+    small-mass warning again, raw, with a source line of the package, for every run: settling
+    the ball on the plain floor rebuilt the scenario."""
+    import warnings
+
+    from spherebot_mj.errors import SpherebotWarning
+
+    with pytest.warns(SpherebotWarning, match="robot.mass = 0.0123 kg is below"):  # said once, here
+        s = scenario.load("patch-paper-a").replace(**{"robot.mass": 0.0123})
+    m = model.compile_model(s)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", SpherebotWarning)
+        qpos, _ = model.initial_state(s, m)
+    assert 0.9 * s.robot.radius < qpos[2] <= s.robot.radius  # it rests on the floor

@@ -73,7 +73,11 @@ def locked(folder: Path, *, what: str, label: str | None = None) -> Iterator[Non
         yield
         return
     path = Path(folder) / LOCK_FILE
-    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    except OSError as exc:
+        raise UsageError(f"{label or f'--out {folder}'}: cannot write there ({exc.strerror}); choose a "
+                         "folder you can write to") from None
     try:
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)

@@ -362,3 +362,16 @@ def test_ghost_none_is_no_ghost_as_on_the_command_line():
     with pytest.raises(UsageError) as err:
         media._prepare(tr, "nobody", False, None)
     assert "--ghost" not in str(err.value) and 'or None (or "none") for no ghost' in str(err.value)
+
+
+def test_a_sweep_into_a_folder_another_process_writes_is_refused(tmp_path):
+    from .test_paths import _holder
+
+    p = _holder(tmp_path)
+    try:
+        with pytest.raises(UsageError, match=rf"out = {tmp_path} \(--out\): validate \(pid {p.pid} on "):
+            sb.sweep({"name": "api", "base": "paper-a", "grid": {"contact.friction": [0.5]}}, tmp_path)
+        assert not (tmp_path / "spec.json").exists()  # refused before writing anything
+    finally:
+        p.kill()
+        p.wait()

@@ -32,7 +32,7 @@ from ..control.gains import Gains, clip3, saturate
 from ..control.law import NO_MOMENTUM, answered, check_start
 from ..errors import DivergenceError, LawError
 from ..scenario import Scenario
-from . import divergence, ideal_wheels
+from . import divergence, ideal_guard, ideal_wheels
 from .trajectory import Trajectory
 
 RTOL = 1e-10
@@ -201,7 +201,8 @@ def simulate(
     mass = plant_mass(scenario, model)
     start = time.perf_counter()
     wheeled = scenario.wheels is not None
-    rhs = _Guarded(ideal_wheels.rhs_factory(scenario, mass) if wheeled else rhs_factory(scenario, model))
+    plain = ideal_wheels.rhs_factory(scenario, mass) if wheeled else rhs_factory(scenario, model)
+    rhs = ideal_guard.Guarded(plain)  # a law fed a state that blew up: the model diverged
     t_grid = scenario.sample_times
     y0 = np.concatenate(
         [scenario.initial.position, np.ravel(scenario.initial.rotation), scenario.initial.angular_velocity,
@@ -216,7 +217,7 @@ def simulate(
     def partial(*, failed_at: float | None = None) -> Trajectory:
         if solver is not None and failed_at is not None:  # the samples of the failed step before it
             todo = t_grid[len(rows):][t_grid[len(rows):] <= failed_at]
-            rows.extend(_samples_up_to(rhs.rhs, solver.t, solver.y, todo))
+            rows.extend(ideal_guard.samples_up_to(rhs.rhs, solver.t, solver.y, todo, rtol=RTOL, atol=ATOL))
         return _trajectory(scenario, model, mass, np.array(rows), t_grid, {}, strict=False)
 
     def diverged(t: float, why: str) -> DivergenceError:
@@ -235,7 +236,7 @@ def simulate(
             steps += 1
             if solver.status == "failed":
                 raise diverged(solver.t, f"the solver failed: {message}")
-            if not _within(solver.y):
+            if not ideal_guard.within(solver.y):
                 raise diverged(solver.t, beyond)
             if steps > budget * (solver.t + 0.5):
                 raise diverged(solver.t, f"the solver needed {steps} steps for {solver.t:.3g} s, beyond its "
@@ -251,70 +252,10 @@ def simulate(
         info = {"nfev": solver.nfev, "steps": steps, "rtol": RTOL, "atol": ATOL,
                 "wall_time_s": time.perf_counter() - start}
         return _trajectory(scenario, model, mass, np.array(rows), t_grid, info)  # the law at each sample
-    except _Diverged as exc:
+    except ideal_guard.Diverged as exc:
         raise diverged(exc.t, beyond) from None
     except LawError as exc:
         raise LawError(f"{who}: {exc}", partial=partial(failed_at=rhs.last_t)) from exc.__cause__
-
-
-class _Diverged(Exception):
-    """The solver tried a state beyond MuJoCo's bound or not finite (at time ``t``)."""
-
-    def __init__(self, t: float):
-        super().__init__(t)
-        self.t = t
-
-
-def _within(y: np.ndarray) -> bool:
-    """Whether the state ``y`` is finite and within MuJoCo's bound (:data:`divergence.MAX_VALUE`)."""
-    return bool(np.isfinite(y).all() and np.abs(y).max() <= divergence.MAX_VALUE)
-
-
-class _Guarded:
-    """The right-hand side ``rhs``, refusing (:class:`_Diverged`) a trial state that is not
-    finite, and a failure of the law at one beyond MuJoCo's bound: there the model has
-    diverged, and the law is not to blame for what it answers (a law fed NaN answers NaN).
-    ``last_t``: the time of the latest call (where a failure happened)."""
-
-    def __init__(self, rhs: Callable[[float, np.ndarray], np.ndarray]):
-        self.rhs = rhs
-        self.last_t = 0.0
-
-    def __call__(self, t: float, y: np.ndarray) -> np.ndarray:
-        self.last_t = t
-        if not np.isfinite(y).all():
-            raise _Diverged(t)
-        try:
-            return self.rhs(t, y)
-        except LawError:
-            if not _within(y):
-                raise _Diverged(t) from None
-            raise
-
-
-def _samples_up_to(rhs: Callable[[float, np.ndarray], np.ndarray], t0: float, y0: np.ndarray,
-                   times: np.ndarray) -> list[np.ndarray]:
-    """The states at ``times`` (s, before the law failed) after the last accepted step (t0, y0)
-    that the model reaches: each sample integrated from the one before (the solver's stages
-    stay within the interval, so none tries a time beyond it), to the first failure. They
-    agree with an uninterrupted run's within the solver's tolerances, not bit for bit."""
-    out: list[np.ndarray] = []
-    t, y = t0, np.asarray(y0, dtype=float)
-    with np.errstate(all="ignore"):
-        for target in times:
-            if target <= t:
-                continue
-            try:
-                solver = DOP853(rhs, t, y, float(target), rtol=RTOL, atol=ATOL)
-                while solver.status == "running":
-                    solver.step()
-            except (LawError, _Diverged):
-                break
-            if solver.status != "finished" or not _within(solver.y):
-                break
-            t, y = float(target), solver.y.copy()
-            out.append(y)
-    return out
 
 
 def recorded_torques(gains: Gains, x: np.ndarray, y: np.ndarray, R: np.ndarray, w: np.ndarray,

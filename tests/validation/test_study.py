@@ -11,7 +11,7 @@ import pytest
 from spherebot_mj import report, scenario
 from spherebot_mj.sim import closed_loop
 from spherebot_mj.sim import ideal as ideal_mod
-from spherebot_mj.validation import study, workers
+from spherebot_mj.validation import study
 
 SMALL = study.Options(masses=(0.1,), timesteps=(0.002,), integrators=("rk4",))
 
@@ -303,7 +303,6 @@ def test_two_validates_into_one_folder_cannot_mix(tmp_path):
     error is that of the paper model run alone on its scenario (they once were the second's)."""
     import time
 
-    from spherebot_mj.paths import LOCK_FILE
     from spherebot_mj.sim import ideal
 
     for name, kp in (("a", 5.0), ("b", 1.0)):  # the same scenario name, other gains
@@ -313,16 +312,15 @@ def test_two_validates_into_one_folder_cannot_mix(tmp_path):
            "--no-robustness", "--jobs", "1"]
     first = subprocess.Popen([*cmd, "a.toml"], cwd=tmp_path, stdout=subprocess.PIPE,
                              stderr=subprocess.PIPE, text=True)
-    lock = tmp_path / "v" / LOCK_FILE
     deadline = time.monotonic() + 120
-    while not (lock.exists() and f"pid {first.pid}" in lock.read_text()):
-        assert first.poll() is None and time.monotonic() < deadline, "the first never took the folder"
+    while not (tmp_path / "v" / "manifest.json").exists():  # the first is writing its runs
+        assert first.poll() is None and time.monotonic() < deadline, "the first never wrote a run"
         time.sleep(0.1)
     second = run_cli(*cmd[3:], "b.toml", cwd=tmp_path)
-    assert first.poll() is None, "the first validate ended before the second was refused: make it longer"
-    assert second.returncode == 2 and "Traceback" not in second.stderr, second.stderr
+    assert second.returncode == 2 and "Traceback" not in second.stderr, second.stderr[-2000:]
     assert second.stderr.count("\n") == 1 and f"validate (pid {first.pid} on " in second.stderr
     assert "is writing there now" in second.stderr
+    assert first.poll() is None, "the first validate ended before the second was refused: make it longer"
     _, err = first.communicate(timeout=600)
     assert first.returncode == 1, err[-2000:]  # 0.5 s: too short to converge
     m = json.loads((tmp_path / "v" / "metrics.json").read_text())
@@ -347,7 +345,7 @@ def test_a_plain_script_without_the_main_guard_validates(tmp_path):
     note = ('note: first.py:3 calls validate outside `if __name__ == "__main__":`, so its runs are made '
             "one after another in this process (worker processes re-run the script); put the call under "
             "that guard to run 2 at a time")
-    assert res.stderr.strip() == (note if workers.cpus() > 1 else "")  # one CPU: one at a time anyway
+    assert res.stderr.strip() == (note if _cpus() > 1 else "")  # one CPU: one at a time anyway
 
 
 def test_jobs_beyond_the_runs_or_the_cpus_start_no_more_processes(tmp_path, monkeypatch):
@@ -358,4 +356,10 @@ def test_jobs_beyond_the_runs_or_the_cpus_start_no_more_processes(tmp_path, monk
     m = study.execute([s], tmp_path, study.Options(masses=(), timesteps=(), integrators=()),
                       log=lambda _s: None, jobs=1000)
     assert len(m["runs"]) == 5  # 3 models and the friction bracket
-    assert asked == [min(5, workers.cpus())] == [m["jobs"]]
+    assert asked == [min(5, _cpus())] == [m["jobs"]]
+
+
+def _cpus():
+    import os
+
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()

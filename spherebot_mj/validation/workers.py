@@ -40,7 +40,8 @@ def unguarded_call() -> str | None:
     __name__ == "__main__":`` block, is (directly or through functions) the caller, else None.
 
     None too inside a worker, and where spawning re-runs nothing of the caller (an interactive
-    session, a notebook, ``python -c``). Where the script's source cannot be read, the call
+    session, a notebook, ``python -c``, a package's ``__main__``: the rules of
+    ``multiprocessing.spawn``). Where the script's source cannot be read, the call
     counts as unguarded (running in this process is always safe).
     """
     if multiprocessing.parent_process() is not None:
@@ -49,6 +50,11 @@ def unguarded_call() -> str | None:
     path = getattr(main, "__file__", None)
     if main is None or not path:
         return None
+    name = getattr(getattr(main, "__spec__", None), "name", None)
+    if name is not None and (name == "__main__" or name.endswith(".__main__")):
+        return None  # a package's __main__ (python -m spherebot_mj.cli): spawn does not re-run it
+    if name is None and Path(path).stem == "ipython":
+        return None  # nor IPython's
     frame: FrameType | None = sys._getframe(1)
     while frame is not None:
         if frame.f_globals is main.__dict__ and frame.f_code.co_name == "<module>":

@@ -42,6 +42,19 @@ def test_without_a_script_there_is_nothing_to_re_run():
     assert res.stdout.strip() == "None", res.stderr
 
 
+def test_a_package_main_is_not_re_run_but_a_module_is(tmp_path):
+    """As multiprocessing.spawn does: ``python -m pkg`` (pkg/__main__.py, as ``python -m
+    spherebot_mj.cli``) is never re-run in a worker; ``python -m mod`` is."""
+    (tmp_path / "pkg").mkdir()
+    (tmp_path / "pkg" / "__init__.py").write_text("")
+    (tmp_path / "pkg" / "__main__.py").write_text(CALL + "print(workers.unguarded_call())\n")
+    (tmp_path / "mod.py").write_text(CALL + "print(workers.unguarded_call())\n")
+    for module, expected in (("pkg", "None"), ("mod", "mod.py:2")):
+        res = subprocess.run([sys.executable, "-m", module], cwd=tmp_path, capture_output=True, text=True,
+                             timeout=120)
+        assert res.stdout.strip() == expected, res.stderr
+
+
 def test_an_unguarded_call_runs_in_this_process_with_a_note(tmp_path):
     path = tmp_path / "plain.py"
     path.write_text(textwrap.dedent("""

@@ -32,7 +32,7 @@ from ..control.gains import Gains, clip3, saturate
 from ..control.law import NO_MOMENTUM, answered, check_start
 from ..errors import DivergenceError, LawError
 from ..scenario import Scenario
-from . import divergence, ideal_wheels
+from . import divergence, ideal_guard, ideal_wheels
 from .trajectory import Trajectory
 
 RTOL = 1e-10
@@ -201,7 +201,8 @@ def simulate(
     mass = plant_mass(scenario, model)
     start = time.perf_counter()
     wheeled = scenario.wheels is not None
-    rhs = ideal_wheels.rhs_factory(scenario, mass) if wheeled else rhs_factory(scenario, model)
+    plain = ideal_wheels.rhs_factory(scenario, mass) if wheeled else rhs_factory(scenario, model)
+    rhs = ideal_guard.Guarded(plain)  # a law fed a state that blew up: the model diverged
     t_grid = scenario.sample_times
     y0 = np.concatenate(
         [scenario.initial.position, np.ravel(scenario.initial.rotation), scenario.initial.angular_velocity,
@@ -211,8 +212,12 @@ def simulate(
     rows = [y0]
     report = max(1, (len(t_grid) - 1) // _CHUNKS)  # samples between progress reports
     budget = divergence.MAX_STEPS_PER_SECOND
+    solver = None
 
-    def partial() -> Trajectory:
+    def partial(*, failed_at: float | None = None) -> Trajectory:
+        if solver is not None and failed_at is not None:  # the samples of the failed step before it
+            todo = t_grid[len(rows):][t_grid[len(rows):] <= failed_at]
+            rows.extend(ideal_guard.samples_up_to(rhs.rhs, solver.t, solver.y, todo, rtol=RTOL, atol=ATOL))
         return _trajectory(scenario, model, mass, np.array(rows), t_grid, {}, strict=False)
 
     def diverged(t: float, why: str) -> DivergenceError:
@@ -220,17 +225,19 @@ def simulate(
                                "the gains, the torque the law asks for and the initial state",
                                partial=partial())
 
+    beyond = f"the state is beyond {divergence.MAX_VALUE:g} or not finite"
     try:
         check_start(scenario.law, scenario)  # a law that cannot answer, or keeps state: one line, now
         solver = DOP853(rhs, 0.0, y0, float(t_grid[-1]), rtol=RTOL, atol=ATOL)
         steps, i = 0, 1
         while i < len(t_grid):
-            message = solver.step()
+            with np.errstate(over="ignore", invalid="ignore"):  # a divergence is said once, below
+                message = solver.step()
             steps += 1
             if solver.status == "failed":
                 raise diverged(solver.t, f"the solver failed: {message}")
-            if not np.isfinite(solver.y).all() or np.abs(solver.y).max() > divergence.MAX_VALUE:
-                raise diverged(solver.t, f"the state is beyond {divergence.MAX_VALUE:g} or not finite")
+            if not ideal_guard.within(solver.y):
+                raise diverged(solver.t, beyond)
             if steps > budget * (solver.t + 0.5):
                 raise diverged(solver.t, f"the solver needed {steps} steps for {solver.t:.3g} s, beyond its "
                                          f"budget of {budget} steps per simulated second: the dynamics are "
@@ -245,8 +252,10 @@ def simulate(
         info = {"nfev": solver.nfev, "steps": steps, "rtol": RTOL, "atol": ATOL,
                 "wall_time_s": time.perf_counter() - start}
         return _trajectory(scenario, model, mass, np.array(rows), t_grid, info)  # the law at each sample
+    except ideal_guard.Diverged as exc:
+        raise diverged(exc.t, beyond) from None
     except LawError as exc:
-        raise LawError(f"{who}: {exc}", partial=partial()) from exc.__cause__
+        raise LawError(f"{who}: {exc}", partial=partial(failed_at=rhs.last_t)) from exc.__cause__
 
 
 def recorded_torques(gains: Gains, x: np.ndarray, y: np.ndarray, R: np.ndarray, w: np.ndarray,

@@ -137,3 +137,11 @@ def test_simulate_says_before_running_that_no_law_can_reach_an_infeasible_start(
            "the wheels give 0.5" in first
     f = json.loads((tmp_path / "out" / "metrics.json").read_text())["feasibility"]
     assert f["feasible"] is False and f["torque_needed"] == pytest.approx(1.612, abs=1e-3)
+
+
+def test_a_run_that_fails_at_once_keeps_its_one_sample_in_words(tmp_path):
+    (tmp_path / "now.py").write_text("def f(x, y, R, w):\n    raise ValueError('no')\n")
+    (tmp_path / "now.toml").write_text('[controller]\nlaw = "now.py:f"\n')
+    res = run("simulate", "now.toml", "--model", "rolling", "--out", "o", cwd=tmp_path)
+    assert res.returncode == 1 and res.stderr.count("\n") == 1, res.stderr
+    assert "(the 1 sample before it: " in res.stderr  # it said "the 1 samples"

@@ -169,9 +169,10 @@ def sweep(
         raise UsageError(f"precision = {short_repr(precision)} (--precision): choose "
                          f"{' or '.join(PRECISIONS)}")
     chunk_size = whole("chunk_size", chunk_size, "--chunk-size", least=1)
-    threads = whole("threads", threads, "--threads", least=0, hint=" (0: all CPUs)")
-    if threads is None:
+    n_threads = whole("threads", threads, "--threads", least=0, hint=" (0: all CPUs)")
+    if n_threads is None:
         raise UsageError("threads = None (--threads): must be a whole number >= 0 (0: all CPUs)")
+    threads = n_threads
     s = load_sweep(spec)
     eng = engine_info(engine, precision)  # before anything is written: a missing extra says so
     if engine == "mjx":

@@ -73,5 +73,5 @@ def sentence(b: dict[str, Any]) -> str:
     return (f"believes it is {b['believed']['position_error']:.3g} m from home; it is "
             f"{b['true']['position_error']:.3g} m away (belief and truth {b['final_gap']:.3g} m apart; "
             f"it believes its line of sight tilted {b['believed']['los_tilt_deg']:.3g} deg, it is "
-            f"{b['true']['los_tilt_deg']:.3g} deg, and its heading is {abs(b['final_heading_error_deg']):.3g} "
-            "deg off)")
+            f"{b['true']['los_tilt_deg']:.3g} deg, and its heading is "
+            f"{abs(b['final_heading_error_deg']):.3g} deg off)")

@@ -48,10 +48,10 @@ def _verdict_table(a: dict[str, Any]) -> str:
                          f"{'the runs failed, as predicted' if held else 'yet a run met its claims'}")
         ns = a["no_slip"].get(n, {})
         lines.append(f"{n:10s} {'no-slip':16s} {ns.get('verdict', '')}")
-        bad = next((c for c in a["checks"] if c["scenario"] == n and c["check"] == "contact_physical"
-                    and not c["holds"]), None)
-        if bad is not None:
-            lines.append(f"{n:10s} {'ARTEFACT *':16s} MuJoCo's run is {bad['detail']}")
+        artefact = next((c for c in a["checks"] if c["scenario"] == n and c["check"] == "contact_physical"
+                         and not c["holds"]), None)
+        if artefact is not None:
+            lines.append(f"{n:10s} {'ARTEFACT *':16s} MuJoCo's run is {artefact['detail']}")
         law = next((c for c in a["checks"] if c["scenario"] == n and c["check"] == "law_answered"), None)
         if law is not None:
             lines.append(f"{n:10s} {'law answered *':16s} " + ("ok in every run" if law["holds"] else

@@ -53,6 +53,14 @@ _ROBOT = (Param("radius"), Param("mass"), Param("J1"), Param("J2"), Param("J3"))
 _LOS_LOOP = (Param("sigma", 0.5, "1/s, double pole of the outer loop", positive=True),
              Param("kw", 8.0, "1/s, inner-loop gain on w - w_d", positive=True),
              Param("u_max", 2.0, "rad/s, bound on the commanded rolling rate", positive=True))
+# the line-of-sight law within the actuators' budget: what los-budget and los-momentum share
+_BUDGETED = (
+    Param("torque_budget"), Param("momentum_budget"),
+    Param("s", 1.0, "rad/s, spin about the vertical at rest (sign: sense)", nonzero=True),
+    Param("sigma_max", 1.0, "1/s, the outer loop's fastest double pole", positive=True),
+    Param("kw", 8.0, "1/s, inner-loop gain on w - w_d", positive=True),
+    Param("direction", 1.0, "+1: Z_b onto +Z_i; -1: onto -Z_i", choices=(1.0, -1.0)),
+)
 
 BUILTIN: dict[str, Law] = {
     "paper": Law(
@@ -78,12 +86,7 @@ BUILTIN: dict[str, Law] = {
         guarantees=("position", "spin", "line_of_sight"),
         summary="the line-of-sight law within the actuators' budget: its rolling rate, outer pole "
                 "and position bound chosen from their torque and momentum (reaction wheels)",
-        params=(*_ROBOT,
-                Param("torque_budget"), Param("momentum_budget"),
-                Param("s", 1.0, "rad/s, spin about the vertical at rest (sign: sense)", nonzero=True),
-                Param("sigma_max", 1.0, "1/s, the outer loop's fastest double pole", positive=True),
-                Param("kw", 8.0, "1/s, inner-loop gain on w - w_d", positive=True),
-                Param("direction", 1.0, "+1: Z_b onto +Z_i; -1: onto -Z_i", choices=(1.0, -1.0))),
+        params=(*_ROBOT, *_BUDGETED),
     ),
     "los-momentum": Law(
         name="los-momentum", function=los_momentum, builtin=True, spin="s", direction="direction",
@@ -91,11 +94,7 @@ BUILTIN: dict[str, Law] = {
         summary="the line-of-sight law within the wheels' budget from any start: its rolling rate "
                 "bounded by what holding the momentum about the contact point costs while spinning",
         params=(*_ROBOT,
-                Param("torque_budget"), Param("momentum_budget"),
-                Param("s", 1.0, "rad/s, spin about the vertical at rest (sign: sense)", nonzero=True),
-                Param("sigma_max", 1.0, "1/s, the outer loop's fastest double pole", positive=True),
-                Param("kw", 8.0, "1/s, inner-loop gain on w - w_d", positive=True),
-                Param("direction", 1.0, "+1: Z_b onto +Z_i; -1: onto -Z_i", choices=(1.0, -1.0)),
+                *_BUDGETED,
                 Param("load", 0.9, "share of the derated stall torque the steady load may take",
                       positive=True),
                 Param("u_min", 0.05, "rad/s, the least bound on the rolling rate", positive=True)),

@@ -10,8 +10,8 @@ from ..sim.run import MODELS
 from ..sim.trajectory import write_json
 from ..validation import analysis
 from ..video import palette
-from . import figures as fg
 from . import belief as belief_report
+from . import figures as fg
 from . import floor as floor_report
 from .page import (
     CSS,

@@ -153,8 +153,8 @@ class Scenario:
                 raise ScenarioError(f"sensing.fix_rate = {se.fix_rate:g} Hz must divide sensing.rate = "
                                     f"{se.rate:g} Hz (a fix arrives at an estimator update)")
         if se.encoder_cpr and self.wheels is None:
-            raise ScenarioError(f"sensing.encoder_cpr = {se.encoder_cpr} on a robot without wheels (it has no "
-                                "wheel to count): set it to 0, or give the robot wheels")
+            raise ScenarioError(f"sensing.encoder_cpr = {se.encoder_cpr} on a robot without wheels (it has "
+                                "no wheel to count): set it to 0, or give the robot wheels")
         if math.hypot(*se.imu_mount) >= self.robot.radius:
             raise ScenarioError(f"sensing.imu_mount = {list(se.imu_mount)} lies outside the shell (radius "
                                 f"{self.robot.radius:g} m): mount the IMU inside the ball")

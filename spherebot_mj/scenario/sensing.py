@@ -45,7 +45,7 @@ class Sensing:
     accel_bias_walk: float = field(0.0, nonnegative=True,
                                    help="m/s^2/sqrt(s), the accelerometer bias's random walk")
     encoder_cpr: int = field(0, kind="int", nonnegative=True,
-                             help="counts per revolution of each wheel's encoder (wheels only; 0: read exactly)")
+                             help="counts per revolution of each wheel's encoder (wheels only; 0: exact)")
     kp: float = field(1.0, nonnegative=True, help="1/s, the attitude filter's proportional gain (Mahony)")
     ki: float = field(0.3, nonnegative=True, help="1/s^2, the attitude filter's bias gain (Mahony)")
     odometry_drift: float = field(0.01, positive=True,

@@ -51,6 +51,8 @@ class Estimator:
         self._lag = int(round(se.fix_latency / self.dt))
         self._truth: deque[tuple[float, float]] = deque(maxlen=self._lag + 1)
         self._k = 0
+        self._g: tuple[float, float, float] = (0.0, 0.0, 0.0)  # the last gyro reading
+        self._v: tuple[float, float] = (0.0, 0.0)  # the last odometry velocity
         self.fixes = 0  # fixes fused so far
 
     def update(self, t: float, gyro_true: list[float], accel_true: list[float],

@@ -36,7 +36,8 @@ class Position:
         self.x, self.y = x, y
         self.P = sigma0 * sigma0
         self._q2 = q * q
-        self._past: deque[tuple[float, float, float]] = deque(maxlen=max(2, int(math.ceil(history_s / dt)) + 2))
+        keep = max(2, int(math.ceil(history_s / dt)) + 2)
+        self._past: deque[tuple[float, float, float]] = deque(maxlen=keep)
 
     def predict(self, t: float, vx: float, vy: float, dt: float) -> None:
         """Odometry over ``dt`` (s) ending at time ``t``."""

@@ -41,7 +41,8 @@ def make_callback(scenario: Scenario, law: Callable[..., Any], values: tuple[flo
     lag = int(round(se.latency / scenario.simulation.timestep))
     gyro = model.sensor_adr[model.sensor(GYRO).id]
     acc = model.sensor_adr[model.sensor(ACCELEROMETER).id]
-    estimator = Estimator(scenario, tuple(float(v) for v in qpos0[3:7]), float(qpos0[0]), float(qpos0[1]))
+    qw, qx, qy, qz = (float(v) for v in qpos0[3:7])
+    estimator = Estimator(scenario, (qw, qx, qy, qz), float(qpos0[0]), float(qpos0[1]))
     encoders = Encoders(se.encoder_cpr, model.nq - 7, hold * scenario.simulation.timestep)
     queue: deque[tuple[int, np.ndarray]] = deque()
     last: dict[str, Any] = {"step": -1, "ctrl": np.zeros(model.nu)}

@@ -24,4 +24,5 @@ def test_the_report_says_what_the_robot_believes(tmp_path):
     assert 0 < b["final_gap"] < 0.05  # fixes keep the belief within centimetres
     for m in ("paper", "rolling"):  # the reference models read the truth
         assert "belief" not in a["runs"][s.name][m]
-        assert "belief_position" not in Trajectory.load(tmp_path / "runs" / s.name / "main" / f"{m}.npz").extras
+        stored = Trajectory.load(tmp_path / "runs" / s.name / "main" / f"{m}.npz")
+        assert "belief_position" not in stored.extras

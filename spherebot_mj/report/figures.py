@@ -84,7 +84,8 @@ def xy_path(runs: Runs, name: str, path: Path) -> Path:
     ax.plot(0, 0, marker="*", color="k", ms=12, ls="none", label="target (origin)")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
-    ax.set_aspect("equal", adjustable="datalim")
+    # the ground's limits are fixed (the paths' extent): keep them, and shape the box instead
+    ax.set_aspect("equal", adjustable="datalim" if first.scenario.ground.plain else "box")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     ax.set_title(f"{name}: (x, y) path of the centre")

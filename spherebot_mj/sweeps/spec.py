@@ -301,6 +301,10 @@ def from_dict(data: dict[str, Any], *, source: str, folder: Path | None = None) 
             if key not in TOP_KEYS:
                 raise unknown_key_error(key, "", list(TOP_KEYS))
         base = sc.load(data.get("base", "paper-a"))
+        if base.sensing is not None and base.sensing.estimated:  # refused before a folder is made
+            raise SpecError(f"base = {data.get('base')!r}: its law reads the estimate ([sensing] state = "
+                            "\"estimated\"); sweeps read the truth, the batched engine has no estimator yet: "
+                            "run it with simulate or validate, or sweep a base without [sensing]")
         for table in ("set", "grid", "random"):
             if not isinstance(data.get(table, {}), dict):
                 raise SpecError(f"[{table}] must be a table of dotted scenario keys")

@@ -137,3 +137,13 @@ def test_encoders_read_the_wheels_to_their_resolution():
 
     # the motors' work is tallied on the estimate's callback too: the energy balance closes
     assert summarize(counted)["wheels"]["checks"]["energy"]["holds"]
+
+
+def test_a_sweep_of_an_estimated_base_is_refused_before_it_writes(tmp_path):
+    from spherebot_mj import sweeps as sweep
+
+    spec = tmp_path / "s.toml"
+    spec.write_text('name = "s"\nbase = "imu-los-a"\n[grid]\n"contact.friction" = [1.0]\n')
+    with pytest.raises(ScenarioError, match="sweeps read the truth") as info:
+        sweep.load(spec)
+    assert "\n" not in str(info.value) and not (tmp_path / "s").exists()

@@ -38,18 +38,28 @@ def los_budget(x, y, R, w, radius, mass, J1, J2, J3,  # type: ignore[no-untyped-
     """Body torque (N m) of the line-of-sight law with its rolling rate, outer pole and
     position bound chosen from the actuators' torque (N m) and momentum (N m s) budgets;
     see the module docstring. Plain arithmetic (numba, numpy and JAX alike)."""
+    # the bounds as reciprocals (0 for an unlimited budget), combined by a branch-free max
+    i_t = mass * radius * radius * abs(s) / torque_budget
+    return within(x, y, R, w, radius, mass, J1, J2, J3, i_t, torque_budget, momentum_budget, s, sigma_max, kw,
+                  direction)
+
+
+def within(x, y, R, w, radius, mass, J1, J2, J3, i_t, torque, momentum_budget,  # type: ignore[no-untyped-def]
+           s, sigma_max, kw, direction):
+    """The line-of-sight law with its rolling rate at most min(2, 1 / i_t, the momentum bound)
+    and its outer pole at most min(sigma_max, torque / (roll u_max)): the loop both budgeted
+    laws share (``los-budget``'s i_t from the spin's load, ``los-momentum``'s from the start's
+    momentum). Branch-free, for numba, numpy and JAX alike."""
     mr2 = mass * radius * radius
     a, b = (J1 + J2 + abs(J1 - J2)) * 0.5, J3
     roll = (a + b + abs(a - b)) * 0.5 + mr2  # the largest moment, without a branch, plus m r^2
-    # the bounds as reciprocals (0 for an unlimited budget), combined by a branch-free max
-    i_t = mr2 * abs(s) / torque_budget
     i_h = 3.0 * roll / momentum_budget
     iu = (0.5 + i_t + abs(0.5 - i_t)) * 0.5  # 1 / min(2, u_t)
     iu = (iu + i_h + abs(iu - i_h)) * 0.5  # 1 / min(2, u_t, u_h)
     u_max = 1.0 / iu
-    i_s = roll * u_max / torque_budget
+    i_s = roll * u_max / torque
     i_m = 1.0 / sigma_max
-    isig = (i_m + i_s + abs(i_m - i_s)) * 0.5  # 1 / min(sigma_max, torque_budget / (roll u_max))
+    isig = (i_m + i_s + abs(i_m - i_s)) * 0.5  # 1 / min(sigma_max, torque / (roll u_max))
     sigma = 1.0 / isig
     p_max = 2.0 * u_max * isig
     return line_of_sight(x, y, R, w, radius, mass, J1, J2, J3, s, sigma, kw, u_max, direction,

@@ -36,7 +36,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .los import line_of_sight
+from .los_budget import within
 
 
 def los_momentum(x, y, R, w, wheel_momentum, radius, mass, J1, J2, J3,  # type: ignore[no-untyped-def]
@@ -82,17 +82,5 @@ def los_momentum(x, y, R, w, wheel_momentum, radius, mass, J1, J2, J3,  # type: 
     u_t = (p + np.sqrt((disc + abs(disc)) * 0.5)) / c
     u_t = (u_t + u_w + abs(u_t - u_w)) * 0.5  # at least the bound whichever way it rolls
     u_t = (u_t + u_min + abs(u_t - u_min)) * 0.5  # max(u_min, u_t)
-    a, b = (J1 + J2 + abs(J1 - J2)) * 0.5, J3
-    roll = (a + b + abs(a - b)) * 0.5 + mr2  # the largest moment plus m r^2
-    i_t = 1.0 / u_t
-    i_h = 3.0 * roll / momentum_budget
-    iu = (0.5 + i_t + abs(0.5 - i_t)) * 0.5  # 1 / min(2, u_t)
-    iu = (iu + i_h + abs(iu - i_h)) * 0.5  # 1 / min(2, u_t, u_h)
-    u_max = 1.0 / iu
-    i_s = roll * u_max / tq
-    i_m = 1.0 / sigma_max
-    isig = (i_m + i_s + abs(i_m - i_s)) * 0.5  # 1 / min(sigma_max, T' / (roll u_max))
-    sigma = 1.0 / isig
-    p_max = 2.0 * u_max * isig
-    return line_of_sight(x, y, R, w, radius, mass, J1, J2, J3, s, sigma, kw, u_max, direction,
-                         1.0 / (p_max * p_max))
+    return within(x, y, R, w, radius, mass, J1, J2, J3, 1.0 / u_t, tq, momentum_budget, s, sigma_max, kw,
+                  direction)

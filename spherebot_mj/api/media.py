@@ -45,6 +45,17 @@ def overlay_names(overlays: Any) -> frozenset[str]:
     return frozenset(names)
 
 
+def believed_ghost(tr: Trajectory) -> Trajectory:
+    """``tr`` as its robot believed it (:meth:`Trajectory.believed`), or a one-line UsageError
+    for a run that recorded no belief."""
+    b = tr.believed()
+    if b is None:
+        raise UsageError(f"ghost = 'belief': this {tr.model} run of '{tr.scenario.name}' recorded no "
+                         "belief (its law read the truth); the belief is recorded by MuJoCo runs "
+                         "of a scenario with [sensing] state = \"estimated\"")
+    return b
+
+
 def _prepare(tr: Trajectory, ghost: Trajectory | str | None, side_by_side: bool,
              overlays: Iterable[str] | str | None, **kw: Any) -> tuple[Any, Trajectory | None]:
     """(VideoOptions, the ghost run): the options checked first, then the ghost given, or
@@ -56,10 +67,13 @@ def _prepare(tr: Trajectory, ghost: Trajectory | str | None, side_by_side: bool,
     opts = VideoOptions(overlays=overlay_names(overlays), **kw)
     if isinstance(ghost, str) and ghost == "none":  # as --ghost none says it
         ghost = None
+    if isinstance(ghost, str) and ghost == "belief":  # what the robot believed, from its own run
+        ghost = believed_ghost(tr)
     if ghost is not None and not isinstance(ghost, Trajectory):
         if not isinstance(ghost, str) or ghost not in MODELS:
-            raise UsageError(f"ghost = {short_repr(ghost)}: give a Trajectory, or a model name "
-                             f"({', '.join(MODELS)}) to simulate, or None (or \"none\") for no ghost")
+            raise UsageError(f"ghost = {short_repr(ghost)}: give a Trajectory, a model name "
+                             f"({', '.join(MODELS)}) to simulate, \"belief\" (what the robot "
+                             "believed), or None (or \"none\") for no ghost")
         from .runs import simulate
 
         ghost = None if ghost == tr.model else simulate(tr.scenario, ghost)
@@ -86,7 +100,9 @@ def render_frames(
       trajectory: the run to show (any model; a stored one from ``Trajectory.load``).
       ghost: a second run drawn as a translucent ball (or, ``side_by_side``, in its own
         pane); a model name (``"paper"``, ``"rolling"``, ``"mujoco"``) simulates it;
-        None or ``"none"`` (as ``--ghost none``): no ghost.
+        ``"belief"``: what the robot believed (its estimate of the centre and the attitude,
+        recorded by a MuJoCo run whose law reads the estimate, ``[sensing] state =
+        "estimated"``); None or ``"none"`` (as ``--ghost none``): no ghost.
       side_by_side: the ghost's model in a pane of its own, right of the first.
       width: pixels per pane (even, 16 to 8192).
       height: pixels (even, 16 to 8192).

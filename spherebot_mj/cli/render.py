@@ -21,7 +21,7 @@ def cmd_render(args: argparse.Namespace) -> int:
         raise UsageError(f"--out {args.out}: the video must end in .mp4 or .gif")
     if args.side_by_side and args.ghost == "none":
         raise UsageError("--side-by-side shows the ghost's model in its own pane: choose --ghost "
-                         "paper, rolling or mujoco")
+                         "paper, rolling, mujoco or belief")
 
     video.choose_backend(lambda line: print(line, file=sys.stderr))
     from .. import scenario as sc
@@ -43,7 +43,11 @@ def cmd_render(args: argparse.Namespace) -> int:
     else:
         tr = run_model(sc.load(spec), args.model)
     ghost = None
-    if args.ghost != "none" and args.ghost != tr.model:
+    if args.ghost == "belief":  # what the robot believed, from the run itself
+        from ..api.media import believed_ghost
+
+        ghost = believed_ghost(tr)
+    elif args.ghost != "none" and args.ghost != tr.model:
         sibling = Path(spec).with_name(f"{args.ghost}.npz") if spec.endswith(".npz") else None
         if sibling is not None and sibling.exists():
             ghost = Trajectory.load(sibling)
@@ -74,8 +78,9 @@ def add(sub: Any) -> None:
     v.add_argument("scenario", help="built-in name, .toml path, or a stored run's .npz")
     v.add_argument("--model", choices=MODELS, default="mujoco")
     v.add_argument("--out", required=True, help="video file, .mp4 (H.264) or .gif")
-    v.add_argument("--ghost", choices=(*MODELS, "none"), default="paper",
-                   help="model replayed as a translucent ghost ball (default %(default)s)")
+    v.add_argument("--ghost", choices=(*MODELS, "belief", "none"), default="paper",
+                   help="model replayed as a translucent ghost ball (default %(default)s); belief: "
+                        "where the robot believed it was (a run with [sensing] state = estimated)")
     v.add_argument("--width", type=int, default=640, help="pixels per pane, even, 16 to 8192")
     v.add_argument("--height", type=int, default=480, help="pixels, even, 16 to 8192")
     v.add_argument("--fps", type=float, default=30.0)

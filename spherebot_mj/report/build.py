@@ -366,11 +366,24 @@ def _video_html(out: Path, n: str) -> str:
     attrs = f' poster="videos/{esc(poster.name)}"' if poster.exists() else ""
     return (f'<video controls muted loop preload="metadata" width="480"{attrs} '
             f'src="videos/{esc(mp4.name)}"></video>'
-            f"<p><small>{esc(_video_caption())}</small></p>")
+            f"<p><small>{esc(_video_caption(_believes(out, n)))}</small></p>")
 
 
-def _video_caption() -> str:
-    return f"MuJoCo run, 4× speed. {palette.caption()[0].upper()}{palette.caption()[1:]}"
+def _believes(out: Path, n: str) -> bool:
+    """Whether the stored MuJoCo run of ``n`` recorded the robot's belief (its video's ghost)."""
+    import json
+
+    meta = out / "runs" / n / "main" / "mujoco.json"
+    try:
+        return "belief_position" in json.loads(meta.read_text()).get("units", {})
+    except (OSError, ValueError, AttributeError):
+        return False
+
+
+def _video_caption(belief: bool = False) -> str:
+    text = palette.caption("where the robot believed it was (its estimate)" if belief
+                           else "the paper's model")
+    return f"MuJoCo run, 4× speed. {text[0].upper()}{text[1:]}"
 
 
 def _no_slip_html(ns: dict[str, Any]) -> str:

@@ -44,6 +44,13 @@ UNITS = {
     "qpos": "MuJoCo qpos: x, y, z (m), quaternion w, x, y, z",
     "qvel": "MuJoCo qvel: linear velocity (m/s, world), angular velocity (rad/s, body)",
     "linear_velocity": "m/s, centre, world frame",
+    # what the robot believed, as of its estimator's last update ([sensing] state = "estimated")
+    "belief_position": "m, the estimated centre (x, y), world frame",
+    "belief_quaternion": "the estimated attitude, body-to-world, quaternion w, x, y, z",
+    "belief_rotation": "the estimated body-to-world rotation matrix",
+    "belief_gyro_bias": "rad/s, the estimated gyro bias, body frame",
+    "belief_angular_velocity": "rad/s, the estimated body rate (gyro less its estimated bias), body frame",
+    "belief_fixes": "1, the position fixes fused so far",
 }
 
 
@@ -106,7 +113,7 @@ class Trajectory:
       rotation: (N, 3, 3) body-to-world.
       angular_velocity: (N, 3) body frame, rad/s.
       torque: (N, 3) applied torque, body frame, N m.
-      model: "paper", "rolling" or "mujoco".
+      model: "paper", "rolling" or "mujoco" ("belief": :meth:`believed`).
       scenario: the scenario that produced it.
       extras: further (N, ...) arrays named in ``UNITS`` (contact diagnostics, ...).
       info: scalars about the run (wall time, integrator drift, warnings ...).
@@ -144,6 +151,20 @@ class Trajectory:
         return Trajectory(
             **arrays, model=self.model, scenario=self.scenario, extras=extras, info=dict(self.info)
         )
+
+    def believed(self) -> Trajectory | None:
+        """The run as its robot believed it (``[sensing] state = "estimated"``): the estimator's
+        centre (x, y; z is the true height, which it does not estimate), attitude and body
+        rate at each sample, with model ``"belief"``, the torque as applied; None for a run
+        that recorded no belief (the law read the truth, or an idealized model)."""
+        if "belief_position" not in self.extras or "belief_rotation" not in self.extras:
+            return None
+        position = self.position.copy()
+        position[:, :2] = self.extras["belief_position"]
+        w = self.extras.get("belief_angular_velocity", self.angular_velocity)
+        return Trajectory(t=self.t, position=position, rotation=self.extras["belief_rotation"],
+                          angular_velocity=w, torque=self.torque, model="belief",
+                          scenario=self.scenario, info={"believed_from": self.model})
 
     def to_pandas(self) -> Any:
         """A ``pandas.DataFrame`` indexed by ``t`` (s): ``x, y, z`` (m), the quaternion

@@ -278,7 +278,8 @@ def report_videos(
     log: Callable[[str], None] = print, jobs: int = 1,
 ) -> list[Path]:
     """Render ``out/videos/<scenario>.mp4`` (+ poster PNG) from the stored MuJoCo runs of a
-    validate folder, with the paper model as the ghost. Never simulates. ``jobs`` videos are
+    validate folder, with the paper model as the ghost (for a law that reads the estimate, the
+    robot's belief: :meth:`~spherebot_mj.sim.trajectory.Trajectory.believed`). Never simulates. ``jobs`` videos are
     rendered at once, each in a process of its own (each renders and encodes on one core)."""
     todo = [n for n in names if (out / "runs" / n / "main" / "mujoco.npz").exists()]
     written = []
@@ -301,7 +302,9 @@ def report_videos(
 def _report_video(out: Path, n: str, opts: VideoOptions) -> Path:
     run = out / "runs" / n / "main"
     tr = Trajectory.load(run / "mujoco.npz")
-    ghost = Trajectory.load(run / "paper.npz") if (run / "paper.npz").exists() else None
+    ghost = tr.believed()  # a robot that reads its estimate: where it believed it was
+    if ghost is None and (run / "paper.npz").exists():
+        ghost = Trajectory.load(run / "paper.npz")
     path = out / "videos" / f"{n}.mp4"
     write_video(tr, path, opts, ghost=ghost, poster=True)
     return path

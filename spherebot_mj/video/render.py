@@ -319,6 +319,11 @@ def _covers(boxes: list[tuple[float, float, float, float]], x0: float, y0: float
     return any(b[0] < x1 and b[2] > x0 and b[1] < y1 and b[3] > y0 for b in boxes)
 
 
+# how a video names the run it shows, and its ghost
+LABELS = {"mujoco": "MuJoCo", "paper": "paper model", "rolling": "rolling model",
+          "belief": "robot's belief"}
+
+
 def frames(
     tr: Trajectory, opts: VideoOptions, *, ghost: Trajectory | None = None,
     side_by_side: bool = False, poster: Callable[[np.ndarray], None] | None = None,
@@ -330,12 +335,11 @@ def frames(
     p = poses(tr, times, trail_points=opts.trail_points if "trail" in opts.overlays else 0)
     g = (poses(ghost, times, trail_points=opts.trail_points if side_by_side and "trail" in
                opts.overlays else 0) if ghost is not None else None)
-    label = {"mujoco": "MuJoCo", "paper": "paper model", "rolling": "rolling model"}[tr.model]
+    label = LABELS[tr.model]
     law = tr.scenario.controller.law
     if law != "paper":  # the paper's law is the default; name any other
         label = f"{label}, law {law if len(law) < 24 else '...' + law[-21:]}"
-    glabel = "" if ghost is None else {"paper": "paper model", "rolling": "rolling model",
-                                       "mujoco": "MuJoCo"}[ghost.model]
+    glabel = "" if ghost is None else LABELS[ghost.model]
     paths = [tr.position] + ([ghost.position] if ghost is not None else [])
     shown = (label, glabel) if side_by_side else (label if g is None else f"{label} (ghost: {glabel})",)
     with FrameRenderer(tr, opts, frame=paths, ghost=None if side_by_side else glabel or None,

@@ -251,3 +251,33 @@ def test_the_poster_is_the_first_frame_without_the_legend_and_shows_the_ball(tmp
     assert _paper_pixels(poster) == 0  # neither legend nor text over the ball in the middle
     centre = poster[50:70, 70:90].astype(int)
     assert np.abs(centre - np.median(poster, axis=(0, 1))).max() > 60  # the ball, not floor
+
+
+def test_the_belief_ghost_is_where_the_robot_believed_it_was(tmp_path):
+    """A run whose law reads its estimate (a gyro biased 0.2 rad/s about z, odometry only) is
+    drawn with its belief as the ghost: the ghost's poses are the recorded belief (x, y and the
+    estimated attitude; z the true height), they part from the truth as the bias turns the
+    estimated heading, and the legend names it. A run that read the truth has no belief: one line."""
+    from spherebot_mj.api import media
+    from spherebot_mj.errors import UsageError
+
+    s = scenario.load("paper-a").replace(**{"simulation.duration": 2.0, "sensing.state": "estimated",
+                                            "sensing.rate": 200.0, "sensing.gyro_bias": [0.0, 0.0, 0.2]})
+    tr = closed_loop.simulate(s)
+    b = tr.believed()
+    assert b is not None and b.model == "belief" and len(b) == len(tr)
+    assert np.array_equal(b.position[:, :2], tr.extras["belief_position"])
+    assert np.array_equal(b.position[:, 2], tr.position[:, 2])
+    assert np.array_equal(b.rotation, tr.extras["belief_rotation"])
+    # the heading error grows as b_z t (the filter's gains pull the tilt, not the heading, back)
+    yaw = np.degrees(np.arccos(np.clip(np.einsum("ni,ni->n", b.rotation[:, :, 0], tr.rotation[:, :, 0]), -1, 1)))
+    assert yaw[-1] > 5.0 > yaw[0]
+    opts = VideoOptions(width=96, height=72, fps=5.0, speed=1.0, end=2.0)
+    frames = media.render_frames(tr, ghost="belief", width=96, height=72, fps=5.0, speed=1.0, end=2.0)
+    plain = video.render_frames(tr, opts)
+    assert frames.shape == plain.shape and np.abs(frames.astype(int) - plain).mean() > 0.1  # drawn
+    assert palette.legend(ghost=render.LABELS["belief"], overlays={"ghost"})[0][0] == "ghost ball (robot's belief)"
+    truth = closed_loop.simulate(scenario.load("paper-a").replace(**{"simulation.duration": 0.1}))
+    assert truth.believed() is None
+    with pytest.raises(UsageError, match="recorded no belief"):
+        media.render_frames(truth, ghost="belief")

@@ -106,10 +106,11 @@ def section(cols: dict[str, np.ndarray], spec: dict[str, Any], figdir: Path, out
             "<p>A start is <i>feasible</i> for a wheel when the bounds allow it: the momentum about the "
             "contact point it holds, conserved on level ground, must sit in the wheels at the claimed end "
             "while the ball spins, within the motors' torque (less the back-EMF) and speed "
-            "(<code>checks/feasibility.py</code>). No law meets the claims from an infeasible start; the "
-            "rate is over the feasible ones, and how fast the converged runs settled is a column of its "
-            f"own. Of {int(feasible.sum())} feasible runs {int(ok[feasible].sum())} met the claims; of "
-            f"{int((~feasible).sum())} infeasible runs {int(ok[~feasible].sum())} did.</p>")
+            "(<code>checks/feasibility.py</code>). No law can hold the exact claimed end from an "
+            "infeasible start; the rate is over the feasible ones, and how fast the converged runs settled "
+            f"is a column of its own. Of {int(feasible.sum())} feasible runs {int(ok[feasible].sum())} met "
+            f"the claims; of {int((~feasible).sum())} infeasible runs {int(ok[~feasible].sum())} did"
+            + _against(cols, ok, feasible) + ".</p>")
     pic = _picture(points, ok, axial, speed, torque, figdir / "wheel-sizing.png", feasible)
     parts.append(f'<img src="{esc(str(pic.relative_to(out)))}" alt="wheel sizing">')
     if split and "momentum_horizontal" in cols:
@@ -124,11 +125,31 @@ def section(cols: dict[str, np.ndarray], spec: dict[str, Any], figdir: Path, out
     return parts + [table(head, rows)]
 
 
+def _against(cols: dict[str, np.ndarray], ok: np.ndarray, feasible: np.ndarray) -> str:
+    """The clause naming the runs that met the claims from a start the bound calls infeasible:
+    how far past the bound they were, and how long their motors sat at their limits."""
+    against = ok & ~feasible
+    if not against.any() or "momentum_horizontal" not in cols:
+        return ""
+    margin = cols["momentum_horizontal"].astype(float)[against] / cols["horizontal_limit"].astype(float)[against]
+    sat = (cols["saturated_fraction"].astype(float)[against] if "saturated_fraction" in cols
+           else np.full(int(against.sum()), np.nan))
+    return (f", against the bound: at {', '.join(f'{m:.0%}' for m in margin)} of their wheels' limit, "
+            f"with a motor at its limit in {', '.join(f'{v:.0%}' for v in sat)} of the samples (the claims "
+            "hold within their tolerances, 1 cm and 0.01 rad/s, which leave the bound's edge a little room)")
+
+
 def _region(cols: dict[str, np.ndarray], ok: np.ndarray, feasible: np.ndarray, path: Path) -> Path:
-    """Each run's |M_h| (N m s) against the most its wheels hold at the claimed end (the closed
-    form, where one applies), coloured by outcome: the diagonal is the bound."""
+    """Left: each run's |M_h| (N m s) against the most its wheels hold at the claimed end (the
+    closed form, where one applies), coloured by outcome: the diagonal is the bound. Right: the
+    same runs' margin (|M_h| over that limit) against their settling time, those that never settled
+    drawn at the horizon: feasibility on one axis, how fast on the other."""
     x, y = cols["horizontal_limit"].astype(float), cols["momentum_horizontal"].astype(float)
-    fig, ax = plt.subplots(figsize=(5.6, 4.4))
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(11.5, 4.4))
+    settle = cols["settling_time"].astype(float) if "settling_time" in cols else np.full(len(x), np.nan)
+    ratio = y / x
+    horizon = float(np.nanmax(settle)) if np.isfinite(settle).any() else 1.0
+    shown = np.where(ok & np.isfinite(settle), settle, 1.08 * horizon)
     for mask, colour, marker, label in (
             (feasible & ok, "#009E73", "o", "feasible, met the claims"),
             (feasible & ~ok, "#E69F00", "o", "feasible, missed them"),
@@ -136,13 +157,20 @@ def _region(cols: dict[str, np.ndarray], ok: np.ndarray, feasible: np.ndarray, p
             (~feasible & ok, "#CC79A7", "*", "infeasible, met them (against the bound)")):
         if mask.any():
             ax.scatter(x[mask], y[mask], s=18, c=colour, marker=marker, label=f"{label} ({int(mask.sum())})")
+            bx.scatter(ratio[mask], shown[mask], s=18, c=colour, marker=marker)
     top = 1.25 * float(np.nanmax(x)) if np.isfinite(x).any() else 1.0
     ax.plot([0, top], [0, top], "k--", lw=1, label="|M_h| = the wheels' limit")
     ax.set_xlim(0, top)
     ax.set_xlabel("the most |M_h| the wheels hold at the claimed end (N m s)")
     ax.set_ylabel("the start's |M_h| about the contact point (N m s)")
     ax.set_title("feasible region: below the diagonal")
-    ax.legend(fontsize=7, loc="upper left")
+    ax.legend(fontsize=7, loc="upper right")
+    bx.axvline(1.0, color="k", ls="--", lw=1)
+    bx.axhline(horizon * 1.04, color="#999999", lw=0.8)
+    bx.set_xlim(0, min(2.5, float(np.nanmax(ratio)) * 1.05) if np.isfinite(ratio).any() else 2.5)
+    bx.set_xlabel("the start's |M_h| over the wheels' limit (1: the bound)")
+    bx.set_ylabel("settling time (s); above the line: never settled")
+    bx.set_title("how fast, against how near the bound")
     fig.savefig(path, dpi=110, bbox_inches="tight")
     plt.close(fig)
     return path

@@ -42,6 +42,10 @@ STATE_ARGS = ("x", "y", "R", "w")
 # frame; zeros for a robot without wheels), to manage the momentum its torque costs them
 MOMENTUM = "wheel_momentum"
 NO_MOMENTUM = (0.0, 0.0, 0.0)
+# a law with state (``control.state``): the parameter named so, right after w (after
+# wheel_momentum), receives the state's current values; the declaration rides on the function
+STATE = "state"
+DECLARED = "__spherebot_law_state__"  # (names, initial) set by ``spherebot_mj.law_state``
 
 
 @dataclass(frozen=True)
@@ -98,6 +102,10 @@ class Law:
       source: a user law's source text (what stored runs keep to be reproduced), or None.
       uses_momentum: the function takes ``wheel_momentum`` (the wheels' axial momentum h,
         body frame, N m s) right after ``w``: ``f(x, y, R, w, wheel_momentum, *values)``.
+      state_names: a law with state (:mod:`.state`): the names of its state's components, in
+        order; ``()`` for a pure law. Such a law takes ``state`` right after ``w`` (after
+        ``wheel_momentum``) and returns the three torques, then d(state)/dt, one a component.
+      state0: the state's initial values, one per name.
 
     Pickled by name and code (``registry`` registers how): a worker process rebuilds the very
     law that ran here, not whatever its file holds there.
@@ -116,6 +124,12 @@ class Law:
     fingerprint: str = "builtin"
     source: str | None = None
     uses_momentum: bool = False  # its signature asks for wheel_momentum right after w
+    state_names: tuple[str, ...] = ()  # a law with state: its components (see control/state.py)
+    state0: tuple[float, ...] = ()
+
+    @property
+    def stateful(self) -> bool:
+        return bool(self.state_names)
 
     @property
     def param_names(self) -> tuple[str, ...]:
@@ -166,6 +180,9 @@ class Law:
 
     def __call__(self, x: Any, y: Any, R: Any, w: Any, values: tuple[Any, ...],
                  h: Any = NO_MOMENTUM) -> Any:
+        if self.state_names:
+            raise TypeError(f"law '{self.name}' has state ({', '.join(self.state_names)}): it runs "
+                            "through control.state.Memory, which holds the state")
         if self.uses_momentum:
             return self.function(x, y, R, w, h, *values)
         return self.function(x, y, R, w, *values)
@@ -203,6 +220,8 @@ def failure_message(name: str, t: float, x: float, y: float, w: Any, *, exc: Bas
         what = f"raised {type(exc).__name__}: {_short(str(exc))}"
     elif note:
         what = note
+    elif hasattr(out, "expected"):  # a law with state's answer (control.state.Refused)
+        what = f"returned {_short(repr(out))}, not {out.expected},"
     else:
         shown = tuple(float(v) for v in out) if isinstance(out, tuple) and all(
             isinstance(v, (int, float)) for v in out) else out
@@ -238,7 +257,8 @@ def answered(name: str, fn: Callable[..., Any], t: float, x: float, y: float, R:
 
 def check_start(law: Law, scenario: Any) -> None:
     """Call a user's law twice on the scenario's initial state, before a run starts: it must
-    answer with three finite torques, the same both times. A law is a pure function of its
+    answer with three finite torques, the same both times (a law with state: on its initial
+    state, torques and rates the same both times). A law is a pure function of its
     arguments (every model calls it at states of its own choosing: the ODE solver's trial
     stages, RK4's four stages a step, the compiled callback on the batch's threads), so a
     law that keeps state is refused here, in one line, rather than run on every path
@@ -252,12 +272,22 @@ def check_start(law: Law, scenario: Any) -> None:
     w = tuple(float(v) for v in i.angular_velocity)
     x, y = (float(v) for v in i.position)
     values = scenario.law_values
-    fn = law.bound(scenario.initial_momentum)
     import numpy as np
 
+    if law.stateful:  # the same state twice: the same torques and the same rates
+        from .state import Memory
+
+        memory, h = Memory(law), scenario.initial_momentum
+        fn = lambda x, y, R, w, *v: memory(x, y, R, w, v, h)  # noqa: E731
+    else:
+        fn = law.bound(scenario.initial_momentum)
     with np.errstate(all="ignore"):
         first = answered(law.name, fn, 0.0, x, y, R, w, *values)
+        if law.stateful:
+            first = (*first, *memory.rate) if first is not None else None
         second = answered(law.name, fn, 0.0, x, y, R, w, *values)
+        if law.stateful:
+            second = (*second, *memory.rate) if second is not None else None
     assert first is not None and second is not None  # strict: a failure raised
     same = all(a == b or (a != a and b != b) for a, b in zip(first, second))
     if not same:
@@ -304,12 +334,38 @@ def from_function(name: str, fn: Callable[..., Any], **declared: Any) -> Law:
     if any(p.name == MOMENTUM for p in ps[5 if uses_momentum else 4:]):
         raise ScenarioError(f"controller.law = '{name}': {MOMENTUM} must come right after w in the "
                             f"signature, (x, y, R, w, {MOMENTUM}, p1, ...), got {sig}")
+    first = 5 if uses_momentum else 4
+    names, state0 = _declared_state(name, fn, [p.name for p in ps], first, sig)
     params = []
-    for p in ps[5 if uses_momentum else 4:]:
+    for p in ps[first + (1 if names else 0):]:
         default = None if p.default is inspect.Parameter.empty else p.default
         if default is not None and (isinstance(default, bool) or not isinstance(default, (int, float))):
             raise ScenarioError(
                 f"controller.law = '{name}': parameter {p.name} has the default {default!r}; "
                 "parameters are floats")
         params.append(Param(p.name, None if default is None else float(default)))
-    return Law(name=name, function=fn, params=tuple(params), uses_momentum=uses_momentum, **declared)
+    return Law(name=name, function=fn, params=tuple(params), uses_momentum=uses_momentum,
+               state_names=names, state0=state0, **declared)
+
+
+def _declared_state(name: str, fn: Any, params: list[str], first: int,
+                    sig: Any) -> tuple[tuple[str, ...], tuple[float, ...]]:
+    """The state a law declares (``@spherebot_mj.law_state``) and takes as ``state`` right after
+    w (after wheel_momentum): (names, initial values), or ((), ()) for a pure law. A one-line
+    ScenarioError when the declaration and the signature disagree."""
+    declared = getattr(fn, DECLARED, None)
+    where = "(x, y, R, w, wheel_momentum, state, p1, ...)" if first == 5 else "(x, y, R, w, state, p1, ...)"
+    takes = len(params) > first and params[first] == STATE
+    if STATE in params[first + (1 if takes else 0):] or (STATE in params[:first]):
+        raise ScenarioError(f"controller.law = '{name}': {STATE} must come right after "
+                            f"{'wheel_momentum' if first == 5 else 'w'} in the signature, {where}, got {sig}")
+    if takes and declared is None:
+        raise ScenarioError(f"controller.law = '{name}': it takes '{STATE}' but declares none: decorate it "
+                            "with @spherebot_mj.law_state((\"name\", ...)) naming the state's components "
+                            "(see docs/laws.md)")
+    if declared is not None and not takes:
+        raise ScenarioError(f"controller.law = '{name}': it declares a state ({', '.join(declared[0])}) but "
+                            f"takes no '{STATE}' parameter: its signature must be {where}, got {sig}")
+    if declared is None:
+        return (), ()
+    return tuple(declared[0]), tuple(float(v) for v in declared[1])

@@ -89,9 +89,17 @@ def line_of_sight(x, y, R, w, radius, mass, J1, J2, J3,  # type: ignore[no-untyp
     df = -f * f * f * (ur * dur + ui * dui) * q
     ucr, uci = f * ur, f * ui
     ducr, duci = f * dur + df * ur, f * dui + df * ui
-    # Omega_d = (-Im U_c, Re U_c, s) and its rate; w_d = R^T Omega_d
-    od1, od2, od3 = -uci, ucr, s
-    dd1, dd2 = -duci, ducr
+    # Omega_d = (-Im U_c, Re U_c, s) and its rate
+    return track(R, w, -uci, ucr, s, -duci, ducr, radius, mass, J1, J2, J3, kw)
+
+
+def track(R, w, od1, od2, od3, dd1, dd2, radius, mass, J1, J2, J3, kw):  # type: ignore[no-untyped-def]
+    """The inner loop (the module docstring's): the computed torque (N m, body) that tracks the
+    spatial angular velocity Omega_d = (od1, od2, od3) (rad/s), of rate (dd1, dd2, 0), with gain
+    kw (1/s) on the rolling model's inertia with the believed radius, mass and J."""
+    r11, r12, r13, r21, r22, r23, r31, r32, r33 = R
+    w1, w2, w3 = w
+    # w_d = R^T Omega_d
     wd1 = r11 * od1 + r21 * od2 + r31 * od3
     wd2 = r12 * od1 + r22 * od2 + r32 * od3
     wd3 = r13 * od1 + r23 * od2 + r33 * od3

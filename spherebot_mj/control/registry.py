@@ -8,6 +8,9 @@
   (``los_budget``);
 * ``"los-momentum"``: the same, budgeting the momentum a spinning or moving start holds
   (``los_momentum``);
+* ``"los-slope"``: the line-of-sight law on the slope it believes (``los_slope``);
+* ``"los-integral"``: the line-of-sight law with integral action, a law with state
+  (``los_integral``, :mod:`.state`), that holds the target on a slope it does not know;
 * ``"path/to/file.py:function"`` or ``"package.module:function"``: a user's law that
   follows the contract of ``law``.
 
@@ -44,6 +47,7 @@ from ..errors import ScenarioError
 from .law import Law, Param, from_function
 from .los import los_law
 from .los_budget import los_budget
+from .los_integral import los_integral
 from .los_momentum import los_momentum
 from .los_slope import los_slope
 from .paper import torque_law
@@ -109,6 +113,18 @@ BUILTIN: dict[str, Law] = {
                 Param("s", 1.0, "rad/s, spin about the normal at rest (sign: sense)", nonzero=True),
                 *_LOS_LOOP,
                 Param("direction", 1.0, "+1: Z_b onto +n; -1: onto -n", choices=(1.0, -1.0))),
+    ),
+    "los-integral": Law(
+        name="los-integral", function=los_integral, builtin=True, spin="s", direction="direction",
+        guarantees=("position", "spin", "line_of_sight"), state_names=("ix", "iy"), state0=(0.0, 0.0),
+        summary="the line-of-sight law with integral action on the position error (a law with state): "
+                "a triple pole at -sigma; it holds the target on a slope it does not know",
+        params=(*_ROBOT,
+                Param("s", 1.0, "rad/s, spin about the vertical at rest (sign: sense)", nonzero=True),
+                Param("sigma", 0.5, "1/s, triple pole of the outer loop", positive=True),
+                *_LOS_LOOP[1:],
+                Param("e_max", 0.5, "m, bound on the position error the integral takes", positive=True),
+                Param("direction", 1.0, "+1: Z_b onto +Z_i; -1: onto -Z_i", choices=(1.0, -1.0))),
     ),
 }
 

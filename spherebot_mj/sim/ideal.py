@@ -30,6 +30,7 @@ from scipy.integrate import DOP853
 from .. import ground, so3
 from ..control.gains import Gains, clip3, saturate
 from ..control.law import NO_MOMENTUM, answered, check_start
+from ..control.state import Memory
 from ..errors import DivergenceError, LawError
 from ..scenario import Scenario
 from . import divergence, ideal_guard, ideal_wheels
@@ -83,11 +84,14 @@ def angular_acceleration(
     return np.stack(np.broadcast_arrays(*out), axis=-1)
 
 
-def _applied(scenario: Scenario) -> Callable[..., tuple[float, float, float]]:
+def _applied(scenario: Scenario, memory: Memory | None = None) -> Callable[..., tuple[float, float, float]]:
     """The torque applied at (t, x, y, R, w): the scenario's law (no wheels: h = 0), within the
-    torque limit; a law that fails raises :class:`LawError` (``answered``, strict)."""
+    torque limit; a law that fails raises :class:`LawError` (``answered``, strict). A law with
+    state runs through ``memory`` (its state set by the caller, its rate left there)."""
     gains = Gains.from_scenario(scenario)
-    law, values, name = gains.law.bound(NO_MOMENTUM), gains.values, gains.law.name
+    values, name = gains.values, gains.law.name
+    law = (gains.law.bound(NO_MOMENTUM) if memory is None
+           else lambda x, y, R, w, *v: memory(x, y, R, w, v))
     lim = gains.torque_limit
 
     def applied(t: float, px: float, py: float, R: tuple, w: tuple) -> tuple[float, float, float]:
@@ -101,16 +105,18 @@ def _applied(scenario: Scenario) -> Callable[..., tuple[float, float, float]]:
     return applied
 
 
-def rhs_factory(scenario: Scenario, model: str) -> Callable[[float, np.ndarray], np.ndarray]:
+def rhs_factory(scenario: Scenario, model: str, *, memory: Memory | None = None
+                ) -> Callable[[float, np.ndarray], np.ndarray]:
     """The ODE right-hand side f(t, y) on y = (x, y, R row-major (9), w (3)); floats inside.
 
     The control is the scenario's law (``controller.law``); a law that raises, or returns
     anything but three finite numbers, raises :class:`LawError` naming the time and state.
+    A law with state runs through ``memory`` (see :func:`with_state`).
     """
     n = sloped(scenario, model)
     if n is not None:
-        return _sloped_rhs(scenario, model, n)
-    applied = _applied(scenario)
+        return _sloped_rhs(scenario, model, n, memory)
+    applied = _applied(scenario, memory)
     r = scenario.robot.radius
     J1, J2, J3 = scenario.robot.inertia
     mr2 = plant_mass(scenario, model) * r * r
@@ -143,11 +149,11 @@ def sloped(scenario: Scenario, model: str) -> tuple[float, float, float] | None:
     return scenario.ground.tilted if model == "rolling" else None
 
 
-def _sloped_rhs(scenario: Scenario, model: str, n: tuple[float, float, float]
+def _sloped_rhs(scenario: Scenario, model: str, n: tuple[float, float, float], memory: Memory | None = None
                 ) -> Callable[[float, np.ndarray], np.ndarray]:
     """The rolling model on a slope: x' = (Omega x r n_p)_xy, and gravity's moment about the
     contact point joins the torque (:func:`spherebot_mj.ground.rolling_terms`)."""
-    applied = _applied(scenario)
+    applied = _applied(scenario, memory)
     r = scenario.robot.radius
     J1, J2, J3 = scenario.robot.inertia
     mass = plant_mass(scenario, model)
@@ -172,6 +178,19 @@ def _sloped_rhs(scenario: Scenario, model: str, n: tuple[float, float, float]
     return rhs
 
 
+def with_state(plain: Callable[[float, np.ndarray], np.ndarray], memory: Memory,
+               m: int) -> Callable[[float, np.ndarray], np.ndarray]:
+    """The right-hand side on (y, z): the model's ``plain`` one on y (its first ``m`` entries),
+    its law reading the state z (the rest) through ``memory``, then z' = the law's rate."""
+
+    def rhs(t: float, y: np.ndarray) -> np.ndarray:
+        memory.z = tuple(y[m:].tolist())
+        dy = plain(t, y[:m])
+        return np.concatenate([dy, memory.rate])
+
+    return rhs
+
+
 def simulate(
     scenario: Scenario,
     model: str = "rolling",
@@ -189,7 +208,8 @@ def simulate(
         a run); an exception it raises is the caller's and propagates unchanged.
     Returns:
       A Trajectory; extras ``angular_acceleration`` (N, 3) and, for rolling,
-      ``mu_required`` (N,). info: orthogonality_drift, nfev, steps, wall_time_s.
+      ``mu_required`` (N,); a law with state: ``law_state`` (N, n), its state integrated with
+      the model's (DOP853). info: orthogonality_drift, nfev, steps, wall_time_s.
     Raises:
       DivergenceError: the state or its acceleration left MuJoCo's bounds
         (:data:`~.divergence.MAX_VALUE`) or stopped being finite, the solver failed, or it
@@ -201,13 +221,18 @@ def simulate(
     mass = plant_mass(scenario, model)
     start = time.perf_counter()
     wheeled = scenario.wheels is not None
-    plain = ideal_wheels.rhs_factory(scenario, mass) if wheeled else rhs_factory(scenario, model)
-    rhs = ideal_guard.Guarded(plain)  # a law fed a state that blew up: the model diverged
+    memory = Memory(scenario.law) if scenario.law.stateful else None  # the state joins the ODE's
+    plain = (ideal_wheels.rhs_factory(scenario, mass, memory=memory) if wheeled
+             else rhs_factory(scenario, model, memory=memory))
     t_grid = scenario.sample_times
     y0 = np.concatenate(
         [scenario.initial.position, np.ravel(scenario.initial.rotation), scenario.initial.angular_velocity,
          ideal_wheels.initial_state(scenario) if wheeled else []]
     )
+    if memory is not None:
+        plain = with_state(plain, memory, len(y0))
+        y0 = np.concatenate([y0, scenario.law.state0])
+    rhs = ideal_guard.Guarded(plain)  # a law fed a state that blew up: the model diverged
     who = f"{scenario.name}/{model}"
     rows = [y0]
     report = max(1, (len(t_grid) - 1) // _CHUNKS)  # samples between progress reports
@@ -259,26 +284,33 @@ def simulate(
 
 
 def recorded_torques(gains: Gains, x: np.ndarray, y: np.ndarray, R: np.ndarray, w: np.ndarray,
-                     t: np.ndarray, *, strict: bool = True) -> np.ndarray:
+                     t: np.ndarray, *, strict: bool = True, z: np.ndarray | None = None) -> np.ndarray:
     """The law's torque (N, 3), N m, at each recorded state, actuator limits applied.
 
     Built-in laws are evaluated on the arrays at once; a user's law sample by sample on
     floats, as the solver called it (so a law that only takes floats works). With
     ``strict`` a failure raises :class:`LawError` at its sample; otherwise (a partial run,
-    whose last state may be what failed) its row is NaN.
+    whose last state may be what failed) its row is NaN. A law with state reads its state
+    ``z`` (N, n) at each sample.
     """
     n = len(x)
-    if gains.law.builtin:
+    memory = Memory(gains.law) if gains.law.stateful else None
+    if gains.law.builtin and memory is None:
         entries = [R[:, i, j] for i in range(3) for j in range(3)]
         with np.errstate(all="ignore"):
             out = gains.torque(x, y, entries, [w[:, k] for k in range(3)])
         tau = np.column_stack(np.broadcast_arrays(*out, x))[:, :3]
         return saturate(tau, gains)
     tau = np.full((n, 3), np.nan)
+    law = gains.torque
+    if memory is not None:
+        law = lambda x, y, R, w: memory(x, y, R, w, gains.values)  # noqa: E731
     for i in range(n):
         xi, yi, Ri, wi = float(x[i]), float(y[i]), tuple(R[i].ravel().tolist()), tuple(w[i].tolist())
+        if memory is not None and z is not None:
+            memory.z = tuple(z[i].tolist())
         with np.errstate(all="ignore"):  # a failing law's NaN is said by answered, once
-            ok = answered(gains.law.name, gains.torque, float(t[i]), xi, yi, Ri, wi, strict=strict)
+            ok = answered(gains.law.name, law, float(t[i]), xi, yi, Ri, wi, strict=strict)
         if ok is not None:
             tau[i] = ok
     return saturate(tau, gains)
@@ -299,13 +331,15 @@ def _trajectory(
     tilt = scenario.ground.tilted  # the centre's height over the floor (the paper's model: for display)
     z = np.full(n, r) if tilt is None else ground.height(Y[:, 0], Y[:, 1], tilt) + r / tilt[2]
     position = np.column_stack([Y[:, 0], Y[:, 1], z])
+    nz = len(scenario.law.state_names)
+    Z = Y[:, Y.shape[1] - nz:] if nz else None  # a law with state: its state, the ODE's last entries
     if scenario.wheels is not None:
-        got = ideal_wheels.record(scenario, mass, R, omega, Y[:, 14:], Y[:, 0], Y[:, 1], t_grid[:n],
-                                  strict=strict)
+        got = ideal_wheels.record(scenario, mass, R, omega, Y[:, 14:Y.shape[1] - nz], Y[:, 0], Y[:, 1],
+                                  t_grid[:n], strict=strict, z=Z)
         tau, wdot = got.pop("torque"), got.pop("angular_acceleration")
         extras = {"angular_acceleration": wdot, **got}
     else:
-        tau = recorded_torques(gains, Y[:, 0], Y[:, 1], R, omega, t_grid[:n], strict=strict)
+        tau = recorded_torques(gains, Y[:, 0], Y[:, 1], R, omega, t_grid[:n], strict=strict, z=Z)
         wdot = angular_acceleration(R, omega, tau, np.asarray(scenario.robot.inertia), mass * r * r,
                                     normal=slope, mgr=mass * g * r)
         extras = {"angular_acceleration": wdot}
@@ -315,6 +349,8 @@ def _trajectory(
             extras["mu_required"] = r * np.linalg.norm(spatial[:, :2], axis=1) / g
         else:  # the centre's acceleration r Omega' x n_p (n_p constant), against the slope
             extras["mu_required"] = ground.friction_needed(r * np.cross(spatial, slope), slope, g)
+    if Z is not None:
+        extras["law_state"] = Z.copy()
     return Trajectory(
         t=t_grid[:n], position=position, rotation=R, angular_velocity=omega, torque=tau,
         model=model, scenario=scenario, extras=extras, info=info,

@@ -86,10 +86,12 @@ class Plant:
         return wdot, [q[i] - self.b * W[i] for i in range(self.k)]
 
 
-def rhs_factory(scenario: Scenario, mass: float) -> Callable[[float, np.ndarray], np.ndarray]:
-    """f(t, y) on y = (x, y, R row-major (9), w (3), h (k)); a law that fails raises LawError."""
+def rhs_factory(scenario: Scenario, mass: float, *, memory: Any = None
+                ) -> Callable[[float, np.ndarray], np.ndarray]:
+    """f(t, y) on y = (x, y, R row-major (9), w (3), h (k)); a law that fails raises LawError.
+    A law with state runs through ``memory`` (``control.state.Memory``, set by the caller)."""
     gains = Gains.from_scenario(scenario)
-    law, values, name = gains.law, gains.values, gains.law.name
+    law, values, name = memory if memory is not None else gains.law, gains.values, gains.law.name
     plant = Plant(scenario, mass)
     r = scenario.robot.radius
 
@@ -127,10 +129,17 @@ def initial_state(scenario: Scenario) -> np.ndarray:
 
 
 def record(scenario: Scenario, mass: float, R: np.ndarray, omega: np.ndarray, h: np.ndarray,
-           x: np.ndarray, y: np.ndarray, t: np.ndarray, *, strict: bool) -> dict[str, Any]:
+           x: np.ndarray, y: np.ndarray, t: np.ndarray, *, strict: bool, z: np.ndarray | None = None
+           ) -> dict[str, Any]:
     """What a wheeled idealized run records at its samples: the law's torque through the
-    drive and the motors, the wheels' speeds, what the shell got, and w' (N, ...)."""
+    drive and the motors, the wheels' speeds, what the shell got, and w' (N, ...); a law with
+    state reads its state ``z`` (N, n) at each sample."""
+    from ..control.state import Memory
+
     gains = Gains.from_scenario(scenario)
+    memory = Memory(gains.law) if gains.law.stateful else None
+    law = gains.torque if memory is None else (
+        lambda x, y, R, w, h: memory(x, y, R, w, gains.values, h))
     plant = Plant(scenario, mass)
     n = len(t)
     k = plant.k
@@ -142,8 +151,10 @@ def record(scenario: Scenario, mass: float, R: np.ndarray, omega: np.ndarray, h:
         Wi = plant.speeds(w, h[i].tolist())
         W[i] = Wi
         xi, yi, Ri, hi = float(x[i]), float(y[i]), tuple(R[i].ravel().tolist()), plant.momentum(w, Wi)
+        if memory is not None and z is not None:
+            memory.z = tuple(z[i].tolist())
         with np.errstate(all="ignore"):  # a failing law's NaN is said by answered, once
-            tau = answered(gains.law.name, gains.torque, float(t[i]), xi, yi, Ri, w, hi, strict=strict)
+            tau = answered(gains.law.name, law, float(t[i]), xi, yi, Ri, w, hi, strict=strict)
         if tau is None:
             continue
         qi = plant.motors(tau, w, Wi)

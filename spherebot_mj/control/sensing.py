@@ -4,7 +4,8 @@ Shared by the single-run callback (:mod:`spherebot_mj.sim.closed_loop`) and the 
 (:mod:`spherebot_mj.sim.engine`), written in component arithmetic so both compute the
 same numbers:
 
-* Zero-order hold: with ``controller.rate`` set, a new torque is computed on every
+* Zero-order hold: with ``controller.rate`` set (or a law with state, whose state advances
+  once an update: :mod:`.state`), a new torque is computed on every
   ``hold`` physics steps (``hold = 1 / (rate * timestep)``) and held in between (also
   through RK4's stages).
 * Noise, drawn afresh at every controller update from ``default_rng(noise_seed)`` in
@@ -42,9 +43,9 @@ def hold_steps(s: Scenario) -> int:
 
 
 def held(s: Scenario) -> bool:
-    """True when the control is computed once per update and held (rate or noise set, or the
-    law reads the estimator's belief)."""
-    return s.controller.rate is not None or noisy(s) or estimated(s)
+    """True when the control is computed once per update and held (rate or noise set, the
+    law reads the estimator's belief, or it has state: ``control.state``)."""
+    return s.controller.rate is not None or noisy(s) or estimated(s) or s.law.stateful
 
 
 def estimated(s: Scenario) -> bool:

@@ -141,6 +141,7 @@ class BatchMemory:
         self.z = tuple(np.full(n, v) for v in law.state0)
         self.used = self.z
         self.refused: dict[int, Refused] = {}
+        self.pending = np.full((len(law.state_names), n), np.nan)
 
     def torques(self, x: Any, y: Any, R: Any, w: Any, values: tuple[Any, ...], h: Any,
                 active: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -173,6 +174,26 @@ class BatchMemory:
                                           tuple(float(c[j]) for c in self.z))  # said if not finite
         for j in self.refused:
             out[:3, j] = np.nan
-        self.used = self.z
-        self.z = tuple(np.where(active, a + self.dt * b, a) for a, b in zip(self.z, out[3:]))
+        self.commit(out[3:], active)
         return out[0], out[1], out[2]
+
+    def one(self, j: int, x: float, y: float, R: Any, w: Any, values: tuple[float, ...], h: Any) -> Any:
+        """Robot ``j``'s torques at its own state (or a :class:`Refused`), on floats; its rate is
+        kept for :meth:`commit` (the engine's robot-by-robot path, after a law raised)."""
+        mem = Memory(self.law)
+        mem.z = tuple(float(c[j]) for c in self.z)
+        got = mem(x, y, R, w, values, h)
+        if not isinstance(got, Refused):
+            self.pending[:, j] = mem.rate
+        return got
+
+    def begin(self) -> None:
+        """Before robot-by-robot calls of :meth:`one`: no rates yet (NaN)."""
+        self.pending = np.full((len(self.law.state_names), self.n), np.nan)
+
+    def commit(self, rate: Any = None, active: Any = None) -> None:
+        """z <- z + dt * rate for the ``active`` robots (default: the rates :meth:`one` kept)."""
+        rate = self.pending if rate is None else rate
+        ok = np.ones(self.n, bool) if active is None else active
+        self.used = self.z
+        self.z = tuple(np.where(ok, a + self.dt * b, a) for a, b in zip(self.z, rate))

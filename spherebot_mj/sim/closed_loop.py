@@ -39,6 +39,7 @@ from ..actuation import body_torque, wheels
 from ..control import compiled, sensing
 from ..control.gains import Gains
 from ..control.law import check_start, failure_message, three_torques
+from ..control.state import Memory
 from ..errors import CallbackError, DivergenceError, LawError
 from ..scenario import Scenario
 from . import divergence, sensed
@@ -76,7 +77,7 @@ def _checked(law: Any, name: str) -> Callable[..., Any]:
 
 
 def make_callback(
-    gains: Gains, *, scenario: Scenario | None = None, clock: Clock | None = None,
+    gains: Gains, *, scenario: Scenario | None = None, clock: Clock | None = None, memory: Any = None,
 ) -> Callable[..., None]:
     """An ``mjcb_control`` callback evaluating the law of ``gains`` on MuJoCo's state.
 
@@ -84,9 +85,10 @@ def make_callback(
     writes ctrl; actuator limits (ctrlrange) are applied by MuJoCo. With a scenario
     whose controller has a rate or noise (see :mod:`spherebot_mj.control.sensing`), a new
     torque is computed only at the first call of every ``hold``-th step (``clock``
-    counts steps) and held otherwise.
+    counts steps) and held otherwise. A law with state runs through ``memory`` (the run's
+    :class:`~spherebot_mj.control.state.Memory`, advanced once an update).
     """
-    law, values = _checked(gains.law, gains.law.name), gains.values
+    law, values = _checked(gains.law if memory is None else memory, gains.law.name), gains.values
     act = actuation.of(scenario) if scenario is not None else body_torque
     drive, momentum = act.drive(scenario), act.momentum(scenario)
     if scenario is not None and scenario.wheels is not None:  # the motors' work, stage by stage
@@ -161,7 +163,8 @@ def simulate(
     Returns:
       A Trajectory (model "mujoco") with extras qpos (N, 7), qvel (N, 6),
       linear_velocity (N, 3) and the contact diagnostics of
-      :func:`~spherebot_mj.sim.diagnostics.contact_diagnostics`.
+      :func:`~spherebot_mj.sim.diagnostics.contact_diagnostics`; a law with state (held, in
+      Python): ``law_state`` (N, n).
     Raises:
       DivergenceError: with the time, the reason and the state; ``.partial`` holds
         the samples recorded before it.
@@ -192,15 +195,19 @@ def simulate(
         use_compiled = compiled.usable(scenario, model, data)  # checks model and data
     elif use_compiled:
         if sensing.held(scenario):
-            raise CallbackError("use_compiled=True: the compiled callback runs no controller rate or "
-                                "noise; pass use_compiled=None or False")
+            raise CallbackError("use_compiled=True: the compiled callback runs no controller rate, noise or "
+                                "law with state; pass use_compiled=None or False")
         compiled.check(model, data, nvalues=len(law.params), plan=plan, ndata=len(act.data(scenario)))
     estimator = None
+    # a law with state: its state, one forward-Euler update per controller update (control/state.py)
+    memory = Memory(law, dt=sensing.hold_steps(scenario) * dt) if law.stateful else None
+    if memory is not None:
+        rec["law_state"] = np.empty((n, len(law.state_names)))
     if use_compiled:
         callback: Any = compiled.callback(law, plan)
     elif sensing.estimated(scenario):  # the law reads the estimator's belief
-        callback = sensed.make_callback(scenario, _checked(law, law.name), scenario.law_values, clock,
-                                        model, qpos0)
+        callback = sensed.make_callback(scenario, _checked(memory or law, law.name), scenario.law_values,
+                                        clock, model, qpos0)
         estimator = callback.estimator
         if scenario.wheels is not None:  # the motors' work, stage by stage, as make_callback's
             on_estimate, add = callback, work_tally(scenario)
@@ -212,7 +219,7 @@ def simulate(
         rec["belief"] = np.empty((n, sensed.BELIEF))
         mujoco.mj_forward(model, data)  # the IMU's first reading: the sensors at the start
     else:
-        callback = make_callback(Gains.from_scenario(scenario), scenario=scenario, clock=clock)
+        callback = make_callback(Gains.from_scenario(scenario), scenario=scenario, clock=clock, memory=memory)
     per_step = sensing.held(scenario) and not use_compiled  # the held callback reads the clock
     body = model.body(BODY).id
     rk4 = model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4  # its stages overwrite derived fields
@@ -260,6 +267,8 @@ def simulate(
             rec[name][i] = value
         if estimator is not None:
             rec["belief"][i] = sensed.belief_row(estimator)
+        if memory is not None:  # the state the torque in force was computed with
+            rec["law_state"][i] = memory.used
 
     filled = 0
     next_report = 1.0
@@ -337,6 +346,8 @@ def _trajectory(scenario: Scenario, rec: dict, n: int, info: dict) -> Trajectory
     extras.update(qpos=qpos, qvel=qvel, linear_velocity=qvel[:, 0:3])
     if "belief" in rec:
         extras.update(sensed.extras(rec["belief"][:n]))
+    if "law_state" in rec:  # a law with state: (N, n), as of the controller's last update
+        extras["law_state"] = rec["law_state"][:n].copy()
     delivered = rec["torque"][:n].copy()
     torque = delivered
     if scenario.wheels is not None:  # the motors' torques, and what they give the shell

@@ -19,7 +19,8 @@ Two ways to run the controller, both giving the single-run path's trajectories
   timestep (measured on paper-a at 1 ms: about 1.4e-3 in qpos during the first
   seconds; see tests/test_engine.py). With a controller rate or noise
   (:mod:`spherebot_mj.control.sensing`) both paths hold the control over each update, and
-  agree bit for bit for every integrator.
+  agree bit for bit for every integrator. So does a law with state (:mod:`spherebot_mj.control.state`):
+  held, each robot's state its own array entry, advanced once an update.
 
 Contact diagnostics without per-robot MjData: the contact force is m (a - g)
 (actuators apply pure torques), so friction utilization is |a_xy| / (mu (a_z + g))
@@ -44,6 +45,7 @@ from ..actuation import wheels, wheels_math
 from ..control import compiled, sensing
 from ..control.gains import Gains, saturate
 from ..control.law import check_start, failure_message, three_torques
+from ..control.state import BatchMemory
 from ..errors import LawError, ScenarioError
 from ..scenario import Scenario
 from . import divergence
@@ -76,6 +78,7 @@ class BatchResult:
     slip_speed: np.ndarray
     friction_utilization: np.ndarray
     final_angular_velocity: np.ndarray  # (N, 3)
+    law_state: np.ndarray | None = None  # (N, S, n) a law with state's, when recorded (control/state.py)
     diverged: list[str | None] = field(default_factory=list)  # why it stopped, per robot (None: ran)
     law_failed: list[bool] = field(default_factory=list)  # it stopped because its law failed
     wheels: list[dict] = field(default_factory=list)  # per robot, its wheels' summary (wheeled robots)
@@ -236,6 +239,9 @@ def simulate_batch(
     wheel_noises = ([sensing.WheelNoise(s.controller.noise_seed, k_w) for s in scenarios]
                     if noises is not None and wheeled else [])
     sigma_w = np.array([s.controller.noise_wheel_speed for s in scenarios])
+    # a law with state: one state per robot (arrays (N,)), advanced once an update (control/state.py)
+    memory = BatchMemory(law, n, hold * dt) if law.stateful else None
+    rec_z = np.full((n, S, len(law.state_names)), np.nan) if record and memory is not None else None
 
     def control() -> None:
         if held and counter[0] % hold:
@@ -257,18 +263,23 @@ def simulate_batch(
             with np.errstate(all="ignore"):
                 h = (wheels_math.momentum(w[0], w[1], w[2], Wm, wheel_data, k_w) if wheeled
                      else (zero, zero, zero))
-                out = gains.torque_batch(x, y, R, w, h)
+                out = (gains.torque_batch(x, y, R, w, h) if memory is None
+                       else memory.torques(x, y, R, w, gains.values, h, active))
                 if len(out) != 3:
                     raise ValueError(f"{len(out)} torques")
                 tau = np.stack([np.broadcast_to(np.asarray(t, dtype=float), (n,)) for t in out])
             bad = ~np.isfinite(tau).all(axis=0) & active
         except Exception:  # noqa: BLE001 - a law that raises for some robot: find which, robot by robot
             tau, bad = np.zeros((3, n)), np.zeros(n, bool)
+            if memory is not None:
+                memory.begin()
             for j in np.flatnonzero(active):
                 one = Gains(law=gains.law, values=tuple(np.atleast_1d(v)[j] for v in gains.values))
                 xj, yj, wj = float(x[j]), float(y[j]), tuple(float(c[j]) for c in w)
+                Rj, hj = tuple(float(r[j]) for r in R), tuple(float(c[j]) for c in h)
                 try:
-                    got = one.torque(xj, yj, tuple(float(r[j]) for r in R), wj, tuple(float(c[j]) for c in h))
+                    got = (one.torque(xj, yj, Rj, wj, hj) if memory is None
+                           else memory.one(j, xj, yj, Rj, wj, one.values, hj))
                 except Exception as exc:  # noqa: BLE001
                     fail(np.array([j]), failure_message(gains.law.name, counter[0] * dt, xj, yj, wj,
                                                         exc=exc), law=True)
@@ -279,9 +290,13 @@ def simulate_batch(
                                                         out=got), law=True)
                     continue
                 tau[:, j] = ok
+            if memory is not None:
+                memory.commit()
         for j in np.flatnonzero(bad):
+            said = memory.refused.get(j) if memory is not None else None  # a law with state's answer
             fail(np.array([j]), failure_message(gains.law.name, counter[0] * dt, float(x[j]), float(y[j]),
-                                                tuple(float(c[j]) for c in w), out=tuple(tau[:, j].tolist())),
+                                                tuple(float(c[j]) for c in w),
+                                                out=said or tuple(tau[:, j].tolist())),
                  law=True)
         if not active.all():
             tau[:, ~active] = 0.0  # robots that failed stay put until the batch ends
@@ -325,6 +340,8 @@ def simulate_batch(
         buf_i.append(i)
         if rec_q is not None and rec_v is not None:
             rec_q[:, i], rec_v[:, i] = q, v
+        if rec_z is not None and memory is not None:  # the state the torque in force was computed with
+            rec_z[:, i] = np.stack(memory.used, axis=1)
         if wheeled:  # what the motors delivered at the sample's state, and the wheels' speeds
             wheel_q[:, i], wheel_W[:, i] = delivered(v[:, 6:6 + k_w]), v[:, 6:6 + k_w]
             wheel_q[~active, i] = np.nan
@@ -497,7 +514,7 @@ def simulate_batch(
     wheel_rows = ([wheels.summary(s0.sample_times, wheel_W[j], wheel_q[j], float(tau_s[j]), float(w0[j]))
                    for j in range(n)] if wheeled else [])
     return BatchResult(
-        t=s0.sample_times, qpos=rec_q, qvel=rec_v, final_angular_velocity=qvel[:, 3:6].copy(),
+        t=s0.sample_times, qpos=rec_q, qvel=rec_v, final_angular_velocity=qvel[:, 3:6].copy(), law_state=rec_z,
         diverged=diverged, law_failed=law_failed.tolist(), wall_time_s=time.perf_counter() - start,
         setup_s=setup_s, steps=(S - 1) * k, wheels=wheel_rows, **out,
     )

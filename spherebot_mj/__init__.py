@@ -31,7 +31,7 @@ _WHERE = {
     "render_frames": "api.media", "write_video": "api.media", "view": "video.viewer",
     "sweep": "api.sweeps", "load_sweep": "api.sweeps", "SweepTable": "api.sweeps",
     "Scenario": "scenario", "Trajectory": "sim.trajectory",
-    "Law": "control.law", "laws": "control.registry", "resolve_law": "control.registry",
+    "Law": "control.law", "law_state": "control.state", "laws": "control.registry", "resolve_law": "control.registry",
     "SpherebotError": "errors", "ScenarioError": "errors", "SimulationError": "errors",
     "UsageError": "errors", "SpecError": "sweeps.spec", "ViewerError": "video.viewer",
     "EngineError": "errors",
@@ -42,7 +42,7 @@ __all__ = [  # tests/test_api.py checks it lists exactly what _WHERE offers
     "DEFAULT_SCENARIOS", "EngineError", "Law", "Metrics", "Scenario", "ScenarioError",
     "SimulationError", "SpecError", "SpherebotError", "SweepTable", "Trajectory", "UsageError",
     "ValidationResult", "Verdict", "ViewerError",
-    "__version__", "laws", "load_scenario", "load_sweep", "metrics", "render_frames",
+    "__version__", "law_state", "laws", "load_scenario", "load_sweep", "metrics", "render_frames",
     "resolve_law", "simulate", "sweep", "validate", "view", "write_video",
 ]
 
@@ -53,6 +53,7 @@ if TYPE_CHECKING:
     from .api.validation import DEFAULT_SCENARIOS, ValidationResult, Verdict, validate
     from .control.law import Law
     from .control.registry import names as laws
+    from .control.state import law_state
     from .control.registry import resolve as resolve_law
     from .errors import EngineError, ScenarioError, SimulationError, SpherebotError, UsageError
     from .scenario import Scenario

@@ -74,6 +74,17 @@ for _law in ("paper", "los"):
 # target with Z_b and the spin along the normal, so its claims about the vertical still miss
 BUILTIN["slope-los-slope-a"] = {**BUILTIN["slope-los-a"], "name": "slope-los-slope-a",
                                 "controller": {"law": "los-slope"}}
+# ... and the line-of-sight law with integral action (control/los_integral.py), which believes
+# level ground, from both paper starts. Required (issue 26): the position within 1 mm over the
+# tail of 60 s (measured in MuJoCo: 0.82 mm from a, 0.85 mm from b; tests/control/
+# test_los_integral.py); its spin and line of sight, about the vertical, miss by the slope: measured.
+for _k in ("a", "b"):
+    BUILTIN[f"slope-los-integral-{_k}"] = {
+        **BUILTIN[f"los-{_k}"], "name": f"slope-los-integral-{_k}",
+        "controller": {"law": "los-integral"},
+        "ground": {"slope_deg": 5.0, "slope_azimuth_deg": 0.0},
+        "checks": {"position_tolerance": 0.001, "required": ["position", "no_warnings"]},
+    }
 
 
 # Floors with more than one friction, or with something on them, between the paper's start

@@ -109,6 +109,63 @@ def test_a_failing_law_stops_its_run_on_every_path(tmp_path, behaviour, threshol
             assert 1 < len(partial) and partial.t[-1] <= t + 1e-9 and partial.position[-1, 0] <= 4.05 + 1e-3
 
 
+# a law with state (control/state.py) fails as a pure law does: it raises, its state's rate is NaN
+# or inf, it answers with the wrong count (the torques only, or one rate too many)
+STATE_BEHAVIOURS = {
+    "raise": "raise ValueError('the law gave up')",
+    "nan rate": f"return {ROLL}, math.nan",
+    "inf rate": f"return {ROLL}, -math.inf",
+    "torques only": f"return {ROLL}",
+    "one rate too many": f"return {ROLL}, 0.0, 0.0",
+}
+
+
+def state_law_file(folder, behaviour, threshold):
+    """A user's law with state (ix' = x) that rolls the ball and fails as ``behaviour`` once
+    x > threshold (3.9: at once)."""
+    body = f"""
+    @spherebot_mj.law_state(("ix",))
+    def law(x, y, R, w, state):
+        if x > {threshold}:
+            {STATE_BEHAVIOURS[behaviour]}
+        return {ROLL}, x
+    """
+    path = folder / f"state_law_{abs(hash((behaviour, threshold))) % 10**8}.py"
+    path.write_text("import math\nimport spherebot_mj\n" + textwrap.dedent(body))
+    return f"{path}:law"
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(behaviour=st.sampled_from(list(STATE_BEHAVIOURS)), threshold=st.sampled_from([3.9, 4.05]),
+       path=st.sampled_from(PATHS))
+def test_a_failing_law_with_state_stops_its_run_on_every_path(tmp_path, behaviour, threshold, path):
+    spec = state_law_file(tmp_path, behaviour, threshold)
+    message, partial = run(scenario_with(spec, path), path)
+    assert message is not None, f"{behaviour} on {path}: the run passed"
+    assert f"law '{spec}'" in message and "\n" not in message
+    assert "at t = " in message and "x = " in message and "w = [" in message
+    if behaviour == "raise":
+        assert "raised ValueError: the law gave up" in message
+    else:
+        assert "not three finite torques and 1 finite rate of its state (ix)" in message
+    t = float(message.split("at t = ")[1].split(" s")[0])
+    assert (t == 0.0) == (threshold < 4.0)
+    if partial is not None and threshold > 4.0:
+        assert 1 < len(partial) and partial.t[-1] <= t + 1e-9 and partial.position[-1, 0] <= 4.05 + 1e-3
+        assert partial.extras["law_state"].shape == (len(partial), 1)
+
+
+def test_a_state_that_overflows_stops_the_run(tmp_path):
+    """A finite rate can still carry the state past the floats: the next update says so."""
+    path = tmp_path / "overflow.py"
+    path.write_text("import spherebot_mj\n\n@spherebot_mj.law_state(('z',), initial=(1.7e308,))\n"
+                    "def law(x, y, R, w, state):\n    return 0.0, 0.0, 0.0, 1e308\n")
+    s = scenario_with(f"{path}:law", "mujoco")
+    with pytest.raises(LawError, match=r"returned \(0.0, 0.0, 0.0, 1e\+308\), not three finite torques and 1 "
+                                       r"finite rate of its state \(z\) \(its state is \(inf,\)\), at t = 0.09"):
+        closed_loop.simulate(s)
+
+
 def test_a_compiled_law_that_raises_exits_1_in_one_line_and_prints_nothing_from_numba(tmp_path):
     """It used to run on with its last torque, say (compiled), exit 0 and print thousands of
     numba 'Exception ignored' blocks."""

@@ -67,3 +67,21 @@ def test_the_readme_python_prints_what_simulate_prints(tmp_path):
         assert f"{metrics['los_tilt_deg']:.2f}" == f"{tilt:.2f}"
         assert f"{metrics['position_error']:.1e}" == f"{pos:.1e}"
         assert f"{metrics['spin_error']:.1e}" == f"{spin:.1e}"
+
+
+def test_the_law_with_state_example_comes_home_on_a_slope(tmp_path):
+    """docs/laws.md's law with state: on 5 degrees, in MuJoCo (the held Python controller), its
+    integral brings the ball within 1 cm (0.67 mm in the rolling model), where the same law
+    without it, ki = 0, stops 0.27 m off."""
+    (tmp_path / "home_integral.py").write_text(block("python", "def home_integral"))
+    (tmp_path / "home_slope.toml").write_text(block("toml", 'law = "home_integral.py:home_integral"'))
+    assert "simulate home_slope.toml --model mujoco" in block("bash", "simulate home_slope.toml")
+    res = cli("simulate", "home_slope.toml", "--model", "mujoco", "--out", "out", cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    m = json.loads((tmp_path / "out" / "metrics.json").read_text())
+    assert m["controller"]["path"] == "python"
+    assert m["final"]["position_error"] < 1e-2
+    import spherebot_mj as sb
+
+    s = sb.load_scenario(tmp_path / "home_slope.toml", **{"controller.ki": 0.0})
+    assert sb.metrics(sb.simulate(s, model="rolling")).position_error > 0.2

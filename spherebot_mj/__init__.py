@@ -31,7 +31,8 @@ _WHERE = {
     "render_frames": "api.media", "write_video": "api.media", "view": "video.viewer",
     "sweep": "api.sweeps", "load_sweep": "api.sweeps", "SweepTable": "api.sweeps",
     "Scenario": "scenario", "Trajectory": "sim.trajectory",
-    "Law": "control.law", "law_state": "control.state", "laws": "control.registry", "resolve_law": "control.registry",
+    "Law": "control.law", "law_state": "control.state", "laws": "control.registry",
+    "resolve_law": "control.registry",
     "SpherebotError": "errors", "ScenarioError": "errors", "SimulationError": "errors",
     "UsageError": "errors", "SpecError": "sweeps.spec", "ViewerError": "video.viewer",
     "EngineError": "errors",
@@ -53,8 +54,8 @@ if TYPE_CHECKING:
     from .api.validation import DEFAULT_SCENARIOS, ValidationResult, Verdict, validate
     from .control.law import Law
     from .control.registry import names as laws
-    from .control.state import law_state
     from .control.registry import resolve as resolve_law
+    from .control.state import law_state
     from .errors import EngineError, ScenarioError, SimulationError, SpherebotError, UsageError
     from .scenario import Scenario
     from .sim.trajectory import Trajectory

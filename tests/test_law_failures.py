@@ -161,8 +161,9 @@ def test_a_state_that_overflows_stops_the_run(tmp_path):
     path.write_text("import spherebot_mj\n\n@spherebot_mj.law_state(('z',), initial=(1.7e308,))\n"
                     "def law(x, y, R, w, state):\n    return 0.0, 0.0, 0.0, 1e308\n")
     s = scenario_with(f"{path}:law", "mujoco")
-    with pytest.raises(LawError, match=r"returned \(0.0, 0.0, 0.0, 1e\+308\), not three finite torques and 1 "
-                                       r"finite rate of its state \(z\) \(its state is \(inf,\)\), at t = 0.09"):
+    with pytest.raises(LawError, match=r"returned \(0.0, 0.0, 0.0, 1e\+308\), not three finite torques and "
+                                       r"1 finite rate of its state \(z\) \(its state is \(inf,\)\), "
+                                       r"at t = 0.09"):
         closed_loop.simulate(s)
 
 

@@ -148,34 +148,31 @@ class BatchMemory:
         """An update: the law on every robot (at once where it takes arrays, else robot by robot,
         with the same numbers), then z <- z + dt * rate. A law that raises for a robot raises."""
         k = 3 + len(self.law.state_names)
-        out = None
+        self.refused = {}
         if self.law.vectorized:
             got = Memory(self.law).answer(x, y, R, w, values, h, self.z)
             if isinstance(got, tuple) and len(got) == k:
                 out = np.stack([np.broadcast_to(np.asarray(c, dtype=float), (self.n,)) for c in got])
-        if out is None:  # robot by robot: a user's law on floats, as the single run calls it
-            out = np.full((k, self.n), np.nan)
-            self.refused = {}
-            for j in np.flatnonzero(active):
-                one = Memory(self.law)
-                one.z = tuple(float(c[j]) for c in self.z)
-                col = lambda v: float(np.atleast_1d(v)[j] if np.ndim(v) else v)  # noqa: E731
-                got = one(col(x), col(y), tuple(col(r) for r in R), tuple(col(c) for c in w),
-                          tuple(col(v) for v in values), tuple(col(c) for c in h))
-                if isinstance(got, Refused):
-                    self.refused[j] = got
-                else:
-                    out[:3, j], out[3:, j] = got, one.rate
-        else:
-            self.refused = {}
-            bad = ~np.isfinite(out).all(axis=0) | ~np.isfinite(np.array(self.z)).all(axis=0)
-            for j in np.flatnonzero(bad & active):
-                self.refused[j] = Refused(tuple(out[:, j].tolist()), self.law,
-                                          tuple(float(c[j]) for c in self.z))  # said if not finite
-        for j in self.refused:
-            out[:3, j] = np.nan
-        self.commit(out[3:], active)
-        return out[0], out[1], out[2]
+                bad = ~np.isfinite(out).all(axis=0) | ~np.isfinite(np.array(self.z)).all(axis=0)
+                for j in np.flatnonzero(bad & active):
+                    self.refused[int(j)] = Refused(tuple(out[:, j].tolist()), self.law,
+                                                   tuple(float(c[j]) for c in self.z))
+                out[:3, list(self.refused)] = np.nan
+                self.commit(out[3:], active)
+                return out[0], out[1], out[2]
+        # robot by robot: a user's law on floats, as the single run calls it
+        tau = np.full((3, self.n), np.nan)
+        self.begin()
+        for j in np.flatnonzero(active):
+            col = lambda v, j=j: float(np.atleast_1d(v)[j] if np.ndim(v) else v)  # noqa: E731
+            got = self.one(int(j), col(x), col(y), tuple(col(r) for r in R), tuple(col(c) for c in w),
+                           tuple(col(v) for v in values), tuple(col(c) for c in h))
+            if isinstance(got, Refused):
+                self.refused[int(j)] = got
+            else:
+                tau[:, j] = got
+        self.commit(active=active)
+        return tau[0], tau[1], tau[2]
 
     def one(self, j: int, x: float, y: float, R: Any, w: Any, values: tuple[float, ...], h: Any) -> Any:
         """Robot ``j``'s torques at its own state (or a :class:`Refused`), on floats; its rate is

@@ -279,7 +279,7 @@ def simulate_batch(
                 Rj, hj = tuple(float(r[j]) for r in R), tuple(float(c[j]) for c in h)
                 try:
                     got = (one.torque(xj, yj, Rj, wj, hj) if memory is None
-                           else memory.one(j, xj, yj, Rj, wj, one.values, hj))
+                           else memory.one(int(j), xj, yj, Rj, wj, one.values, hj))
                 except Exception as exc:  # noqa: BLE001
                     fail(np.array([j]), failure_message(gains.law.name, counter[0] * dt, xj, yj, wj,
                                                         exc=exc), law=True)
@@ -293,7 +293,7 @@ def simulate_batch(
             if memory is not None:
                 memory.commit()
         for j in np.flatnonzero(bad):
-            said = memory.refused.get(j) if memory is not None else None  # a law with state's answer
+            said = memory.refused.get(int(j)) if memory is not None else None  # a law with state's answer
             fail(np.array([j]), failure_message(gains.law.name, counter[0] * dt, float(x[j]), float(y[j]),
                                                 tuple(float(c[j]) for c in w),
                                                 out=said or tuple(tau[:, j].tolist())),
@@ -514,7 +514,8 @@ def simulate_batch(
     wheel_rows = ([wheels.summary(s0.sample_times, wheel_W[j], wheel_q[j], float(tau_s[j]), float(w0[j]))
                    for j in range(n)] if wheeled else [])
     return BatchResult(
-        t=s0.sample_times, qpos=rec_q, qvel=rec_v, final_angular_velocity=qvel[:, 3:6].copy(), law_state=rec_z,
+        t=s0.sample_times, qpos=rec_q, qvel=rec_v, final_angular_velocity=qvel[:, 3:6].copy(),
+        law_state=rec_z,
         diverged=diverged, law_failed=law_failed.tolist(), wall_time_s=time.perf_counter() - start,
         setup_s=setup_s, steps=(S - 1) * k, wheels=wheel_rows, **out,
     )

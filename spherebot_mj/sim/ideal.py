@@ -21,8 +21,10 @@ re-orthonormalized (polar factor). Output on the scenario's uniform grid.
 
 from __future__ import annotations
 
+import functools
 import time
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 from scipy.integrate import DOP853
@@ -302,9 +304,9 @@ def recorded_torques(gains: Gains, x: np.ndarray, y: np.ndarray, R: np.ndarray, 
         tau = np.column_stack(np.broadcast_arrays(*out, x))[:, :3]
         return saturate(tau, gains)
     tau = np.full((n, 3), np.nan)
-    law = gains.torque
+    law: Callable[..., Any] = gains.torque
     if memory is not None:
-        law = lambda x, y, R, w: memory(x, y, R, w, gains.values)  # noqa: E731
+        law = functools.partial(_through, memory, gains.values)
     for i in range(n):
         xi, yi, Ri, wi = float(x[i]), float(y[i]), tuple(R[i].ravel().tolist()), tuple(w[i].tolist())
         if memory is not None and z is not None:
@@ -314,6 +316,11 @@ def recorded_torques(gains: Gains, x: np.ndarray, y: np.ndarray, R: np.ndarray, 
         if ok is not None:
             tau[i] = ok
     return saturate(tau, gains)
+
+
+def _through(memory: Memory, values: tuple[float, ...], x: float, y: float, R: Any, w: Any) -> Any:
+    """The law with state at (x, y, R, w) and the memory's state, as ``gains.torque`` is called."""
+    return memory(x, y, R, w, values)
 
 
 def _trajectory(

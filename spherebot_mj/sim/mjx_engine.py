@@ -96,8 +96,8 @@ def check_supported(s: Scenario) -> None:
         raise EngineError(f"{s.name}: [sensing] state = \"estimated\" is not in the MJX engine (it reads the "
                           "truth): use simulate or validate")
     if s.law.stateful:
-        raise EngineError(f"{s.name}: law '{s.law.name}' has state ({', '.join(s.law.state_names)}), which the "
-                          "MJX engine does not carry: use --engine mujoco (or simulate, validate)")
+        raise EngineError(f"{s.name}: law '{s.law.name}' has state ({', '.join(s.law.state_names)}), which "
+                          "the MJX engine does not carry: use --engine mujoco (or simulate, validate)")
     if s.wheels is not None:
         raise EngineError(f"{s.name}: reaction wheels are not in the MJX engine (its controller applies "
                           "body torques): use --engine mujoco")

@@ -33,7 +33,8 @@ def test_the_default_law_is_the_papers_and_old_files_keep_running(tmp_path):
 
 
 @pytest.mark.parametrize("law, message", [
-    ("pid", r"no such built-in law \(built-ins: paper, los, los-budget, los-momentum, los-slope, los-integral\)"),
+    ("pid", r"no such built-in law \(built-ins: paper, los, los-budget, los-momentum, los-slope, "
+             r"los-integral\)"),
     ("nowhere/missing.py:f", "no file .*nowhere/missing.py, resolved from the working directory"),
     (f"{laws.HERE}:absent", r"has no function 'absent' \(functions there: broken, damping,"),
     ("no_such_module_xyz:f", "cannot import module 'no_such_module_xyz'"),
@@ -167,7 +168,8 @@ def test_laws_command_lists_the_laws_and_their_parameters():
     assert res.returncode == 0
     assert "paper:" in res.stdout and "los:" in res.stdout and "sigma" in res.stdout
     assert "file.py:function" in res.stdout
-    assert set(registry.names()) == {"paper", "los", "los-budget", "los-momentum", "los-slope", "los-integral"}
+    assert set(registry.names()) == {"paper", "los", "los-budget", "los-momentum", "los-slope",
+                                     "los-integral"}
 
 
 # --- no stale law, ever: a law is its code, and a relative path has one meaning -----------------

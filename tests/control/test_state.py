@@ -32,7 +32,8 @@ def test_the_declaration_rides_on_the_function_and_the_law_reads_it():
 @pytest.mark.parametrize("source, words", [
     ("def f(x, y, R, w, state, k=1.0):\n    return 0, 0, 0\n", "takes 'state' but declares none"),
     ("@law_state(('a',))\ndef f(x, y, R, w, k=1.0):\n    return 0, 0, 0, 0\n", "takes no 'state' parameter"),
-    ("@law_state(('a',))\ndef f(x, y, R, w, k, state):\n    return 0, 0, 0, 0\n", "state must come right after w"),
+    ("@law_state(('a',))\ndef f(x, y, R, w, k, state):\n    return 0, 0, 0, 0\n",
+     "state must come right after w"),
     ("@law_state(('a',))\ndef f(x, y, R, w, state, wheel_momentum):\n    return 0, 0, 0, 0\n",
      "wheel_momentum must come right after w"),
 ])

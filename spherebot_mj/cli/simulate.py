@@ -135,6 +135,9 @@ def cmd_laws(args: argparse.Namespace) -> int:
         print(f"  guarantees: {claims}; spin about the vertical: "
               f"{'parameter ' + law.spin if law.spin else '1 rad/s'}; line of sight: "
               f"{'parameter ' + law.direction if law.direction else 'checks.line_of_sight'}")
+        if law.stateful:  # a law with state (control/state.py)
+            start = ", ".join(f"{n} = {v:g}" for n, v in zip(law.state_names, law.state0))
+            print(f"  state: {start} at the start (held in MuJoCo, integrated with the idealized models)")
         for p in law.params:
             if p.name in law_mod.BELIEFS and p.default is None:
                 print(f"  {p.name:10s} believed ({BELIEVED_FROM.get(p.name, 'controller.' + p.name)})")

@@ -45,7 +45,6 @@ NO_MOMENTUM = (0.0, 0.0, 0.0)
 # a law with state (``control.state``): the parameter named so, right after w (after
 # wheel_momentum), receives the state's current values; the declaration rides on the function
 STATE = "state"
-DECLARED = "__spherebot_law_state__"  # (names, initial) set by ``spherebot_mj.law_state``
 
 
 @dataclass(frozen=True)
@@ -353,6 +352,8 @@ def _declared_state(name: str, fn: Any, params: list[str], first: int,
     """The state a law declares (``@spherebot_mj.law_state``) and takes as ``state`` right after
     w (after wheel_momentum): (names, initial values), or ((), ()) for a pure law. A one-line
     ScenarioError when the declaration and the signature disagree."""
+    from .state import DECLARED
+
     declared = getattr(fn, DECLARED, None)
     where = "(x, y, R, w, wheel_momentum, state, p1, ...)" if first == 5 else "(x, y, R, w, state, p1, ...)"
     takes = len(params) > first and params[first] == STATE

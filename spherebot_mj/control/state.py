@@ -27,12 +27,17 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..errors import ScenarioError
-from .law import DECLARED, NO_MOMENTUM, Law
+
+if TYPE_CHECKING:  # law imports this module (its start's probe): no import back at run time
+    from .law import Law
+
+DECLARED = "__spherebot_law_state__"  # (names, initial) on a declared function (law.from_function)
+NO_MOMENTUM = (0.0, 0.0, 0.0)  # as law.NO_MOMENTUM
 
 
 def law_state(names: Sequence[str], *, initial: Sequence[float] | None = None

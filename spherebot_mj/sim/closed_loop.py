@@ -195,8 +195,8 @@ def simulate(
         use_compiled = compiled.usable(scenario, model, data)  # checks model and data
     elif use_compiled:
         if sensing.held(scenario):
-            raise CallbackError("use_compiled=True: the compiled callback runs no controller rate, noise or "
-                                "law with state; pass use_compiled=None or False")
+            raise CallbackError("use_compiled=True: the compiled callback runs no controller rate or "
+                                "noise (nor a law with state); pass use_compiled=None or False")
         compiled.check(model, data, nvalues=len(law.params), plan=plan, ndata=len(act.data(scenario)))
     estimator = None
     # a law with state: its state, one forward-Euler update per controller update (control/state.py)

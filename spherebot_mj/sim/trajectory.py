@@ -44,6 +44,7 @@ UNITS = {
     "qpos": "MuJoCo qpos: x, y, z (m), quaternion w, x, y, z",
     "qvel": "MuJoCo qvel: linear velocity (m/s, world), angular velocity (rad/s, body)",
     "linear_velocity": "m/s, centre, world frame",
+    "law_state": "a law with state's components, in its declared units and order (Law.state_names)",
 }
 
 

@@ -151,3 +151,18 @@ def test_a_law_with_state_reads_the_estimate():
     # measured: 4.3e-4 m s from the belief (the 100 Hz grid's trapezoid), 0.026 from the truth
     assert np.abs(tr.extras["law_state"] - believed).max() < 1e-3
     assert np.abs(tr.extras["law_state"] - truth).max() > 1e-2
+
+
+def test_with_reaction_wheels_the_state_comes_after_the_momentum_and_runs_everywhere():
+    """The wheels' momentum is conserved with no torque (h0 = I_a w1 = 0.0025 N m s from w1 = 0.5
+    rad/s): the state integrating its first component is h0 t in the rolling model and MuJoCo;
+    the built-in runs through the wheels in both models and the batched engine (bit for bit)."""
+    s = sb.load_scenario("wheels-los-a", **{"controller.law": laws.spec("with_momentum"),
+                                            "simulation.duration": 1.0, "initial.angular_velocity": [0.5, 0, 0]})
+    for tr in (ideal.simulate(s, "rolling"), closed_loop.simulate(s)):
+        assert tr.extras["law_state"][-1, 0] == pytest.approx(0.0025 * tr.t[-1], rel=1e-6)
+    s = sb.load_scenario("wheels-los-a", **{"controller.law": "los-integral", "simulation.duration": 2.0})
+    rolling, mj = ideal.simulate(s, "rolling"), closed_loop.simulate(s)
+    np.testing.assert_allclose(mj.extras["law_state"][-1], rolling.extras["law_state"][-1], rtol=1e-3)
+    res = engine.simulate_batch([s, s.replace(**{"initial.position": [-1.0, 2.0]})], record=True)
+    assert np.array_equal(res.law_state[0], mj.extras["law_state"])

@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ScenarioError
+from .state import Memory, declaration
 
 # filled from what the controller believes: the robot's radius, mass and inertia, what its
 # actuators can give (torque_budget N m, momentum_budget N m s), the floor's normal (its
@@ -42,9 +43,6 @@ STATE_ARGS = ("x", "y", "R", "w")
 # frame; zeros for a robot without wheels), to manage the momentum its torque costs them
 MOMENTUM = "wheel_momentum"
 NO_MOMENTUM = (0.0, 0.0, 0.0)
-# a law with state (``control.state``): the parameter named so, right after w (after
-# wheel_momentum), receives the state's current values; the declaration rides on the function
-STATE = "state"
 
 
 @dataclass(frozen=True)
@@ -274,8 +272,6 @@ def check_start(law: Law, scenario: Any) -> None:
     import numpy as np
 
     if law.stateful:  # the same state twice: the same torques and the same rates
-        from .state import Memory
-
         memory, h = Memory(law), scenario.initial_momentum
         fn = lambda x, y, R, w, *v: memory(x, y, R, w, v, h)  # noqa: E731
     else:
@@ -334,7 +330,7 @@ def from_function(name: str, fn: Callable[..., Any], **declared: Any) -> Law:
         raise ScenarioError(f"controller.law = '{name}': {MOMENTUM} must come right after w in the "
                             f"signature, (x, y, R, w, {MOMENTUM}, p1, ...), got {sig}")
     first = 5 if uses_momentum else 4
-    names, state0 = _declared_state(name, fn, [p.name for p in ps], first, sig)
+    names, state0 = declaration(name, fn, [p.name for p in ps], first, sig)
     params = []
     for p in ps[first + (1 if names else 0):]:
         default = None if p.default is inspect.Parameter.empty else p.default
@@ -345,28 +341,3 @@ def from_function(name: str, fn: Callable[..., Any], **declared: Any) -> Law:
         params.append(Param(p.name, None if default is None else float(default)))
     return Law(name=name, function=fn, params=tuple(params), uses_momentum=uses_momentum,
                state_names=names, state0=state0, **declared)
-
-
-def _declared_state(name: str, fn: Any, params: list[str], first: int,
-                    sig: Any) -> tuple[tuple[str, ...], tuple[float, ...]]:
-    """The state a law declares (``@spherebot_mj.law_state``) and takes as ``state`` right after
-    w (after wheel_momentum): (names, initial values), or ((), ()) for a pure law. A one-line
-    ScenarioError when the declaration and the signature disagree."""
-    from .state import DECLARED
-
-    declared = getattr(fn, DECLARED, None)
-    where = "(x, y, R, w, wheel_momentum, state, p1, ...)" if first == 5 else "(x, y, R, w, state, p1, ...)"
-    takes = len(params) > first and params[first] == STATE
-    if STATE in params[first + (1 if takes else 0):] or (STATE in params[:first]):
-        raise ScenarioError(f"controller.law = '{name}': {STATE} must come right after "
-                            f"{'wheel_momentum' if first == 5 else 'w'} in the signature, {where}, got {sig}")
-    if takes and declared is None:
-        raise ScenarioError(f"controller.law = '{name}': it takes '{STATE}' but declares none: decorate it "
-                            "with @spherebot_mj.law_state((\"name\", ...)) naming the state's components "
-                            "(see docs/laws.md)")
-    if declared is not None and not takes:
-        raise ScenarioError(f"controller.law = '{name}': it declares a state ({', '.join(declared[0])}) but "
-                            f"takes no '{STATE}' parameter: its signature must be {where}, got {sig}")
-    if declared is None:
-        return (), ()
-    return tuple(declared[0]), tuple(float(v) for v in declared[1])

@@ -38,6 +38,7 @@ if TYPE_CHECKING:  # law imports this module (its start's probe): no import back
 
 DECLARED = "__spherebot_law_state__"  # (names, initial) on a declared function (law.from_function)
 NO_MOMENTUM = (0.0, 0.0, 0.0)  # as law.NO_MOMENTUM
+_STATE = "state"  # the parameter, right after w (after wheel_momentum), that receives the state
 
 
 def law_state(names: Sequence[str], *, initial: Sequence[float] | None = None
@@ -60,6 +61,29 @@ def law_state(names: Sequence[str], *, initial: Sequence[float] | None = None
         return fn
 
     return declare
+
+
+def declaration(name: str, fn: Any, params: list[str], first: int,
+                sig: Any) -> tuple[tuple[str, ...], tuple[float, ...]]:
+    """The state a law declares (``@spherebot_mj.law_state``) and takes as ``state`` right after
+    w (after wheel_momentum): (names, initial values), or ((), ()) for a pure law. A one-line
+    ScenarioError when the declaration and the signature disagree."""
+    declared = getattr(fn, DECLARED, None)
+    where = "(x, y, R, w, wheel_momentum, state, p1, ...)" if first == 5 else "(x, y, R, w, state, p1, ...)"
+    takes = len(params) > first and params[first] == _STATE
+    if _STATE in params[first + (1 if takes else 0):] or (_STATE in params[:first]):
+        raise ScenarioError(f"controller.law = '{name}': {_STATE} must come right after "
+                            f"{'wheel_momentum' if first == 5 else 'w'} in the signature, {where}, got {sig}")
+    if takes and declared is None:
+        raise ScenarioError(f"controller.law = '{name}': it takes '{_STATE}' but declares none: decorate it "
+                            "with @spherebot_mj.law_state((\"name\", ...)) naming the state's components "
+                            "(see docs/laws.md)")
+    if declared is not None and not takes:
+        raise ScenarioError(f"controller.law = '{name}': it declares a state ({', '.join(declared[0])}) but "
+                            f"takes no '{_STATE}' parameter: its signature must be {where}, got {sig}")
+    if declared is None:
+        return (), ()
+    return tuple(declared[0]), tuple(float(v) for v in declared[1])
 
 
 class Refused:

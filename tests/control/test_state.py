@@ -158,7 +158,8 @@ def test_with_reaction_wheels_the_state_comes_after_the_momentum_and_runs_everyw
     rad/s): the state integrating its first component is h0 t in the rolling model and MuJoCo;
     the built-in runs through the wheels in both models and the batched engine (bit for bit)."""
     s = sb.load_scenario("wheels-los-a", **{"controller.law": laws.spec("with_momentum"),
-                                            "simulation.duration": 1.0, "initial.angular_velocity": [0.5, 0, 0]})
+                                            "simulation.duration": 1.0,
+                                            "initial.angular_velocity": [0.5, 0, 0]})
     for tr in (ideal.simulate(s, "rolling"), closed_loop.simulate(s)):
         assert tr.extras["law_state"][-1, 0] == pytest.approx(0.0025 * tr.t[-1], rel=1e-6)
     s = sb.load_scenario("wheels-los-a", **{"controller.law": "los-integral", "simulation.duration": 2.0})

@@ -12,6 +12,10 @@ The contract (the paper's law and the line-of-sight law follow it too)::
   ``controller.mass``, ``controller.inertia``; by default the robot's own);
 * it returns the body-frame torque (N m), before actuator limits.
 
+A law with state (integral action, a filter) declares it with ``spherebot_mj.law_state``,
+takes ``state`` right after ``w`` (after ``wheel_momentum``) and returns the torques, then the
+state's rate: see :mod:`.state`, which also holds one run's state.
+
 Written in plain arithmetic on its arguments, a law runs unchanged on Python floats
 (the single-run callback), on numpy arrays (all robots of a sweep at once) and
 compiled by numba into MuJoCo's C ``mjcb_control`` (``compiled``).

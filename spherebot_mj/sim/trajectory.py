@@ -35,6 +35,7 @@ UNITS = {
     "wheel_work": "J, the work reaching the rotors since the start, tallied at every stage of the physics",
     "mu_required": "1, |F_horizontal| / (m g) for rolling without slip",
     "angular_acceleration": "rad/s^2, body frame",
+    "law_state": "a law with state's components, in its declared units and order (Law.state_names)",
     "normal_force": "N, sum over contacts",
     "tangential_force": "N, |friction force|, sum over contacts",
     "friction_utilization": "1, |F_t| / (mu F_n)",
@@ -44,7 +45,6 @@ UNITS = {
     "qpos": "MuJoCo qpos: x, y, z (m), quaternion w, x, y, z",
     "qvel": "MuJoCo qvel: linear velocity (m/s, world), angular velocity (rad/s, body)",
     "linear_velocity": "m/s, centre, world frame",
-    "law_state": "a law with state's components, in its declared units and order (Law.state_names)",
 }
 
 

@@ -12,6 +12,10 @@ The contract (the paper's law and the line-of-sight law follow it too)::
   ``controller.mass``, ``controller.inertia``; by default the robot's own);
 * it returns the body-frame torque (N m), before actuator limits.
 
+A law with state (integral action, a filter) declares it with ``spherebot_mj.law_state``,
+takes ``state`` right after ``w`` (after ``wheel_momentum``) and returns the torques, then the
+state's rate: see :mod:`.state`, which also holds one run's state.
+
 Written in plain arithmetic on its arguments, a law runs unchanged on Python floats
 (the single-run callback), on numpy arrays (all robots of a sweep at once) and
 compiled by numba into MuJoCo's C ``mjcb_control`` (``compiled``).
@@ -29,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ScenarioError
+from .state import Memory, declaration
 
 # filled from what the controller believes: the robot's radius, mass and inertia, what its
 # actuators can give (torque_budget N m, momentum_budget N m s), the floor's normal (its
@@ -98,6 +103,10 @@ class Law:
       source: a user law's source text (what stored runs keep to be reproduced), or None.
       uses_momentum: the function takes ``wheel_momentum`` (the wheels' axial momentum h,
         body frame, N m s) right after ``w``: ``f(x, y, R, w, wheel_momentum, *values)``.
+      state_names: a law with state (:mod:`.state`): the names of its state's components, in
+        order; ``()`` for a pure law. Such a law takes ``state`` right after ``w`` (after
+        ``wheel_momentum``) and returns the three torques, then d(state)/dt, one a component.
+      state0: the state's initial values, one per name.
 
     Pickled by name and code (``registry`` registers how): a worker process rebuilds the very
     law that ran here, not whatever its file holds there.
@@ -116,6 +125,12 @@ class Law:
     fingerprint: str = "builtin"
     source: str | None = None
     uses_momentum: bool = False  # its signature asks for wheel_momentum right after w
+    state_names: tuple[str, ...] = ()  # a law with state: its components (see control/state.py)
+    state0: tuple[float, ...] = ()
+
+    @property
+    def stateful(self) -> bool:
+        return bool(self.state_names)
 
     @property
     def param_names(self) -> tuple[str, ...]:
@@ -166,6 +181,9 @@ class Law:
 
     def __call__(self, x: Any, y: Any, R: Any, w: Any, values: tuple[Any, ...],
                  h: Any = NO_MOMENTUM) -> Any:
+        if self.state_names:
+            raise TypeError(f"law '{self.name}' has state ({', '.join(self.state_names)}): it runs "
+                            "through control.state.Memory, which holds the state")
         if self.uses_momentum:
             return self.function(x, y, R, w, h, *values)
         return self.function(x, y, R, w, *values)
@@ -203,6 +221,8 @@ def failure_message(name: str, t: float, x: float, y: float, w: Any, *, exc: Bas
         what = f"raised {type(exc).__name__}: {_short(str(exc))}"
     elif note:
         what = note
+    elif hasattr(out, "expected"):  # a law with state's answer (control.state.Refused)
+        what = f"returned {_short(repr(out))}, not {out.expected},"
     else:
         shown = tuple(float(v) for v in out) if isinstance(out, tuple) and all(
             isinstance(v, (int, float)) for v in out) else out
@@ -238,7 +258,8 @@ def answered(name: str, fn: Callable[..., Any], t: float, x: float, y: float, R:
 
 def check_start(law: Law, scenario: Any) -> None:
     """Call a user's law twice on the scenario's initial state, before a run starts: it must
-    answer with three finite torques, the same both times. A law is a pure function of its
+    answer with three finite torques, the same both times (a law with state: on its initial
+    state, torques and rates the same both times). A law is a pure function of its
     arguments (every model calls it at states of its own choosing: the ODE solver's trial
     stages, RK4's four stages a step, the compiled callback on the batch's threads), so a
     law that keeps state is refused here, in one line, rather than run on every path
@@ -252,12 +273,20 @@ def check_start(law: Law, scenario: Any) -> None:
     w = tuple(float(v) for v in i.angular_velocity)
     x, y = (float(v) for v in i.position)
     values = scenario.law_values
-    fn = law.bound(scenario.initial_momentum)
     import numpy as np
 
+    if law.stateful:  # the same state twice: the same torques and the same rates
+        memory, h = Memory(law), scenario.initial_momentum
+        fn = lambda x, y, R, w, *v: memory(x, y, R, w, v, h)  # noqa: E731
+    else:
+        fn = law.bound(scenario.initial_momentum)
     with np.errstate(all="ignore"):
         first = answered(law.name, fn, 0.0, x, y, R, w, *values)
+        if law.stateful:
+            first = (*first, *memory.rate) if first is not None else None
         second = answered(law.name, fn, 0.0, x, y, R, w, *values)
+        if law.stateful:
+            second = (*second, *memory.rate) if second is not None else None
     assert first is not None and second is not None  # strict: a failure raised
     same = all(a == b or (a != a and b != b) for a, b in zip(first, second))
     if not same:
@@ -304,12 +333,15 @@ def from_function(name: str, fn: Callable[..., Any], **declared: Any) -> Law:
     if any(p.name == MOMENTUM for p in ps[5 if uses_momentum else 4:]):
         raise ScenarioError(f"controller.law = '{name}': {MOMENTUM} must come right after w in the "
                             f"signature, (x, y, R, w, {MOMENTUM}, p1, ...), got {sig}")
+    first = 5 if uses_momentum else 4
+    names, state0 = declaration(name, fn, [p.name for p in ps], first, sig)
     params = []
-    for p in ps[5 if uses_momentum else 4:]:
+    for p in ps[first + (1 if names else 0):]:
         default = None if p.default is inspect.Parameter.empty else p.default
         if default is not None and (isinstance(default, bool) or not isinstance(default, (int, float))):
             raise ScenarioError(
                 f"controller.law = '{name}': parameter {p.name} has the default {default!r}; "
                 "parameters are floats")
         params.append(Param(p.name, None if default is None else float(default)))
-    return Law(name=name, function=fn, params=tuple(params), uses_momentum=uses_momentum, **declared)
+    return Law(name=name, function=fn, params=tuple(params), uses_momentum=uses_momentum,
+               state_names=names, state0=state0, **declared)

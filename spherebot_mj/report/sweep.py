@@ -24,7 +24,7 @@ from ..control import registry  # noqa: E402
 from ..sweeps import worst  # noqa: E402
 from ..sweeps.runner import C_ENGINE  # noqa: E402
 from ..sweeps.spec import spec_toml  # noqa: E402
-from . import sizing  # noqa: E402
+from . import belief_sweep, sizing  # noqa: E402
 from .page import CSS, esc, img, num, table  # noqa: E402
 
 
@@ -327,6 +327,7 @@ def build(out: Path) -> Path:
                   [[str(n), f"{k} ({k / n:.1%})", f"{lo:.1%} – {hi:.1%}",
                     str(int(cols["diverged"].sum())), str(int(_law_failed(cols).sum())),
                     str(int(cols["slip_free"].sum()))]])]
+    body += belief_sweep.section(cols, spec, figdir, out, grid_index, wilson)  # laws on the estimate: first
     grid = list(spec["grid"])
     if len(grid) >= 2:
         body += ["<h2>Where the controller stops working</h2>",

@@ -44,20 +44,22 @@ from ..actuation import wheels, wheels_math
 from ..control import compiled, sensing
 from ..control.gains import Gains, saturate
 from ..control.law import check_start, failure_message, three_torques
-from ..errors import LawError, ScenarioError
+from ..errors import LawError
 from ..scenario import Scenario
-from . import divergence
+from . import divergence, sensed
 from .diagnostics import contact_diagnostics
 from .hook import control_hook
 from .model import compile_model, initial_state
 from .patches import FloorFriction
+from .sensed_batch import SensedBatch
 
 
 def structure_key(s: Scenario) -> tuple:
     """Scenarios with equal keys can share one batch (same step count and MjData layout)."""
     sim, con = s.simulation, s.contact
     return (sim.timestep, sim.integrator, s.n_samples, sim.steps_per_sample, con.condim, con.cone,
-            sensing.held(s), sensing.hold_steps(s), sensing.noisy(s), s.controller.law, s.law.fingerprint,
+            sensing.held(s), sensing.hold_steps(s), sensing.noisy(s), sensing.estimated(s),
+            s.controller.law, s.law.fingerprint,
             actuation.of(s).plan(s),
             (len(s.ground.patches), len(s.ground.obstacles), tuple(s.bumps),  # the ground's geoms (and mesh)
              s.ground.heightfield, s.ground.heightfield_size))
@@ -79,6 +81,7 @@ class BatchResult:
     diverged: list[str | None] = field(default_factory=list)  # why it stopped, per robot (None: ran)
     law_failed: list[bool] = field(default_factory=list)  # it stopped because its law failed
     wheels: list[dict] = field(default_factory=list)  # per robot, its wheels' summary (wheeled robots)
+    belief: np.ndarray | None = None  # (N, S, sensed.BELIEF): the estimated robots' belief (and qpos, qvel)
     wall_time_s: float = 0.0
     setup_s: float = 0.0  # compiling and settling the robots on the floor
     steps: int = 0  # physics steps per robot
@@ -161,9 +164,6 @@ def simulate_batch(
         raise ValueError("scenarios of one batch must share timestep, integrator, duration, "
                          f"sample rate, condim, cone, controller rate/noise and law; got {len(keys)} kinds")
     s0 = scenarios[0]
-    if sensing.estimated(s0):
-        raise ScenarioError(f"{s0.name}: [sensing] state = \"estimated\" runs in single MuJoCo runs "
-                            "(simulate, validate); the batched engine has no estimator yet: remove [sensing]")
     n, S, k = len(scenarios), s0.n_samples, s0.simulation.steps_per_sample
     law = s0.law
     if use_compiled and (controls is not None or not compiled.eligible(s0)):
@@ -188,6 +188,10 @@ def simulate_batch(
             compiled.check(m, scratch if first == 0 else None, nvalues=len(law.params), plan=plan,
                            ndata=len(act.data(s)))
     states = [initial_state(s, m) for s, m in zip(scenarios, models)]
+    # robots whose law reads the estimate: one estimator each, on the Python path (sim/sensed_batch.py)
+    estimates = (SensedBatch(scenarios, models, np.array([q for q, _ in states]))
+                 if sensing.estimated(s0) else None)
+    record = record or estimates is not None  # the belief is judged against the true trajectory
     if use_compiled:
         compiled.callback(law, plan)  # compiled once per law and process (about 0.6 s), part of the set-up
     setup_s = time.perf_counter() - start
@@ -196,6 +200,7 @@ def simulate_batch(
     b.set_models(models)
     qpos, qvel, ctrl, simtime = b.bind("qpos"), b.bind("qvel"), b.bind("ctrl"), b.bind("time")
     qacc = b.bind("qacc")
+    sensordata = b.bind("sensordata") if estimates is not None else None
     qpos[:] = np.array([q for q, _ in states])
     qvel[:] = np.array([v for _, v in states])
     simtime[:] = 0.0
@@ -219,6 +224,7 @@ def simulate_batch(
     k_w = nu if wheeled else 0
     rec_q = np.full((n, S, nq), np.nan) if record else None
     rec_v = np.full((n, S, nv), np.nan) if record else None
+    rec_b = np.full((n, S, sensed.BELIEF), np.nan) if estimates is not None else None
     if wheeled:  # the drive's data per robot (rows of numbers, as the numpy drive takes them)
         wheel_data = list(np.array([act.data(s) for s in scenarios]).T)
         tau_s, w0 = wheels.limits(scenarios)
@@ -238,6 +244,9 @@ def simulate_batch(
     sigma_w = np.array([s.controller.noise_wheel_speed for s in scenarios])
 
     def control() -> None:
+        if estimates is not None:
+            estimated_control()
+            return
         if held and counter[0] % hold:
             return  # zero-order hold: ctrl keeps the last update's torque
         q, v = qpos.T, qvel.T
@@ -301,6 +310,19 @@ def simulate_batch(
         if gains.torque_limit is not None:
             ctrl[:] = saturate(ctrl, gains)
 
+    def estimated_control() -> None:
+        """Each robot's own estimator and law, as its single run's callback (sim/sensed_batch.py)."""
+        if sensordata is None or estimates is None or not estimates.due(counter[0]):
+            return
+        ids = np.flatnonzero(active)
+        if estimates.updates(counter[0]):  # the gyro at this state; the accelerometer as the step left it
+            if floor_friction:  # the step continues from these stages: its contacts' friction first
+                floor_friction.apply(qpos)
+            b.forward(ids=ids, stage=mujoco.mjtStage.mjSTAGE_VEL)
+        for j, why in estimates.control(counter[0], ids, qpos, qvel, sensordata, simtime, ctrl).items():
+            fail(np.array([j]), why, law=True)
+        refresh()
+
     block = max(1, min(S, 64))  # samples whose metrics are computed together (few numpy calls)
     buf_q, buf_v, buf_a = np.empty((block, n, nq)), np.empty((block, n, nv)), np.empty((block, n, 3))
     buf_dead = np.empty((block, n), bool)
@@ -325,6 +347,9 @@ def simulate_batch(
         buf_i.append(i)
         if rec_q is not None and rec_v is not None:
             rec_q[:, i], rec_v[:, i] = q, v
+        if rec_b is not None and estimates is not None:
+            for r in np.flatnonzero(active):
+                rec_b[r, i] = estimates.belief(int(r))
         if wheeled:  # what the motors delivered at the sample's state, and the wheels' speeds
             wheel_q[:, i], wheel_W[:, i] = delivered(v[:, 6:6 + k_w]), v[:, 6:6 + k_w]
             wheel_q[~active, i] = np.nan
@@ -456,6 +481,8 @@ def simulate_batch(
     status = b.bind("userdata") if use_compiled else None  # the compiled law's status, per robot
     hook = (control_hook(compiled.callback(law, plan), capture_warnings=False, wait=True)
             if use_compiled else contextlib.nullcontext())
+    if estimates is not None:
+        b.forward()  # the IMU's first reading: the sensors at the start (zero control), as the single run
     with hook, np.errstate(invalid="ignore", divide="ignore", over="ignore"):
         for i in range(S):
             t_i = i * k * dt
@@ -499,5 +526,5 @@ def simulate_batch(
     return BatchResult(
         t=s0.sample_times, qpos=rec_q, qvel=rec_v, final_angular_velocity=qvel[:, 3:6].copy(),
         diverged=diverged, law_failed=law_failed.tolist(), wall_time_s=time.perf_counter() - start,
-        setup_s=setup_s, steps=(S - 1) * k, wheels=wheel_rows, **out,
+        setup_s=setup_s, steps=(S - 1) * k, wheels=wheel_rows, belief=rec_b, **out,
     )

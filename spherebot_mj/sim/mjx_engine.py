@@ -86,7 +86,7 @@ def device() -> str:
 SUPPORTED = {"integrator": ("euler", "implicitfast", "rk4"), "solver": ("newton", "cg")}
 # the scenario keys check_supported reads (a sweep varying one is checked run by run)
 CHECKED_KEYS = ("simulation.integrator", "simulation.solver", "simulation.noslip_iterations",
-                "contact.condim", "contact.cone", "actuators.kind")
+                "contact.condim", "contact.cone", "actuators.kind", "sensing.state")
 
 
 def check_supported(s: Scenario) -> None:
@@ -94,7 +94,7 @@ def check_supported(s: Scenario) -> None:
     sim = s.simulation
     if s.sensing is not None and s.sensing.estimated:
         raise EngineError(f"{s.name}: [sensing] state = \"estimated\" is not in the MJX engine (it reads the "
-                          "truth): use simulate or validate")
+                          "truth): use --engine mujoco, whose robots each run their own estimator")
     if s.wheels is not None:
         raise EngineError(f"{s.name}: reaction wheels are not in the MJX engine (its controller applies "
                           "body torques): use --engine mujoco")

@@ -28,6 +28,7 @@ from ..checks import claims, feasibility, metrics
 from ..control import registry
 from ..errors import SpherebotError
 from ..sim.trajectory import _atomic_write, write_json
+from . import belief
 from .spec import SweepSpec
 
 CHUNK_SIZE = 32
@@ -102,6 +103,7 @@ def rows_for(spec: SweepSpec, results: Any, order: list[int], scenarios: list[An
             **_wheel_columns(results, j, ok), **_feasibility_columns(s),
             "wall_time_s": results.wall_time_s / len(order),
         })
+        row.update(belief.columns(s, results, j, ok, converged=row["converged"]))  # estimated runs only
         rows.append(row)
     return rows
 

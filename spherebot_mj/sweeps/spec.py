@@ -78,9 +78,6 @@ def _valid_keys(laws: set[str]) -> list[str]:
 
 
 def _check_key(key: str, where: str, laws: set[str]) -> None:
-    if key.startswith("sensing."):
-        raise SpecError(f"{where} {key}: sweeps read the truth; a law on the estimated state runs in "
-                        "single MuJoCo runs (simulate, validate), the batched engine has no estimator yet")
     valid = _valid_keys(laws)
     if key not in valid:
         raise unknown_key_error(key, where, valid)
@@ -301,10 +298,6 @@ def from_dict(data: dict[str, Any], *, source: str, folder: Path | None = None) 
             if key not in TOP_KEYS:
                 raise unknown_key_error(key, "", list(TOP_KEYS))
         base = sc.load(data.get("base", "paper-a"))
-        if base.sensing is not None and base.sensing.estimated:  # refused before a folder is made
-            raise SpecError(f"base = {data.get('base')!r}: its law reads the estimate ([sensing] state = "
-                            "\"estimated\"); sweeps read the truth, the batched engine has no estimator yet: "
-                            "run it with simulate or validate, or sweep a base without [sensing]")
         for table in ("set", "grid", "random"):
             if not isinstance(data.get(table, {}), dict):
                 raise SpecError(f"[{table}] must be a table of dotted scenario keys")
@@ -472,6 +465,28 @@ BUILTIN["wheel-sizing"] = {
                "initial.position": {"dist": "uniform", "low": [-5.0, -5.0], "high": [5.0, 5.0]},
                "initial.angular_velocity": {"dist": "uniform", "low": [-0.3, -0.3, -2.0],
                                             "high": [0.3, 0.3, 2.0]}},
+    "keep_worst": 3,
+}
+
+
+# What does the robot believe, and is it right? The built-in estimator (an IMU with the ICM-42688-P's
+# noise, Mahony's filter, no-slip odometry, fixes from outside) under a gyro bias (none, or the
+# datasheet's zero-rate tolerance, 0.5 deg/s on each axis, as imu-los-a) x position fixes (none, 1 Hz,
+# 10 Hz; 1 cm of noise) x floor (plain, or the wet strip of patch-paper-a, friction 0.05, which the
+# paths from these starts cross) x law (paper, los), from random starts 3.5-5.5 m out in random
+# attitudes, each with its own sensor noise, 60 s at 200 Hz. Each row carries the claims as the robot
+# believes them beside the truth's; the report counts false confidence: runs that believe their
+# claims hold when, on the truth, they do not.
+BUILTIN["sensing"] = {
+    "name": "sensing", "base": "odometry-patch-paper-a", "seed": 0,
+    "set": {"simulation.duration": 60.0, "simulation.integrator": "implicitfast", "sensing.fix_noise": 0.01},
+    "grid": {"sensing.gyro_bias": [[0.0, 0.0, 0.0], [0.0087, -0.0087, 0.0087]],
+             "sensing.fix_rate": [0.0, 1.0, 10.0],
+             "ground.patches": [[], [[1.5, -4.0, 3.0, 4.0, 0.05]]],
+             "controller.law": ["paper", "los"]},
+    "random": {"n": 4, "initial.rotation": {"dist": "uniform_so3"},
+               "initial.position": {"dist": "uniform", "low": [3.5, -3.0], "high": [5.5, 3.0]},
+               "sensing.seed": {"dist": "randint", "low": 0, "high": 2**31 - 1}},
     "keep_worst": 3,
 }
 

@@ -96,15 +96,11 @@ def test_bad_sensing_is_one_line(keys, words):
     assert "\n" not in str(info.value)
 
 
-def test_estimated_state_refuses_the_controllers_own_noise_and_the_batched_engine():
+def test_estimated_state_refuses_the_controllers_own_noise():
     s = quiet("paper-a", **{"controller.noise_attitude": 0.01})
     with pytest.raises(ScenarioError, match="controller.noise_attitude"):
         dataclasses.replace(s, sensing=Sensing(state="estimated"))
-    from spherebot_mj.sim import engine
-
-    e = with_sensing(quiet("paper-a", **{"simulation.duration": 0.1}), state="estimated")
-    with pytest.raises(ScenarioError, match="batched engine has no estimator"):
-        engine.simulate_batch([e])
+    # (the batched engine runs it: tests/sim/test_sensed_batch.py)
 
 
 def test_encoders_read_the_wheels_to_their_resolution():

@@ -51,9 +51,8 @@ def _label(key: str, value: Any) -> str:
                 else f"accel bias {size:.2g} m/s²")
     if key == "controller.law":
         return f"law {value}"
-    from .sweep import fmt
-
-    return f"{key.split('.')[-1]} {fmt(value)}"
+    name = key.split(".")[-1]
+    return f"{name} {value:g}" if isinstance(value, (int, float)) else f"{name} {value}"
 
 
 def _cells(cols: dict[str, np.ndarray], spec: dict[str, Any],
@@ -120,17 +119,22 @@ def section(cols: dict[str, np.ndarray], spec: dict[str, Any], figdir: Path, out
         kk, bb, ff = int((holds & m).sum()), int((believes & m).sum()), int((false & m).sum())
         gap = cols["belief_final_gap"].astype(float)[m]
         att = cols["belief_final_attitude_error_deg"].astype(float)[m]
+        head = np.abs(cols["belief_final_heading_error_deg"].astype(float)[m]) if (
+            "belief_final_heading_error_deg" in cols) else np.full(nn, np.nan)
         rows.append([esc(label), str(nn), f"{kk} ({_pct(kk, nn)})", f"{bb} ({_pct(bb, nn)})",
-                     f"<b>{ff}</b> ({_pct(ff, nn)})", _median(gap, "m"), _median(att, "deg")])
-        classes.append(["", "", "", "", "fail" if ff else "pass", "", ""])
+                     f"<b>{ff}</b> ({_pct(ff, nn)})", _median(gap, "m"), _median(att, "deg"),
+                     _median(head, "deg")])
+        classes.append(["", "", "", "", "fail" if ff else "pass", "", "", ""])
         if ff and (worst is None or ff / nn > worst[1] / worst[2]):
             worst = (label, ff, nn)
+    parts += _claims_table(cols, est)
     parts.append(f"<p>{_worst_sentence(worst)} Per cell of the grid (median end gaps between belief "
-                 "and truth: the believed centre from the true one, and the believed line of sight "
-                 "from the true one):</p>")
+                 "and truth: the believed centre from the true one; the believed line of sight Z_b "
+                 "from the true one, which for a tilted Z_b includes the heading error; and the "
+                 "heading error itself, about the vertical, which the accelerometer cannot see):</p>")
     parts.append(table(["cell", "runs", "claims hold (truth)", "robot believes they hold",
                         "false confidence (believes, and they do not)", "end gap, position",
-                        "end gap, attitude"], rows, classes))
+                        "end gap, line of sight", "end gap, heading"], rows, classes))
     parts += _factors(cols, spec, grid_index, est, holds, believes, false)
     tol = spec["set"].get("checks.position_tolerance",
                           spec["base"].get("checks", {}).get("position_tolerance"))
@@ -140,6 +144,23 @@ def section(cols: dict[str, np.ndarray], spec: dict[str, Any], figdir: Path, out
               "against the true one (below the dashed lines: within the position tolerance).</p>",
               img(str(fig.relative_to(out)), "belief against truth")]
     return parts
+
+
+def _claims_table(cols: dict[str, np.ndarray], est: np.ndarray) -> list[str]:
+    """Claim by claim, over every run: holds on the truth, believed, believed and not holding."""
+    rows = []
+    for c in ("position", "spin", "line_of_sight"):
+        if f"believes_{c}_holds" not in cols or f"{c}_holds" not in cols:
+            continue
+        h, b = _flag(cols, f"{c}_holds") & est, _flag(cols, f"believes_{c}_holds") & est
+        n = int(est.sum())
+        rows.append([esc(c.replace("_", " ")), f"{int(h.sum())} ({_pct(int(h.sum()), n)})",
+                     f"{int(b.sum())} ({_pct(int(b.sum()), n)})", f"<b>{int((b & ~h).sum())}</b>",
+                     str(int((h & ~b).sum()))])
+    return ["<p>Claim by claim, over all these runs (each claim judged on every run, whether or not its "
+            "law guarantees it: the paper's law guarantees position and spin only):</p>",
+            table(["claim", "holds (truth)", "the robot believes it holds", "believes it, and it does not",
+                   "holds, and the robot believes not"], rows)] if rows else []
 
 
 def _median(x: np.ndarray, unit: str) -> str:

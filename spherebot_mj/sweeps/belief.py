@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from .. import so3
-from ..checks import belief
+from ..checks import belief, believed
 from ..sim import sensed
 from ..sim.trajectory import Trajectory
 
@@ -49,8 +49,8 @@ def columns(s: Any, results: Any, j: int, ok: bool, *, converged: bool) -> dict[
         return {k: (False if k.startswith("believes_") or k == "false_confidence" else None) for k in COLUMNS}
     tr = trajectory(s, results, j)
     gap = belief.gap(tr)
-    errors = belief.believed_errors(tr)
-    verdicts = belief.believed_claims(tr)
+    errors = believed.errors(tr)
+    verdicts = believed.claims(tr)
     believes = {c: verdicts[c][0] for c in CLAIMS}
     believes_converged = all(believes[c] for c in s.law.guarantees)
     Rb = tr.extras["belief_rotation"][-1]

@@ -375,13 +375,14 @@ def merge(spec: SweepSpec, out: Path, size: int, *, digest: str | None = None) -
     digest = digest or spec.digest()
     plan = chunks(spec, size)
     columns: list[str] = []
-    for c, a, b in plan:  # the union of columns, first seen first
-        rows = read_chunk(out, c, digest, b - a)
+    for c, a, b in plan:  # the union of columns, first seen first (rows of one chunk may differ:
+        rows = read_chunk(out, c, digest, b - a)  # a grid value that is an empty list has no column)
         if rows is None:
             raise SweepError(f"chunk {c} of {out} is missing: run the sweep again to finish it")
-        for key in rows[0]:
-            if key not in columns:
-                columns.append(key)
+        for row in rows:
+            for key in row:
+                if key not in columns:
+                    columns.append(key)
 
     def write(f: Any) -> None:
         import io

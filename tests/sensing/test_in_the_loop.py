@@ -135,11 +135,9 @@ def test_encoders_read_the_wheels_to_their_resolution():
     assert summarize(counted)["wheels"]["checks"]["energy"]["holds"]
 
 
-def test_a_sweep_of_an_estimated_base_is_refused_before_it_writes(tmp_path):
+def test_a_sweep_of_an_estimated_base_is_read():
     from spherebot_mj import sweeps as sweep
 
-    spec = tmp_path / "s.toml"
-    spec.write_text('name = "s"\nbase = "imu-los-a"\n[grid]\n"contact.friction" = [1.0]\n')
-    with pytest.raises(ScenarioError, match="sweeps read the truth") as info:
-        sweep.load(spec)
-    assert "\n" not in str(info.value) and not (tmp_path / "s").exists()
+    spec = sweep.spec.from_dict({"name": "s", "base": "imu-los-a", "grid": {"contact.friction": [1.0]}},
+                                source="s")
+    assert spec.scenario(0).sensing.estimated  # (runs and rows: tests/sweeps/test_belief.py)

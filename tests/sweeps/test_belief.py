@@ -10,7 +10,7 @@ import sys
 import numpy as np
 import pytest
 
-from spherebot_mj.checks import belief
+from spherebot_mj.checks import belief, believed
 from spherebot_mj.report import sweep as sweep_report
 from spherebot_mj.sim import closed_loop
 from spherebot_mj.sweeps import runner
@@ -87,8 +87,8 @@ def test_each_row_carries_its_single_runs_belief(tiny):
         assert float(r["belief_max_gap"]) == belief.gap(tr).max()
         assert float(r["belief_final_attitude_error_deg"]) == belief.attitude_error_deg(tr)[-1]
         assert float(r["belief_final_heading_error_deg"]) == belief.heading_error_deg(tr)[-1]
-        assert float(r["believed_final_position_error"]) == belief.believed_errors(tr)["position"][-1]
-        verdicts = belief.believed_claims(tr)
+        assert float(r["believed_final_position_error"]) == believed.errors(tr)["position"][-1]
+        verdicts = believed.claims(tr)
         for c in ("position", "spin", "line_of_sight"):
             assert r[f"believes_{c}_holds"] == str(verdicts[c][0])
         believes = all(verdicts[c][0] for c in tr.scenario.law.guarantees)

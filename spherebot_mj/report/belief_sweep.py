@@ -110,7 +110,7 @@ def section(cols: dict[str, np.ndarray], spec: dict[str, Any], figdir: Path, out
              f"{_position_sentence(pos_false, true_d, believed_d, cols)}"
              "</p>"]
     cells = _cells(cols, spec, grid_index)
-    rows, classes, worst = [], [], None
+    rows, classes, rates = [], [], []
     for label, m in cells:
         m = m & est
         nn = int(m.sum())
@@ -125,10 +125,9 @@ def section(cols: dict[str, np.ndarray], spec: dict[str, Any], figdir: Path, out
                      f"<b>{ff}</b> ({_pct(ff, nn)})", _median(gap, "m"), _median(att, "deg"),
                      _median(head, "deg")])
         classes.append(["", "", "", "", "fail" if ff else "pass", "", "", ""])
-        if ff and (worst is None or ff / nn > worst[1] / worst[2]):
-            worst = (label, ff, nn)
+        rates.append((label, ff, nn))
     parts += _claims_table(cols, est)
-    parts.append(f"<p>{_worst_sentence(worst)} Per cell of the grid (median end gaps between belief "
+    parts.append(f"<p>{_worst_sentence(rates)} Per cell of the grid (median end gaps between belief "
                  "and truth: the believed centre from the true one; the believed line of sight Z_b "
                  "from the true one, which for a tilted Z_b includes the heading error; and the "
                  "heading error itself, about the vertical, which the accelerometer cannot see):</p>")
@@ -180,11 +179,17 @@ def _position_sentence(pos_false: np.ndarray, true_d: np.ndarray, believed_d: np
             f"{d[j]:.3g} m (run {int(cols['run'][pos_false][j])}, which believed it was {bd[j]:.2g} m away).")
 
 
-def _worst_sentence(worst: tuple[str, int, int] | None) -> str:
-    if worst is None:
+def _worst_sentence(rates: list[tuple[str, int, int]]) -> str:
+    """The cell(s) with the highest rate of false confidence, from (label, false, runs) per cell."""
+    top = max((ff / nn for _, ff, nn in rates), default=0.0)
+    if not top:
         return "No cell of the grid has a run with false confidence."
-    label, ff, nn = worst
-    return f"The most false confidence: {esc(label)}, {ff} of {nn} runs."
+    worst = [(label, ff, nn) for label, ff, nn in rates if ff / nn == top]
+    if len(worst) == 1:
+        label, ff, nn = worst[0]
+        return f"The most false confidence: {esc(label)}, {ff} of {nn} runs."
+    return (f"The most false confidence, {top:.0%} of the runs, in {len(worst)} of the {len(rates)} cells: "
+            + "; ".join(esc(label) for label, _, _ in worst) + ".")
 
 
 def _factors(cols: dict[str, np.ndarray], spec: dict[str, Any], grid_index: Any, est: np.ndarray,

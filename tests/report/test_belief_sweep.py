@@ -60,3 +60,11 @@ def test_labels_say_the_value_in_words():
     assert belief_sweep._label("sensing.gyro_bias", [0.0087, -0.0087, 0.0087]) == "gyro bias 0.5 deg/s"
     assert belief_sweep._label("sensing.gyro_bias", [0.0, 0.0, 0.0]) == "no gyro bias"
     assert belief_sweep._label("sensing.fix_rate", 1.0) == "fixes 1 Hz"
+
+
+def test_cells_tied_for_the_most_false_confidence_are_all_named():
+    rates = [("a", 2, 2), ("b", 1, 2), ("c", 3, 3), ("d", 0, 3)]
+    assert belief_sweep._worst_sentence(rates) == ("The most false confidence, 100% of the runs, in 2 of "
+                                                   "the 4 cells: a; c.")
+    none = belief_sweep._worst_sentence([("a", 0, 2)])
+    assert none == "No cell of the grid has a run with false confidence."

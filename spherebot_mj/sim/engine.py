@@ -1,6 +1,6 @@
 """The sweep engine: many robots stepped at once by ``mujoco.batch`` on its threads.
 
-Two ways to run the controller, both giving the single-run path's trajectories
+The ways to run the controller, each giving the single-run path's trajectories
 (:mod:`spherebot_mj.sim.closed_loop`) bit for bit where they apply:
 
 * compiled (the default for a law numba compiles, without a controller rate or noise): the
@@ -20,6 +20,9 @@ Two ways to run the controller, both giving the single-run path's trajectories
   seconds; see tests/test_engine.py). With a controller rate or noise
   (:mod:`spherebot_mj.control.sensing`) both paths hold the control over each update, and
   agree bit for bit for every integrator.
+* estimated (``[sensing] state = "estimated"``): each robot's own estimator and the single run's
+  callback, in Python between steps (:mod:`spherebot_mj.sim.sensed_batch`), bit for bit with
+  the single run for every integrator.
 
 Contact diagnostics without per-robot MjData: the contact force is m (a - g)
 (actuators apply pure torques), so friction utilization is |a_xy| / (mu (a_z + g))

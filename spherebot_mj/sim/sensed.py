@@ -8,8 +8,8 @@ the fixes from outside are the estimator's), calls the law on that belief, and q
 motors' commands to take effect ``sensing.latency`` later (zero torque until the first
 arrives). The accelerometer reads the acceleration of the physics step before (MuJoCo
 computes acceleration sensors after the control callback): a delay of one step, as a real
-IMU's sample is older than the command it serves. Python only: the compiled callback and the
-batched engines read the truth.
+IMU's sample is older than the command it serves. Python only; the batched C engine runs this very
+callback for each of its robots (:mod:`spherebot_mj.sim.sensed_batch`), MJX refuses it.
 """
 
 from __future__ import annotations

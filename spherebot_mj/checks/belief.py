@@ -75,3 +75,4 @@ def sentence(b: dict[str, Any]) -> str:
             f"it believes its line of sight tilted {b['believed']['los_tilt_deg']:.3g} deg, it is "
             f"{b['true']['los_tilt_deg']:.3g} deg, and its heading is "
             f"{abs(b['final_heading_error_deg']):.3g} deg off)")
+

@@ -28,6 +28,7 @@ from ..checks import claims, feasibility, metrics
 from ..control import registry
 from ..errors import SpherebotError
 from ..sim.trajectory import _atomic_write, write_json
+from . import belief
 from .spec import SweepSpec
 
 CHUNK_SIZE = 32
@@ -102,6 +103,7 @@ def rows_for(spec: SweepSpec, results: Any, order: list[int], scenarios: list[An
             **_wheel_columns(results, j, ok), **_feasibility_columns(s),
             "wall_time_s": results.wall_time_s / len(order),
         })
+        row.update(belief.columns(s, results, j, ok, converged=row["converged"]))  # estimated runs only
         rows.append(row)
     return rows
 
@@ -373,13 +375,14 @@ def merge(spec: SweepSpec, out: Path, size: int, *, digest: str | None = None) -
     digest = digest or spec.digest()
     plan = chunks(spec, size)
     columns: list[str] = []
-    for c, a, b in plan:  # the union of columns, first seen first
-        rows = read_chunk(out, c, digest, b - a)
+    for c, a, b in plan:  # the union of columns, first seen first (rows of one chunk may differ:
+        rows = read_chunk(out, c, digest, b - a)  # a grid value that is an empty list has no column)
         if rows is None:
             raise SweepError(f"chunk {c} of {out} is missing: run the sweep again to finish it")
-        for key in rows[0]:
-            if key not in columns:
-                columns.append(key)
+        for row in rows:
+            for key in row:
+                if key not in columns:
+                    columns.append(key)
 
     def write(f: Any) -> None:
         import io

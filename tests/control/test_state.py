@@ -153,6 +153,25 @@ def test_a_law_with_state_reads_the_estimate():
     assert np.abs(tr.extras["law_state"] - truth).max() > 1e-2
 
 
+def test_a_law_with_state_on_the_estimate_in_a_batch_is_its_single_run():
+    """The batched engine's estimated robots carry their law's state each (as their single run,
+    sim/sensed_batch.py): qpos, the belief and the law's state bit for bit, robot by robot."""
+    import dataclasses
+
+    from spherebot_mj.scenario.sensing import Sensing
+
+    a = law_s(**{"controller.law": "los-integral", "simulation.duration": 1.0})
+    a = dataclasses.replace(a, sensing=Sensing(state="estimated", rate=200.0, gyro_bias=(0.05, 0.0, 0.0)))
+    b = a.replace(**{"initial.position": [-2.0, 1.0]})
+    res = engine.simulate_batch([a, b], record=True)
+    for j, s in enumerate((a, b)):
+        tr = closed_loop.simulate(s)
+        assert res.diverged[j] is None
+        assert np.array_equal(res.qpos[j], tr.extras["qpos"])
+        assert np.array_equal(res.law_state[j], tr.extras["law_state"])
+    assert not np.array_equal(res.law_state[0], res.law_state[1])
+
+
 def test_with_reaction_wheels_the_state_comes_after_the_momentum_and_runs_everywhere():
     """The wheels' momentum is conserved with no torque (h0 = I_a w1 = 0.0025 N m s from w1 = 0.5
     rad/s): the state integrating its first component is h0 t in the rolling model and MuJoCo;

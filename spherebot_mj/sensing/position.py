@@ -12,12 +12,23 @@ of a random walk, one per axis with one variance P (the axes alike): odometry ad
 corrects the belief by K (z - p(t_f)), K = P / (P + sigma^2), P <- (1 - K) P, with
 p(t_f) the belief at the time the fix was taken (kept in a short history), so a late fix
 corrects the error that was there when it was taken.
+
+The filter's state is a float64 array (:data:`SIZE` words and 3 a kept past belief), updated
+in place by plain arithmetic, so numba compiles these functions unchanged (the compiled
+callback of :mod:`spherebot_mj.control.compiled_sensed` runs them) and a run's state is its own.
 """
 
 from __future__ import annotations
 
 import math
-from collections import deque
+
+X, Y, P, HEAD, COUNT, KEEP, PAST = 0, 1, 2, 3, 4, 5, 6  # words of the state; PAST: (t, x, y) a row
+SIZE = PAST  # the words before the history
+
+
+def keep(history_s: float, dt: float) -> int:
+    """How many past beliefs the history keeps: ``history_s`` (s) of updates ``dt`` (s) apart."""
+    return max(2, int(math.ceil(history_s / dt)) + 2)
 
 
 def velocity(R: tuple[float, ...], w: tuple[float, float, float], radius: float) -> tuple[float, float]:
@@ -28,38 +39,56 @@ def velocity(R: tuple[float, ...], w: tuple[float, float, float], radius: float)
     return radius * ww2, -radius * ww1  # r (w_world x e3)
 
 
-class Position:
-    """The position belief of one run: odometry steps and fixes (see the module docstring)."""
+def start(s, x: float, y: float, n: int) -> None:  # type: ignore[no-untyped-def]
+    """Set the state ``s`` (at least SIZE + 3 n words) to a belief at (x, y) m, P = 0, with a
+    history of ``n`` past beliefs."""
+    s[X] = x
+    s[Y] = y
+    s[P] = 0.0
+    s[HEAD] = 0.0
+    s[COUNT] = 0.0
+    s[KEEP] = n
 
-    def __init__(self, x: float, y: float, *, q: float, sigma0: float = 0.0, history_s: float = 1.0,
-                 dt: float = 0.005):
-        self.x, self.y = x, y
-        self.P = sigma0 * sigma0
-        self._q2 = q * q
-        keep = max(2, int(math.ceil(history_s / dt)) + 2)
-        self._past: deque[tuple[float, float, float]] = deque(maxlen=keep)
 
-    def predict(self, t: float, vx: float, vy: float, dt: float) -> None:
-        """Odometry over ``dt`` (s) ending at time ``t``."""
-        self.x += vx * dt
-        self.y += vy * dt
-        self.P += self._q2 * dt
-        self._past.append((t, self.x, self.y))
+def predict(s, t: float, vx: float, vy: float, dt: float, q2: float) -> None:  # type: ignore[no-untyped-def]
+    """Odometry over ``dt`` (s) ending at time ``t``; ``q2`` (m^2/s) the drift's variance rate."""
+    s[X] += vx * dt
+    s[Y] += vy * dt
+    s[P] += q2 * dt
+    n, head, count = int(s[KEEP]), int(s[HEAD]), int(s[COUNT])
+    if count < n:
+        j = (head + count) % n
+        s[COUNT] = count + 1
+    else:
+        j = head
+        s[HEAD] = (head + 1) % n
+    s[PAST + 3 * j] = t
+    s[PAST + 3 * j + 1] = s[X]
+    s[PAST + 3 * j + 2] = s[Y]
 
-    def fix(self, t_taken: float, zx: float, zy: float, sigma: float) -> float:
-        """Fuse a fix taken at ``t_taken`` (s): ``(zx, zy)`` m, with noise ``sigma`` (m).
-        Returns the gain K used (0: the fix was older than the history, and ignored)."""
-        px, py = self.x, self.y
-        past = [p for p in self._past if p[0] <= t_taken + 1e-12]
-        if self._past and not past:
-            return 0.0
-        if past:
-            _, px, py = past[-1]
-        s2 = sigma * sigma
-        K = self.P / (self.P + s2) if self.P + s2 > 0.0 else 1.0
-        dx, dy = K * (zx - px), K * (zy - py)
-        self.x += dx
-        self.y += dy
-        self._past = deque(((t, x + dx, y + dy) for t, x, y in self._past), maxlen=self._past.maxlen)
-        self.P *= 1.0 - K
-        return K
+
+def fix(s, t_taken: float, zx: float, zy: float, sigma: float) -> float:  # type: ignore[no-untyped-def]
+    """Fuse a fix taken at ``t_taken`` (s): ``(zx, zy)`` m, with noise ``sigma`` (m).
+    Returns the gain K used (0: the fix was older than the history, and ignored)."""
+    n, head, count = int(s[KEEP]), int(s[HEAD]), int(s[COUNT])
+    px, py = s[X], s[Y]
+    found = False
+    for i in range(count - 1, -1, -1):  # the newest past belief taken at or before the fix
+        j = (head + i) % n
+        if s[PAST + 3 * j] <= t_taken + 1e-12:
+            px, py = s[PAST + 3 * j + 1], s[PAST + 3 * j + 2]
+            found = True
+            break
+    if count > 0 and not found:
+        return 0.0
+    s2 = sigma * sigma
+    K = s[P] / (s[P] + s2) if s[P] + s2 > 0.0 else 1.0
+    dx, dy = K * (zx - px), K * (zy - py)
+    s[X] += dx
+    s[Y] += dy
+    for i in range(count):
+        j = (head + i) % n
+        s[PAST + 3 * j + 1] += dx
+        s[PAST + 3 * j + 2] += dy
+    s[P] *= 1.0 - K
+    return K

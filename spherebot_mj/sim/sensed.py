@@ -95,8 +95,7 @@ BELIEF = 13  # recorded per sample: x, y (m), quaternion (w, x, y, z), gyro bias
 def belief_row(estimator: Estimator) -> list[float]:
     """What the estimator believes now, as recorded: (x, y, qw, qx, qy, qz, b1, b2, b3, w1, w2,
     w3, fixes)."""
-    return [estimator.position.x, estimator.position.y, *estimator.q, *estimator.bias, *estimator.w,
-            float(estimator.fixes)]
+    return estimator.row()
 
 
 def extras(rows: np.ndarray) -> dict[str, np.ndarray]:

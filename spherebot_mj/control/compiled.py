@@ -125,14 +125,19 @@ def usable(scenario: Scenario, model: mujoco.MjModel, data: mujoco.MjData | None
         check(model, data, nvalues=len(law.params), plan=plan,
               ndata=len(actuation.of(scenario).data(scenario)))
     except Exception as exc:  # noqa: BLE001 - any failure here means: use the Python paths
-        if (law.name, law.fingerprint) not in _WARNED:
-            _WARNED.add((law.name, law.fingerprint))
-            why = " ".join(str(exc).split())
-            why = why if len(why) < 400 else why[:400] + " ..."
-            warnings.warn(f"law '{law.name}' runs as a Python callback, several times slower than "
-                          f"compiled: {why}", SpherebotWarning, stacklevel=3)
+        _warn(law, exc)
         return False
     return True
+
+
+def _warn(law: Law, exc: BaseException) -> None:
+    """Once per law: it runs as a Python callback, and why."""
+    if (law.name, law.fingerprint) not in _WARNED:
+        _WARNED.add((law.name, law.fingerprint))
+        why = " ".join(str(exc).split())
+        why = why if len(why) < 400 else why[:400] + " ..."
+        warnings.warn(f"law '{law.name}' runs as a Python callback, several times slower than "
+                      f"compiled: {why}", SpherebotWarning, stacklevel=4)
 
 
 def _answers(scenario: Scenario) -> bool:
@@ -201,9 +206,10 @@ def failure(law: Law, values: tuple[float, ...], userdata: Any) -> str:
                                 f"the same state it returned {out!r}")
 
 
-def _jitted(fn: Any, numba: Any, seen: dict[Any, Any]) -> Any:
+def _jitted(fn: Any, numba: Any, seen: dict[Any, Any], within: tuple[str, ...] = ()) -> Any:
     """``numba.njit`` of ``fn``, with the plain Python functions of its own module that it
-    calls (its helpers) compiled too, recursively."""
+    calls (its helpers) compiled too, recursively (and those of the modules named by
+    ``within``, prefixes of module names)."""
     import inspect
     import types as pytypes
 
@@ -215,8 +221,9 @@ def _jitted(fn: Any, numba: Any, seen: dict[Any, Any]) -> Any:
     seen[fn] = jit
     for name in fn.__code__.co_names:
         v = glob.get(name)
-        if inspect.isfunction(v) and (v.__module__ == fn.__module__ or v.__module__.startswith(_LAWS)):
-            glob[name] = _jitted(v, numba, seen)
+        if inspect.isfunction(v) and (v.__module__ == fn.__module__
+                                      or v.__module__.startswith((_LAWS, *within))):
+            glob[name] = _jitted(v, numba, seen, within)
     return jit
 
 

@@ -35,7 +35,8 @@ O_STATE, O_GAPS, O_TRUTH, O_GN, O_AN, O_GW, O_AW, O_FN, O_DROP, O_QUEUE = range(
 K, FIXES, CUR_FIX, CUR_DROP, GB, AB = 31, 32, 33, 34, 35, 38  # updates, fixes, cursors, true biases
 TRIG, PREV, STEP, CALLS, QHEAD, QLEN, CTRL = 41, 42, 43, 44, 45, 46, 47  # the callback's (CTRL: 3)
 GYRO, ACCEL, FIX = 50, 53, 56  # the readings of the last update (3, 3, 5)
-HEADER = 61
+GYRO_ADR, ACCEL_ADR, LENGTH = 61, 62, 63  # the sensors' addresses in sensordata, the buffer's words
+HEADER = 64
 
 
 def updates(scenario: Scenario) -> int:
@@ -101,6 +102,7 @@ def make(scenario: Scenario, q0: tuple[float, float, float, float], x0: float, y
     buf[O_GN:O_DROP + 1] = offsets
     buf[GB:GB + 3], buf[AB:AB + 3] = se.gyro_bias, se.accel_bias
     buf[TRIG] = buf[PREV] = -1.0
+    buf[LENGTH] = len(buf)
     builtin.start(buf[o_state:o_state + builtin.size(keep)], buf[0:builtin.NPARAMS], q0, x0, y0)
     return buf
 

@@ -25,9 +25,11 @@ and position, with no bias estimate.
 
 from __future__ import annotations
 
-from .. import so3
-from . import position
+from ..so3 import quat_entries
 from .attitude import mahony
+from .position import PAST, X, Y, predict, velocity
+from .position import fix as fuse
+from .position import start as start_position
 
 DT, KP, KI, RADIUS, Q2 = 0, 1, 2, 3, 4  # params
 NPARAMS = 5
@@ -37,7 +39,7 @@ Q, B, W, G, V, K, POS = 0, 4, 7, 10, 13, 15, 16  # the state: quaternion, bias, 
 
 def size(keep: int) -> int:
     """The state's words, with a position history of ``keep`` past beliefs."""
-    return POS + position.SIZE + 3 * keep
+    return POS + PAST + 3 * keep
 
 
 def start(state, params, q0, x0: float, y0: float) -> None:  # type: ignore[no-untyped-def]
@@ -45,8 +47,8 @@ def start(state, params, q0, x0: float, y0: float) -> None:  # type: ignore[no-u
         state[Q + i] = q0[i]
     for i in range(11):
         state[B + i] = 0.0
-    n = (len(state) - POS - position.SIZE) // 3
-    position.start(state[POS:], x0, y0, n)
+    n = (len(state) - POS - PAST) // 3
+    start_position(state[POS:], x0, y0, n)
 
 
 def update(state, params, t: float, gyro, accel, fix) -> None:  # type: ignore[no-untyped-def]
@@ -59,12 +61,12 @@ def update(state, params, t: float, gyro, accel, fix) -> None:  # type: ignore[n
         mid = ((g[0] + state[G]) * 0.5, (g[1] + state[G + 1]) * 0.5, (g[2] + state[G + 2]) * 0.5)
         q, b = mahony(q, b, mid, (accel[0], accel[1], accel[2]), dt, params[KP], params[KI])
     w = (g[0] - b[0], g[1] - b[1], g[2] - b[2])
-    v = position.velocity(so3.quat_entries(q[0], q[1], q[2], q[3]), w, params[RADIUS])
+    v = velocity(quat_entries(q[0], q[1], q[2], q[3]), w, params[RADIUS])
     s = state[POS:]
     if not first:
-        position.predict(s, t, 0.5 * (v[0] + state[V]), 0.5 * (v[1] + state[V + 1]), dt, params[Q2])
+        predict(s, t, 0.5 * (v[0] + state[V]), 0.5 * (v[1] + state[V + 1]), dt, params[Q2])
     else:
-        position.predict(s, t, 0.0, 0.0, 0.0, params[Q2])
+        predict(s, t, 0.0, 0.0, 0.0, params[Q2])
     for i in range(4):
         state[Q + i] = q[i]
     for i in range(3):
@@ -74,13 +76,13 @@ def update(state, params, t: float, gyro, accel, fix) -> None:  # type: ignore[n
     state[V] = v[0]
     state[V + 1] = v[1]
     if fix[4] != 0.0:
-        position.fix(s, fix[2], fix[0], fix[1], fix[3])
+        fuse(s, fix[2], fix[0], fix[1], fix[3])
     state[K] += 1.0
 
 
 def belief(state):  # type: ignore[no-untyped-def]
     p = POS
-    return (state[p + position.X], state[p + position.Y], state[Q], state[Q + 1], state[Q + 2],
+    return (state[p + X], state[p + Y], state[Q], state[Q + 1], state[Q + 2],
             state[Q + 3], state[W], state[W + 1], state[W + 2])
 
 

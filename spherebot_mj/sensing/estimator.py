@@ -32,7 +32,8 @@ class Estimator:
         """One update at time ``t`` (s): the IMU's true rate and specific force (body frame),
         and the true centre (for the fixes from outside, taken ``fix_latency`` ago)."""
         b = self.buf
-        buffer.read(b, t, *gyro_true, *accel_true, *true_xy)
+        g, a = gyro_true, accel_true
+        buffer.read(b, t, g[0], g[1], g[2], a[0], a[1], a[2], true_xy[0], true_xy[1])
         builtin.update(self.state, self.params, t, b[buffer.GYRO:buffer.GYRO + 3],
                        b[buffer.ACCEL:buffer.ACCEL + 3], b[buffer.FIX:buffer.FIX + 5])
 

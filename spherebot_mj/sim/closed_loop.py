@@ -36,7 +36,7 @@ import numpy as np
 
 from .. import actuation, so3
 from ..actuation import body_torque, wheels
-from ..control import compiled, sensing
+from ..control import compiled, compiled_sensed, sensing
 from ..control.gains import Gains
 from ..control.law import check_start, failure_message, three_torques
 from ..errors import CallbackError, DivergenceError, LawError
@@ -188,17 +188,29 @@ def simulate(
     law = scenario.law
     act = actuation.of(scenario)
     plan = act.plan(scenario)
-    if use_compiled is None:
-        use_compiled = compiled.usable(scenario, model, data)  # checks model and data
+    on_estimate = sensing.estimated(scenario)
+    if use_compiled is None:  # checks model and data
+        use_compiled = (compiled_sensed.usable if on_estimate else compiled.usable)(scenario, model, data)
+    elif use_compiled and on_estimate:
+        if not compiled_sensed.eligible(scenario):
+            raise CallbackError("use_compiled=True: the compiled callback on the estimate drives body "
+                                "torques only; pass use_compiled=None or False")
+        compiled_sensed.check(model, data, nvalues=len(law.params))
     elif use_compiled:
         if sensing.held(scenario):
             raise CallbackError("use_compiled=True: the compiled callback runs no controller rate or "
                                 "noise; pass use_compiled=None or False")
         compiled.check(model, data, nvalues=len(law.params), plan=plan, ndata=len(act.data(scenario)))
     estimator = None
-    if use_compiled:
-        callback: Any = compiled.callback(law, plan)
-    elif sensing.estimated(scenario):  # the law reads the estimator's belief
+    if use_compiled and on_estimate:  # the law on the belief, compiled: the run's sensing in userdata
+        estimator = sensed.estimator_of(scenario, qpos0)
+        callback: Any = compiled_sensed.callback(law)
+        compiled_sensed.attach(estimator.buf, model, data.userdata)
+        rec["belief"] = np.empty((n, sensed.BELIEF))
+        mujoco.mj_forward(model, data)  # the IMU's first reading: the sensors at the start
+    elif use_compiled:
+        callback = compiled.callback(law, plan)
+    elif on_estimate:  # the law reads the estimator's belief
         callback = sensed.make_callback(scenario, _checked(law, law.name), scenario.law_values, clock,
                                         model, qpos0)
         estimator = callback.estimator

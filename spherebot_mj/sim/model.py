@@ -104,6 +104,7 @@ def build_spec(scenario: Scenario, *, scene: str = "scene.xml") -> mujoco.MjSpec
     spec.nuserdata = compiled_nuserdata(actuation.of(scenario).plan(scenario))
     if scenario.sensing is not None and scenario.sensing.estimated:
         _add_imu(spec, scenario)
+        spec.nuserdata += 1  # the last word: the address of the run's sensing (control/compiled_sensed.py)
     return spec
 
 

@@ -41,8 +41,7 @@ def make_callback(scenario: Scenario, law: Callable[..., Any], values: tuple[flo
     lag = int(round(se.latency / scenario.simulation.timestep))
     gyro = model.sensor_adr[model.sensor(GYRO).id]
     acc = model.sensor_adr[model.sensor(ACCELEROMETER).id]
-    qw, qx, qy, qz = (float(v) for v in qpos0[3:7])
-    estimator = Estimator(scenario, (qw, qx, qy, qz), float(qpos0[0]), float(qpos0[1]))
+    estimator = estimator_of(scenario, qpos0)
     encoders = Encoders(se.encoder_cpr, model.nq - 7, hold * scenario.simulation.timestep)
     queue: deque[tuple[int, np.ndarray]] = deque()
     last: dict[str, Any] = {"step": -1, "ctrl": np.zeros(model.nu)}
@@ -67,6 +66,12 @@ def make_callback(scenario: Scenario, law: Callable[..., Any], values: tuple[flo
 
     callback.estimator = estimator  # type: ignore[attr-defined]
     return callback
+
+
+def estimator_of(scenario: Scenario, qpos0: np.ndarray) -> Estimator:
+    """The estimator of a run starting at ``qpos0`` (7+,): knowing its attitude and position."""
+    qw, qx, qy, qz = (float(v) for v in qpos0[3:7])
+    return Estimator(scenario, (qw, qx, qy, qz), float(qpos0[0]), float(qpos0[1]))
 
 
 class Encoders:

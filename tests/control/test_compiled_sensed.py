@@ -1,0 +1,108 @@
+"""The compiled callback of a law on the estimate against the Python one: the same sensors,
+estimator, hold and latency queue, so the same runs bit for bit."""
+
+import mujoco
+import numpy as np
+import pytest
+
+from spherebot_mj.control import compiled, compiled_sensed
+from spherebot_mj.errors import LawError
+from spherebot_mj.sim import closed_loop, model, sensed
+
+from .. import laws
+from ..conftest import quiet
+
+ALL = {"sensing.fix_rate": 40.0, "sensing.fix_latency": 0.02, "sensing.fix_dropout": 0.3,
+       "sensing.fix_gaps": [[0.5, 1.0]], "sensing.gyro_bias_walk": 1e-3, "sensing.accel_bias_walk": 1e-2,
+       "sensing.latency": 0.012}
+
+
+def both(s):
+    py = closed_loop.simulate(s, use_compiled=False)
+    cc = closed_loop.simulate(s, use_compiled=True)
+    assert (py.info["controller"]["path"], cc.info["controller"]["path"]) == ("python", "compiled")
+    return py, cc
+
+
+def same(a, b):
+    for key in ("qpos", "qvel", "belief_position", "belief_quaternion", "belief_gyro_bias",
+                "belief_angular_velocity", "belief_fixes"):
+        assert np.array_equal(a.extras[key], b.extras[key]), key
+    assert np.array_equal(a.torque, b.torque)
+
+
+@pytest.mark.parametrize("name", ["imu-los-a", "odometry-patch-paper-a"])
+@pytest.mark.parametrize("integrator", ["rk4", "implicitfast"])
+def test_compiled_and_python_give_the_same_run(name, integrator):
+    """RK4 (the built-ins') calls the callback 4 times a step, the last at the next step's time;
+    implicitfast once: both count the steps as the Python callback's clock does."""
+    s = quiet(name, **{"simulation.duration": 2.0, "simulation.integrator": integrator})
+    py, cc = both(s)
+    same(py, cc)
+    assert np.abs(py.extras["belief_position"][-1]).max() > 0  # it moved: a run worth comparing
+
+
+def test_every_sensing_feature_the_same_compiled():
+    """Fixes late, lost and in a gap, the biases walking, the torque 12 ms late (queued)."""
+    s = quiet("imu-fix-los-a", **{"simulation.duration": 2.0, **ALL})
+    py, cc = both(s)
+    same(py, cc)
+    fixes = cc.extras["belief_fixes"][-1]
+    assert 0 < fixes < 2.0 * 40 * 0.75  # some lost, none in the gap
+    assert not np.array_equal(cc.torque[1], closed_loop.simulate(
+        s.replace(**{"sensing.latency": 0.0}), use_compiled=True).torque[1])  # the latency matters
+
+
+def test_a_failing_law_stops_both_paths_alike():
+    x0 = quiet("imu-los-a").initial.position[0]
+    s = quiet("imu-los-a", **{"controller.law": laws.spec("nan_after"), "controller.x_max": x0 + 0.05,
+                              "simulation.duration": 6.0})
+    with pytest.raises(LawError) as py:
+        closed_loop.simulate(s, use_compiled=False)
+    with pytest.raises(LawError) as cc:
+        closed_loop.simulate(s, use_compiled=True)
+    assert str(py.value) == str(cc.value)
+    assert len(py.value.partial.t) == len(cc.value.partial.t) > 1
+
+
+def test_runs_never_share_a_state_and_foreign_models_are_left_alone():
+    """Two runs stepped in turn under one installed callback each keep their own buffer (as a
+    batch's robots do); a model on the truth, and a run with no buffer, are left alone."""
+    s = quiet("imu-los-a", **{"simulation.duration": 0.2})
+    other = s.replace(**{"sensing.gyro_bias": [0.0, 0.0, 0.0]})
+    alone = {}
+    for sc in (s, other):
+        alone[sc.sensing.gyro_bias] = closed_loop.simulate(sc, use_compiled=True).extras["qpos"][-1]
+    runs = []
+    for sc in (s, other):
+        m = model.compile_model(sc)
+        d = mujoco.MjData(m)
+        q0, v0 = model.initial_state(sc, m)
+        d.qpos[:], d.qvel[:] = q0, v0
+        e = sensed.estimator_of(sc, q0)
+        compiled_sensed.check(m, d, nvalues=len(sc.law.params))
+        compiled_sensed.attach(e.buf, m, d.userdata)
+        mujoco.mj_forward(m, d)
+        runs.append((sc, m, d, e))
+    truth = quiet("los-a")
+    mt = model.compile_model(truth)
+    dt = mujoco.MjData(mt)
+    bare = mujoco.MjData(runs[0][1])
+    with closed_loop.control_hook(compiled_sensed.callback(s.law)):
+        for i in range(20):
+            for sc, m, d, _ in runs:
+                mujoco.mj_step(m, d, nstep=10)
+        dt.ctrl[:] = 7.0
+        bare.ctrl[:] = 7.0
+        mujoco.mj_step(mt, dt)
+        mujoco.mj_step(runs[0][1], bare)
+    assert dt.ctrl.tolist() == [7.0, 7.0, 7.0] and bare.ctrl.tolist() == [7.0, 7.0, 7.0]
+    for sc, _, d, _ in runs:
+        assert np.array_equal(d.qpos, alone[sc.sensing.gyro_bias])
+    assert not np.array_equal(runs[0][2].qpos, runs[1][2].qpos)
+
+
+def test_only_body_torques_on_the_estimate_compile():
+    assert compiled_sensed.eligible(quiet("imu-los-a"))
+    assert not compiled_sensed.eligible(quiet("los-a"))  # the truth: control/compiled.py's
+    assert not compiled.eligible(quiet("imu-los-a"))  # and that one never runs on the estimate

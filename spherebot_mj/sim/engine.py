@@ -41,12 +41,12 @@ from mujoco import batch as mjbatch
 
 from .. import actuation, ground, measures, so3
 from ..actuation import wheels, wheels_math
-from ..control import compiled, sensing
+from ..control import compiled, compiled_sensed, sensing
 from ..control.gains import Gains, saturate
 from ..control.law import check_start, failure_message, three_torques
 from ..errors import LawError, ScenarioError
 from ..scenario import Scenario
-from . import divergence
+from . import divergence, sensed
 from .diagnostics import contact_diagnostics
 from .hook import control_hook
 from .model import compile_model, initial_state
@@ -161,12 +161,15 @@ def simulate_batch(
         raise ValueError("scenarios of one batch must share timestep, integrator, duration, "
                          f"sample rate, condim, cone, controller rate/noise and law; got {len(keys)} kinds")
     s0 = scenarios[0]
-    if sensing.estimated(s0):
-        raise ScenarioError(f"{s0.name}: [sensing] state = \"estimated\" runs in single MuJoCo runs "
-                            "(simulate, validate); the batched engine has no estimator yet: remove [sensing]")
+    on_estimate = sensing.estimated(s0)  # the law on the belief: compiled_sensed's callback
+    if on_estimate and (use_compiled is False or controls is not None or not compiled_sensed.eligible(s0)):
+        raise ScenarioError(f"{s0.name}: [sensing] state = \"estimated\" runs in the batched engine on "
+                            "the compiled callback only (body torques, numba installed): run it with "
+                            "simulate, or remove [sensing]")
     n, S, k = len(scenarios), s0.n_samples, s0.simulation.steps_per_sample
     law = s0.law
-    if use_compiled and (controls is not None or not compiled.eligible(s0)):
+    fitting = compiled_sensed if on_estimate else compiled  # the compiled callback of this batch's law
+    if use_compiled and (controls is not None or not fitting.eligible(s0)):
         raise ValueError("the compiled controller runs a law without rate or noise, "
                          "and records no controls: pass use_compiled=False")
     refused = {}  # robots whose law cannot answer at its start, or keeps state
@@ -179,17 +182,20 @@ def simulate_batch(
     scratch = mujoco.MjData(models[0])  # each robot's data is copied here to read its warnings
     first = 0
     if use_compiled is None:
-        use_compiled = controls is None and len(refused) < n and compiled.usable(s0, models[0], scratch)
+        use_compiled = controls is None and len(refused) < n and fitting.usable(s0, models[0], scratch)
         first = 1  # usable() checked the first model, and the data layout
     act = actuation.of(s0)
     plan = act.plan(s0)  # the same for every robot of a batch (structure_key)
-    if use_compiled:
+    if use_compiled and on_estimate:
+        for m in models[first:]:
+            compiled_sensed.check(m, scratch if first == 0 else None, nvalues=len(law.params))
+    elif use_compiled:
         for s, m in zip(scenarios[first:], models[first:]):
             compiled.check(m, scratch if first == 0 else None, nvalues=len(law.params), plan=plan,
                            ndata=len(act.data(s)))
     states = [initial_state(s, m) for s, m in zip(scenarios, models)]
-    if use_compiled:
-        compiled.callback(law, plan)  # compiled once per law and process (about 0.6 s), part of the set-up
+    if use_compiled:  # compiled once per law and process (about 0.6 s), part of the set-up
+        callback = compiled_sensed.callback(law) if on_estimate else compiled.callback(law, plan)
     setup_s = time.perf_counter() - start
     # persistent: one MjData per robot, no state-row copies on every call (much faster here)
     b = mjbatch.Batch(models[0], nsim=n, nthread=nthread, persistent=True)
@@ -199,6 +205,13 @@ def simulate_batch(
     qpos[:] = np.array([q for q, _ in states])
     qvel[:] = np.array([v for _, v in states])
     simtime[:] = 0.0
+    estimators = []  # the law on the belief: each robot its own sensing buffer, in its userdata
+    if use_compiled and on_estimate:
+        estimators = [sensed.estimator_of(s, q) for s, (q, _) in zip(scenarios, states)]
+        mine = b.bind("userdata")
+        for j, e in enumerate(estimators):
+            compiled_sensed.attach(e.buf, models[j], mine[j])
+        b.forward()  # the IMU's first reading, as the single run has it
     gains = Gains.stack(scenarios)
     mu = np.array([s.contact.friction for s in scenarios])
     patches = [(j, s.ground.patches) for j, s in enumerate(scenarios) if s.ground.patches]
@@ -454,7 +467,7 @@ def simulate_batch(
     capture = use_compiled and not forward_each and k > 1
     userdata = b.bind("userdata") if capture else None
     status = b.bind("userdata") if use_compiled else None  # the compiled law's status, per robot
-    hook = (control_hook(compiled.callback(law, plan), capture_warnings=False, wait=True)
+    hook = (control_hook(callback, capture_warnings=False, wait=True)
             if use_compiled else contextlib.nullcontext())
     with hook, np.errstate(invalid="ignore", divide="ignore", over="ignore"):
         for i in range(S):

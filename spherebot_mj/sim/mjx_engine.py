@@ -94,7 +94,7 @@ def check_supported(s: Scenario) -> None:
     sim = s.simulation
     if s.sensing is not None and s.sensing.estimated:
         raise EngineError(f"{s.name}: [sensing] state = \"estimated\" is not in the MJX engine (it reads the "
-                          "truth): use simulate or validate")
+                          "truth): use --engine mujoco, or simulate")
     if s.wheels is not None:
         raise EngineError(f"{s.name}: reaction wheels are not in the MJX engine (its controller applies "
                           "body torques): use --engine mujoco")

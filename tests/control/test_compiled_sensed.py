@@ -89,8 +89,8 @@ def test_runs_never_share_a_state_and_foreign_models_are_left_alone():
     dt = mujoco.MjData(mt)
     bare = mujoco.MjData(runs[0][1])
     with closed_loop.control_hook(compiled_sensed.callback(s.law)):
-        for i in range(20):
-            for sc, m, d, _ in runs:
+        for _ in range(20):
+            for _sc, m, d, _e in runs:
                 mujoco.mj_step(m, d, nstep=10)
         dt.ctrl[:] = 7.0
         bare.ctrl[:] = 7.0

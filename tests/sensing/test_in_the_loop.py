@@ -103,8 +103,8 @@ def test_estimated_state_refuses_the_controllers_own_noise_and_the_batched_engin
     from spherebot_mj.sim import engine
 
     e = with_sensing(quiet("paper-a", **{"simulation.duration": 0.1}), state="estimated")
-    with pytest.raises(ScenarioError, match="batched engine has no estimator"):
-        engine.simulate_batch([e])
+    with pytest.raises(ScenarioError, match="on the compiled callback only"):  # not on its numpy path
+        engine.simulate_batch([e], use_compiled=False)
 
 
 def test_encoders_read_the_wheels_to_their_resolution():

@@ -91,14 +91,13 @@ def check(model: mujoco.MjModel, data: mujoco.MjData | None = None, *, nvalues: 
             raise CallbackError("this MuJoCo's mjData.sensordata is not where mujoco.introspect says")
 
 
-def attach(buf: np.ndarray, model: mujoco.MjModel, userdata: np.ndarray) -> None:
+def attach(buf: np.ndarray, userdata: np.ndarray, gyro: int, accel: int) -> None:
     """Point the run's ``userdata`` (one model's, (nuserdata,)) at its sensing buffer ``buf``
-    (kept alive by the caller for the run), with the model's sensor addresses."""
+    (kept alive by the caller for the run), with the addresses of the model's gyro and
+    accelerometer in ``sensordata``."""
     from ..sensing import buffer
-    from ..sim.model import ACCELEROMETER, GYRO
 
-    buf[buffer.GYRO_ADR] = model.sensor_adr[model.sensor(GYRO).id]
-    buf[buffer.ACCEL_ADR] = model.sensor_adr[model.sensor(ACCELEROMETER).id]
+    buf[buffer.GYRO_ADR], buf[buffer.ACCEL_ADR] = gyro, accel
     userdata.view(np.uint64)[nuserdata() - 1] = buf.ctypes.data
 
 

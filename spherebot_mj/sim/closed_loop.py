@@ -205,7 +205,7 @@ def simulate(
     if use_compiled and on_estimate:  # the law on the belief, compiled: the run's sensing in userdata
         estimator = sensed.estimator_of(scenario, qpos0)
         callback: Any = compiled_sensed.callback(law)
-        compiled_sensed.attach(estimator.buf, model, data.userdata)
+        sensed.attach(estimator, model, data.userdata)
         rec["belief"] = np.empty((n, sensed.BELIEF))
         mujoco.mj_forward(model, data)  # the IMU's first reading: the sensors at the start
     elif use_compiled:

@@ -210,7 +210,7 @@ def simulate_batch(
         estimators = [sensed.estimator_of(s, q) for s, (q, _) in zip(scenarios, states)]
         mine = b.bind("userdata")
         for j, e in enumerate(estimators):
-            compiled_sensed.attach(e.buf, models[j], mine[j])
+            sensed.attach(e, models[j], mine[j])
         b.forward()  # the IMU's first reading, as the single run has it
     gains = Gains.stack(scenarios)
     mu = np.array([s.contact.friction for s in scenarios])

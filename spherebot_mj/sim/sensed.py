@@ -23,7 +23,7 @@ import mujoco
 import numpy as np
 
 from .. import actuation, so3
-from ..control import sensing
+from ..control import compiled_sensed, sensing
 from ..scenario import Scenario
 from ..sensing.estimator import Estimator
 from .model import ACCELEROMETER, GYRO
@@ -66,6 +66,13 @@ def make_callback(scenario: Scenario, law: Callable[..., Any], values: tuple[flo
 
     callback.estimator = estimator  # type: ignore[attr-defined]
     return callback
+
+
+def attach(estimator: Estimator, model: mujoco.MjModel, userdata: np.ndarray) -> None:
+    """The compiled callback's way to the run's sensing: ``userdata`` (the model's) points at
+    the estimator's buffer (see :func:`spherebot_mj.control.compiled_sensed.attach`)."""
+    compiled_sensed.attach(estimator.buf, userdata, int(model.sensor_adr[model.sensor(GYRO).id]),
+                           int(model.sensor_adr[model.sensor(ACCELEROMETER).id]))
 
 
 def estimator_of(scenario: Scenario, qpos0: np.ndarray) -> Estimator:

@@ -81,7 +81,7 @@ def test_runs_never_share_a_state_and_foreign_models_are_left_alone():
         d.qpos[:], d.qvel[:] = q0, v0
         e = sensed.estimator_of(sc, q0)
         compiled_sensed.check(m, d, nvalues=len(sc.law.params))
-        compiled_sensed.attach(e.buf, m, d.userdata)
+        sensed.attach(e, m, d.userdata)
         mujoco.mj_forward(m, d)
         runs.append((sc, m, d, e))
     truth = quiet("los-a")

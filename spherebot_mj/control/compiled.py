@@ -42,7 +42,11 @@ so the compiled and Python callbacks give bit-identical trajectories
 (tests/test_compiled.py).
 
 Controllers that hold their output (a rate or noise, :mod:`spherebot_mj.control.sensing`)
-stay on the Python paths, and so does a user's law that numba cannot compile (with
+stay on the Python paths. A law on the estimate (``[sensing] state = "estimated"``) has a
+compiled callback of its own, :mod:`.compiled_sensed` (the sensors, the estimator, the hold
+and the latency queue compiled with the law; the shared pieces, :func:`_jitted`, the status
+words and :func:`failure`, are this module's). A user's law that numba cannot compile stays
+on the Python paths (with
 one warning that says why and where). Plain Python functions of the law's own module that
 it calls are compiled with it (a helper need not be decorated).
 """

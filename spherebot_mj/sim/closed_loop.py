@@ -1,7 +1,8 @@
 """The MuJoCo closed loop: the controller inside ``mjcb_control``, recorded on a grid.
 
 The controller is the compiled C callback of :mod:`spherebot_mj.control.compiled` where it
-applies (the paper's law, no controller rate or noise), else a Python callback; both
+applies (the paper's law, no controller rate or noise; a law on the estimate:
+:mod:`spherebot_mj.control.compiled_sensed`), else a Python callback; both
 give bit-identical runs. ``mjcb_control`` is process-global:
 :func:`~spherebot_mj.sim.hook.control_hook` installs it for one simulation at a time,
 and models are compiled before it is entered.

@@ -8,6 +8,9 @@ Two ways to run the controller, both giving the single-run path's trajectories
   controller inside every step on the batch's threads, at every RK4 stage too, and
   the batch steps a whole sample interval per call. Bit-identical to the single-run
   path for every integrator.
+  A law on the estimate (``[sensing] state = "estimated"``, body torques) runs compiled
+  too (:mod:`spherebot_mj.control.compiled_sensed`), each robot its own sensing buffer
+  (:mod:`spherebot_mj.sensing.buffer`) pointed at by its ``userdata``.
 * numpy (a controller rate or noise, a law numba cannot compile, or ``use_compiled=False``):
   ``mujoco.batch``
   refuses Python callbacks, so before every step the engine reads all robots' qpos

@@ -8,8 +8,10 @@ the fixes from outside are the estimator's), calls the law on that belief, and q
 motors' commands to take effect ``sensing.latency`` later (zero torque until the first
 arrives). The accelerometer reads the acceleration of the physics step before (MuJoCo
 computes acceleration sensors after the control callback): a delay of one step, as a real
-IMU's sample is older than the command it serves. Python only: the compiled callback and the
-batched engines read the truth.
+IMU's sample is older than the command it serves. The compiled callback
+(:mod:`spherebot_mj.control.compiled_sensed`) does the same with the same sensing buffer and
+estimator, bit for bit; this one runs where that does not (a wheeled robot, a law numba cannot
+compile, ``use_compiled=False``).
 """
 
 from __future__ import annotations

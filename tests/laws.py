@@ -111,3 +111,35 @@ def los_slope_believing(x, y, R, w, radius, mass, J1, J2, J3, gravity, slope_deg
     a, p = math.radians(slope_deg), math.radians(azimuth_deg)
     n1, n2 = math.sin(a) * math.cos(p), math.sin(a) * math.sin(p)
     return los_slope(x, y, R, w, radius, mass, J1, J2, J3, n1, n2, gravity)
+
+
+def dead_reckoning(state, params, t, gyro, accel, fix, nstate=12):
+    """An estimator (the contract of docs/sensing.md), not a law: the gyro integrated by the
+    rectangle rule, no accelerometer, odometry on the believed radius, fixes taken as they come.
+    state[0:9] the belief, state[9] the updates so far."""
+    dt, radius = params[0], params[3]
+    qw, qx, qy, qz = state[2], state[3], state[4], state[5]
+    if state[9] > 0.0:
+        h = 0.5 * dt
+        nw = qw + h * (-qx * gyro[0] - qy * gyro[1] - qz * gyro[2])
+        nx = qx + h * (qw * gyro[0] + qy * gyro[2] - qz * gyro[1])
+        ny = qy + h * (qw * gyro[1] - qx * gyro[2] + qz * gyro[0])
+        nz = qz + h * (qw * gyro[2] + qx * gyro[1] - qy * gyro[0])
+        s = 1.0 / math.sqrt(nw * nw + nx * nx + ny * ny + nz * nz)
+        qw, qx, qy, qz = nw * s, nx * s, ny * s, nz * s
+        # the world rate's x and y (rows 1 and 2 of R(q) times gyro): v = r (w_world x e3)
+        wx = ((1 - 2 * (qy * qy + qz * qz)) * gyro[0] + 2 * (qx * qy - qw * qz) * gyro[1]
+              + 2 * (qx * qz + qw * qy) * gyro[2])
+        wy = (2 * (qx * qy + qw * qz) * gyro[0] + (1 - 2 * (qx * qx + qz * qz)) * gyro[1]
+              + 2 * (qy * qz - qw * qx) * gyro[2])
+        state[0] += radius * wy * dt
+        state[1] -= radius * wx * dt
+    if fix[4] != 0.0:
+        state[0], state[1] = fix[0], fix[1]
+    state[2], state[3], state[4], state[5] = qw, qx, qy, qz
+    state[6], state[7], state[8] = gyro[0], gyro[1], gyro[2]
+    state[9] += 1.0
+
+
+def estimator_wrong(state, params, t, gyro):
+    """An estimator whose signature breaks the contract."""

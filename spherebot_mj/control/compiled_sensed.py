@@ -66,7 +66,9 @@ def usable(scenario: Scenario, model: mujoco.MjModel, data: mujoco.MjData | None
     if not eligible(scenario):
         return False
     try:
-        callback(scenario.law)
+        from ..sensing import plugin
+
+        callback(scenario.law, plugin.of(scenario))
         check(model, data, nvalues=len(scenario.law.params))
     except Exception as exc:  # noqa: BLE001 - any failure here means: use the Python path
         compiled._warn(scenario.law, exc)
@@ -102,16 +104,19 @@ def attach(buf: np.ndarray, userdata: np.ndarray, gyro: int, accel: int) -> None
 
 
 @functools.lru_cache(maxsize=16)
-def callback(law: Law) -> Any:
-    """The compiled ``mjcb_control`` of ``law`` on the built-in estimator's belief (body
-    torques): a ctypes function pointer, once per law and process, from the disk cache
-    (:mod:`.cache`) once any process compiled it. Raises CallbackError when numba cannot."""
+def callback(law: Law, code: Any = None) -> Any:
+    """The compiled ``mjcb_control`` of ``law`` on the belief of the estimator ``code`` (a
+    :class:`spherebot_mj.sensing.plugin.Code`; None: the built-in one), body torques: a ctypes
+    function pointer, once per law, estimator and process, from the disk cache (:mod:`.cache`)
+    once any process compiled it. Raises CallbackError when numba cannot."""
     import numba
     from numba import types
     from numba.extending import intrinsic
 
     from .. import so3
-    from ..sensing import buffer, builtin
+    from ..sensing import buffer, builtin, plugin
+
+    code = plugin.BUILTIN_CODE if code is None else code
 
     dw_ = {f: off // 8 for f, off in layout.offsets("mjData", (*layout.DATA_FIELDS, "sensordata")).items()}
     mw_ = {f: off // 8 for f, off in layout.offsets("mjModel", layout.MODEL_FIELDS).items()}
@@ -226,15 +231,16 @@ def callback(law: Law) -> Any:
         "    flag[ACC + 2] = acc[2]",
         "    flag[CAPTURE] = 0.0",
     ]
-    source = "def control(m, d):\n" + "".join(f"    {line}\n" for line in body)
+    source = (f"# estimator {code.name} {code.fingerprint}\ndef control(m, d):\n"
+              + "".join(f"    {line}\n" for line in body))
     seen: dict[Any, Any] = {}
     fn = compiled._jitted(law.function, numba, seen)
     functions = {"numba": numba, "np": np, "as_doubles": pointer(types.float64),
                  "as_words": pointer(types.uint64),
                  "entries": numba.njit(so3.quat_entries, error_model="numpy"), "law": fn,
                  "read": compiled._jitted(buffer.read, numba, seen, _SENSING),
-                 "update": compiled._jitted(builtin.update, numba, seen, _SENSING),
-                 "belief": compiled._jitted(builtin.belief, numba, seen, _SENSING)}
+                 "update": compiled._jitted(code.update, numba, seen, _SENSING),
+                 "belief": compiled._jitted(code.belief, numba, seen, _SENSING)}
     constants = {"QPOS": dw_["qpos"], "DCTRL": dw_["ctrl"], "WARM": dw_["qacc_warmstart"],
                  "USER": dw_["userdata"],
                  "TIME": dw_["time"], "SENSOR": dw_["sensordata"], "DLAST": max(dw_.values()),

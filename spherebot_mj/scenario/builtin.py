@@ -143,6 +143,9 @@ def load(spec: str | Path) -> Scenario:
     law = data.get("controller", {}).get("law") if isinstance(data.get("controller"), dict) else None
     if isinstance(law, str):  # a user's law file: relative to the scenario file's folder
         data["controller"]["law"] = registry.canonical(law, base=path.parent)
+    se = data.get("sensing")
+    if isinstance(se, dict) and isinstance(se.get("estimator"), str):  # a user's estimator file, likewise
+        se["estimator"] = registry.canonical(se["estimator"], base=path.parent)
     field_file = data.get("ground", {}).get("heightfield") if isinstance(data.get("ground"), dict) else None
     if isinstance(field_file, str) and not Path(field_file).is_absolute():  # so is a height field
         data["ground"]["heightfield"] = str(path.parent / field_file)

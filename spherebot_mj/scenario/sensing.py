@@ -56,9 +56,17 @@ class Sensing:
     fix_dropout: float = field(0.0, nonnegative=True, help="probability that a fix is lost")
     fix_gaps: tuple[tuple[float, float], ...] = field(
         (), kind="vectors", n=2, empty=True, help="[[t0, t1], ...] s: no fix arrives within these windows")
+    estimator: str | None = field(None, kind="str", optional=True,
+                                  help="the estimator: builtin (unset), 'file.py:fn' or 'module:fn'")
 
     def __post_init__(self) -> None:
         check_section(self, "sensing")
+        if self.estimator is not None and self.estimator != "builtin":  # a user's: checked, its path absolute
+            from ..control import registry
+            from ..sensing import plugin
+
+            object.__setattr__(self, "estimator", registry.canonical(self.estimator))
+            plugin.resolve(self.estimator)
         if self.fix_dropout >= 1.0:
             raise ScenarioError(f"sensing.fix_dropout = {self.fix_dropout!r}: a probability below 1 "
                                 "(1 would lose every fix: set fix_rate = 0 instead)")

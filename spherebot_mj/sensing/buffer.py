@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from . import builtin, imu, position
+from . import builtin, imu, plugin, position
 
 if TYPE_CHECKING:
     from ..scenario import Scenario
@@ -77,7 +77,9 @@ def make(scenario: Scenario, q0: tuple[float, float, float, float], x0: float, y
         at[0] += len(parts[-1])
         return at[0] - len(parts[-1])
 
-    o_state = put(np.zeros(builtin.size(keep)))
+    code = plugin.of(scenario)
+    nstate = code.nstate if code.nstate is not None else builtin.size(keep)
+    o_state = put(np.zeros(nstate))
     o_gaps = put(np.array([v for gap in se.fix_gaps for v in gap]))
     o_truth = put(np.zeros(2 * (lag + 1)))
     noise = [_normals(se.seed, 10, n_up, 3) if se.gyro_noise_density > 0 else None,
@@ -103,7 +105,10 @@ def make(scenario: Scenario, q0: tuple[float, float, float, float], x0: float, y
     buf[GB:GB + 3], buf[AB:AB + 3] = se.gyro_bias, se.accel_bias
     buf[TRIG] = buf[PREV] = -1.0
     buf[LENGTH] = len(buf)
-    builtin.start(buf[o_state:o_state + builtin.size(keep)], buf[0:builtin.NPARAMS], q0, x0, y0)
+    if code.nstate is None:
+        builtin.start(buf[o_state:o_state + nstate], buf[0:builtin.NPARAMS], q0, x0, y0)
+    else:  # a user's: its belief at the start, the rest zeros
+        buf[o_state:o_state + plugin.NBELIEF] = (x0, y0, *q0, 0.0, 0.0, 0.0)
     return buf
 
 

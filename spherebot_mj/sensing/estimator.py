@@ -12,7 +12,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 from .. import so3
-from . import buffer, builtin
+from . import buffer, builtin, plugin
 
 if TYPE_CHECKING:
     from ..scenario import Scenario
@@ -22,6 +22,7 @@ class Estimator:
     """The estimator of one run of ``scenario`` (its [sensing] section)."""
 
     def __init__(self, scenario: Scenario, q0: tuple[float, float, float, float], x0: float, y0: float):
+        self.code = plugin.of(scenario)
         self.buf = buffer.make(scenario, q0, x0, y0)
         o = int(self.buf[buffer.O_STATE])
         self.state = self.buf[o:int(self.buf[buffer.O_GAPS])]
@@ -34,16 +35,17 @@ class Estimator:
         b = self.buf
         g, a = gyro_true, accel_true
         buffer.read(b, t, g[0], g[1], g[2], a[0], a[1], a[2], true_xy[0], true_xy[1])
-        builtin.update(self.state, self.params, t, b[buffer.GYRO:buffer.GYRO + 3],
+        self.code.update(self.state, self.params, t, b[buffer.GYRO:buffer.GYRO + 3],
                        b[buffer.ACCEL:buffer.ACCEL + 3], b[buffer.FIX:buffer.FIX + 5])
 
     def belief(self) -> tuple[float, float, tuple[float, ...], tuple[float, float, float]]:
         """(x, y, R (9, row-major), w (body, rad/s)): what the law reads."""
-        x, y, qw, qx, qy, qz, w1, w2, w3 = (float(v) for v in builtin.belief(self.state))
+        x, y, qw, qx, qy, qz, w1, w2, w3 = (float(v) for v in self.code.belief(self.state))
         return x, y, so3.quat_entries(qw, qx, qy, qz), (w1, w2, w3)
 
     def row(self) -> list[float]:
         """(x, y, qw, qx, qy, qz, b1, b2, b3, w1, w2, w3, fixes): as recorded at a sample."""
-        x, y, qw, qx, qy, qz, w1, w2, w3 = builtin.belief(self.state)
-        return [float(v) for v in (x, y, qw, qx, qy, qz, *builtin.gyro_bias(self.state), w1, w2, w3,
+        x, y, qw, qx, qy, qz, w1, w2, w3 = self.code.belief(self.state)
+        bias = builtin.gyro_bias(self.state) if self.code.nstate is None else (float("nan"),) * 3
+        return [float(v) for v in (x, y, qw, qx, qy, qz, *bias, w1, w2, w3,
                                    self.buf[buffer.FIXES])]

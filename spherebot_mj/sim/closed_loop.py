@@ -205,7 +205,7 @@ def simulate(
     estimator = None
     if use_compiled and on_estimate:  # the law on the belief, compiled: the run's sensing in userdata
         estimator = sensed.estimator_of(scenario, qpos0)
-        callback: Any = compiled_sensed.callback(law)
+        callback: Any = compiled_sensed.callback(law, estimator.code)
         sensed.attach(estimator, model, data.userdata)
         rec["belief"] = np.empty((n, sensed.BELIEF))
         mujoco.mj_forward(model, data)  # the IMU's first reading: the sensors at the start

@@ -49,6 +49,7 @@ from ..control.gains import Gains, saturate
 from ..control.law import check_start, failure_message, three_torques
 from ..errors import LawError, ScenarioError
 from ..scenario import Scenario
+from ..sensing import plugin
 from . import divergence, sensed
 from .diagnostics import contact_diagnostics
 from .hook import control_hook
@@ -61,6 +62,7 @@ def structure_key(s: Scenario) -> tuple:
     sim, con = s.simulation, s.contact
     return (sim.timestep, sim.integrator, s.n_samples, sim.steps_per_sample, con.condim, con.cone,
             sensing.held(s), sensing.hold_steps(s), sensing.noisy(s), s.controller.law, s.law.fingerprint,
+            plugin.of(s).fingerprint,  # the estimator's code: a batch runs one
             actuation.of(s).plan(s),
             (len(s.ground.patches), len(s.ground.obstacles), tuple(s.bumps),  # the ground's geoms (and mesh)
              s.ground.heightfield, s.ground.heightfield_size))
@@ -198,7 +200,8 @@ def simulate_batch(
                            ndata=len(act.data(s)))
     states = [initial_state(s, m) for s, m in zip(scenarios, models)]
     if use_compiled:  # compiled once per law and process (about 0.6 s), part of the set-up
-        callback = compiled_sensed.callback(law) if on_estimate else compiled.callback(law, plan)
+        callback = (compiled_sensed.callback(law, plugin.of(s0)) if on_estimate
+                    else compiled.callback(law, plan))
     setup_s = time.perf_counter() - start
     # persistent: one MjData per robot, no state-row copies on every call (much faster here)
     b = mjbatch.Batch(models[0], nsim=n, nthread=nthread, persistent=True)

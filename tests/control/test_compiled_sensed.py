@@ -106,3 +106,32 @@ def test_only_body_torques_on_the_estimate_compile():
     assert compiled_sensed.eligible(quiet("imu-los-a"))
     assert not compiled_sensed.eligible(quiet("los-a"))  # the truth: control/compiled.py's
     assert not compiled.eligible(quiet("imu-los-a"))  # and that one never runs on the estimate
+
+
+def test_a_users_estimator_runs_compiled_and_in_python_alike():
+    """A plug-in (tests/laws.py:dead_reckoning): loaded as a law is, compiled into the callback,
+    the Python path running the same function; its belief is its state's first 9 words, and it
+    differs from the built-in's (so the plug-in is what ran)."""
+    s = quiet("imu-fix-los-a", **{"simulation.duration": 1.0,
+                                  "sensing.estimator": laws.spec("dead_reckoning")})
+    assert s.sensing.estimator.endswith("tests/laws.py:dead_reckoning")
+    py, cc = both(s)
+    for key in ("qpos", "belief_position", "belief_quaternion", "belief_angular_velocity"):
+        assert np.array_equal(py.extras[key], cc.extras[key]), key
+    assert np.isnan(cc.extras["belief_gyro_bias"]).all()  # the package does not know its bias
+    built_in = closed_loop.simulate(s.replace(**{"sensing.estimator": "builtin"}), use_compiled=True)
+    assert not np.array_equal(built_in.extras["belief_position"], cc.extras["belief_position"])
+    gap = np.linalg.norm(cc.extras["belief_position"] - cc.position[:, :2], axis=1)
+    assert gap.max() < 0.05  # it tracks, with fixes at 10 Hz
+
+
+@pytest.mark.parametrize("spec, words", [("nowhere.py:fn", "no file"),
+                                         ("estimator_wrong", "signature must be"),
+                                         ("paper", "'builtin', or a function")])
+def test_an_estimator_that_breaks_the_contract_is_refused_in_one_line(spec, words):
+    from spherebot_mj.errors import ScenarioError
+
+    spec = laws.spec(spec) if spec == "estimator_wrong" else spec
+    with pytest.raises(ScenarioError, match=words) as info:
+        quiet("imu-los-a", **{"sensing.estimator": spec})
+    assert "sensing.estimator" in str(info.value) and "\n" not in str(info.value)

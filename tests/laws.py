@@ -143,3 +143,15 @@ def dead_reckoning(state, params, t, gyro, accel, fix, nstate=12):
 
 def estimator_wrong(state, params, t, gyro):
     """An estimator whose signature breaks the contract."""
+
+
+def estimator_nan(state, params, t, gyro, accel, fix, nstate=10):
+    """An estimator whose belief turns NaN after 0.3 s (it holds the start otherwise)."""
+    if t > 0.3:
+        state[0] = math.nan
+
+
+def estimator_raises(state, params, t, gyro, accel, fix, nstate=10):
+    """An estimator that raises after 0.3 s."""
+    if t > 0.3:
+        raise ValueError("estimator bug")

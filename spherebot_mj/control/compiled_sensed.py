@@ -103,6 +103,19 @@ def attach(buf: np.ndarray, userdata: np.ndarray, gyro: int, accel: int) -> None
     userdata.view(np.uint64)[nuserdata() - 1] = buf.ctypes.data
 
 
+ESTIMATOR = 3.0  # a status value beside compiled.RAISED and NOT_FINITE: the estimator failed
+
+
+def failure(law: Law, values: tuple[float, ...], userdata: Any, code: Any) -> str:
+    """The failure recorded in a run's ``userdata``: the estimator's (``code``, a
+    :class:`spherebot_mj.sensing.plugin.Code`), else the law's (:func:`.compiled.failure`)."""
+    from ..sensing import plugin
+
+    if float(userdata[compiled.STATUS]) == ESTIMATOR:
+        return plugin.failure_message(code.name, float(userdata[compiled.FAIL_TIME]))
+    return compiled.failure(law, values, userdata)
+
+
 @functools.lru_cache(maxsize=16)
 def callback(law: Law, code: Any = None) -> Any:
     """The compiled ``mjcb_control`` of ``law`` on the belief of the estimator ``code`` (a
@@ -175,32 +188,46 @@ def callback(law: Law, code: Any = None) -> Any:
         "        ga = int(buf[GYRO_ADR])",
         "        aa = int(buf[ACCEL_ADR])",
         "        sd = numba.carray(as_doubles(dw[SENSOR]), (max(ga, aa) + 3,))",
-        "        read(buf, t, sd[ga], sd[ga + 1], sd[ga + 2], sd[aa], sd[aa + 1], sd[aa + 2], q[0], q[1])",
         "        st = buf[int(buf[O_STATE]):int(buf[O_GAPS])]",
-        f"        update(st, buf[0:{builtin.NPARAMS}], t, buf[GYRO:GYRO + 3], buf[ACCEL:ACCEL + 3],",
-        "               buf[FIX:FIX + 5])",
-        "        x, y, qw, qx, qy, qz, w1, w2, w3 = belief(st)",
+        "        got = (0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)",
+        "        status = 0.0",
+        "        try:  # the estimator: a user's may raise, or give a belief that is not finite",
+        "            read(buf, t, sd[ga], sd[ga + 1], sd[ga + 2], sd[aa], sd[aa + 1], sd[aa + 2],",
+        "                 q[0], q[1])",
+        f"            update(st, buf[0:{builtin.NPARAMS}], t, buf[GYRO:GYRO + 3], buf[ACCEL:ACCEL + 3],",
+        "                   buf[FIX:FIX + 5])",
+        "            got = belief(st)",
+        "        except Exception:",
+        "            status = ESTIMATOR",
+        "        for i in range(9):",
+        "            if not got[i] - got[i] == 0.0:",
+        "                status = ESTIMATOR",
+        "        x, y, qw, qx, qy, qz, w1, w2, w3 = got",
         "        R = entries(qw, qx, qy, qz)",
         "        t1 = 0.0",
         "        t2 = 0.0",
         "        t3 = 0.0",
-        "        status = 0.0",
-        "        try:",
+        "        if status != 0.0:",
+        "            flag[STATUS] = status",
+        "            flag[FAIL_TIME] = t",
+        "        else:",
+        "          try:",
         f"            t1, t2, t3 = law(x, y, R, (w1, w2, w3){args})",
-        "        except Exception:",
+        "          except Exception:",
         "            status = RAISED",
-        "        if status == 0.0 and not (t1 - t1 == 0.0 and t2 - t2 == 0.0 and t3 - t3 == 0.0):",
+        "          if status == 0.0 and not (t1 - t1 == 0.0 and t2 - t2 == 0.0 and t3 - t3 == 0.0):",
         "            status = NOT_FINITE",
-        "        if status != 0.0:  # as compiled.failure() reads it: the belief the law was called on",
+        "        if status == RAISED or status == NOT_FINITE:  # as compiled.failure() reads it: the belief",
         "            flag[STATUS] = status",
         "            flag[FAIL_TIME] = t",
         "            flag[FAIL_OUT] = t1",
         "            flag[FAIL_OUT + 1] = t2",
         "            flag[FAIL_OUT + 2] = t3",
-        "            got = (x, y, qw, qx, qy, qz, w1, w2, w3, 0.0, 0.0, 0.0)",
-        "            for i in range(12):",
+        "            for i in range(9):",
         "                flag[FAIL_STATE + i] = got[i]",
-        "        else:  # queued: it takes effect CTRL_LAG steps on",
+        "            for i in range(3):",
+        "                flag[FAIL_STATE + 9 + i] = 0.0",
+        "        elif status == 0.0:  # queued: it takes effect CTRL_LAG steps on",
         "            n = int(buf[NQUEUE])",
         "            o = int(buf[O_QUEUE]) + 4 * ((int(buf[QHEAD]) + int(buf[QLEN])) % n)",
         "            buf[o] = step + buf[CTRL_LAG]",
@@ -249,7 +276,8 @@ def callback(law: Law, code: Any = None) -> Any:
                  "NUMERIC": mw_["numeric_data"], "MLAST": max(mw_.values()), "HEADER": buffer.HEADER,
                  "STATUS": compiled.STATUS, "FAIL_TIME": compiled.FAIL_TIME, "FAIL_OUT": compiled.FAIL_OUT,
                  "FAIL_STATE": compiled.FAIL_STATE, "RAISED": compiled.RAISED,
-                 "NOT_FINITE": compiled.NOT_FINITE, "CAPTURE": compiled.CAPTURE, "ACC": compiled.ACC, **B}
+                 "NOT_FINITE": compiled.NOT_FINITE, "ESTIMATOR": ESTIMATOR, "CAPTURE": compiled.CAPTURE,
+                 "ACC": compiled.ACC, **B}
     control, from_file = cache.function(source, {**functions, **constants}, "control",
                                         cache_key=cache.key(source, constants, law=law, plan=("sensed", 3)))
     try:

@@ -69,6 +69,12 @@ def resolve(spec: str | None) -> Code:
     return Code(law.name, law.function, first_nine, size, law.fingerprint)
 
 
+def failure_message(name: str, t: float) -> str:
+    """What stops a run whose estimator raised or gave a belief that is not finite (both paths)."""
+    return (f"estimator '{name}' failed at t = {t:.4f} s (it raised, or its belief is not finite): "
+            "the run stops there, as for a failing law; fix the estimator")
+
+
 def of(scenario: Any) -> Code:
     """The estimator of ``scenario`` (its [sensing])."""
     se = scenario.sensing

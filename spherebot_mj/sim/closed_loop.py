@@ -258,7 +258,9 @@ def simulate(
     def law_answered() -> None:
         """The compiled law's status, after every call that ran it (steps and forwards)."""
         if use_compiled and data.userdata[status]:
-            raise LawError(compiled.failure(law, scenario.law_values, data.userdata))
+            values, u = scenario.law_values, data.userdata
+            raise LawError(compiled_sensed.failure(law, values, u, estimator.code) if estimator is not None
+                           else compiled.failure(law, values, u))
 
     def forward() -> None:
         """mj_forward at the state in data: a look, not a step, so the motors' work is not tallied."""

@@ -385,7 +385,9 @@ def simulate_batch(
             return
         for j in np.flatnonzero(active & (status[:, compiled.STATUS] != 0)):
             values = tuple(float(np.atleast_1d(v)[j]) for v in gains.values)
-            fail(np.array([j]), compiled.failure(law, values, status[j]), law=True)
+            why = (compiled_sensed.failure(law, values, status[j], plugin.of(s0)) if on_estimate
+                   else compiled.failure(law, values, status[j]))
+            fail(np.array([j]), why, law=True)
         refresh()
 
     ids_now: list[np.ndarray | None] = [None]  # None: every robot is still running

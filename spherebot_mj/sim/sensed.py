@@ -26,7 +26,9 @@ import numpy as np
 
 from .. import actuation, so3
 from ..control import compiled_sensed, sensing
+from ..errors import LawError
 from ..scenario import Scenario
+from ..sensing import plugin
 from ..sensing.estimator import Estimator
 from .model import ACCELEROMETER, GYRO
 
@@ -53,9 +55,15 @@ def make_callback(scenario: Scenario, law: Callable[..., Any], values: tuple[flo
             last["step"] = clock.step
             if clock.step % hold == 0:
                 data = d.sensordata
-                estimator.update(float(d.time), data[gyro:gyro + 3].tolist(), data[acc:acc + 3].tolist(),
-                                 (float(d.qpos[0]), float(d.qpos[1])))
-                x, y, R, w = estimator.belief()
+                try:
+                    estimator.update(float(d.time), data[gyro:gyro + 3].tolist(), data[acc:acc + 3].tolist(),
+                                     (float(d.qpos[0]), float(d.qpos[1])))
+                    x, y, R, w = estimator.belief()
+                    ok = all(math.isfinite(v) for v in (x, y, *R, *w))
+                except Exception:  # noqa: BLE001 - a user's estimator: it stops the run as a law would
+                    ok = False
+                if not ok:
+                    raise LawError(plugin.failure_message(estimator.code.name, float(d.time)))
                 # the shell's rate as estimated; the wheels' speeds as their encoders read them
                 measured = [0.0, 0.0, 0.0, *w, *encoders.speeds(d)]
                 t1, t2, t3 = law(d.time, x, y, R, w, values, momentum(measured))

@@ -135,3 +135,17 @@ def test_an_estimator_that_breaks_the_contract_is_refused_in_one_line(spec, word
     with pytest.raises(ScenarioError, match=words) as info:
         quiet("imu-los-a", **{"sensing.estimator": spec})
     assert "sensing.estimator" in str(info.value) and "\n" not in str(info.value)
+
+
+@pytest.mark.parametrize("name", ["estimator_nan", "estimator_raises"])
+def test_an_estimator_that_fails_stops_both_paths_alike(name):
+    """An estimator that raises, or gives a belief that is not finite, stops the run as a failing
+    law does: the same one line on both paths, at the same update, what came before kept."""
+    s = quiet("imu-los-a", **{"simulation.duration": 1.0, "sensing.estimator": laws.spec(name)})
+    with pytest.raises(LawError) as py:
+        closed_loop.simulate(s, use_compiled=False)
+    with pytest.raises(LawError) as cc:
+        closed_loop.simulate(s, use_compiled=True)
+    assert str(py.value) == str(cc.value)
+    assert f"estimator '{s.sensing.estimator}' failed at t = 0.30" in str(cc.value)  # past 0.3 s
+    assert len(py.value.partial.t) == len(cc.value.partial.t) > 1

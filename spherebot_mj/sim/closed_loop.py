@@ -1,7 +1,8 @@
 """The MuJoCo closed loop: the controller inside ``mjcb_control``, recorded on a grid.
 
 The controller is the compiled C callback of :mod:`spherebot_mj.control.compiled` where it
-applies (the paper's law, no controller rate or noise), else a Python callback; both
+applies (the paper's law, no controller rate or noise; a law on the estimate:
+:mod:`spherebot_mj.control.compiled_sensed`), else a Python callback; both
 give bit-identical runs. ``mjcb_control`` is process-global:
 :func:`~spherebot_mj.sim.hook.control_hook` installs it for one simulation at a time,
 and models are compiled before it is entered.
@@ -36,7 +37,7 @@ import numpy as np
 
 from .. import actuation, so3
 from ..actuation import body_torque, wheels
-from ..control import compiled, sensing
+from ..control import compiled, compiled_sensed, sensing
 from ..control.gains import Gains
 from ..control.law import check_start, failure_message, three_torques
 from ..control.state import Memory
@@ -191,8 +192,14 @@ def simulate(
     law = scenario.law
     act = actuation.of(scenario)
     plan = act.plan(scenario)
-    if use_compiled is None:
-        use_compiled = compiled.usable(scenario, model, data)  # checks model and data
+    on_estimate = sensing.estimated(scenario)
+    if use_compiled is None:  # checks model and data
+        use_compiled = (compiled_sensed.usable if on_estimate else compiled.usable)(scenario, model, data)
+    elif use_compiled and on_estimate:
+        if not compiled_sensed.eligible(scenario):
+            raise CallbackError("use_compiled=True: the compiled callback on the estimate drives body "
+                                "torques only; pass use_compiled=None or False")
+        compiled_sensed.check(model, data, nvalues=len(law.params))
     elif use_compiled:
         if sensing.held(scenario):
             raise CallbackError("use_compiled=True: the compiled callback runs no controller rate or "
@@ -203,9 +210,15 @@ def simulate(
     memory = Memory(law, dt=sensing.hold_steps(scenario) * dt) if law.stateful else None
     if memory is not None:
         rec["law_state"] = np.empty((n, len(law.state_names)))
-    if use_compiled:
-        callback: Any = compiled.callback(law, plan)
-    elif sensing.estimated(scenario):  # the law reads the estimator's belief
+    if use_compiled and on_estimate:  # the law on the belief, compiled: the run's sensing in userdata
+        estimator = sensed.estimator_of(scenario, qpos0)
+        callback: Any = compiled_sensed.callback(law, estimator.code)
+        sensed.attach(estimator, model, data.userdata)
+        rec["belief"] = np.empty((n, sensed.BELIEF))
+        mujoco.mj_forward(model, data)  # the IMU's first reading: the sensors at the start
+    elif use_compiled:
+        callback = compiled.callback(law, plan)
+    elif on_estimate:  # the law reads the estimator's belief
         callback = sensed.make_callback(scenario, _checked(memory or law, law.name), scenario.law_values,
                                         clock, model, qpos0)
         estimator = callback.estimator
@@ -252,7 +265,9 @@ def simulate(
     def law_answered() -> None:
         """The compiled law's status, after every call that ran it (steps and forwards)."""
         if use_compiled and data.userdata[status]:
-            raise LawError(compiled.failure(law, scenario.law_values, data.userdata))
+            values, u = scenario.law_values, data.userdata
+            raise LawError(compiled_sensed.failure(law, values, u, estimator.code) if estimator is not None
+                           else compiled.failure(law, values, u))
 
     def forward() -> None:
         """mj_forward at the state in data: a look, not a step, so the motors' work is not tallied."""

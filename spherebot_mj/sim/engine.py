@@ -8,6 +8,9 @@ The ways to run the controller, each giving the single-run path's trajectories
   controller inside every step on the batch's threads, at every RK4 stage too, and
   the batch steps a whole sample interval per call. Bit-identical to the single-run
   path for every integrator.
+  A law on the estimate (``[sensing] state = "estimated"``, body torques) runs compiled
+  too (:mod:`spherebot_mj.control.compiled_sensed`), each robot its own sensing buffer
+  (:mod:`spherebot_mj.sensing.buffer`) pointed at by its ``userdata``.
 * numpy (a controller rate or noise, a law numba cannot compile, or ``use_compiled=False``):
   ``mujoco.batch``
   refuses Python callbacks, so before every step the engine reads all robots' qpos
@@ -45,12 +48,13 @@ from mujoco import batch as mjbatch
 
 from .. import actuation, ground, measures, so3
 from ..actuation import wheels, wheels_math
-from ..control import compiled, sensing
+from ..control import compiled, compiled_sensed, sensing
 from ..control.gains import Gains, saturate
 from ..control.law import check_start, failure_message, three_torques
 from ..control.state import BatchMemory
 from ..errors import LawError, ScenarioError
 from ..scenario import Scenario
+from ..sensing import plugin
 from . import divergence, sensed
 from .diagnostics import contact_diagnostics
 from .hook import control_hook
@@ -65,6 +69,7 @@ def structure_key(s: Scenario) -> tuple:
     return (sim.timestep, sim.integrator, s.n_samples, sim.steps_per_sample, con.condim, con.cone,
             sensing.held(s), sensing.hold_steps(s), sensing.noisy(s), sensing.estimated(s),
             s.controller.law, s.law.fingerprint,
+            plugin.of(s).fingerprint,  # the estimator's code: a batch runs one
             actuation.of(s).plan(s),
             (len(s.ground.patches), len(s.ground.obstacles), tuple(s.bumps),  # the ground's geoms (and mesh)
              s.ground.heightfield, s.ground.heightfield_size))
@@ -170,9 +175,13 @@ def simulate_batch(
         raise ValueError("scenarios of one batch must share timestep, integrator, duration, "
                          f"sample rate, condim, cone, controller rate/noise and law; got {len(keys)} kinds")
     s0 = scenarios[0]
+    # the law on the belief: compiled_sensed's callback where it applies, else each robot's Python
+    # estimator between steps (sim/sensed_batch.py); both bit for bit with the single run
+    on_estimate = sensing.estimated(s0)
     n, S, k = len(scenarios), s0.n_samples, s0.simulation.steps_per_sample
     law = s0.law
-    if use_compiled and (controls is not None or not compiled.eligible(s0)):
+    fitting = compiled_sensed if on_estimate else compiled  # the compiled callback of this batch's law
+    if use_compiled and (controls is not None or not fitting.eligible(s0)):
         raise ValueError("the compiled controller runs a law without rate or noise, "
                          "and records no controls: pass use_compiled=False")
     refused = {}  # robots whose law cannot answer at its start, or keeps state
@@ -185,21 +194,25 @@ def simulate_batch(
     scratch = mujoco.MjData(models[0])  # each robot's data is copied here to read its warnings
     first = 0
     if use_compiled is None:
-        use_compiled = controls is None and len(refused) < n and compiled.usable(s0, models[0], scratch)
+        use_compiled = controls is None and len(refused) < n and fitting.usable(s0, models[0], scratch)
         first = 1  # usable() checked the first model, and the data layout
     act = actuation.of(s0)
     plan = act.plan(s0)  # the same for every robot of a batch (structure_key)
-    if use_compiled:
+    if use_compiled and on_estimate:
+        for m in models[first:]:
+            compiled_sensed.check(m, scratch if first == 0 else None, nvalues=len(law.params))
+    elif use_compiled:
         for s, m in zip(scenarios[first:], models[first:]):
             compiled.check(m, scratch if first == 0 else None, nvalues=len(law.params), plan=plan,
                            ndata=len(act.data(s)))
     states = [initial_state(s, m) for s, m in zip(scenarios, models)]
-    # robots whose law reads the estimate: one estimator each, on the Python path (sim/sensed_batch.py)
+    # robots whose law reads the estimate, not compiled: one estimator each, on the Python path
     estimates = (SensedBatch(scenarios, models, np.array([q for q, _ in states]))
-                 if sensing.estimated(s0) else None)
-    record = record or estimates is not None  # the belief is judged against the true trajectory
-    if use_compiled:
-        compiled.callback(law, plan)  # compiled once per law and process (about 0.6 s), part of the set-up
+                 if on_estimate and not use_compiled else None)
+    record = record or on_estimate  # the belief is judged against the true trajectory
+    if use_compiled:  # compiled once per law and process (about 0.6 s), part of the set-up
+        callback = (compiled_sensed.callback(law, plugin.of(s0)) if on_estimate
+                    else compiled.callback(law, plan))
     setup_s = time.perf_counter() - start
     # persistent: one MjData per robot, no state-row copies on every call (much faster here)
     b = mjbatch.Batch(models[0], nsim=n, nthread=nthread, persistent=True)
@@ -210,6 +223,13 @@ def simulate_batch(
     qpos[:] = np.array([q for q, _ in states])
     qvel[:] = np.array([v for _, v in states])
     simtime[:] = 0.0
+    estimators = []  # the law on the belief: each robot its own sensing buffer, in its userdata
+    if use_compiled and on_estimate:
+        estimators = [sensed.estimator_of(s, q) for s, (q, _) in zip(scenarios, states)]
+        mine = b.bind("userdata")
+        for j, e in enumerate(estimators):
+            sensed.attach(e, models[j], mine[j])
+        b.forward()  # the IMU's first reading, as the single run has it
     gains = Gains.stack(scenarios)
     mu = np.array([s.contact.friction for s in scenarios])
     patches = [(j, s.ground.patches) for j, s in enumerate(scenarios) if s.ground.patches]
@@ -230,7 +250,7 @@ def simulate_batch(
     k_w = nu if wheeled else 0
     rec_q = np.full((n, S, nq), np.nan) if record else None
     rec_v = np.full((n, S, nv), np.nan) if record else None
-    rec_b = np.full((n, S, sensed.BELIEF), np.nan) if estimates is not None else None
+    rec_b = np.full((n, S, sensed.BELIEF), np.nan) if on_estimate else None
     if wheeled:  # the drive's data per robot (rows of numbers, as the numpy drive takes them)
         wheel_data = list(np.array([act.data(s) for s in scenarios]).T)
         tau_s, w0 = wheels.limits(scenarios)
@@ -371,9 +391,10 @@ def simulate_batch(
         elif rec_z is not None and estimates is not None:
             for r in np.flatnonzero(active):
                 rec_z[r, i] = estimates.memories[int(r)].used  # type: ignore[union-attr]
-        if rec_b is not None and estimates is not None:
+        if rec_b is not None:  # what each robot believes, from its Python estimator or its buffer
             for r in np.flatnonzero(active):
-                rec_b[r, i] = estimates.belief(int(r))
+                rec_b[r, i] = (estimates.belief(int(r)) if estimates is not None
+                               else sensed.belief_row(estimators[int(r)]))
         if wheeled:  # what the motors delivered at the sample's state, and the wheels' speeds
             wheel_q[:, i], wheel_W[:, i] = delivered(v[:, 6:6 + k_w]), v[:, 6:6 + k_w]
             wheel_q[~active, i] = np.nan
@@ -415,7 +436,9 @@ def simulate_batch(
             return
         for j in np.flatnonzero(active & (status[:, compiled.STATUS] != 0)):
             values = tuple(float(np.atleast_1d(v)[j]) for v in gains.values)
-            fail(np.array([j]), compiled.failure(law, values, status[j]), law=True)
+            why = (compiled_sensed.failure(law, values, status[j], plugin.of(s0)) if on_estimate
+                   else compiled.failure(law, values, status[j]))
+            fail(np.array([j]), why, law=True)
         refresh()
 
     ids_now: list[np.ndarray | None] = [None]  # None: every robot is still running
@@ -503,7 +526,7 @@ def simulate_batch(
     capture = use_compiled and not forward_each and k > 1
     userdata = b.bind("userdata") if capture else None
     status = b.bind("userdata") if use_compiled else None  # the compiled law's status, per robot
-    hook = (control_hook(compiled.callback(law, plan), capture_warnings=False, wait=True)
+    hook = (control_hook(callback, capture_warnings=False, wait=True)
             if use_compiled else contextlib.nullcontext())
     if estimates is not None:
         b.forward()  # the IMU's first reading: the sensors at the start (zero control), as the single run

@@ -8,8 +8,11 @@ the fixes from outside are the estimator's), calls the law on that belief, and q
 motors' commands to take effect ``sensing.latency`` later (zero torque until the first
 arrives). The accelerometer reads the acceleration of the physics step before (MuJoCo
 computes acceleration sensors after the control callback): a delay of one step, as a real
-IMU's sample is older than the command it serves. Python only; the batched C engine runs this very
-callback for each of its robots (:mod:`spherebot_mj.sim.sensed_batch`), MJX refuses it.
+IMU's sample is older than the command it serves. The compiled callback
+(:mod:`spherebot_mj.control.compiled_sensed`) does the same with the same sensing buffer and
+estimator, bit for bit; this one runs where that does not (a wheeled robot, a law with state, a
+law numba cannot compile, ``use_compiled=False``), and the batched C engine runs it for each of
+its robots there (:mod:`spherebot_mj.sim.sensed_batch`). MJX refuses it.
 """
 
 from __future__ import annotations
@@ -23,8 +26,10 @@ import mujoco
 import numpy as np
 
 from .. import actuation, so3
-from ..control import sensing
+from ..control import compiled_sensed, sensing
+from ..errors import LawError
 from ..scenario import Scenario
+from ..sensing import plugin
 from ..sensing.estimator import Estimator
 from .model import ACCELEROMETER, GYRO
 
@@ -41,8 +46,7 @@ def make_callback(scenario: Scenario, law: Callable[..., Any], values: tuple[flo
     lag = int(round(se.latency / scenario.simulation.timestep))
     gyro = model.sensor_adr[model.sensor(GYRO).id]
     acc = model.sensor_adr[model.sensor(ACCELEROMETER).id]
-    qw, qx, qy, qz = (float(v) for v in qpos0[3:7])
-    estimator = Estimator(scenario, (qw, qx, qy, qz), float(qpos0[0]), float(qpos0[1]))
+    estimator = estimator_of(scenario, qpos0)
     encoders = Encoders(se.encoder_cpr, model.nq - 7, hold * scenario.simulation.timestep)
     queue: deque[tuple[int, np.ndarray]] = deque()
     last: dict[str, Any] = {"step": -1, "ctrl": np.zeros(model.nu)}
@@ -52,9 +56,15 @@ def make_callback(scenario: Scenario, law: Callable[..., Any], values: tuple[flo
             last["step"] = clock.step
             if clock.step % hold == 0:
                 data = d.sensordata
-                estimator.update(float(d.time), data[gyro:gyro + 3].tolist(), data[acc:acc + 3].tolist(),
-                                 (float(d.qpos[0]), float(d.qpos[1])))
-                x, y, R, w = estimator.belief()
+                try:
+                    estimator.update(float(d.time), data[gyro:gyro + 3].tolist(), data[acc:acc + 3].tolist(),
+                                     (float(d.qpos[0]), float(d.qpos[1])))
+                    x, y, R, w = estimator.belief()
+                    ok = all(math.isfinite(v) for v in (x, y, *R, *w))
+                except Exception:  # noqa: BLE001 - a user's estimator: it stops the run as a law would
+                    ok = False
+                if not ok:
+                    raise LawError(plugin.failure_message(estimator.code.name, float(d.time)))
                 # the shell's rate as estimated; the wheels' speeds as their encoders read them
                 measured = [0.0, 0.0, 0.0, *w, *encoders.speeds(d)]
                 t1, t2, t3 = law(d.time, x, y, R, w, values, momentum(measured))
@@ -67,6 +77,19 @@ def make_callback(scenario: Scenario, law: Callable[..., Any], values: tuple[flo
 
     callback.estimator = estimator  # type: ignore[attr-defined]
     return callback
+
+
+def attach(estimator: Estimator, model: mujoco.MjModel, userdata: np.ndarray) -> None:
+    """The compiled callback's way to the run's sensing: ``userdata`` (the model's) points at
+    the estimator's buffer (see :func:`spherebot_mj.control.compiled_sensed.attach`)."""
+    compiled_sensed.attach(estimator.buf, userdata, int(model.sensor_adr[model.sensor(GYRO).id]),
+                           int(model.sensor_adr[model.sensor(ACCELEROMETER).id]))
+
+
+def estimator_of(scenario: Scenario, qpos0: np.ndarray) -> Estimator:
+    """The estimator of a run starting at ``qpos0`` (7+,): knowing its attitude and position."""
+    qw, qx, qy, qz = (float(v) for v in qpos0[3:7])
+    return Estimator(scenario, (qw, qx, qy, qz), float(qpos0[0]), float(qpos0[1]))
 
 
 class Encoders:
@@ -95,8 +118,7 @@ BELIEF = 13  # recorded per sample: x, y (m), quaternion (w, x, y, z), gyro bias
 def belief_row(estimator: Estimator) -> list[float]:
     """What the estimator believes now, as recorded: (x, y, qw, qx, qy, qz, b1, b2, b3, w1, w2,
     w3, fixes)."""
-    return [estimator.position.x, estimator.position.y, *estimator.q, *estimator.bias, *estimator.w,
-            float(estimator.fixes)]
+    return estimator.row()
 
 
 def extras(rows: np.ndarray) -> dict[str, np.ndarray]:

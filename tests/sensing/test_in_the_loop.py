@@ -100,7 +100,12 @@ def test_estimated_state_refuses_the_controllers_own_noise():
     s = quiet("paper-a", **{"controller.noise_attitude": 0.01})
     with pytest.raises(ScenarioError, match="controller.noise_attitude"):
         dataclasses.replace(s, sensing=Sensing(state="estimated"))
-    # (the batched engine runs it: tests/sim/test_sensed_batch.py)
+    # the batched engine runs it, compiled or on each robot's Python estimator, alike:
+    from spherebot_mj.sim import engine
+
+    e = with_sensing(quiet("paper-a", **{"simulation.duration": 0.3}), state="estimated")
+    fast, slow = (engine.simulate_batch([e], use_compiled=c, record=True) for c in (None, False))
+    assert np.array_equal(fast.qpos, slow.qpos) and np.array_equal(fast.belief, slow.belief)
 
 
 def test_encoders_read_the_wheels_to_their_resolution():

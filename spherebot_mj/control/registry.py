@@ -256,13 +256,28 @@ def _sha(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()[:16]
 
 
+_CONTRACT_FREE: contextvars.ContextVar[bool] = contextvars.ContextVar("contract_free", default=False)
+
+
+def resolve_function(spec: str, *, base: str | os.PathLike[str] | None = None) -> Law:
+    """A user's function ``spec`` loaded, fingerprinted and pinned as :func:`resolve` loads a law,
+    but not held to the law's contract (a plug-in of another kind, an estimator, checks its own
+    signature): the ``Law`` it gives carries the function, its fingerprint and source, and no
+    parameters."""
+    token = _CONTRACT_FREE.set(True)
+    try:
+        return resolve(spec, base=base)
+    finally:
+        _CONTRACT_FREE.reset(token)
+
+
 def _from_bytes(spec: str, data: bytes, kind: str, *, file: str | None = None) -> Law:
     """The law ``spec`` from source bytes, run in a fresh module named after their SHA-256 (so
     every version of a law's code is its own module, never reloaded in place). A module law
     (``pkg.mod:fn``) keeps its package, so its relative imports resolve."""
     where, _, func = spec.rpartition(":")
     sha = _sha(data)
-    key = ("code", where, func, sha)
+    key = ("code", where, func, sha, _CONTRACT_FREE.get())
     if key in _CACHE:
         return _CACHE[key]
     try:
@@ -326,5 +341,8 @@ def _law(spec: str, module: Any, func: str, where: str, source: str, sha: str) -
         raise ScenarioError(
             f"controller.law = '{spec}': {where} has no function '{func}' "
             f"(functions there: {', '.join(found) or 'none'})")
-    return from_function(spec, fn, summary=(fn.__doc__ or "").strip().split("\n")[0], vectorized=False,
-                         fingerprint=sha, source=source)
+    summary = (fn.__doc__ or "").strip().split("\n")[0]
+    if _CONTRACT_FREE.get():  # another kind of plug-in: its own contract (resolve_function)
+        return Law(name=spec, function=fn, params=(), summary=summary, vectorized=False,
+                   fingerprint=sha, source=source)
+    return from_function(spec, fn, summary=summary, vectorized=False, fingerprint=sha, source=source)

@@ -55,7 +55,7 @@ def resolve(spec: str | None) -> Code:
         raise ScenarioError(f"sensing.estimator = '{spec}': 'builtin', or a function of your own, "
                             "'path/to/file.py:function' or 'package.module:function'")
     try:
-        law = registry.resolve(spec)
+        law = registry.resolve_function(spec)
     except ScenarioError as exc:  # the law loader's words, about this key
         raise ScenarioError(str(exc).replace("controller.law", "sensing.estimator")) from None
     sig = inspect.signature(law.function)

@@ -523,7 +523,9 @@ def simulate_batch(
     # forward at each sample. Otherwise the compiled callback captures the sample's
     # acceleration inside the call that steps the whole interval (see compiled.py).
     forward_each = s0.simulation.integrator == "rk4"
-    capture = use_compiled and not forward_each and k > 1
+    # (not for a law on the estimate: its belief is recorded after the sample's first step, which
+    # holds the update at the sample's time, as the single run records it)
+    capture = use_compiled and not forward_each and k > 1 and not on_estimate
     userdata = b.bind("userdata") if capture else None
     status = b.bind("userdata") if use_compiled else None  # the compiled law's status, per robot
     hook = (control_hook(callback, capture_warnings=False, wait=True)

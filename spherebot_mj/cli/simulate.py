@@ -149,7 +149,7 @@ def cmd_laws(args: argparse.Namespace) -> int:
 
 def add(sub: Any) -> None:
     s = sub.add_parser("simulate", help="run one scenario on one model")
-    s.add_argument("scenario", help="built-in name (paper-a, paper-b) or a .toml path")
+    s.add_argument("scenario", help="built-in name ('spherebot-mj scenario' lists them) or a .toml path")
     s.add_argument("--model", choices=MODELS, default="mujoco")
     s.add_argument("--out", help="output folder (default results/<scenario>-<model>)")
     s.set_defaults(func=cmd_simulate)

@@ -49,9 +49,10 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def add(sub: Any) -> None:
+    from ..sweeps.spec import BUILTIN  # the names from the registry, never a stale list
+
     w = sub.add_parser("sweep", help="robustness sweep (resumable; local or Dask)")
-    w.add_argument("spec", help="built-in sweep (robustness, robustness-large, los-robustness) "
-                                "or a .toml path")
+    w.add_argument("spec", help=f"built-in sweep ({', '.join(BUILTIN)}) or a .toml path")
     w.add_argument("--out", help="output folder (default results/sweep-<name>)")
     w.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler, e.g. tcp://host:8786")
     w.add_argument("--threads", type=int, default=0, help="threads per batch (0: all CPUs)")

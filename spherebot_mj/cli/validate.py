@@ -9,6 +9,7 @@ from typing import Any
 
 from ..api.validation import DEFAULT_SCENARIOS
 from ..errors import SpherebotError
+from ..scenario import REQUIRED_CHOICES
 from ..sim.run import MODELS
 
 
@@ -105,7 +106,7 @@ def add(sub: Any) -> None:
     v.add_argument("--out", default="results/validate", help="output folder (default %(default)s)")
     v.add_argument("--full", action="store_true",
                    help="enlarged mass and timestep studies on every scenario (about 4 minutes "
-                        "for the twelve defaults on 2 cores)")
+                        f"for the {len(DEFAULT_SCENARIOS)} defaults on 2 cores)")
     v.add_argument("--no-videos", action="store_true", help="skip the report's videos")
     v.add_argument("--jobs", type=int, default=None, metavar="N",
                    help="runs, videos and figures made at once, each in a process of its own "
@@ -115,9 +116,9 @@ def add(sub: Any) -> None:
                    help="skip the built-in robustness sweep section")
     v.add_argument("--require", metavar="CHECKS",
                    help="comma-separated checks that decide the exit status, overriding the "
-                        "scenarios' checks.required (position, spin, line_of_sight, no_warnings)")
+                        f"scenarios' checks.required ({', '.join(REQUIRED_CHOICES)})")
     v.set_defaults(func=cmd_validate)
 
     r = sub.add_parser("report", help="rebuild a validate or sweep report from stored results")
-    r.add_argument("dir", help="output folder of a previous 'validate'")
+    r.add_argument("dir", help="output folder of a previous 'validate' or 'sweep'")
     r.set_defaults(func=cmd_report)

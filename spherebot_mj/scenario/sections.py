@@ -69,7 +69,7 @@ class Controller:
     """
 
     law: str = field("paper", kind="str",
-                     help="control law: paper, los, los-budget, los-momentum, file.py:function or "
+                     help=f"control law: {', '.join(registry.names())}, file.py:function or "
                           "module:function")
     params: tuple[tuple[str, float], ...] = ()
     radius: float | None = field(

@@ -145,3 +145,31 @@ def test_a_run_that_fails_at_once_keeps_its_one_sample_in_words(tmp_path):
     res = run("simulate", "now.toml", "--model", "rolling", "--out", "o", cwd=tmp_path)
     assert res.returncode == 1 and res.stderr.count("\n") == 1, res.stderr
     assert "(the 1 sample before it: " in res.stderr  # it said "the 1 samples"
+
+
+def test_help_lists_the_registries_not_a_stale_copy():
+    """The help of sweep, validate and the scenario's law key name what the registries hold (a
+    built-in sweep or law added later is listed without editing the help)."""
+    import contextlib
+    import io
+
+    from spherebot_mj.cli.main import build_parser
+    from spherebot_mj.control import registry
+    from spherebot_mj.scenario import REQUIRED_CHOICES
+    from spherebot_mj.scenario.sections import Controller
+    from spherebot_mj.sweeps.spec import BUILTIN
+
+    def helptext(*args):
+        buf = io.StringIO()
+        with contextlib.redirect_stdout(buf), pytest.raises(SystemExit):
+            build_parser().parse_args([*args, "--help"])
+        return " ".join(buf.getvalue().split()).replace("- ", "-")  # undo argparse's line breaks
+
+    sweep = helptext("sweep")
+    assert len(BUILTIN) >= 5 and all(name in sweep for name in BUILTIN)
+    validate = helptext("validate")
+    assert ", ".join(REQUIRED_CHOICES) in validate
+    import dataclasses
+
+    law = next(f for f in dataclasses.fields(Controller) if f.name == "law").metadata
+    assert all(name in str(law) for name in registry.names())

@@ -81,6 +81,9 @@ class SweepTable:
       runs, converged, diverged, slip_free: counts (``diverged``: the physics blew up).
       law_failed: runs stopped because the law raised or returned other than three finite
         torques.
+      excluded: runs whose claims held (``claims_hold``) that do not count as converged, since
+        they are no result: a contact artefact, or motors saturated (the row's ``excluded``
+        says which; ``validate`` fails such runs too).
       kept: the kept runs' scenario TOML files (their trajectories beside them), the
         worst first.
       report: ``report.html`` when one was written.
@@ -93,6 +96,7 @@ class SweepTable:
     diverged: int
     slip_free: int
     law_failed: int = 0
+    excluded: int = 0
     kept: list[Path] = field(default_factory=list)
     report: Path | None = None
     summary: dict[str, Any] = field(default_factory=dict, repr=False)
@@ -186,7 +190,7 @@ def sweep(
         summary = {k: v for k, v in table.summary.items() if k != "table"}
         return SweepTable(path=None, out=None, runs=table.runs, converged=table.converged,
                           diverged=table.diverged, slip_free=table.slip_free,
-                          law_failed=table.law_failed, summary=summary,
+                          law_failed=table.law_failed, excluded=table.excluded, summary=summary,
                           csv_text=text)
     from ..paths import locked
 
@@ -223,5 +227,6 @@ def _sweep(s: SweepSpec, folder: Path, eng: dict[str, str], *, threads: int, sch
         page = sweep_report.build(folder)
     return SweepTable(path=table, out=folder, runs=summary["runs"], converged=summary["converged"],
                       diverged=summary["diverged"], slip_free=summary["slip_free"],
-                      law_failed=summary.get("law_failed", 0), kept=kept,
+                      law_failed=summary.get("law_failed", 0), excluded=summary.get("excluded", 0),
+                      kept=kept,
                       report=page, summary=summary)

@@ -52,35 +52,52 @@ def assess(tr: Trajectory) -> dict[str, Any]:
     """The artefact verdict of a MuJoCo run: ``artefact`` (bool), ``reasons`` (one sentence
     each), the measured ``max_penetration_over_radius`` and ``max_normal_force_over_weight``,
     and the limits. Runs without contact diagnostics (the idealized models) are no artefact."""
-    s = tr.scenario
+    ex = tr.extras
+    if "penetration" not in ex or not len(tr):
+        return judge(tr.scenario, t=tr.t, penetration=None, normal_force=None, xy=None, lost=None)
+    return judge(tr.scenario, t=tr.t, penetration=ex["penetration"], normal_force=ex["normal_force"],
+                 xy=tr.position[:, :2], lost=ex["contact_count"] == 0)
+
+
+def judge(s: Any, *, t: np.ndarray, penetration: np.ndarray | None, normal_force: np.ndarray | None,
+          xy: np.ndarray | None, lost: np.ndarray | None) -> dict[str, Any]:
+    """:func:`assess` from the samples of scenario ``s``'s run, for a single run and a sweep's
+    row alike: times ``t`` (N,) s, the deepest ``penetration`` (N,) m, the ball's contacts'
+    ``normal_force`` together (N,) N, the centre's ``xy`` (N, 2) m and whether it had no contact,
+    ``lost`` (N,) bool; NaN samples (after a run stopped) are skipped. ``xy`` None skips the wall
+    test (the batched engine keeps no path; a climbed wall also goes deep and pushes hard, caught
+    by the first two); ``penetration`` None: no diagnostics, no verdict."""
     r, weight = s.robot.radius, s.robot.mass * s.simulation.gravity
     out: dict[str, Any] = {"artefact": False, "reasons": [], "penetration_limit": PENETRATION_LIMIT,
                            "force_limit": FORCE_LIMIT, "max_penetration_over_radius": None,
                            "max_normal_force_over_weight": None}
-    ex = tr.extras
-    if "penetration" not in ex or not len(tr):
+    if penetration is None or normal_force is None or not np.isfinite(penetration).any():
         return out
-    depth = float(np.max(ex["penetration"])) / r
-    force = float(np.max(ex["normal_force"])) / weight
+    pen = np.where(np.isfinite(penetration), penetration, -np.inf)
+    push = np.where(np.isfinite(normal_force), normal_force, -np.inf)
+    depth = float(np.max(pen)) / r
+    force = max(float(np.max(push)), 0.0) / weight
     out.update(max_penetration_over_radius=depth, max_normal_force_over_weight=force)
     reasons = out["reasons"]
     if depth > PENETRATION_LIMIT:
-        i = int(np.argmax(ex["penetration"]))
+        i = int(np.argmax(pen))
         reasons.append(f"the ball went {depth * r * 1e3:.3g} mm ({depth:.3g} r) into what it met at "
-                       f"{tr.t[i]:.3g} s, beyond {PENETRATION_LIMIT:g} r (a rigid contact's model no longer "
+                       f"{t[i]:.3g} s, beyond {PENETRATION_LIMIT:g} r (a rigid contact's model no longer "
                        "holds)")
     if force > FORCE_LIMIT:
-        i = int(np.argmax(ex["normal_force"]))
-        reasons.append(f"the contact pushed with {force:.3g} m g at {tr.t[i]:.3g} s, beyond "
+        i = int(np.argmax(push))
+        reasons.append(f"the contact pushed with {force:.3g} m g at {t[i]:.3g} s, beyond "
                        f"{FORCE_LIMIT:g} m g")
     for k, box in enumerate(s.ground.obstacles):
-        over = _over_box(tr.position[:, :2], box)
+        if xy is None:
+            break
+        over = _over_box(xy, box)
         if box[4] >= r and over.any():
-            when = tr.t[int(np.argmax(over))]
+            when = t[int(np.argmax(over))]
             reasons.append(f"the centre got over ground.obstacles[{k}] ({box[4]:g} m tall, not less than the "
                            f"radius {r:g} m) at {when:.3g} s, which no torque does to a rigid ball")
-    if not s.ground.shapes:  # a plane (patches are flush with it)
-        longest, airborne = contact_loss(tr.t, ex["contact_count"] == 0, s.contact.solref[0])
+    if not s.ground.shapes and lost is not None:  # a plane (patches are flush with it)
+        longest, airborne = contact_loss(t, lost, s.contact.solref[0])
         if airborne:
             reasons.append(f"it lost contact with the plane for {longest:.3g} s, which nothing lets a ball "
                            "driven by internal torques do")

@@ -40,7 +40,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             bar.close()
     summary = table.summary
     print(f"{spec.name}: {table.runs} runs ({summary['computed']} of {summary['chunks']} chunks "
-          f"computed now, {summary['wall']:.1f} s); converged {table.converged}/{table.runs}, "
+          f"computed now, {summary['wall']:.1f} s); converged {table.converged}/{table.runs}"
+          + (f" ({table.excluded} more met the claims but are no result: see the report)" if table.excluded
+             else "") + ", "
           f"diverged {table.diverged}, the law failed {table.law_failed}, "
           f"slip-free {table.slip_free}/{table.runs}")
     print(f"table: {table.path}")

@@ -60,6 +60,33 @@ def _law_failed(cols: dict[str, np.ndarray]) -> np.ndarray:
     return cols["law_failed"].astype(bool) if "law_failed" in cols else np.zeros(len(cols["run"]), bool)
 
 
+def _excluded_html(cols: dict[str, np.ndarray]) -> list[str]:
+    """How many runs met their claims but count as no result (the row's ``excluded``: a contact
+    artefact, motors saturated; tables written before these verdicts: nothing)."""
+    if "claims_hold" not in cols or "excluded" not in cols:
+        return []
+    held = cols["claims_hold"].astype(bool)
+    out = held & ~cols["converged"].astype(bool)
+    checked = [what for key, what in (("contact_physical", "its contact is no artefact"),
+                                      ("saturation_holds", "no motor sits at its limit in more than half "
+                                                           "of the last quarter"),
+                                      ("wheels_within_limits", "no wheel passes 95 % of its no-load speed"))
+               if key in cols]
+    text = (f"<p>A run counts as converged when its claims hold and it is a result, as "
+            f"<code>validate</code> requires: {esc('; '.join(checked))}. ")
+    if not out.any():
+        return [text + f"Every run whose claims held is one ({int(held.sum())} runs).</p>"]
+    reasons: dict[str, int] = {}
+    for r in cols["excluded"][out]:
+        for why in str(r).split("; "):
+            reasons[why] = reasons.get(why, 0) + 1
+    text += (f"<b>{int(out.sum())} of the {int(held.sum())} runs whose claims held are excluded</b> "
+             "(a run may have several reasons): "
+             + esc("; ".join(f"{why}: {k}" for why, k in sorted(reasons.items(), key=lambda kv: -kv[1])))
+             + ". Which runs: the <code>excluded</code> column of <code>results.csv</code>.</p>")
+    return [text]
+
+
 def fmt(value: Any) -> str:
     """A grid value as the report shows it: numbers with :g, lists bracketed, text as is."""
     if isinstance(value, bool):
@@ -199,6 +226,12 @@ def _failures_html(cols: dict[str, np.ndarray], spec: dict[str, Any],
         reasons.update(_ground_reasons(cols, spec))
         if "wheels_within_limits" in cols:
             reasons["a wheel past 95 % of its no-load speed"] = ~cols["wheels_within_limits"].astype(bool)
+        if "saturation_holds" in cols:
+            reasons["a motor at its limit in more than half of the last quarter"] = (
+                ~cols["saturation_holds"].astype(bool) & ~stopped)
+        if "contact_physical" in cols:
+            reasons["a contact artefact (checks/artefacts.py: deep penetration, a force spike, contact "
+                    "lost on a plane)"] = ~cols["contact_physical"].astype(bool) & ~stopped
         rows = [[esc(k), f"{int((m & failed).sum())} of {n_failed}",
                  f"{int((m & ~failed).sum())} of {len(failed) - n_failed}"] for k, m in reasons.items()]
         out += [f"<p>{n_failed} runs did not meet every claim the law guarantees. What they miss "
@@ -327,6 +360,7 @@ def build(out: Path) -> Path:
                   [[str(n), f"{k} ({k / n:.1%})", f"{lo:.1%} – {hi:.1%}",
                     str(int(cols["diverged"].sum())), str(int(_law_failed(cols).sum())),
                     str(int(cols["slip_free"].sum()))]])]
+    body += _excluded_html(cols)
     grid = list(spec["grid"])
     if len(grid) >= 2:
         body += ["<h2>Where the controller stops working</h2>",

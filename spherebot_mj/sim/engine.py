@@ -76,6 +76,10 @@ class BatchResult:
     slip_speed: np.ndarray
     friction_utilization: np.ndarray
     final_angular_velocity: np.ndarray  # (N, 3)
+    # the deepest penetration (m) and the contacts' normal force over the weight, for the
+    # contact-artefact verdict (checks/artefacts.py); None from an engine that has none
+    penetration: np.ndarray | None = None
+    normal_force_over_weight: np.ndarray | None = None
     diverged: list[str | None] = field(default_factory=list)  # why it stopped, per robot (None: ran)
     law_failed: list[bool] = field(default_factory=list)  # it stopped because its law failed
     wheels: list[dict] = field(default_factory=list)  # per robot, its wheels' summary (wheeled robots)
@@ -96,7 +100,10 @@ def sample_metrics(q: np.ndarray, v: np.ndarray, acc: np.ndarray, *, radius: np.
     ``g`` (m/s^2) and ``spin_rate`` (rad/s) are (N,), ``normal`` (N, 3) the floors' normals
     (None: every floor level). The single run's formulas (:mod:`spherebot_mj.measures`); slip
     (m/s) and friction utilization from the state and the acceleration (see the module's
-    docstring), NaN where the ball is off the floor."""
+    docstring), NaN where the ball is off the floor; the ``penetration`` into the floor (m, 0 off
+    it) and the contact's ``normal_force_over_weight`` (the centre's acceleration and gravity:
+    all the external force but gravity is the contact's; 0 off the floor), which a single run
+    reads from MuJoCo's contacts (:mod:`.diagnostics`)."""
     R = so3.quat_to_matrix(q[..., 3:7])  # as the trajectory of a single run has it
     spatial = measures.spatial_angular_velocity(R, v[..., 3:6])
     if normal is not None:
@@ -110,6 +117,8 @@ def sample_metrics(q: np.ndarray, v: np.ndarray, acc: np.ndarray, *, radius: np.
     sx, sy = v[..., 0] - h * spatial[..., 1], v[..., 1] + h * spatial[..., 0]
     res["slip_speed"] = np.where(z < radius, np.hypot(sx, sy), np.nan)  # NaN: airborne
     normal = acc[..., 2] + g  # per unit mass; <= 0: off the floor, utilization undefined
+    res["penetration"] = np.maximum(radius - z, 0.0)
+    res["normal_force_over_weight"] = np.where(z < radius, np.maximum(normal, 0.0), 0.0) / g
     normal = np.where((normal > 0) & (z < radius), normal, np.nan)
     res["friction_utilization"] = np.hypot(acc[..., 0], acc[..., 1]) / (mu * normal)
     return res
@@ -131,6 +140,8 @@ def _sloped_metrics(q: np.ndarray, v: np.ndarray, acc: np.ndarray, R: np.ndarray
     F = acc + g[:, None] * np.array([0.0, 0.0, 1.0])  # the contact force per unit mass
     fn = np.einsum("...i,...i->...", F, n)
     ft = np.linalg.norm(F - fn[..., None] * n, axis=-1)
+    res["penetration"] = np.maximum(radius - d, 0.0)
+    res["normal_force_over_weight"] = np.where(d < radius, np.maximum(fn, 0.0), 0.0) / g
     fn = np.where((fn > 0) & (d < radius), fn, np.nan)
     res["friction_utilization"] = ft / (mu * fn)
     return res
@@ -208,12 +219,14 @@ def simulate_batch(
               for j, s in enumerate(scenarios) if s.ground.shapes]
     g = np.array([s.simulation.gravity for s in scenarios])
     radius = np.array([s.robot.radius for s in scenarios])
+    weight = np.array([s.robot.mass for s in scenarios]) * g  # N
     spin_rate = np.array([s.spin_rate for s in scenarios])  # what each robot's law claims
     sloped = any(s.ground.tilted is not None for s in scenarios)
     normal = np.array([s.ground.normal for s in scenarios]) if sloped else None  # (N, 3); None: level
     dt = s0.simulation.timestep
     out = {name: np.full((n, S), np.nan) for name in
-           ("position_error", "spin_error", "los_tilt_deg", "slip_speed", "friction_utilization")}
+           ("position_error", "spin_error", "los_tilt_deg", "slip_speed", "friction_utilization",
+            "penetration", "normal_force_over_weight")}
     nq, nv, nu = models[0].nq, models[0].nv, models[0].nu
     wheeled = s0.wheels is not None
     k_w = nu if wheeled else 0
@@ -346,8 +359,9 @@ def simulate_batch(
                 d_j.qpos[:], d_j.qvel[:] = buf_q[b, j], buf_v[b, j]
                 f_j.apply(d_j.qpos)
                 mujoco.mj_forward(m_j, d_j)
-                _, _, res["friction_utilization"][b, j], res["slip_speed"][b, j], _, _ = contact_diagnostics(
-                    m_j, d_j, mu[j], d_j.qvel)
+                fn, _, res["friction_utilization"][b, j], res["slip_speed"][b, j], depth, _ = (
+                    contact_diagnostics(m_j, d_j, mu[j], d_j.qvel))
+                res["penetration"][b, j], res["normal_force_over_weight"][b, j] = depth, fn / weight[j]
         for name, arr in res.items():
             arr[buf_dead[:B]] = np.nan
             out[name][:, idx] = arr.T

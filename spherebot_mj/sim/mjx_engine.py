@@ -220,7 +220,8 @@ def _block_function(law: Callable[..., Any], name: str, fingerprint: str, *, hol
 
 
 PER_ROBOT = ("position_error", "spin_error", "los_tilt_deg", "slip_speed", "friction_utilization",
-             "final_angular_velocity", "qpos", "qvel")  # BatchResult's arrays with a robot axis
+             "penetration", "normal_force_over_weight", "final_angular_velocity", "qpos",
+             "qvel")  # BatchResult's arrays with a robot axis
 
 
 def _law_failure(law: Law, gains: Gains, j: int, fail: np.ndarray) -> str:

@@ -24,7 +24,8 @@ import numpy as np
 
 from .. import ground
 from ..actuation import wheels
-from ..checks import claims, feasibility, metrics
+from ..checks import artefacts, claims, feasibility, metrics
+from ..checks import wheels as wheel_checks
 from ..control import registry
 from ..errors import SpherebotError
 from ..sim.trajectory import _atomic_write, write_json
@@ -58,8 +59,12 @@ def rows_for(spec: SweepSpec, results: Any, order: list[int], scenarios: list[An
     """Table rows from engine results (``order``: the run indices, in result order).
 
     Claims are judged as ``validate`` judges them: the largest error over the tail
-    of the run against the scenario's ``[checks]`` tolerances; ``converged`` means every
-    claim the run's law guarantees holds.
+    of the run against the scenario's ``[checks]`` tolerances; ``claims_hold`` means every
+    claim the run's law guarantees holds, and ``converged`` that they hold in a run that is a
+    result, as ``validate`` requires too: ``excluded`` says why a run whose claims hold is none
+    (its contact an artefact, :mod:`~spherebot_mj.checks.artefacts`; with wheels, a motor at its
+    limit in more than half of the last quarter, or a wheel past 95 % of its no-load speed,
+    :mod:`~spherebot_mj.checks.wheels`).
     """
     rows = []
     for j, (index, s) in enumerate(zip(order, scenarios)):
@@ -76,6 +81,11 @@ def rows_for(spec: SweepSpec, results: Any, order: list[int], scenarios: list[An
         spin_holds = ok and claims.judge(t, se, ch.spin_tolerance, ch)[0]
         los_holds = ok and claims.judge(t, claims.los_error(lt, s.los_direction), ch.los_tolerance_deg, ch)[0]
         settle = metrics.settle_time_of(t, pe, se, ch) if ok else None
+        claims_hold = all({"position": pos_holds, "spin": spin_holds,
+                           "line_of_sight": los_holds}[c] for c in s.law.guarantees)
+        contact = _contact_columns(results, j, s, ok)
+        wheel = _wheel_columns(results, j, ok)
+        excluded = _exclusions(contact, wheel) if ok else []
         R0 = np.array(s.initial.rotation)
         row: dict[str, Any] = {"run": index}
         for key, value in spec.parameters(index).items():
@@ -88,9 +98,10 @@ def rows_for(spec: SweepSpec, results: Any, order: list[int], scenarios: list[An
             "final_spin_error": float(se[-1]) if ok else None, "settling_time": settle,
             "position_holds": pos_holds, "spin_holds": spin_holds,
             "line_of_sight_holds": los_holds,
-            # what the law guarantees: position and spin (paper), and line of sight (los)
-            "converged": all({"position": pos_holds, "spin": spin_holds,
-                              "line_of_sight": los_holds}[c] for c in s.law.guarantees),
+            # what the law guarantees: position and spin (paper), and line of sight (los), in a
+            # run that is a result (not excluded)
+            "claims_hold": claims_hold, "converged": claims_hold and not excluded,
+            "excluded": "; ".join(excluded),
             "max_slip_speed": _nanmax(slip[after]) if ok else None,
             "max_friction_utilization": _nanmax(results.friction_utilization[j]) if ok else None,
             "longest_contact_loss_s": loss if ok else None,
@@ -99,27 +110,64 @@ def rows_for(spec: SweepSpec, results: Any, order: list[int], scenarios: list[An
                               and np.nanmax(slip[after]) <= ch.slip_tolerance),
             "diverged": not ok and not law_failed, "law_failed": law_failed,
             "diverged_reason": reason or "",
-            **_wheel_columns(results, j, ok), **_feasibility_columns(s),
+            **contact, **wheel, **_feasibility_columns(s),
             "wall_time_s": results.wall_time_s / len(order),
         })
         rows.append(row)
     return rows
 
 
-WHEEL_COLUMNS = ("peak_wheel_speed", "peak_speed_fraction", "saturated_fraction", "peak_motor_torque",
-                 "mechanical_work", "electrical_energy", "peak_electrical_power")
+WHEEL_COLUMNS = ("peak_wheel_speed", "peak_speed_fraction", "saturated_fraction", "saturated_tail_fraction",
+                 "peak_motor_torque", "mechanical_work", "electrical_energy", "peak_electrical_power")
+EXCLUSIONS = {  # a row's excluded reasons, as the report counts them
+    "contact": "a contact artefact",
+    "saturation": "a motor at its limit in more than half of the last quarter",
+    "speed": "a wheel past 95 % of its no-load speed",
+}
 
 
 def _wheel_columns(results: Any, j: int, ok: bool) -> dict[str, Any]:
     """A wheeled robot's columns (checks/wheels.py's formulas): peaks, time at a limit, energy,
-    and ``wheels_within_limits``; none for body torques."""
+    ``wheels_within_limits`` and ``saturation_holds`` (the single run's verdicts); none for body
+    torques."""
     if not results.wheels:
         return {}
     w = results.wheels[j]
-    row = {k: (w[k] if ok else None) for k in WHEEL_COLUMNS}
-    frac = w["peak_speed_fraction"]
+    row = {k: (w.get(k) if ok else None) for k in WHEEL_COLUMNS}
+    frac, tail = w["peak_speed_fraction"], w.get("saturated_tail_fraction")
     row["wheels_within_limits"] = bool(ok and frac is not None and frac <= wheels.NEAR_NO_LOAD)
+    row["saturation_holds"] = bool(ok and tail is not None and tail <= wheel_checks.SATURATED_TAIL)
     return row
+
+
+def _contact_columns(results: Any, j: int, s: Any, ok: bool) -> dict[str, Any]:
+    """The contact-artefact verdict of a row (:func:`spherebot_mj.checks.artefacts.judge`, as a
+    single MuJoCo run's): ``contact_physical``, ``artefact_reason``, the deepest penetration over
+    the radius and the largest push over the weight; none from an engine without them."""
+    if getattr(results, "penetration", None) is None or results.normal_force_over_weight is None:
+        return {}
+    if not ok:
+        return {"contact_physical": False, "artefact_reason": "", "max_penetration_over_radius": None,
+                "max_normal_force_over_weight": None}
+    weight = s.robot.mass * s.simulation.gravity
+    a = artefacts.judge(s, t=results.t, penetration=results.penetration[j],
+                        normal_force=results.normal_force_over_weight[j] * weight, xy=None,
+                        lost=np.isnan(results.slip_speed[j]))
+    return {"contact_physical": not a["artefact"], "artefact_reason": "; ".join(a["reasons"]),
+            "max_penetration_over_radius": a["max_penetration_over_radius"],
+            "max_normal_force_over_weight": a["max_normal_force_over_weight"]}
+
+
+def _exclusions(contact: dict[str, Any], wheel: dict[str, Any]) -> list[str]:
+    """Why a run that ran is no result (:data:`EXCLUSIONS`' texts), [] when it is one."""
+    out = []
+    if contact and not contact["contact_physical"]:
+        out.append(EXCLUSIONS["contact"])
+    if wheel and not wheel["saturation_holds"]:
+        out.append(EXCLUSIONS["saturation"])
+    if wheel and not wheel["wheels_within_limits"]:
+        out.append(EXCLUSIONS["speed"])
+    return out
 
 
 def _feasibility_columns(s: Any) -> dict[str, Any]:
@@ -145,8 +193,8 @@ def _invalid_row(spec: SweepSpec, index: int, reason: str) -> dict[str, Any]:
                                   "final_los_tilt_deg", "final_spin_error", "settling_time",
                                   "max_slip_speed", "max_friction_utilization")})
     row.update({"position_holds": False, "spin_holds": False, "line_of_sight_holds": False,
-                "longest_contact_loss_s": None,
-                "converged": False, "airborne": False, "slip_free": False, "diverged": True,
+                "longest_contact_loss_s": None, "claims_hold": False,
+                "converged": False, "excluded": "", "airborne": False, "slip_free": False, "diverged": True,
                 "law_failed": False,
                 "diverged_reason": f"not a valid scenario: {reason}", "wall_time_s": 0.0})
     return row
@@ -377,9 +425,10 @@ def merge(spec: SweepSpec, out: Path, size: int, *, digest: str | None = None) -
         rows = read_chunk(out, c, digest, b - a)
         if rows is None:
             raise SweepError(f"chunk {c} of {out} is missing: run the sweep again to finish it")
-        for key in rows[0]:
-            if key not in columns:
-                columns.append(key)
+        for row in rows:  # every row: a chunk may mix robots with wheels and without
+            for key in row:
+                if key not in columns:
+                    columns.append(key)
 
     def write(f: Any) -> None:
         import io
@@ -399,13 +448,14 @@ def merge(spec: SweepSpec, out: Path, size: int, *, digest: str | None = None) -
 
 
 def summarize(table: Path, **extra: Any) -> dict[str, Any]:
-    n = conv = div = slip_free = law_failed = 0
+    n = conv = div = slip_free = law_failed = excluded = 0
     with open(table, newline="") as f:
         for row in csv.DictReader(f):
             n += 1
             conv += row["converged"] == "True"
+            excluded += row.get("claims_hold") == "True" and row["converged"] != "True"
             div += row["diverged"] == "True"
             law_failed += row.get("law_failed") == "True"
             slip_free += row["slip_free"] == "True"
     return {"runs": n, "converged": conv, "diverged": div, "law_failed": law_failed, "slip_free": slip_free,
-            "table": str(table), **extra}
+            "excluded": excluded, "table": str(table), **extra}

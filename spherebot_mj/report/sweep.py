@@ -24,7 +24,7 @@ from ..control import registry  # noqa: E402
 from ..sweeps import worst  # noqa: E402
 from ..sweeps.runner import C_ENGINE  # noqa: E402
 from ..sweeps.spec import spec_toml  # noqa: E402
-from . import sizing  # noqa: E402
+from . import sizing, slope_belief  # noqa: E402
 from .page import CSS, esc, img, num, table  # noqa: E402
 
 
@@ -383,6 +383,8 @@ def build(out: Path) -> Path:
         body += ["<h2>Convergence per grid point (95 % Wilson intervals)</h2>",
                  table(["grid point", "converged", "95 % interval", "median final position error"], rows)]
     body += sizing.section(cols, spec, figdir, out, grid_index, wilson)
+    with registry.pinned(meta.get("laws")):
+        body += slope_belief.section(cols, spec)
     body += _failures_html(cols, spec, guarantees)
     body += ["<h2>Region of attraction</h2>", img(str(_attraction(cols, figdir).relative_to(out)), "ROA")]
     rows = []

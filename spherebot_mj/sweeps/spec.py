@@ -410,13 +410,17 @@ BUILTIN: dict[str, dict[str, Any]] = {
         "keep_worst": 10,
     },
     # The line-of-sight law under contact, mismatch, a sampled noisy controller and torque
-    # limits: 225 runs of 60 s (about a minute on 2 cores).
+    # limits, and beside it los-slope believing the level floor tilted by up to 1 degree (an
+    # IMU's levelling error; on a level floor with the right belief it is los, bit for bit):
+    # 450 runs of 60 s (about two minutes on 2 cores). The los half is the first 225 runs, the
+    # same draws as before the second law (its new draws come last).
     "los-robustness": {
         "name": "los-robustness", "base": "los-a", "seed": 0,
         "set": {"simulation.duration": 60.0, "simulation.integrator": "implicitfast",
                 "controller.rate": 100.0, "controller.noise_position": 0.001,
                 "controller.noise_attitude": 0.001, "controller.noise_angular_velocity": 0.001},
-        "grid": {"contact.friction": [0.5, 1.0, 1.5], "robot.mass": [2.0, 4.0, 10.0]},
+        "grid": {"controller.law": ["los", "los-slope"],
+                 "contact.friction": [0.5, 1.0, 1.5], "robot.mass": [2.0, 4.0, 10.0]},
         "random": {
             "n": 25,
             "initial.rotation": {"dist": "uniform_so3"},
@@ -428,6 +432,9 @@ BUILTIN: dict[str, dict[str, Any]] = {
                                    "times": "robot.inertia"},
             "actuators.torque_limit": {"dist": "choice", "values": [20.0, 10.0, 5.0]},
             "controller.noise_seed": {"dist": "randint", "low": 0, "high": 2**31 - 1},
+            # the floor los-slope believes (los reads no slope): up to 1 degree, any direction
+            "controller.slope_deg": {"dist": "uniform", "low": 0.0, "high": 1.0},
+            "controller.slope_azimuth_deg": {"dist": "uniform", "low": 0.0, "high": 360.0},
         },
         "keep_worst": 5,
     },
@@ -436,16 +443,21 @@ BUILTIN: dict[str, dict[str, Any]] = {
 
 # Where do the laws hold on real ground? Slope x bumps x friction x law, from random starts within
 # 5 m and random attitudes (the claims of the law: position and spin, and the line of sight for
-# los), 60 s, implicitfast; 288 runs, about two minutes on 2 cores. Its report's "Why runs fail" says
-# which claim each run misses, and whether it slipped: on a slope no law here can come to rest
-# at its claimed end, and below tan(alpha) the ball cannot hold still at all.
+# los), 60 s, implicitfast; 432 runs, about three minutes on 2 cores. Its report's "Why runs fail"
+# says which claim each run misses, and whether it slipped: on a slope no law here can come to
+# rest at its claimed end, and below tan(alpha) the ball cannot hold still at all. los-slope
+# believes a slope it gets wrong: anything from level to 20 % steeper, its downhill direction
+# up to 30 degrees off (the other laws read no slope); the report says what that costs.
 BUILTIN["terrain"] = {
     "name": "terrain", "base": "paper-a", "seed": 0,
     "set": {"simulation.duration": 60.0, "simulation.integrator": "implicitfast"},
     "grid": {"ground.slope_deg": [0.0, 1.0, 2.0, 5.0], "ground.roughness_amplitude": [0.0, 0.02],
-             "contact.friction": [0.05, 0.2, 1.0], "controller.law": ["paper", "los"]},
+             "contact.friction": [0.05, 0.2, 1.0], "controller.law": ["paper", "los", "los-slope"]},
     "random": {"n": 6, "initial.rotation": {"dist": "uniform_so3"},
-               "initial.position": {"dist": "uniform", "low": [-5.0, -5.0], "high": [5.0, 5.0]}},
+               "initial.position": {"dist": "uniform", "low": [-5.0, -5.0], "high": [5.0, 5.0]},
+               "controller.slope_deg": {"dist": "uniform", "low": 0.0, "high": 1.2,
+                                        "times": "ground.slope_deg"},
+               "controller.slope_azimuth_deg": {"dist": "uniform", "low": -30.0, "high": 30.0}},
     "keep_worst": 3,
 }
 

@@ -94,7 +94,8 @@ def test_the_report_says_how_many_runs_were_excluded_and_why(swept):
     page = sweep_report.build(out).read_text()
     held = sum(r["claims_hold"] == "True" for r in rows(out))
     assert f"{summary['excluded']} of the {held} runs whose claims held are excluded" in page
-    assert "a contact artefact: " in page and "a motor at its limit in more than half of the last quarter: " in page
+    assert "a contact artefact: " in page
+    assert "a motor at its limit in more than half of the last quarter: " in page
     assert "a contact artefact (checks/artefacts.py" in page
 
 

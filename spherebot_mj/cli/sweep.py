@@ -40,7 +40,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             bar.close()
     summary = table.summary
     print(f"{spec.name}: {table.runs} runs ({summary['computed']} of {summary['chunks']} chunks "
-          f"computed now, {summary['wall']:.1f} s); converged {table.converged}/{table.runs}, "
+          f"computed now, {summary['wall']:.1f} s); converged {table.converged}/{table.runs}"
+          + (f" ({table.excluded} more met the claims but are no result: see the report)" if table.excluded
+             else "") + ", "
           f"diverged {table.diverged}, the law failed {table.law_failed}, "
           f"slip-free {table.slip_free}/{table.runs}")
     print(f"table: {table.path}")
@@ -49,9 +51,10 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def add(sub: Any) -> None:
+    from ..sweeps.spec import BUILTIN  # the names from the registry, never a stale list
+
     w = sub.add_parser("sweep", help="robustness sweep (resumable; local or Dask)")
-    w.add_argument("spec", help="built-in sweep (robustness, robustness-large, los-robustness) "
-                                "or a .toml path")
+    w.add_argument("spec", help=f"built-in sweep ({', '.join(BUILTIN)}) or a .toml path")
     w.add_argument("--out", help="output folder (default results/sweep-<name>)")
     w.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler, e.g. tcp://host:8786")
     w.add_argument("--threads", type=int, default=0, help="threads per batch (0: all CPUs)")

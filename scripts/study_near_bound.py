@@ -19,7 +19,8 @@ import time
 from pathlib import Path
 
 from spherebot_mj.sim import engine
-from spherebot_mj.sweeps import runner, spec as spec_mod
+from spherebot_mj.sweeps import runner
+from spherebot_mj.sweeps import spec as spec_mod
 
 
 def main() -> None:

@@ -130,7 +130,7 @@ BUILTIN: dict[str, Law] = {
 
 # (kind, where, function, sha256 of the source) -> Law: one Law (and one compiled callback)
 # per version of a law's code in this process
-_CACHE: dict[tuple[str, str, str, str], Law] = {}
+_CACHE: dict[tuple[str, str, str, str, bool], Law] = {}
 # stored sources that take precedence over the files (see :func:`pinned`)
 _PINNED: contextvars.ContextVar[Mapping[str, str] | None] = contextvars.ContextVar("spherebot_pinned",
                                                                                  default=None)

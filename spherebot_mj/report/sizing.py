@@ -131,7 +131,8 @@ def _against(cols: dict[str, np.ndarray], ok: np.ndarray, feasible: np.ndarray) 
     against = ok & ~feasible
     if not against.any() or "momentum_horizontal" not in cols:
         return ""
-    margin = cols["momentum_horizontal"].astype(float)[against] / cols["horizontal_limit"].astype(float)[against]
+    held = cols["momentum_horizontal"].astype(float)[against]
+    margin = held / cols["horizontal_limit"].astype(float)[against]
     sat = (cols["saturated_fraction"].astype(float)[against] if "saturated_fraction" in cols
            else np.full(int(against.sum()), np.nan))
     return (f", against the bound: at {', '.join(f'{m:.0%}' for m in margin)} of their wheels' limit, "

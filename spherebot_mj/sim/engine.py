@@ -52,7 +52,7 @@ from ..control import compiled, compiled_sensed, sensing
 from ..control.gains import Gains, saturate
 from ..control.law import check_start, failure_message, three_torques
 from ..control.state import BatchMemory
-from ..errors import LawError, ScenarioError
+from ..errors import LawError
 from ..scenario import Scenario
 from ..sensing import plugin
 from . import divergence, sensed

@@ -71,7 +71,8 @@ class SensedBatch:
         self.rows = [_Row() for _ in scenarios]
         # a law with state: each robot's own, as its single run's (control/state.py)
         self.memories = [Memory(s.law, dt=self.hold * dt) if s.law.stateful else None for s in scenarios]
-        self.callbacks = [sensed.make_callback(s, _checked(z or s.law, s.law.name), s.law_values, self.clock, m, q)
+        self.callbacks = [sensed.make_callback(s, _checked(z or s.law, s.law.name), s.law_values, self.clock,
+                                               m, q)
                           for s, m, q, z in zip(scenarios, models, qpos0, self.memories)]
 
     def due(self, step: int) -> bool:

@@ -279,7 +279,8 @@ def report_videos(
 ) -> list[Path]:
     """Render ``out/videos/<scenario>.mp4`` (+ poster PNG) from the stored MuJoCo runs of a
     validate folder, with the paper model as the ghost (for a law that reads the estimate, the
-    robot's belief: :meth:`~spherebot_mj.sim.trajectory.Trajectory.believed`). Never simulates. ``jobs`` videos are
+    robot's belief: :meth:`~spherebot_mj.sim.trajectory.Trajectory.believed`). Never simulates.
+    ``jobs`` videos are
     rendered at once, each in a process of its own (each renders and encodes on one core)."""
     todo = [n for n in names if (out / "runs" / n / "main" / "mujoco.npz").exists()]
     written = []

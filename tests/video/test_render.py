@@ -270,13 +270,15 @@ def test_the_belief_ghost_is_where_the_robot_believed_it_was(tmp_path):
     assert np.array_equal(b.position[:, 2], tr.position[:, 2])
     assert np.array_equal(b.rotation, tr.extras["belief_rotation"])
     # the heading error grows as b_z t (the filter's gains pull the tilt, not the heading, back)
-    yaw = np.degrees(np.arccos(np.clip(np.einsum("ni,ni->n", b.rotation[:, :, 0], tr.rotation[:, :, 0]), -1, 1)))
+    cos = np.einsum("ni,ni->n", b.rotation[:, :, 0], tr.rotation[:, :, 0])
+    yaw = np.degrees(np.arccos(np.clip(cos, -1, 1)))
     assert yaw[-1] > 5.0 > yaw[0]
     opts = VideoOptions(width=96, height=72, fps=5.0, speed=1.0, end=2.0)
     frames = media.render_frames(tr, ghost="belief", width=96, height=72, fps=5.0, speed=1.0, end=2.0)
     plain = video.render_frames(tr, opts)
     assert frames.shape == plain.shape and np.abs(frames.astype(int) - plain).mean() > 0.1  # drawn
-    assert palette.legend(ghost=render.LABELS["belief"], overlays={"ghost"})[0][0] == "ghost ball (robot's belief)"
+    entries = palette.legend(ghost=render.LABELS["belief"], overlays={"ghost"})
+    assert entries[0][0] == "ghost ball (robot's belief)"
     truth = closed_loop.simulate(scenario.load("paper-a").replace(**{"simulation.duration": 0.1}))
     assert truth.believed() is None
     with pytest.raises(UsageError, match="recorded no belief"):

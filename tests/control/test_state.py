@@ -99,11 +99,23 @@ def test_the_state_is_reset_per_run():
     assert np.array_equal(r1.extras["law_state"], r2.extras["law_state"])
 
 
-@pytest.mark.parametrize("law", ["los-integral", laws.spec("integral_of_position")])
-def test_robots_of_a_batch_never_share_their_state(law):
+def _estimated(s):
+    import dataclasses
+
+    from spherebot_mj.scenario.sensing import Sensing
+
+    return dataclasses.replace(s.replace(**{"simulation.duration": 1.0}),
+                               sensing=Sensing(state="estimated", rate=200.0, gyro_bias=(0.05, 0.0, 0.0)))
+
+
+@pytest.mark.parametrize("law, on", [("los-integral", "truth"), (laws.spec("integral_of_position"), "truth"),
+                                     ("los-integral", "estimate")])
+def test_robots_of_a_batch_never_share_their_state(law, on):
     """Two robots of one batch, different starts: each gets its own single run, bit for bit
-    (the built-in on arrays at once; a user's law robot by robot)."""
+    (the built-in on arrays at once; a user's law robot by robot; on the estimate, each robot's
+    law with its own state beside its own estimator, sim/sensed_batch.py)."""
     a = law_s(**{"controller.law": law, "ground.slope_deg": 5.0})
+    a = _estimated(a) if on == "estimate" else a
     b = a.replace(**{"initial.position": [-2.0, 1.0]})
     res = engine.simulate_batch([a, b], record=True)
     for j, s in enumerate((a, b)):
@@ -151,25 +163,6 @@ def test_a_law_with_state_reads_the_estimate():
     # measured: 4.3e-4 m s from the belief (the 100 Hz grid's trapezoid), 0.026 from the truth
     assert np.abs(tr.extras["law_state"] - believed).max() < 1e-3
     assert np.abs(tr.extras["law_state"] - truth).max() > 1e-2
-
-
-def test_a_law_with_state_on_the_estimate_in_a_batch_is_its_single_run():
-    """The batched engine's estimated robots carry their law's state each (as their single run,
-    sim/sensed_batch.py): qpos, the belief and the law's state bit for bit, robot by robot."""
-    import dataclasses
-
-    from spherebot_mj.scenario.sensing import Sensing
-
-    a = law_s(**{"controller.law": "los-integral", "simulation.duration": 1.0})
-    a = dataclasses.replace(a, sensing=Sensing(state="estimated", rate=200.0, gyro_bias=(0.05, 0.0, 0.0)))
-    b = a.replace(**{"initial.position": [-2.0, 1.0]})
-    res = engine.simulate_batch([a, b], record=True)
-    for j, s in enumerate((a, b)):
-        tr = closed_loop.simulate(s)
-        assert res.diverged[j] is None
-        assert np.array_equal(res.qpos[j], tr.extras["qpos"])
-        assert np.array_equal(res.law_state[j], tr.extras["law_state"])
-    assert not np.array_equal(res.law_state[0], res.law_state[1])
 
 
 def test_with_reaction_wheels_the_state_comes_after_the_momentum_and_runs_everywhere():

@@ -60,27 +60,63 @@ def los_momentum(x, y, R, w, wheel_momentum, radius, mass, J1, J2, J3,  # type: 
     m2 = r21 * l1 + r22 * l2 + r23 * l3 + mr2 * o2
     m3 = r31 * l1 + r32 * l2 + r33 * l3
     mh = np.sqrt(m1 * m1 + m2 * m2)
-    c = abs(m3 + mr2 * s) + 1e-9  # the load per unit rolling rate (N m s)
-    # the stall torque derated by the back-EMF of the wheels that carry the load: they hold the
-    # horizontal part of the wheels' momentum (R h)_h (clamped at 0, branch-free)
+    cs = m3 + mr2 * s  # the load per unit rolling rate (N m s), signed
+    c = abs(cs) + 1e-9
+    # the wheels' horizontal momentum g = (R h)_h; the stall torque derated by their back-EMF
+    # at its worst, T' = T (1 - |g| / H) (clamped at 0, branch-free)
     g1 = r11 * h1 + r12 * h2 + r13 * h3
     g2 = r21 * h1 + r22 * h2 + r23 * h3
     der = 1.0 - np.sqrt(g1 * g1 + g2 * g2) / momentum_budget
     tq = torque_budget * (der + abs(der)) * 0.5 + 1e-9
-    L = load * tq
-    u_w = (L - abs(s) * mh) / c  # whichever way it rolls (the triangle inequality)
-    # the way the outer loop rolls: the direction d of the plain law's U at its fastest pole
-    # (Omega_h = (-Im U, Re U)); along d the load |s M_h - c lam d| <= L allows lam up to
-    # (p + sqrt(p^2 - s^2 |M_h|^2 + L^2)) / |c|, p = s sign(c) M_h . d: more where rolling
-    # turns the momentum the way holding it needs
-    g = sigma_max * sigma_max / s
-    ur = g * y / radius - 2.0 * sigma_max * direction * r13 + (s - g) * direction * r23
-    ui = -g * x / radius - 2.0 * sigma_max * direction * r23 - (s - g) * direction * r13
+    u_w = (load * tq - abs(s) * mh) / c  # whichever way it rolls (the triangle inequality)
+    u_w = (u_w + u_min + abs(u_w - u_min)) * 0.5  # max(u_min, u_w)
+    # the pole and the position bound `within` takes at the rate u_w
+    a, b = (J1 + J2 + abs(J1 - J2)) * 0.5, J3
+    roll = (a + b + abs(a - b)) * 0.5 + mr2
+    i_u = (0.5 + 1.0 / u_w + abs(0.5 - 1.0 / u_w)) * 0.5
+    i_h = 3.0 * roll / momentum_budget
+    i_u = (i_u + i_h + abs(i_u - i_h)) * 0.5  # 1 / min(2, u_w, the momentum bound)
+    i_s = roll / (i_u * tq)
+    isg = (1.0 / sigma_max + i_s + abs(1.0 / sigma_max - i_s)) * 0.5
+    sg = 1.0 / isg  # sigma
+    qp = (0.5 * i_u * sg) * (0.5 * i_u * sg)  # 1 / p_max^2, p_max = 2 u / sigma
+    pr0, pi0 = x / radius, y / radius
+    fp = 1.0 / np.sqrt(1.0 + (pr0 * pr0 + pi0 * pi0) * qp)
+    pr, pi = fp * pr0, fp * pi0
+    # two ways it rolls (Omega_h = (-Im U, Re U)): the command now, U = -k1 P_s - k2 A, and the
+    # one it settles into once the tilt follows the roll (A = i U / s): U = -(2 + i sigma / s)
+    # sigma P_s / |sigma / s + 2 i|^2, Omega_h = i U; the bound holds along both
+    k1 = sg * sg / s
+    ur = k1 * pi - 2.0 * sg * direction * r13 + (s - k1) * direction * r23
+    ui = -k1 * pr - 2.0 * sg * direction * r23 - (s - k1) * direction * r13
     nd = np.sqrt(ur * ur + ui * ui) + 1e-12
-    p = s * (m1 * -ui + m2 * ur) / nd * (m3 + mr2 * s) / c
-    disc = p * p - s * s * mh * mh + L * L
-    u_t = (p + np.sqrt((disc + abs(disc)) * 0.5)) / c
+    kg = load * torque_budget / momentum_budget
+    L = load * torque_budget
+    lam_now = along(-ui / nd, ur / nd, m1, m2, g1, g2, mh, cs, c, s, kg, L)
+    q = sg / s
+    vr, vi = -(2.0 * pr - q * pi), -(2.0 * pi + q * pr)  # -(2 + i q) P_s
+    nv = np.sqrt(vr * vr + vi * vi) + 1e-12
+    lam_set = along(-vi / nv, vr / nv, m1, m2, g1, g2, mh, cs, c, s, kg, L)
+    u_t = (lam_now + lam_set - abs(lam_now - lam_set)) * 0.5  # the smaller
     u_t = (u_t + u_w + abs(u_t - u_w)) * 0.5  # at least the bound whichever way it rolls
-    u_t = (u_t + u_min + abs(u_t - u_min)) * 0.5  # max(u_min, u_t)
     return within(x, y, R, w, radius, mass, J1, J2, J3, 1.0 / u_t, tq, momentum_budget, s, sigma_max, kw,
                   direction)
+
+
+def along(e1, e2, m1, m2, g1, g2, mh, cs, c, s, kg, L):  # type: ignore[no-untyped-def]
+    """The largest rolling rate lam (rad/s) along the unit direction e of Omega_h whose steady load
+    fits: the motors supply i (s M_h - cs lam e) (complex, world frame; cs = M_z + m r^2 s), and
+    a horizontal wheel sees that torque and the wheels' momentum g a quarter turn apart as the
+    body spins under them, so it fits where |i (s M_h - cs lam e) + z kg g| <= L for z = +-1
+    (kg = load T / H, L = load T): lam = (p + sqrt(p^2 - q)) / |cs| for each z, the smaller.
+    Where no lam fits (p^2 < q), the rate of least load, p / |cs|. Branch-free."""
+    sgn = cs / c
+    pm = s * (m1 * e1 + m2 * e2)
+    px = kg * (e1 * g2 - e2 * g1)
+    qm = s * s * mh * mh + kg * kg * (g1 * g1 + g2 * g2) - L * L
+    qx = 2.0 * s * kg * (m1 * g2 - m2 * g1)
+    pa, pb = sgn * (pm + px), sgn * (pm - px)
+    da, db = pa * pa - qm - qx, pb * pb - qm + qx
+    la = (pa + np.sqrt((da + abs(da)) * 0.5)) / c
+    lb = (pb + np.sqrt((db + abs(db)) * 0.5)) / c
+    return (la + lb - abs(la - lb)) * 0.5

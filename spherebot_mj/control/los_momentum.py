@@ -70,35 +70,21 @@ def los_momentum(x, y, R, w, wheel_momentum, radius, mass, J1, J2, J3,  # type: 
     tq = torque_budget * (der + abs(der)) * 0.5 + 1e-9
     u_w = (load * tq - abs(s) * mh) / c  # whichever way it rolls (the triangle inequality)
     u_w = (u_w + u_min + abs(u_w - u_min)) * 0.5  # max(u_min, u_w)
-    # the pole and the position bound `within` takes at the rate u_w
-    a, b = (J1 + J2 + abs(J1 - J2)) * 0.5, J3
-    roll = (a + b + abs(a - b)) * 0.5 + mr2
-    i_u = (0.5 + 1.0 / u_w + abs(0.5 - 1.0 / u_w)) * 0.5
-    i_h = 3.0 * roll / momentum_budget
-    i_u = (i_u + i_h + abs(i_u - i_h)) * 0.5  # 1 / min(2, u_w, the momentum bound)
-    i_s = roll / (i_u * tq)
-    isg = (1.0 / sigma_max + i_s + abs(1.0 / sigma_max - i_s)) * 0.5
-    sg = 1.0 / isg  # sigma
-    qp = (0.5 * i_u * sg) * (0.5 * i_u * sg)  # 1 / p_max^2, p_max = 2 u / sigma
-    pr0, pi0 = x / radius, y / radius
-    fp = 1.0 / np.sqrt(1.0 + (pr0 * pr0 + pi0 * pi0) * qp)
-    pr, pi = fp * pr0, fp * pi0
-    # two ways it rolls (Omega_h = (-Im U, Re U)): the command now, U = -k1 P_s - k2 A, and the
-    # one it settles into once the tilt follows the roll (A = i U / s): U = -(2 + i sigma / s)
-    # sigma P_s / |sigma / s + 2 i|^2, Omega_h = i U; the bound holds along both
-    k1 = sg * sg / s
-    ur = k1 * pi - 2.0 * sg * direction * r13 + (s - k1) * direction * r23
-    ui = -k1 * pr - 2.0 * sg * direction * r23 - (s - k1) * direction * r13
-    nd = np.sqrt(ur * ur + ui * ui) + 1e-12
     kg = load * torque_budget / momentum_budget
     L = load * torque_budget
-    lam_now = along(-ui / nd, ur / nd, m1, m2, g1, g2, mh, cs, c, s, kg, L)
-    q = sg / s
-    vr, vi = -(2.0 * pr - q * pi), -(2.0 * pi + q * pr)  # -(2 + i q) P_s
-    nv = np.sqrt(vr * vr + vi * vi) + 1e-12
-    lam_set = along(-vi / nv, vr / nv, m1, m2, g1, g2, mh, cs, c, s, kg, L)
-    u_t = (lam_now + lam_set - abs(lam_now - lam_set)) * 0.5  # the smaller
-    u_t = (u_t + u_w + abs(u_t - u_w)) * 0.5  # at least the bound whichever way it rolls
+    # along the plain law's U at its fastest pole, with P unbounded (far off: its tangential
+    # position gain, the way it rolls while its command is bounded hard)
+    k0 = sigma_max * sigma_max / s
+    ur = k0 * y / radius - 2.0 * sigma_max * direction * r13 + (s - k0) * direction * r23
+    ui = -k0 * x / radius - 2.0 * sigma_max * direction * r23 - (s - k0) * direction * r13
+    nd = np.sqrt(ur * ur + ui * ui) + 1e-12
+    lam0 = along(-ui / nd, ur / nd, m1, m2, g1, g2, mh, cs, c, s, kg, L)
+    u_w = (lam0 + u_w + abs(lam0 - u_w)) * 0.5
+    u_t = u_w
+    for _ in range(2):  # the way it rolls at the rate u_t, then at the bound that gives
+        e1, e2 = settled_direction(x, y, u_t, tq, radius, mass, J1, J2, J3, momentum_budget, s, sigma_max)
+        lam = along(e1, e2, m1, m2, g1, g2, mh, cs, c, s, kg, L)
+        u_t = (lam + u_w + abs(lam - u_w)) * 0.5  # at least the bound whichever way it rolls
     return within(x, y, R, w, radius, mass, J1, J2, J3, 1.0 / u_t, tq, momentum_budget, s, sigma_max, kw,
                   direction)
 
@@ -120,3 +106,37 @@ def along(e1, e2, m1, m2, g1, g2, mh, cs, c, s, kg, L):  # type: ignore[no-untyp
     la = (pa + np.sqrt((da + abs(da)) * 0.5)) / c
     lb = (pb + np.sqrt((db + abs(db)) * 0.5)) / c
     return (la + lb - abs(la - lb)) * 0.5
+
+
+def settled_direction(x, y, u, tq, radius, mass, J1, J2, J3, momentum_budget, s, sigma_max):  # type: ignore[no-untyped-def]
+    """The unit direction (e1, e2) of Omega_h the law settles into rolling at the bound u: with
+    the pole sigma and the position bound p_max `within` takes for u, and the tilt following the
+    roll (A = i U_c / s), U_c = f U = -f k1 P_s / D(f), D(f) = 1 + i f k2 / s, f the smooth
+    bound's factor 1 / sqrt(1 + |U|^2 / u^2) (a fixed point, iterated from f = 1), so
+    Omega_h = i U_c runs along sign(s) P_s conj(D(f)). Far from the target |U| / u does not
+    depend on u. Branch-free."""
+    mr2 = mass * radius * radius
+    a, b = (J1 + J2 + abs(J1 - J2)) * 0.5, J3
+    roll = (a + b + abs(a - b)) * 0.5 + mr2
+    i_u = (0.5 + 1.0 / u + abs(0.5 - 1.0 / u)) * 0.5
+    i_h = 3.0 * roll / momentum_budget
+    i_u = (i_u + i_h + abs(i_u - i_h)) * 0.5  # 1 / min(2, u, the momentum bound)
+    i_s = roll / (i_u * tq)
+    isg = (1.0 / sigma_max + i_s + abs(1.0 / sigma_max - i_s)) * 0.5
+    sg = 1.0 / isg  # sigma
+    qp = (0.5 * i_u * sg) * (0.5 * i_u * sg)  # 1 / p_max^2
+    pr, pi = x / radius, y / radius
+    fp = 1.0 / np.sqrt(1.0 + (pr * pr + pi * pi) * qp)
+    pr, pi = fp * pr, fp * pi
+    k1 = sg * sg / abs(s)
+    dre0, dim0 = 1.0 - sg * sg / (s * s), 2.0 * sg / s  # D(f) = 1 - f dre0 + i f dim0
+    f = 1.0 + 0.0 * pr
+    for _ in range(6):
+        dre, dim = 1.0 - f * dre0, f * dim0
+        uu = k1 * k1 * (pr * pr + pi * pi) / (dre * dre + dim * dim) * (i_u * i_u)  # |U|^2 / u^2
+        f = 1.0 / np.sqrt(1.0 + uu)
+    dre, dim = 1.0 - f * dre0, f * dim0
+    sn = s / abs(s)
+    e1, e2 = sn * (pr * dre + pi * dim), sn * (pi * dre - pr * dim)  # sign(s) P_s conj(D)
+    n = np.sqrt(e1 * e1 + e2 * e2) + 1e-12
+    return e1 / n, e2 / n

@@ -5,6 +5,7 @@ and run with the wheels' momentum on every path."""
 import math
 
 import numpy as np
+import pytest
 from scipy.spatial.transform import Rotation
 
 from spherebot_mj.control.los import line_of_sight
@@ -12,6 +13,34 @@ from spherebot_mj.control.los_momentum import los_momentum
 from spherebot_mj.control.registry import BUILTIN
 
 ROBOT = (0.4, 4.0, (0.295, 0.395, 0.495))
+
+
+def fits(a, b, L):
+    """The largest lam with |a - b lam| <= L (complex a, b), or the lam of least |a - b lam|."""
+    pr = (a * np.conj(b)).real
+    return (pr + math.sqrt(max(0.0, pr * pr - abs(b) ** 2 * (abs(a) ** 2 - L * L)))) / abs(b) ** 2
+
+
+def along(e, s, M, g, c, L, kg):
+    """The docstring's rate along the unit complex e of Omega_h: the motors supply i (s M_h - c lam e),
+    which must fit beside kg g for either phase."""
+    return min(fits(1j * s * M + z * kg * g, 1j * c * e, L) for z in (1.0, -1.0))
+
+
+def settled(x, y, u, Tp, H, s, sigma_max):
+    """The docstring's direction Omega_h settles into at the bound u: A = i U_c / s, U_c = f U."""
+    r, m, J = ROBOT
+    roll = max(J) + m * r * r
+    u_max = min(2.0, u, H / (3 * roll))
+    sigma = min(sigma_max, Tp / (roll * u_max))
+    P = complex(x, y) / r
+    Ps = P / math.sqrt(1 + abs(P) ** 2 * (sigma / (2 * u_max)) ** 2)
+    k1, k2 = 1j * sigma ** 2 / s, 2 * sigma + 1j * (s - sigma ** 2 / s)
+    f = 1.0
+    for _ in range(6):
+        f = 1 / math.sqrt(1 + abs(k1 * Ps / (1 + 1j * f * k2 / s)) ** 2 / u_max ** 2)
+    Omega = 1j * (-f * k1 * Ps / (1 + 1j * f * k2 / s))
+    return Omega / abs(Omega)
 
 
 def bound(x, y, R, w, h, T, H, s, load=0.9, u_min=0.05, sigma_max=1.0):
@@ -23,19 +52,46 @@ def bound(x, y, R, w, h, T, H, s, load=0.9, u_min=0.05, sigma_max=1.0):
     hw = Rm @ np.array(h)
     Tp = T * max(0.0, 1.0 - math.hypot(hw[0], hw[1]) / H)
     c = M[2] + m * r * r * s
-    L, Mh = load * Tp, np.array([M[0], M[1]])
-    # the plain law's U at sigma_max (complex), and the direction it rolls: Omega_h = (-Im U, Re U)
+    Mh, g = complex(M[0], M[1]), complex(hw[0], hw[1])
+    u_t = max(u_min, (load * Tp - abs(s) * abs(Mh)) / abs(c))
+    # along the plain law's U at sigma_max (complex), Omega_h = i U
     U = (-1j * sigma_max ** 2 / s * complex(x, y) / r
          - (2 * sigma_max + 1j * (s - sigma_max ** 2 / s)) * complex(Rm[0, 2], Rm[1, 2]))
-    d = np.array([-U.imag, U.real]) / abs(U)
-    # the largest lam >= 0 with |s M_h - c lam d| <= L, and at least the bound for any direction
-    p = s * np.sign(c) * (Mh @ d)
-    along = (p + math.sqrt(max(0.0, p * p - s * s * (Mh @ Mh) + L * L))) / abs(c)
-    u_t = max(u_min, along, (L - abs(s) * math.hypot(*Mh)) / abs(c))
+    u_t = max(u_t, along(1j * U / abs(U), s, Mh, g, c, load * T, load * T / H))
+    u = u_t
+    for _ in range(2):
+        u = max(u_t, along(settled(x, y, u, Tp, H, s, sigma_max), s, Mh, g, c, load * T, load * T / H))
     roll = max(J) + m * r * r
-    u_max = min(2.0, u_t, H / (3 * roll))
+    u_max = min(2.0, u, H / (3 * roll))
     sigma = min(sigma_max, Tp / (roll * u_max))
     return u_max, sigma
+
+
+def test_the_rate_along_a_direction_is_where_the_worst_wheel_phase_meets_the_load():
+    """A horizontal wheel at the angle phi sees the torque tau = i (s M_h - c lam e) and the momentum
+    g as their components along (cos phi, sin phi); it needs |tau_phi| <= load T - kg |g_phi|. At the
+    law's lam that holds for every phi with equality at the worst one (sampled over a turn)."""
+    from spherebot_mj.control.los_momentum import along as law_along
+
+    rng = np.random.default_rng(2)
+    phi = np.linspace(0, 2 * np.pi, 20001)
+    ax = np.cos(phi) + 1j * np.sin(phi)
+    checked = 0
+    for _ in range(200):
+        M, g = complex(*rng.normal(0, 0.2, 2)), complex(*rng.normal(0, 0.2, 2))
+        e = np.exp(1j * rng.uniform(0, 2 * np.pi))
+        s, cs, L, kg = float(rng.choice([1.0, -1.5])), float(rng.uniform(-1.5, 1.5)), 0.45, 0.15
+        lam = law_along(e.real, e.imag, M.real, M.imag, g.real, g.imag, abs(M), cs, abs(cs) + 1e-9, s, kg, L)
+        assert lam == pytest.approx(along(e, s, M, g, cs, L, kg), rel=1e-6, abs=1e-9)
+        tau = 1j * (s * M - cs * lam * e)
+        need = np.abs((tau * np.conj(ax)).real) + kg * np.abs((g * np.conj(ax)).real)
+        zero = np.abs((1j * s * M * np.conj(ax)).real) + kg * np.abs((g * np.conj(ax)).real)
+        if zero.max() <= L and lam > 0:  # it fits at rest: lam is the largest rate that fits
+            assert need.max() == pytest.approx(L, rel=1e-6)
+            tau2 = 1j * (s * M - cs * 1.01 * lam * e)
+            assert (np.abs((tau2 * np.conj(ax)).real) + kg * np.abs((g * np.conj(ax)).real)).max() > L
+            checked += 1
+    assert checked > 50
 
 
 def test_the_branch_free_law_is_line_of_sight_with_the_momentum_bound():
@@ -93,3 +149,24 @@ def test_compiled_into_mujoco_it_follows_the_rolling_model_from_a_spinning_start
         assert wheel_checks.assess(tr)["saturated_fraction"] < 0.05
     old = ideal.simulate(s.replace(**{"controller.law": "los-budget"}), "rolling")
     assert wheel_checks.assess(old)["saturated_fraction"] > 0.9
+
+
+def test_a_start_near_the_bound_rolls_home_along_the_way_it_settles_into():
+    """wheel-sizing's run 98 (I_a 0.005 kg m^2, 600 rad/s, 0.35 N m; 5.7 m off, |M_h| 86 % of what
+    the wheels hold): bounded along the plain law's direction alone, which far off is 90 degrees
+    from the way it rolls, the rate sat at u_min and the ball crawled home at 1.4 cm/s, 0.25 m off
+    after 300 s. Along the way it settles into it rolls home: settled within 80 s (measured 58 s,
+    rolling model), a motor at its limit in under 20 % of its samples (measured 11 %, all while
+    it comes upright and sets off), not the saturated limit cycle of los-budget (100 %)."""
+    from spherebot_mj.checks import metrics
+    from spherebot_mj.checks import wheels as wheel_checks
+    from spherebot_mj.sim import ideal
+    from spherebot_mj.sweeps import spec
+
+    s = spec.load("wheel-sizing").scenario(98).replace(**{"simulation.duration": 80.0})
+    assert s.controller.law == "los-momentum"
+    tr = ideal.simulate(s, "rolling")
+    assert metrics.position_error(tr)[-1] < s.checks.position_tolerance
+    assert metrics.los_tilt_deg(tr)[-1] < s.checks.los_tolerance_deg
+    assert metrics.spin_error(tr)[-1] < s.checks.spin_tolerance
+    assert wheel_checks.assess(tr)["saturated_fraction"] < 0.2

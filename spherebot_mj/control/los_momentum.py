@@ -8,20 +8,37 @@ reads M from the state and the wheels' momentum (it asks for ``wheel_momentum``)
 what holding it costs:
 
 * **The load of rolling while spinning, with momentum.** M is constant on a level floor. Rolling
-  at the horizontal spatial rate U while spinning at s about the vertical, the shell and the
-  ball hold (J + m r^2) U across and J_3 s along the vertical, the wheels the rest of M, and the
-  motors must turn that in the body: in the world frame they supply
-  Omega x M - m r^2 s e3 x U, whose horizontal part is e3 x (s M_h - (M_z + m r^2 s) U).
-  So |U| <= (load T' - |s| |M_h|) / |M_z + m r^2 s|, with T' the stall torque derated by the
-  back-EMF of the wheels that carry that horizontal load, T (1 - |(R h)_h| / (I_a W0)) (they
-  hold the horizontal part of the wheels' momentum; the vertical wheel may hold the spin's,
-  fast, without costing this torque), and ``load`` (0.9) the share of it the steady load may
-  take: the rest is the inner loop's. That bound holds whichever way the ball rolls; along the
-  direction d the outer loop rolls (that of the plain law's U at the fastest pole ``sigma_max``)
-  the load |s M_h - c lam d| <= load T' (c = M_z + m r^2 s) allows the larger
-  lam = (p + sqrt(p^2 - s^2 |M_h|^2 + (load T')^2)) / |c|, p = s sign(c) M_h . d, where rolling
-  turns the momentum the way holding it needs; the law takes the larger of the two. From rest
-  (M = 0) both are `los-budget`'s m r^2 |U| |s| <= T, less the headroom.
+  at the horizontal spatial rate Omega_h while spinning at s about the vertical, the shell and
+  the ball hold (J + m r^2) Omega_h across and J_3 s along the vertical, the wheels the rest of
+  M, and the motors must turn that in the body: in the world frame they supply, across,
+  i (s M_h - c Omega_h) (complex, c = M_z + m r^2 s). Whichever way it rolls that is at most
+  |s| |M_h| + |c| |Omega_h|, and the stall torque derated by the back-EMF of the wheels that
+  carry it, at its worst, is T' = T (1 - |(R h)_h| / (I_a W0)) (they hold the horizontal part of
+  the wheels' momentum g = (R h)_h; the vertical wheel may hold the spin's, fast, without costing
+  this torque): so |Omega_h| <= (load T' - |s| |M_h|) / |c|, ``load`` (0.9) the share of it the
+  steady load may take (the rest is the inner loop's). Along a given direction e it is sharper:
+  a horizontal wheel sees the torque and g a quarter turn apart as the body spins under them,
+  and the motor at the angle phi must give |tau . a_phi| <= load (T - T |g . a_phi| / (I_a W0));
+  over a turn that is |i (s M_h - c lam e) + z k g| <= load T for z = +-1 (k = load T / (I_a W0);
+  the closed form of :mod:`spherebot_mj.checks.feasibility` at lam = 0), whose largest lam is a
+  root of a quadratic for each z (:func:`along`; where none fits, the lam of least load). The
+  law takes the largest of three: the bound whichever way; the bound along the plain law's U at
+  the fastest pole ``sigma_max`` with P unbounded (far off, its tangential position gain
+  i sigma^2 / s P: the way it rolls while its command is bounded hard); and the bound along the
+  way it settles into (:func:`settled_direction`: the tilt following the roll, A = i U_c / s,
+  and the smooth bound's factor f at its fixed point, Omega_h along sign(s) P_s conj(1 + i f k2 /
+  s), about 40 deg from straight home far off), evaluated at the first two and again at the rate
+  that gives. The law rolls between those two directions, so the larger is a choice, not a bound
+  that holds along both: it is what converged fastest when tried (the smaller, or the command's
+  direction now, which turns with the spin while the ball comes upright, left 3 of 16 starts
+  that converge before unconverged at 150 s, or saturated into a limit cycle). From rest (M = 0,
+  the wheels empty) each is `los-budget`'s m r^2 |U| |s| <= T, less the headroom. This law first
+  bounded only along the plain law's direction, with the torque and the back-EMF at their worst
+  together: past about 70 % of the |M_h| the wheels hold, that pinned the rate at ``u_min`` and
+  the ball crawled home at 1.1-1.4 cm/s (12 of wheel-sizing's 105 feasible starts ended
+  0.25-3.8 m off after 300 s). For 4 of those 12 the wheels allow 0.14-0.83 rad/s straight
+  home; for the others 0-0.08 rad/s (the load of rolling adds to that of holding M_h), so
+  those still crawl, at what the wheels allow.
 * **The momentum of rolling** and **accelerating**: as `los-budget`, u_max <= I_a W0 / (3 (J +
   m r^2)) and sigma <= T' / ((J + m r^2) u_max), at most ``sigma_max``; the position error the
   outer loop sees is bounded at p_max = 2 u_max / sigma.

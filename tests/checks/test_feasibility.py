@@ -92,7 +92,7 @@ def test_a_free_line_of_sight_asks_less_of_the_wheels():
 def test_an_infeasible_start_fails_and_a_feasible_spinning_one_converges():
     """Predicted infeasible (the 45 degree start with a body spin of 2 rad/s), the rolling model
     ends far off with a motor at its limit most of the time; predicted feasible (upright, already
-    spinning at the target rate), los-momentum settles within 75 s (measured: 63 s) with no motor
+    spinning at the target rate), los-momentum settles within 75 s (measured: 59 s) with no motor
     at its limit in more than 5 % of the samples."""
     bad = start(R45, (0.0, 0.0, 2.0), **{"controller.law": "los-momentum", "simulation.duration": 30.0})
     assert not fz.assess(bad).feasible
@@ -111,7 +111,7 @@ def test_an_infeasible_start_fails_and_a_feasible_spinning_one_converges():
 def test_the_paper_start_spinning_about_the_vertical_is_feasible_and_los_momentum_brings_it_home():
     """The paper's 45 degree start spinning at 1.5 rad/s about the vertical: M = (0, -0.075,
     0.675) N m s, feasible; los-budget ends 5.24 m off after 60 s (a motor at its limit in every
-    sample), los-momentum settles within 95 s (measured: 71 s) in the rolling model."""
+    sample), los-momentum settles within 95 s (measured: 61 s) in the rolling model."""
     s = start(R45, (0.0, 1.5 * S, 1.5 * S), **{"controller.law": "los-momentum", "simulation.duration": 95.0})
     f = fz.assess(s)
     assert f.feasible and f.horizontal == pytest.approx(0.075, abs=1e-3)

@@ -37,8 +37,8 @@ what holding it costs:
   together: past about 70 % of the |M_h| the wheels hold, that pinned the rate at ``u_min`` and
   the ball crawled home at 1.1-1.4 cm/s (12 of wheel-sizing's 105 feasible starts ended
   0.25-3.8 m off after 300 s). For 4 of those 12 the wheels allow 0.14-0.83 rad/s straight
-  home; for the others 0-0.08 rad/s (the load of rolling adds to that of holding M_h), so
-  those still crawl, at what the wheels allow.
+  home; for the other 8 0-0.08 rad/s (the load of rolling adds to that of holding M_h): 3 of
+  those come home within 300 s all the same, rolling 40 deg off straight, and 5 still crawl.
 * **The momentum of rolling** and **accelerating**: as `los-budget`, u_max <= I_a W0 / (3 (J +
   m r^2)) and sigma <= T' / ((J + m r^2) u_max), at most ``sigma_max``; the position error the
   outer loop sees is bounded at p_max = 2 u_max / sigma.

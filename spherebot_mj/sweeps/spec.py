@@ -114,6 +114,7 @@ class SweepSpec:
         v = versions()
         pinned = {k: v[k] for k in ("spherebot_mj", "spherebot_mj_source", "mujoco", "numpy", "scipy")}
         code = {law.name: law.fingerprint for law in self.laws()}  # a user's edited law file
+        code.update(self.estimators())  # and estimator file
         files = {path: ground.file_digest(path) for path in self.files()}  # an edited height field
         data = json.dumps({"spec": spec, "versions": pinned, "laws": code, "files": files}, sort_keys=True,
                           default=str)
@@ -127,6 +128,21 @@ class SweepSpec:
         names = {self.base.get("ground", {}).get("heightfield"), self.set.get(key), *self.grid.get(key, []),
                  *(drawn.get("values", []) if drawn.get("dist") == "choice" else [])}
         return sorted(x for x in names if isinstance(x, str))
+
+    def estimators(self) -> dict[str, str]:
+        """The user estimators this sweep may run (``sensing.estimator`` of the base, [set] or
+        [grid]), each by name with the fingerprint of its code now."""
+        from ..sensing import plugin
+
+        key = "sensing.estimator"
+        names = {(self.base.get("sensing") or {}).get("estimator"), self.set.get(key), *self.grid.get(key, [])}
+        out = {}
+        for n in sorted(x for x in names if isinstance(x, str)):
+            try:
+                out[f"estimator {n}"] = plugin.resolve(n).fingerprint
+            except ScenarioError:  # the runs say what is wrong with it, in their rows
+                out[f"estimator {n}"] = "unreadable"
+        return out
 
     def laws(self) -> list[Any]:
         """The laws this sweep may run (the base's, and those [set] or [grid] choose), resolved

@@ -301,12 +301,15 @@ def available_cpus() -> int:
 
 
 def _digest(run: Run) -> str:
-    """What decides a run's result: its scenario, model, the code of its law, the bytes of every
-    data file it reads (a height field) and the versions (the package's own source included)
-    that compute it."""
+    """What decides a run's result: its scenario, model, the code of its law and of its estimator
+    (a user's), the bytes of every data file it reads (a height field) and the versions (the
+    package's own source included) that compute it."""
+    from ..sensing import plugin
+
     v = versions()
     data = json.dumps({"scenario": sc.to_dict(run.scenario), "model": run.model,
-                       "law": run.scenario.law.fingerprint, "files": files_digest(run.scenario),
+                       "law": run.scenario.law.fingerprint, "estimator": plugin.of(run.scenario).fingerprint,
+                       "files": files_digest(run.scenario),
                        "versions": {k: v[k] for k in PINNED}},
                       sort_keys=True, default=str)
     return hashlib.sha256(data.encode()).hexdigest()[:16]

@@ -409,3 +409,24 @@ def _cpus():
     import os
 
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+
+
+def test_an_edited_estimator_file_changes_the_runs_digest_and_the_sweeps(tmp_path):
+    """A user's estimator is code the run depends on, as a law is: editing its file changes the
+    digest validate keys a stored run on (so the run is recomputed, not reused) and a sweep's."""
+    import pathlib
+
+    from spherebot_mj.sweeps import spec as sweep_spec
+
+    src = pathlib.Path(__file__).resolve().parents[1] / "laws.py"
+    mine = tmp_path / "est.py"
+    mine.write_text(src.read_text())
+    s = scenario.load("imu-los-a").replace(**{"sensing.estimator": f"{mine}:dead_reckoning"})
+    run = study.Run(key="imu-los-a/main/mujoco", group="main", scenario=s, model="mujoco")
+    data = {"name": "e", "base": "imu-los-a", "set": {"sensing.estimator": f"{mine}:dead_reckoning",
+                                                      "simulation.duration": 0.1},
+            "grid": {"controller.sigma": [0.4, 0.5]}}
+    before, sweep_before = study._digest(run), sweep_spec.from_dict(data, source="t").digest()
+    mine.write_text(src.read_text() + "\n# edited\n")
+    assert study._digest(run) != before
+    assert sweep_spec.from_dict(data, source="t").digest() != sweep_before

@@ -135,7 +135,8 @@ class SweepSpec:
         from ..sensing import plugin
 
         key = "sensing.estimator"
-        names = {(self.base.get("sensing") or {}).get("estimator"), self.set.get(key), *self.grid.get(key, [])}
+        base = (self.base.get("sensing") or {}).get("estimator")
+        names = {base, self.set.get(key), *self.grid.get(key, [])}
         out = {}
         for n in sorted(x for x in names if isinstance(x, str)):
             try:

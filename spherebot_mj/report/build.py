@@ -381,7 +381,7 @@ def _believes(out: Path, n: str) -> bool:
 
 
 def _video_caption(belief: bool = False) -> str:
-    text = palette.caption("where the robot believed it was (its estimate)" if belief
+    text = palette.caption("the robot's belief (its estimate of its centre and attitude)" if belief
                            else "the paper's model")
     return f"MuJoCo run, 4× speed. {text[0].upper()}{text[1:]}"
 

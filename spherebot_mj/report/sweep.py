@@ -136,8 +136,10 @@ def _heatmaps(cols, spec: dict[str, Any], kx: str, ky: str, figdir: Path) -> Pat
         ax.set_title(title)
         for i in range(len(ys)):
             for j in range(len(xs)):
-                if np.isfinite(M[i, j]):
-                    ax.text(j, i, f"{M[i, j]:.2g}", ha="center", va="center", fontsize=8, color="k")
+                if np.isfinite(M[i, j]):  # black on light cells, white on dark ones (the cell's luminance)
+                    r, g, b, _ = im.cmap(im.norm(M[i, j]))
+                    ink = "k" if 0.299 * r + 0.587 * g + 0.114 * b > 0.5 else "w"
+                    ax.text(j, i, f"{M[i, j]:.2g}", ha="center", va="center", fontsize=8, color=ink)
         fig.colorbar(im, ax=ax, shrink=0.8)
     path = figdir / "heatmaps.png"
     fig.tight_layout()

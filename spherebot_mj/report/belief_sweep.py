@@ -246,8 +246,8 @@ def _figure(cells: list[tuple[str, np.ndarray]], est: np.ndarray, holds: np.ndar
     lim = [tiny, max(1.0, float(np.nanmax(np.r_[true_d[ok], believed_d[ok], 1.0])))]
     bx.plot(lim, lim, "k:", lw=0.8, label="belief = truth")
     if tol:
-        bx.axvline(tol, color="tab:blue", lw=0.8, ls="--", label=f"position tolerance {tol:g} m")
-        bx.axhline(tol, color="tab:green", lw=0.8, ls="--")
+        bx.axvline(tol, color="tab:blue", lw=0.8, ls="--", label=f"position tolerance {tol:g} m, believed")
+        bx.axhline(tol, color="tab:green", lw=0.8, ls="--", label=f"position tolerance {tol:g} m, true")
     bx.set_xscale("log")
     bx.set_yscale("log")
     bx.set_xlabel("believed final distance from the target (m)")

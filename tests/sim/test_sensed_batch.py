@@ -76,3 +76,23 @@ def test_a_failing_law_stops_its_robot_only_with_the_single_runs_message():
     assert str(info.value) == f"{bad.name}/mujoco: {res.diverged[0]}"
     assert np.isnan(res.belief[0, -1]).all()  # nothing believed after it stopped
     assert np.array_equal(res.qpos[1], closed_loop.simulate(good).extras["qpos"])
+
+
+def test_robots_with_wheels_on_the_estimate_run_on_their_python_estimators_bit_for_bit():
+    """Reaction wheels on the estimate (no compiled callback for their encoders and drive): the
+    batched engine runs each robot's Python estimator and the single run's callback, so each robot
+    is its own single run, qpos and belief bit for bit."""
+    import dataclasses
+
+    from spherebot_mj import scenario
+    from spherebot_mj.scenario.sensing import Sensing
+
+    s = scenario.load("wheels-los-a").replace(**{"simulation.duration": 0.5})
+    s = dataclasses.replace(s, sensing=Sensing(state="estimated", rate=200.0, gyro_bias=(0.01, 0.0, 0.0)))
+    b = s.replace(**{"initial.position": [-2.0, 1.0]})
+    res = engine.simulate_batch([s, b], record=True)
+    for j, one in enumerate((s, b)):
+        tr = closed_loop.simulate(one)
+        assert res.diverged[j] is None
+        assert np.array_equal(res.qpos[j], tr.extras["qpos"])
+        assert np.array_equal(res.belief[j, :, 0:2], tr.extras["belief_position"])

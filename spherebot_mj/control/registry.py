@@ -156,11 +156,12 @@ def canonical(spec: str, *, base: str | os.PathLike[str] | None = None) -> str:
     return f"{os.path.normpath(path.absolute())}:{func}"
 
 
-def resolve(spec: Any, *, base: str | os.PathLike[str] | None = None) -> Law:
+def resolve(spec: Any, *, base: str | os.PathLike[str] | None = None, contract: bool = True) -> Law:
     """The ``Law`` named ``spec``: a built-in name, or a user law ``"file.py:function"`` /
     ``"module:function"`` (a relative file from ``base``, else the working directory).
 
-    Raises a one-line ``ScenarioError`` when it cannot be had."""
+    ``contract=False`` (:func:`resolve_function`) loads a user's function without holding it to
+    the law's contract. Raises a one-line ``ScenarioError`` when it cannot be had."""
     if not isinstance(spec, str):
         raise ScenarioError(f"controller.law = {spec!r}: must be a string naming a law: "
                             f"{', '.join(BUILTIN)}, 'path/to/file.py:function' or 'module:function'")
@@ -176,7 +177,7 @@ def resolve(spec: Any, *, base: str | os.PathLike[str] | None = None) -> Law:
         raise ScenarioError(f"controller.law = '{spec}': '{func}' is not a function name")
     stored = (_PINNED.get() or {}).get(full)
     if stored is not None:
-        return from_source(full, stored)
+        return from_source(full, stored, contract=contract)
     if where.endswith(".py"):
         path = Path(where)
         try:
@@ -186,15 +187,15 @@ def resolve(spec: Any, *, base: str | os.PathLike[str] | None = None) -> Law:
                 f", resolved from {base}" if base is not None else
                 f", resolved from the working directory {os.getcwd()}")
             raise ScenarioError(f"controller.law = '{spec}': no file {path}{rel}") from None
-        return _from_bytes(full, data, "file")
-    return _from_module(full, where, func)
+        return _from_bytes(full, data, "file", contract=contract)
+    return _from_module(full, where, func, contract=contract)
 
 
-def from_source(spec: str, source: str) -> Law:
+def from_source(spec: str, source: str, *, contract: bool = True) -> Law:
     """The law ``spec`` (``"…/file.py:function"`` or ``"module:function"``) built from its
     stored ``source`` text, as it ran when the run was stored (a module law keeps its package
     for its relative imports)."""
-    return _from_bytes(spec, source.encode("utf-8"), "stored")
+    return _from_bytes(spec, source.encode("utf-8"), "stored", contract=contract)
 
 
 def fingerprint(spec: str) -> str:
@@ -256,28 +257,21 @@ def _sha(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()[:16]
 
 
-_CONTRACT_FREE: contextvars.ContextVar[bool] = contextvars.ContextVar("contract_free", default=False)
-
-
 def resolve_function(spec: str, *, base: str | os.PathLike[str] | None = None) -> Law:
     """A user's function ``spec`` loaded, fingerprinted and pinned as :func:`resolve` loads a law,
     but not held to the law's contract (a plug-in of another kind, an estimator, checks its own
     signature): the ``Law`` it gives carries the function, its fingerprint and source, and no
     parameters."""
-    token = _CONTRACT_FREE.set(True)
-    try:
-        return resolve(spec, base=base)
-    finally:
-        _CONTRACT_FREE.reset(token)
+    return resolve(spec, base=base, contract=False)
 
 
-def _from_bytes(spec: str, data: bytes, kind: str, *, file: str | None = None) -> Law:
+def _from_bytes(spec: str, data: bytes, kind: str, *, file: str | None = None, contract: bool = True) -> Law:
     """The law ``spec`` from source bytes, run in a fresh module named after their SHA-256 (so
     every version of a law's code is its own module, never reloaded in place). A module law
     (``pkg.mod:fn``) keeps its package, so its relative imports resolve."""
     where, _, func = spec.rpartition(":")
     sha = _sha(data)
-    key = ("code", where, func, sha, _CONTRACT_FREE.get())
+    key = ("code", where, func, sha, contract)
     if key in _CACHE:
         return _CACHE[key]
     try:
@@ -299,12 +293,12 @@ def _from_bytes(spec: str, data: bytes, kind: str, *, file: str | None = None) -
         msg = " ".join(str(exc).split())[:300]
         raise ScenarioError(
             f"controller.law = '{spec}': {what} {where} failed ({type(exc).__name__}: {msg})") from None
-    law = _law(spec, module, func, where, source, sha)
+    law = _law(spec, module, func, where, source, sha, contract=contract)
     _CACHE[key] = law
     return law
 
 
-def _from_module(spec: str, where: str, func: str) -> Law:
+def _from_module(spec: str, where: str, func: str, *, contract: bool = True) -> Law:
     try:
         found = importlib.util.find_spec(where)
     except (ImportError, ValueError):
@@ -330,10 +324,11 @@ def _from_module(spec: str, where: str, func: str) -> Law:
         data = Path(origin).read_bytes()
     except OSError as exc:
         raise ScenarioError(f"controller.law = '{spec}': cannot read {origin} ({exc.strerror})") from None
-    return _from_bytes(spec, data, "file", file=origin)
+    return _from_bytes(spec, data, "file", file=origin, contract=contract)
 
 
-def _law(spec: str, module: Any, func: str, where: str, source: str, sha: str) -> Law:
+def _law(spec: str, module: Any, func: str, where: str, source: str, sha: str, *,
+         contract: bool = True) -> Law:
     fn = getattr(module, func, None)
     if fn is None or not callable(fn):
         found = sorted(k for k, v in vars(module).items() if inspect.isfunction(v) and not k.startswith("_")
@@ -342,7 +337,7 @@ def _law(spec: str, module: Any, func: str, where: str, source: str, sha: str) -
             f"controller.law = '{spec}': {where} has no function '{func}' "
             f"(functions there: {', '.join(found) or 'none'})")
     summary = (fn.__doc__ or "").strip().split("\n")[0]
-    if _CONTRACT_FREE.get():  # another kind of plug-in: its own contract (resolve_function)
+    if not contract:  # another kind of plug-in, with a contract of its own (resolve_function)
         return Law(name=spec, function=fn, params=(), summary=summary, vectorized=False,
                    fingerprint=sha, source=source)
     return from_function(spec, fn, summary=summary, vectorized=False, fingerprint=sha, source=source)

@@ -45,7 +45,7 @@ from ..errors import CallbackError, DivergenceError, LawError
 from ..scenario import Scenario
 from . import divergence, sensed
 from .diagnostics import DIAGNOSTICS as _DIAGNOSTICS
-from .diagnostics import contact_diagnostics
+from .diagnostics import ContactProbe
 from .hook import control_hook
 from .model import BODY, compile_model, initial_state
 from .patches import FloorFriction
@@ -185,8 +185,9 @@ def simulate(
     rec = {
         "qpos": np.empty((n, model.nq)), "qvel": np.empty((n, model.nv)),
         "torque": np.empty((n, model.nu)),  # what the actuators deliver (body torques or motors)
-        **{name: np.empty(n) for name in _DIAGNOSTICS},
     }
+    rec_diag = np.empty((n, len(_DIAGNOSTICS)))  # a row a sample; rec holds its columns by name
+    rec.update({name: rec_diag[:, j] for j, name in enumerate(_DIAGNOSTICS)})
     mu = scenario.contact.friction
     clock = Clock()
     law = scenario.law
@@ -238,6 +239,7 @@ def simulate(
     rk4 = model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4  # its stages overwrite derived fields
 
     status = compiled.STATUS
+    userdata, warnings = data.userdata, data.warning.number  # live views, read after every call
     floor_friction = FloorFriction([model], [scenario])
     # the motors' work at the physics rate (sim/work.py): RK4's update is the tally's exactly; the
     # other integrators treat the bearings' damping (euler) or the back-EMF (implicit) implicitly
@@ -260,12 +262,12 @@ def simulate(
         else:
             mujoco.mj_step(model, data, nstep=nstep)
         law_answered()
-        return data.time == t_next and not data.warning.number.any()
+        return data.time == t_next and not any(warnings.tolist())
 
     def law_answered() -> None:
         """The compiled law's status, after every call that ran it (steps and forwards)."""
-        if use_compiled and data.userdata[status]:
-            values, u = scenario.law_values, data.userdata
+        if use_compiled and userdata[status]:
+            values, u = scenario.law_values, userdata
             raise LawError(compiled_sensed.failure(law, values, u, estimator.code) if estimator is not None
                            else compiled.failure(law, values, u))
 
@@ -274,12 +276,14 @@ def simulate(
         with Paused(data, tally):
             mujoco.mj_forward(model, data)
 
+    probe = ContactProbe(model, data, body=body)
+    rec_qpos, rec_qvel, rec_torque, qpos_now, qvel_now = rec["qpos"], rec["qvel"], rec["torque"], data.qpos, data.qvel
+    force_now = data.actuator_force
+
     def record(i: int, qvel: np.ndarray) -> None:
-        rec["qvel"][i] = qvel
-        rec["torque"][i] = data.actuator_force
-        diag = contact_diagnostics(model, data, mu, qvel, body=body)
-        for name, value in zip(_DIAGNOSTICS, diag):
-            rec[name][i] = value
+        rec_qvel[i] = qvel
+        rec_torque[i] = force_now
+        rec_diag[i] = probe(qvel)
         if estimator is not None:
             rec["belief"][i] = sensed.belief_row(estimator)
         if memory is not None:  # the state the torque in force was computed with
@@ -290,10 +294,10 @@ def simulate(
     setup_s = time.perf_counter() - start
     with control_hook(callback) as messages:
         for i in range(n):
-            rec["qpos"][i] = data.qpos
+            rec_qpos[i] = qpos_now
             if tally is not None:
                 rec["work"][i] = work(data, tally)  # at this sample's state, before its steps
-            qvel, t_i = data.qvel.copy(), data.time
+            qvel, t_i = qvel_now.copy(), data.time
             try:
                 if i == n - 1 or rk4:
                     floor_friction.apply(data.qpos)
@@ -357,7 +361,7 @@ def _diverged(scenario: Scenario, reason: str, t: float, nstep: int, rec: dict, 
 
 def _trajectory(scenario: Scenario, rec: dict, n: int, info: dict) -> Trajectory:
     qpos, qvel = rec["qpos"][:n], rec["qvel"][:n]
-    extras = {name: rec[name][:n] for name in _DIAGNOSTICS}
+    extras = {name: np.ascontiguousarray(rec[name][:n]) for name in _DIAGNOSTICS}
     extras.update(qpos=qpos, qvel=qvel, linear_velocity=qvel[:, 0:3])
     if "belief" in rec:
         extras.update(sensed.extras(rec["belief"][:n]))

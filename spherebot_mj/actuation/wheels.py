@@ -35,6 +35,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from . import rotors
 from . import wheels_math as wm
 
 if TYPE_CHECKING:
@@ -64,22 +65,18 @@ def axes(scenario: Scenario) -> np.ndarray:
     return np.array(_w(scenario).axes, dtype=float)
 
 
-def rotor_tensor(a: np.ndarray, axial: float, transverse: float) -> np.ndarray:
-    """(3, 3) kg m^2: one rotor's inertia about the centre, body frame, for its unit axis a."""
-    return transverse * (np.eye(3) - np.outer(a, a)) + axial * np.outer(a, a)
-
-
 def shell_inertia(scenario: Scenario) -> np.ndarray:
-    """(3, 3): the shell's own inertia (robot.inertia less every rotor's, locked)."""
+    """(3, 3): the shell's own inertia (robot.inertia less every rotor's, locked;
+    :func:`~.rotors.shell_tensor`)."""
     w = _w(scenario)
-    return np.diag(scenario.robot.inertia) - sum(rotor_tensor(a, *w.inertia) for a in axes(scenario))
+    return rotors.shell_tensor(scenario.robot.inertia, axes(scenario), *w.inertia)
 
 
 def free_inertia(scenario: Scenario) -> np.ndarray:
     """(3, 3) I_c = I - sum_i I_a a_i a_i^T: what the shell's angular acceleration sees (the
-    rotors' transverse inertia and mass move with it; their axial inertia does not)."""
-    ia = _w(scenario).inertia[0]
-    return np.diag(scenario.robot.inertia) - ia * sum(np.outer(a, a) for a in axes(scenario))
+    rotors' transverse inertia and mass move with it; their axial inertia does not;
+    :func:`~.rotors.free_tensor`)."""
+    return rotors.free_tensor(scenario.robot.inertia, axes(scenario), _w(scenario).inertia[0])
 
 
 def momentum_capacity(scenario: Scenario) -> float:

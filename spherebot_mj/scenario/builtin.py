@@ -10,7 +10,8 @@ from typing import Any
 
 from ..control import registry
 from ..errors import ScenarioError
-from .core import Scenario, from_dict, slug
+from .core import Scenario, from_dict
+from .names import slug
 
 
 def _paper(name: str, rotation: list[list[float]], los: str) -> dict[str, Any]:

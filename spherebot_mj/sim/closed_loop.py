@@ -188,7 +188,6 @@ def simulate(
     }
     rec_diag = np.empty((n, len(_DIAGNOSTICS)))  # a row a sample; rec holds its columns by name
     rec.update({name: rec_diag[:, j] for j, name in enumerate(_DIAGNOSTICS)})
-    mu = scenario.contact.friction
     clock = Clock()
     law = scenario.law
     act = actuation.of(scenario)
@@ -277,8 +276,8 @@ def simulate(
             mujoco.mj_forward(model, data)
 
     probe = ContactProbe(model, data, body=body)
-    rec_qpos, rec_qvel, rec_torque, qpos_now, qvel_now = rec["qpos"], rec["qvel"], rec["torque"], data.qpos, data.qvel
-    force_now = data.actuator_force
+    rec_qpos, rec_qvel, rec_torque = rec["qpos"], rec["qvel"], rec["torque"]
+    qpos_now, qvel_now, force_now = data.qpos, data.qvel, data.actuator_force  # live views
 
     def record(i: int, qvel: np.ndarray) -> None:
         rec_qvel[i] = qvel

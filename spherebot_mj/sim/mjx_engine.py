@@ -162,8 +162,8 @@ def _rebound(fn: Any, shim: Any, seen: dict[Any, Any]) -> Any:
     return f
 
 
-def _stack(jax: Any, jnp: Any, trees: list[Any]) -> Any:
-    return jax.tree.map(lambda *xs: jnp.stack(xs), *trees)
+def _stack(jax: Any, trees: list[Any]) -> Any:
+    return jax.tree.map(lambda *xs: np.stack(xs), *trees)
 
 
 _BLOCKS: dict[tuple, Callable[..., Any]] = {}
@@ -320,8 +320,14 @@ def _simulate(
     n, S, k = len(scenarios), s0.n_samples, s0.simulation.steps_per_sample
     law = traced_law(s0.law)
 
-    def cast(tree: Any) -> Any:  # every float field in the chosen precision
-        return jax.tree.map(lambda x: x.astype(dtype) if jnp.issubdtype(x.dtype, jnp.floating) else x, tree)
+    def cast(tree: Any) -> Any:
+        """Every leaf a numpy array, its float fields in the chosen precision. The set-up stays
+        in numpy (as IEEE as XLA's convert) until one device_put below: each eager JAX op on a
+        field would compile an executable of its own (about 150 of them, most of the set-up)."""
+        def leaf(x: Any) -> Any:
+            x = np.asarray(x)
+            return x.astype(dtype) if np.issubdtype(x.dtype, np.floating) else x
+        return jax.tree.map(leaf, tree)
 
     # one model per kind of robot (a sweep over starts shares it), gathered per robot
     kinds_of: dict[tuple, int] = {}
@@ -345,11 +351,12 @@ def _simulate(
         return _merge(n, [(ids, _simulate([scenarios[j] for j in ids], precision=precision,
                                           record=record, progress=progress))
                           for ids in shapes.values()], start)
-    mb = jax.tree.map(lambda x: x[jnp.asarray(which)], _stack(jax, jnp, mx))
+    mb = jax.tree.map(lambda x: x[which], _stack(jax, mx))
     states = [initial_state(s, models[which[j]]) for j, s in enumerate(scenarios)]
     q0, v0 = np.array([q for q, _ in states]), np.array([v for _, v in states])
     d_one = cast(mjx.make_data(models[0]))
-    db = jax.vmap(lambda q, v: d_one.replace(qpos=q, qvel=v))(jnp.asarray(q0, dtype), jnp.asarray(v0, dtype))
+    db = jax.tree.map(lambda x: np.broadcast_to(x, (n, *x.shape)).copy(), d_one).replace(
+        qpos=q0.astype(dtype), qvel=v0.astype(dtype))  # every robot's data, its own start
     gains = Gains.stack(scenarios)
     values = jnp.asarray(np.stack([np.broadcast_to(np.asarray(v, float), (n,)) for v in gains.values], 1)
                          if gains.values else np.zeros((n, 0)), dtype)

@@ -34,7 +34,7 @@ _WHERE = {
     "Law": "control.law", "law_state": "control.state", "laws": "control.registry",
     "resolve_law": "control.registry",
     "SpherebotError": "errors", "ScenarioError": "errors", "SimulationError": "errors",
-    "UsageError": "errors", "SpecError": "sweeps.spec", "ViewerError": "video.viewer",
+    "UsageError": "errors", "SpecError": "errors", "ViewerError": "video.viewer",
     "EngineError": "errors",
 }
 _ALIASES = {"laws": "names", "resolve_law": "resolve"}
@@ -56,10 +56,9 @@ if TYPE_CHECKING:
     from .control.registry import names as laws
     from .control.registry import resolve as resolve_law
     from .control.state import law_state
-    from .errors import EngineError, ScenarioError, SimulationError, SpherebotError, UsageError
+    from .errors import EngineError, ScenarioError, SimulationError, SpecError, SpherebotError, UsageError
     from .scenario import Scenario
     from .sim.trajectory import Trajectory
-    from .sweeps.spec import SpecError
     from .video.viewer import ViewerError, view
 
 

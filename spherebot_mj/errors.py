@@ -27,6 +27,10 @@ class ScenarioError(SpherebotError, ValueError):
     """A scenario (file, dict or object) is malformed or non-physical."""
 
 
+class SpecError(ScenarioError):
+    """A malformed sweep specification."""
+
+
 class SimulationError(SpherebotError, RuntimeError):
     """A simulation could not run to the end.
 

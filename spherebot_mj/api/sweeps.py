@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import UsageError
-from ..sweeps.spec import SweepSpec
+from ..sweeps.plan import SweepSpec
 
 
 def load_sweep(spec: str | Path | dict[str, Any] | SweepSpec) -> SweepSpec:

@@ -51,7 +51,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def add(sub: Any) -> None:
-    from ..sweeps.spec import BUILTIN  # the names from the registry, never a stale list
+    from ..sweeps.builtin import BUILTIN  # the names from the registry, never a stale list
 
     w = sub.add_parser("sweep", help="robustness sweep (resumable; local or Dask)")
     w.add_argument("spec", help=f"built-in sweep ({', '.join(BUILTIN)}) or a .toml path")

@@ -8,9 +8,12 @@ from typing import Any
 
 from .. import scenario as sc
 from ..control import registry
+from ..errors import SpecError
 from ..paths import under
+from .builtin import BUILTIN
+from .plan import SweepSpec
 from .runner import SweepError, run
-from .spec import BUILTIN, SpecError, SweepSpec, load
+from .spec import load
 
 __all__ = ["BUILTIN", "SpecError", "SweepError", "SweepSpec", "keep_runs", "load", "run", "worst"]
 

@@ -30,7 +30,7 @@ from ..control import registry
 from ..errors import SpherebotError
 from ..sim.trajectory import _atomic_write, write_json
 from . import belief
-from .spec import SweepSpec
+from .plan import SweepSpec
 
 CHUNK_SIZE = 32
 SPEC_FILE = "spec.json"

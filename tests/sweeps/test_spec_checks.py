@@ -26,7 +26,7 @@ BAD = [  # (changes to B, words of the message), in the order from_dict checks
     ({"keep_worst": True}, "keep_worst = True: must be a whole number >= 0"),
     ({"keep": [0.0]}, "keep = [0.0]: must be a list of run indices"),
     ({"grid": {"robot.mass": [4.0, -1.0]}}, "run 1 is not a valid scenario"),
-    ({"keep": [1]}, "keep = [1]: run indices go from 0 to 0"),
+    ({"keep": [5]}, "keep = [5]: run indices go from 0 to 0"),
 ]
 
 

@@ -22,6 +22,11 @@ else ``~/.cache/spherebot-mj``; ``SPHEREBOT_CACHE_DIR=off`` turns it off. A fold
 cannot be written turns it off too, silently: the callback is then compiled in memory, as
 before, with the same results. Entries are small (tens of kB each) and are not pruned;
 removing the folder is always safe.
+
+MJX's compiled steps (``sweep --engine mjx``) are kept in the same place, in a folder of
+JAX's own persistent compilation cache (``xla-jax-<version>``; JAX keys its entries by the
+program, the device and its versions), unless JAX's ``jax_compilation_cache_dir`` is set
+already: a second sweep of the same law and batch shape skips the compile.
 """
 
 from __future__ import annotations
@@ -43,6 +48,13 @@ def folder() -> Path | None:
     written."""
     import numba
 
+    return subfolder(f"callbacks-numba-{numba.__version__}")
+
+
+def subfolder(name: str) -> Path | None:
+    """The folder ``name`` of the cache (created), or None when the cache is off or cannot be
+    written: the compiled callbacks' (:func:`folder`), and MJX's executables (JAX's own
+    persistent compilation cache, :func:`spherebot_mj.sim.mjx_engine.modules`)."""
     given = os.environ.get(ENV)
     if given is not None and given.strip().lower() in (OFF, ""):
         return None
@@ -51,7 +63,7 @@ def folder() -> Path | None:
     else:
         base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
         root = Path(base) / "spherebot-mj"
-    where = root / f"callbacks-numba-{numba.__version__}"
+    where = root / name
     try:
         where.mkdir(parents=True, exist_ok=True)
     except OSError:

@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 
 from .. import so3
-from ..control import sensing
+from ..control import cache, sensing
 from ..control.gains import Gains
 from ..control.law import Law, check_start
 from ..errors import EngineError, LawError
@@ -67,6 +67,10 @@ def modules() -> tuple[Any, Any, Any]:
                 logging.disable(previous)
     except ImportError as exc:
         raise EngineError(f"--engine mjx needs {INSTALL}: {exc}") from None
+    if not jax.config.jax_compilation_cache_dir:  # compile once (control/cache.py), unless the user chose
+        where = cache.subfolder(f"xla-jax-{jax.__version__}")
+        if where is not None:
+            jax.config.update("jax_compilation_cache_dir", str(where))
     return jax, jnp, mjx
 
 

@@ -174,3 +174,24 @@ def test_an_option_mjx_lacks_is_refused_for_any_run_not_only_the_first(tmp_path)
                          env={**__import__("os").environ, "JAX_PLATFORMS": "cpu"})
     assert res.returncode == 2 and res.stderr.strip().count("\n") == 0, res.stderr
     assert "noslip_iterations = 5" in res.stderr and "MJX-JAX has no no-slip pass" in res.stderr
+
+
+def test_mjx_compiles_into_the_packages_cache_unless_jax_has_one(tmp_path):
+    """JAX's persistent compilation cache goes to the package's cache folder (control/cache.py),
+    is off with it, and a folder the user gave JAX is kept."""
+    code = ("import os, jax; from spherebot_mj.sim import mjx_engine as e\n"
+            "if os.environ.get('MINE'): jax.config.update('jax_compilation_cache_dir', os.environ['MINE'])\n"
+            "e.modules(); print(jax.config.jax_compilation_cache_dir)")
+    import os
+
+    def where(**env):
+        res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300,
+                             env={**os.environ, "JAX_PLATFORMS": "cpu", **env})
+        assert res.returncode == 0, res.stderr[-2000:]
+        return res.stdout.strip()
+
+    import jax
+
+    assert where(SPHEREBOT_CACHE_DIR=str(tmp_path)) == str(tmp_path / f"xla-jax-{jax.__version__}")
+    assert where(SPHEREBOT_CACHE_DIR="off") == "None"
+    assert where(SPHEREBOT_CACHE_DIR=str(tmp_path), MINE=str(tmp_path / "mine")) == str(tmp_path / "mine")

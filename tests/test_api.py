@@ -80,7 +80,18 @@ def test_missing_pandas_is_one_line(monkeypatch):
         tr.to_pandas()
 
 
-def test_validate_returns_verdicts_and_writes_a_report_only_when_asked(tmp_path):
+def test_validate_returns_verdicts_and_writes_a_report_only_when_asked(tmp_path, monkeypatch):
+    import dataclasses
+
+    from spherebot_mj.validation import study
+
+    @dataclasses.dataclass(frozen=True)
+    class Small(study.Options):  # the API's contract on the smallest studies (tests/validation/ tests them)
+        masses: tuple[float, ...] = (0.1,)
+        timesteps: tuple[float, ...] = (0.002,)
+        integrators: tuple[str, ...] = ("rk4",)
+
+    monkeypatch.setattr(study, "Options", Small)
     s = sb.load_scenario("los-a", simulation__duration=50.0)
     r = sb.validate([s])
     assert r.out is None and r.report is None

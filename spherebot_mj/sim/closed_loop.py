@@ -251,12 +251,19 @@ def simulate(
         t_next = data.time
         for _ in range(nstep):
             t_next += dt  # as MuJoCo advances time
-        if per_step or floor_friction:
+        if per_step:
             for _ in range(nstep):
                 floor_friction.apply(data.qpos)  # the friction under the ball (patches only)
                 mujoco.mj_step(model, data)
-                if per_step:
-                    clock.step += 1
+                clock.step += 1
+        elif floor_friction:
+            with floor_friction.stepping() as inside:  # set inside mj_step (sim/ground_step.py)
+                if inside:
+                    mujoco.mj_step(model, data, nstep=nstep)
+                else:  # another contact filter is installed: set in Python, one step a call
+                    for _ in range(nstep):
+                        floor_friction.apply(data.qpos)
+                        mujoco.mj_step(model, data)
         else:
             mujoco.mj_step(model, data, nstep=nstep)
         law_answered()

@@ -508,21 +508,22 @@ def simulate_batch(
         counter[0] += nstep
         for _ in range(nstep):
             t_ref[0] += dt
-        if floor_friction:  # one step a call: the friction under each robot before each step
-            for j in range(nstep):
-                floor_friction.apply(qpos)
-                try:
-                    b.step(ids=ids_now[0])
-                except mjbatch.SimulationError as exc:
-                    errors(exc, t + (j + 1) * dt)
-                    if not active.any():
-                        break
-            law_status()
-            return
-        try:
-            b.step(ids=ids_now[0], nstep=nstep)
-        except mjbatch.SimulationError as exc:
-            errors(exc, t + nstep * dt, by=nstep > 1)
+        with floor_friction.stepping() as inside:  # patches: set inside mj_step (sim/ground_step.py)
+            if floor_friction and not inside:  # another contact filter: in Python, one step a call
+                for j in range(nstep):
+                    floor_friction.apply(qpos)
+                    try:
+                        b.step(ids=ids_now[0])
+                    except mjbatch.SimulationError as exc:
+                        errors(exc, t + (j + 1) * dt)
+                        if not active.any():
+                            break
+                law_status()
+                return
+            try:
+                b.step(ids=ids_now[0], nstep=nstep)
+            except mjbatch.SimulationError as exc:
+                errors(exc, t + nstep * dt, by=nstep > 1)
         law_status()
 
     for j, why in refused.items():  # a law that cannot answer, or keeps state: that robot, now

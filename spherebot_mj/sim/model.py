@@ -39,6 +39,7 @@ from ..control.gains import CONTROLLER, Gains
 from ..errors import CallbackError, SpherebotWarning
 from ..scenario import Scenario
 from ..scenario.sections import Ground
+from . import ground_step
 
 BODY, GEOM, FLOOR, SITE, TARGET = "spherebot", "shell", "floor", "center", "target"
 _INTEGRATORS = {
@@ -101,6 +102,10 @@ def build_spec(scenario: Scenario, *, scene: str = "scene.xml") -> mujoco.MjSpec
     g = Gains.from_scenario(scenario)
     # the law's values, then what the actuation's drive reads (see control.gains; never empty)
     spec.add_numeric(name=CONTROLLER, data=(g.numeric() + actuation.of(scenario).data(scenario)) or [0.0])
+    if scenario.ground.patches:  # the compiled contact filter's table (sim/ground_step.py), after
+        # the controller's field (which comes first), filled once the geoms have their ids
+        spec.add_numeric(name=ground_step.GROUND,
+                         data=[0.0] * ground_step.size(len(contacts) - 1, len(scenario.ground.patches)))
     spec.nuserdata = compiled_nuserdata(actuation.of(scenario).plan(scenario))
     if scenario.sensing is not None and scenario.sensing.estimated:
         _add_imu(spec, scenario)

@@ -9,19 +9,26 @@ and before every step each robot's model gets the friction under its centre (on 
 the contact point lies below it): :func:`spherebot_mj.ground.friction_under`. So do the
 obstacles, bumps and height field standing on it (with priority too): a wet patch has wet bumps. Within a step
 (RK4's four stages too) the friction holds, so a patch's edge is resolved to one step's travel
-(1 mm at 1 m/s and 1 ms). Every path that steps a model with patches (the single run, the
-batched engine, the viewer) calls :meth:`FloorFriction.apply` before each ``mj_step``, one
-step per call.
+(1 mm at 1 m/s and 1 ms).
+
+Where it is set: with the compiled controller, inside ``mj_step`` by MuJoCo's contact filter
+(:mod:`.ground_step`: the same friction, from the same state, at the step's first collision,
+bit for bit), so the single run and the batched engine step a whole sample interval in one
+call (:meth:`FloorFriction.stepping`); on the Python paths (a held or estimated controller,
+the numpy controller, the viewer) and where another contact filter is installed,
+:meth:`FloorFriction.apply` before each ``mj_step``, one step per call.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import contextlib
+from collections.abc import Iterator, Sequence
 from typing import Any
 
 import numpy as np
 
 from .. import ground
+from . import ground_step
 
 
 class FloorFriction:
@@ -35,6 +42,11 @@ class FloorFriction:
 
         self.rows = [(j, [m.geom_friction[i] for i in ground_geoms(m)], s.ground.patches, s.contact.friction)
                      for j, (m, s) in enumerate(zip(models, scenarios)) if s.ground.patches]
+        # each model's table for the compiled filter (.ground_step), held until a stepping call
+        filled = [ground_step.fill(m, ground_geoms(m), s.ground.patches, s.contact.friction)
+                  for m, s in zip(models, scenarios) if s.ground.patches]
+        self.tables = ([t for m, s in zip(models, scenarios) if s.ground.patches
+                        if (t := ground_step.views(m)) is not None] if all(filled) else [])
 
     def __bool__(self) -> bool:
         return bool(self.rows)
@@ -47,3 +59,15 @@ class FloorFriction:
             under = ground.friction_under(float(q[j, 0]), float(q[j, 1]), patches, mu)
             for friction in frictions:
                 friction[0] = under
+
+    @contextlib.contextmanager
+    def stepping(self) -> Iterator[bool]:
+        """For one stepping call of many steps: yields True where the compiled contact filter
+        sets each step's friction inside ``mj_step`` (:mod:`.ground_step`), False where the
+        caller must :meth:`apply` before each step (a model built without the table, another
+        contact filter installed)."""
+        if not self.rows or not self.tables:
+            yield False
+            return
+        with ground_step.stepping(self.tables) as on:
+            yield on

@@ -55,8 +55,7 @@ from ..control.state import BatchMemory
 from ..errors import LawError
 from ..scenario import Scenario
 from ..sensing import plugin
-from . import divergence, sensed
-from .diagnostics import contact_diagnostics
+from . import divergence, sensed, shaped_diagnostics
 from .hook import control_hook
 from .model import compile_model, initial_state
 from .patches import FloorFriction
@@ -425,13 +424,10 @@ def simulate_batch(
         res = sample_metrics(buf_q[:B], buf_v[:B], buf_a[:B], radius=radius, mu=mu_b, g=g,
                              spin_rate=spin_rate, normal=normal)
         for j, m_j, d_j, f_j in shaped:  # off the plane: MuJoCo's own contacts, as the single run reads
-            for b in range(B):
-                d_j.qpos[:], d_j.qvel[:] = buf_q[b, j], buf_v[b, j]
-                f_j.apply(d_j.qpos)
-                mujoco.mj_forward(m_j, d_j)
-                fn, _, res["friction_utilization"][b, j], res["slip_speed"][b, j], depth, _ = (
-                    contact_diagnostics(m_j, d_j, mu[j], d_j.qvel))
-                res["penetration"][b, j], res["normal_force_over_weight"][b, j] = depth, fn / weight[j]
+            diag = shaped_diagnostics.block(m_j, d_j, f_j, buf_q[:B, j], buf_v[:B, j])  # compiled
+            res["friction_utilization"][:, j], res["slip_speed"][:, j] = diag[:, 1], diag[:, 2]
+            res["penetration"][:, j] = diag[:, 3]
+            res["normal_force_over_weight"][:, j] = diag[:, 0] / weight[j]
         for name, arr in res.items():
             arr[buf_dead[:B]] = np.nan
             out[name][:, idx] = arr.T

@@ -115,8 +115,8 @@ def compiled_filter() -> Any:
     mw = {f: off // 8 for f, off in layout.offsets("mjModel", m_fields).items()}
     dw = {f: off // 8 for f, off in layout.offsets("mjData", ("qpos",)).items()}
     timer = layout.structure("mjData").timer.offset  # mjTimerStat timer[]: {mjtNum duration; int number}
-    number = layout.structure("mjTimerStat").number.offset
-    step_at = timer + int(mujoco.mjtTimer.mjTIMER_STEP) * ctypes.sizeof(layout.structure("mjTimerStat")) + number
+    stat = layout.structure("mjTimerStat")
+    step_at = timer + int(mujoco.mjtTimer.mjTIMER_STEP) * ctypes.sizeof(stat) + stat.number.offset
     if step_at % 4:
         raise RuntimeError("mjData.timer's step count is not where the filter can read it")
     constants = {"MLAST": max(mw.values()), "DLAST": max(max(dw.values()), step_at // 8 + 1),

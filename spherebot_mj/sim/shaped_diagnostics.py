@@ -1,0 +1,309 @@
+"""Contact diagnostics of robots on shaped ground (obstacles, bumps), compiled, for the batch.
+
+Off the plane the batched engine cannot read the contacts from the accelerations (the contact
+normal is not the floor's), so at every sample it forwards each such robot's own model at the
+sample's state, in an ``MjData`` of its own, and reads MuJoCo's contacts there, as the single
+run does (:func:`.diagnostics.contact_diagnostics`). :func:`diagnose` does that for a block of
+samples in one compiled call: it writes the state into the data, sets the friction under the
+ball where the model has patches (the logic of :meth:`.patches.FloorFriction.apply`, from the
+model's table, :mod:`.ground_step`), calls MuJoCo's C ``mj_forward`` and ``mj_contactForce``
+through their addresses in the MuJoCo library, and computes the diagnostics with the very
+arithmetic of :func:`.diagnostics.contact_diagnostics` (the same operations in the same order,
+IEEE, no fused multiply-add): bit for bit with it (tests/sim/test_shaped_diagnostics.py).
+
+The struct offsets come from ``mujoco.introspect`` (:mod:`spherebot_mj.control.layout`) and
+are checked on the data it runs on; the function addresses are arguments, so the compiled code
+is cached on disk (:mod:`spherebot_mj.control.cache`) like the controller's.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import types as _types
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from ..control import cache, layout
+from . import ground_step
+
+NOUT = 4  # normal force (N), friction utilization, slip speed (m/s), deepest penetration (m)
+_COMPILED: list[Any] = []
+
+_D_POINTERS = ("qpos", "qvel", "xpos", "xmat", "contact")
+_M_FIELDS = ("nq", "nv", "ngeom", "geom_bodyid", "geom_friction", "nnumeric", "numeric_adr",
+             "numeric_size", "numeric_data")
+_C_FIELDS = ("dist", "pos", "frame", "friction", "geom1", "geom2")
+
+
+def _addresses() -> tuple[int, int]:
+    """The addresses of ``mj_forward`` and ``mj_contactForce`` in the MuJoCo library loaded."""
+    where = os.path.dirname(mujoco.__file__)
+    name = next(f for f in sorted(os.listdir(where)) if f.startswith("libmujoco.so"))
+    lib = ctypes.CDLL(os.path.join(where, name))
+    return (int(ctypes.cast(lib.mj_forward, ctypes.c_void_p).value or 0),
+            int(ctypes.cast(lib.mj_contactForce, ctypes.c_void_p).value or 0))
+
+
+def check(model: mujoco.MjModel, data: mujoco.MjData) -> None:
+    """Raise RuntimeError unless the derived offsets are where numpy sees this data's arrays."""
+    off = layout.offsets("mjData", _D_POINTERS)
+    got = layout.words(data._address, off, ctypes.sizeof(layout.structure("mjData")))
+    bad = [f for f in _D_POINTERS if f != "contact" and got[f] != getattr(data, f).ctypes.data]
+    m_off = layout.offsets("mjModel", ("nq", "nv", "ngeom"))
+    m_got = layout.words(model._address, m_off, ctypes.sizeof(layout.structure("mjModel")))
+    bad += [f for f in ("nq", "nv", "ngeom") if m_got[f] != getattr(model, f)]
+    if bad:
+        raise RuntimeError(f"mujoco.introspect's layout does not hold here ({', '.join(bad)})")
+
+
+def _compiled() -> Any:
+    if _COMPILED:
+        return _COMPILED[0]
+    import numba
+    from llvmlite import ir
+    from numba import types
+    from numba.extending import intrinsic
+
+    def pointer_of(kind: Any) -> Any:
+        @intrinsic
+        def as_pointer(typingctx, address):  # type: ignore[no-untyped-def]
+            sig = types.CPointer(kind)(types.uint64)
+
+            def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+                return builder.inttoptr(args[0], context.get_value_type(types.CPointer(kind)))
+
+            return sig, codegen
+
+        return as_pointer
+
+    @intrinsic
+    def forward(typingctx, fn, m, d):  # type: ignore[no-untyped-def]
+        """mj_forward(m, d) through its address ``fn``."""
+        sig = types.void(types.uint64, types.uint64, types.uint64)
+
+        def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+            ptr = ir.IntType(8).as_pointer()
+            fnty = ir.FunctionType(ir.VoidType(), [ptr, ptr])
+            f = builder.inttoptr(args[0], fnty.as_pointer())
+            builder.call(f, [builder.inttoptr(args[1], ptr), builder.inttoptr(args[2], ptr)])
+            return context.get_dummy_value()
+
+        return sig, codegen
+
+    @intrinsic
+    def power(typingctx, fn, x, y):  # type: ignore[no-untyped-def]
+        """libm's pow(x, y) through its address ``fn``: what Python's ``x ** 2`` calls (LLVM would
+        turn its own pow(x, 2.0) into x * x, which may round otherwise)."""
+        sig = types.float64(types.uint64, types.float64, types.float64)
+
+        def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+            fnty = ir.FunctionType(ir.DoubleType(), [ir.DoubleType(), ir.DoubleType()])
+            f = builder.inttoptr(args[0], fnty.as_pointer())
+            return builder.call(f, [args[1], args[2]])
+
+        return sig, codegen
+
+    @intrinsic
+    def contact_force(typingctx, fn, m, d, i, out):  # type: ignore[no-untyped-def]
+        """mj_contactForce(m, d, i, out) through its address ``fn``; ``out`` the address of 6 doubles."""
+        sig = types.void(types.uint64, types.uint64, types.uint64, types.int32, types.uint64)
+
+        def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+            ptr = ir.IntType(8).as_pointer()
+            fnty = ir.FunctionType(ir.VoidType(), [ptr, ptr, ir.IntType(32), ir.DoubleType().as_pointer()])
+            f = builder.inttoptr(args[0], fnty.as_pointer())
+            builder.call(f, [builder.inttoptr(args[1], ptr), builder.inttoptr(args[2], ptr), args[3],
+                             builder.inttoptr(args[4], ir.DoubleType().as_pointer())])
+            return context.get_dummy_value()
+
+        return sig, codegen
+
+    dw = {f: off // 8 for f, off in layout.offsets("mjData", _D_POINTERS).items()}
+    ncon = layout.structure("mjData").ncon.offset
+    mw = {f: off // 8 for f, off in layout.offsets("mjModel", _M_FIELDS).items()}
+    con = layout.structure("mjContact")
+    csize = ctypes.sizeof(con)
+    cw = {f: getattr(con, f).offset for f in _C_FIELDS}
+    if csize % 8 or ncon % 4 or any(cw[f] % 8 for f in _C_FIELDS[:4]) or cw["geom1"] % 4 or cw["geom2"] % 4:
+        raise RuntimeError("mjContact or mjData.ncon is not where the diagnostics can read it")
+    constants = {"DLAST": max(max(dw.values()), ncon // 8 + 1), "NCON": ncon // 4, "MLAST": max(mw.values()),
+                 "CSIZE": csize, "CDIST": cw["dist"] // 8, "CPOS": cw["pos"] // 8, "CFRAME": cw["frame"] // 8,
+                 "CFRIC": cw["friction"] // 8, "CG1": cw["geom1"] // 4, "CG2": cw["geom2"] // 4,
+                 "MARKER": ground_step.MARKER, "MU": ground_step.MU, "NGEOM": ground_step.NGEOM,
+                 "HEAD": ground_step.HEAD,
+                 **{"D_" + f.upper(): w for f, w in dw.items()},
+                 **{"M_" + f.upper(): w for f, w in mw.items()}}
+    source = SOURCE
+    scope = {"numba": numba, "np": np, "as_f64": pointer_of(types.float64), "as_i32": pointer_of(types.int32),
+             "as_u64": pointer_of(types.uint64), "forward": forward, "contact_force": contact_force,
+             "power": power, "NAN": float("nan"), **constants}
+    fake = _types.SimpleNamespace(name="shaped_diagnostics", fingerprint="")
+    fn, from_file = cache.function(source, scope, "diagnose",
+                                   cache_key=cache.key(source, constants, law=fake, plan=("shaped", 0)))
+    jitted = numba.njit(error_model="numpy", cache=from_file)(fn)
+    _COMPILED.append(jitted)
+    return jitted
+
+
+SOURCE = '''
+def diagnose(m, d, fns, qs, vs, body, out, force):
+    mw = numba.carray(as_u64(m), (MLAST + 1,))
+    dw = numba.carray(as_u64(d), (DLAST + 1,))
+    di = numba.carray(as_i32(d), (2 * DLAST + 2,))
+    nq = int(mw[M_NQ])
+    nv = int(mw[M_NV])
+    ngeom = int(mw[M_NGEOM])
+    q = numba.carray(as_f64(dw[D_QPOS]), (nq,))
+    v = numba.carray(as_f64(dw[D_QVEL]), (nv,))
+    gb = numba.carray(as_i32(mw[M_GEOM_BODYID]), (ngeom,))
+    fr = numba.carray(as_f64(mw[M_GEOM_FRICTION]), (3 * ngeom,))
+    t = numba.carray(as_f64(mw[M_GEOM_FRICTION]), (1,))  # replaced by the ground's table, if any
+    has = False
+    nnum = int(mw[M_NNUMERIC])
+    if nnum > 1:
+        adr = numba.carray(as_i32(mw[M_NUMERIC_ADR]), (nnum,))
+        size = numba.carray(as_i32(mw[M_NUMERIC_SIZE]), (nnum,))
+        for k in range(1, nnum):
+            if size[k] > HEAD:
+                tk = numba.carray(as_f64(mw[M_NUMERIC_DATA] + np.uint64(8 * adr[k])), (size[k],))
+                if tk[0] == MARKER:
+                    t = tk
+                    has = True
+                    break
+    fptr = force.ctypes.data
+    for b in range(qs.shape[0]):
+        for i in range(nq):
+            q[i] = qs[b, i]
+        for i in range(nv):
+            v[i] = vs[b, i]
+        if has:  # FloorFriction.apply: the friction under the centre, the last patch that holds it
+            x = q[0]
+            y = q[1]
+            ng = int(t[NGEOM])
+            base = HEAD + ng + 1
+            under = t[MU]
+            for p in range(int(t[HEAD + ng]) - 1, -1, -1):
+                o = base + 5 * p
+                if x >= t[o] and x < t[o + 2] and y >= t[o + 1] and y < t[o + 3]:
+                    under = t[o + 4]
+                    break
+            for i in range(ng):
+                fr[3 * int(t[HEAD + i])] = under
+        forward(fns[0], m, d)
+        xp = numba.carray(as_f64(dw[D_XPOS] + np.uint64(24 * body)), (3,))
+        r = numba.carray(as_f64(dw[D_XMAT] + np.uint64(72 * body)), (9,))
+        cx = xp[0]
+        cy = xp[1]
+        cz = xp[2]
+        v1 = v[0]
+        v2 = v[1]
+        v3 = v[2]
+        b1 = v[3]
+        b2 = v[4]
+        b3 = v[5]
+        w1 = r[0] * b1 + r[1] * b2 + r[2] * b3
+        w2 = r[3] * b1 + r[4] * b2 + r[5] * b3
+        w3 = r[6] * b1 + r[7] * b2 + r[8] * b3
+        fn = 0.0
+        ftx = 0.0
+        fty = 0.0
+        ftz = 0.0
+        slip = 0.0
+        depth = 0.0
+        limit = 0.0
+        count = 0
+        for i in range(di[NCON]):
+            c = dw[D_CONTACT] + np.uint64(CSIZE * i)
+            ci = numba.carray(as_i32(c), (CSIZE // 4,))
+            cf = numba.carray(as_f64(c), (CSIZE // 8,))
+            if body != gb[ci[CG1]] and body != gb[ci[CG2]]:
+                continue
+            count += 1
+            contact_force(fns[1], m, d, i, fptr)
+            f0 = force[0]
+            f1 = force[1]
+            f2 = force[2]
+            n1 = cf[CFRAME]
+            n2 = cf[CFRAME + 1]
+            n3 = cf[CFRAME + 2]
+            s1 = cf[CFRAME + 3]
+            s2 = cf[CFRAME + 4]
+            s3 = cf[CFRAME + 5]
+            t1 = cf[CFRAME + 6]
+            t2 = cf[CFRAME + 7]
+            t3 = cf[CFRAME + 8]
+            fn += f0
+            limit += cf[CFRIC] * f0
+            ftx, fty, ftz = ftx + f1 * s1 + f2 * t1, fty + f1 * s2 + f2 * t2, ftz + f1 * s3 + f2 * t3
+            dx = cf[CPOS] - cx
+            dy = cf[CPOS + 1] - cy
+            dz = cf[CPOS + 2] - cz
+            u1 = v1 + w2 * dz - w3 * dy
+            u2 = v2 + w3 * dx - w1 * dz
+            u3 = v3 + w1 * dy - w2 * dx
+            un = u1 * n1 + u2 * n2 + u3 * n3
+            e = np.sqrt(power(fns[2], u1 - un * n1, 2.0) + power(fns[2], u2 - un * n2, 2.0)
+                        + power(fns[2], u3 - un * n3, 2.0))
+            if e > slip:  # Python's max(slip, e)
+                slip = e
+            if -cf[CDIST] > depth:
+                depth = -cf[CDIST]
+        ftn = np.sqrt(ftx * ftx + fty * fty + ftz * ftz)
+        out[b, 0] = fn
+        out[b, 1] = ftn / limit if fn > 0 and limit > 0 else NAN
+        out[b, 2] = NAN if count == 0 else slip
+        out[b, 3] = depth
+'''
+
+
+def diagnose(model: mujoco.MjModel, data: mujoco.MjData, qpos: np.ndarray, qvel: np.ndarray, *,
+             body: int) -> np.ndarray:
+    """(B, :data:`NOUT`): normal force (N), friction utilization, slip speed (m/s) and deepest
+    penetration (m) of :func:`.diagnostics.contact_diagnostics`, at each of the B states
+    ``qpos`` (B, nq), ``qvel`` (B, nv), each forwarded in ``data`` (which is left at the last)
+    with the friction under the ball set first where ``model`` has patches. Raises
+    RuntimeError where the layout does not hold (the caller then does it in Python)."""
+    check(model, data)
+    fn = _compiled()
+    if not _FNS:
+        _FNS.append(np.array([*_addresses(), _pow_address()], dtype=np.uint64))
+    out = np.empty((len(qpos), NOUT))
+    fn(np.uint64(model._address), np.uint64(data._address), _FNS[0],
+       np.ascontiguousarray(qpos, dtype=float), np.ascontiguousarray(qvel, dtype=float), int(body), out,
+       np.zeros(6))
+    return out
+
+
+_FNS: list[np.ndarray] = []
+
+
+def block(model: mujoco.MjModel, data: mujoco.MjData, friction: Any, qpos: np.ndarray,
+          qvel: np.ndarray) -> np.ndarray:
+    """:func:`diagnose` of the robot of ``model``, ``data`` and its ``friction``
+    (:class:`.patches.FloorFriction`) at the B states ``qpos`` (B, nq), ``qvel`` (B, nv); where
+    it cannot run (a MuJoCo whose layout differs, no numba), the same in Python, one
+    ``mj_forward`` and :func:`.diagnostics.contact_diagnostics` a state."""
+    from .diagnostics import contact_diagnostics
+    from .model import BODY
+
+    body = model.body(BODY).id
+    try:
+        return diagnose(model, data, qpos, qvel, body=body)
+    except (RuntimeError, ImportError):
+        pass
+    out = np.empty((len(qpos), NOUT))
+    for b in range(len(qpos)):
+        data.qpos[:], data.qvel[:] = qpos[b], qvel[b]
+        friction.apply(data.qpos)
+        mujoco.mj_forward(model, data)
+        fn, _, util, slip, depth, _ = contact_diagnostics(model, data, 0.0, data.qvel, body=body)
+        out[b] = fn, util, slip, depth
+    return out
+
+
+def _pow_address() -> int:
+    """libm's ``pow``, as Python's float power calls it."""
+    return int(ctypes.cast(ctypes.CDLL(None).pow, ctypes.c_void_p).value or 0)

@@ -16,6 +16,13 @@ robot-steps per second of
   recording included, set-up excluded), against open-loop rollout of one robot on one
   thread.
 
+Real ground (``patches``, ``bumps``: paper-a on three friction patches, or on 2 cm bumps): the
+friction under each ball is set inside ``mj_step`` by the compiled contact filter (also in the
+open-loop replay, so it reproduces the engine), and the robots on bumps get their contact
+diagnostics from the compiled block at every sample; ``patches-python`` and ``bumps-python`` run
+the same through the Python paths (one step a call; a forward a robot and sample), interleaved
+with them: the before and after in one run.
+
     python scripts/bench_throughput.py [--robots 256] [--seconds 2] [--threads 2] [--laws paper,los,wheels]
 
 The rounds interleave the laws, and within a round each path and its open-loop reference
@@ -28,8 +35,11 @@ range (min-max) over the rounds. Last lines, one per law:
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import time
+from collections.abc import Iterator
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -38,9 +48,51 @@ from mujoco import rollout
 from spherebot_mj import scenario
 from spherebot_mj.sim import closed_loop, engine
 from spherebot_mj.sim.model import compile_model, initial_state
+from spherebot_mj.sim.patches import FloorFriction
+
+GROUNDS = {  # real ground on paper-a (implicitfast): friction patches, bumps (obstacles' path)
+    "patches": {"ground.patches": [[-5.0, -5.0, 0.0, 0.0, 0.3], [0.0, 0.0, 5.0, 5.0, 0.6],
+                                   [-4.0, 1.0, -0.5, 4.0, 0.05]]},
+    "bumps": {"ground.roughness_amplitude": 0.02},
+}
+
+
+@contextlib.contextmanager
+def python_path(case: str) -> Iterator[None]:
+    """``patches-python``, ``bumps-python``: the engine and the single run as before the compiled
+    path (the friction set in Python before each step, one step a call; each shaped robot's
+    forward and diagnostics in Python at every sample), for the before/after in one run."""
+    if not case.endswith("-python"):
+        yield
+        return
+    from spherebot_mj.sim import patches, shaped_diagnostics
+
+    @contextlib.contextmanager
+    def per_step(self: Any) -> Iterator[bool]:
+        yield False
+
+    def python(*_a: Any, **_k: Any) -> Any:
+        raise RuntimeError("the Python path")
+
+    saved = patches.FloorFriction.stepping, shaped_diagnostics.diagnose
+    patches.FloorFriction.stepping, shaped_diagnostics.diagnose = per_step, python  # type: ignore[method-assign]
+    try:
+        yield
+    finally:
+        patches.FloorFriction.stepping, shaped_diagnostics.diagnose = saved  # type: ignore[method-assign]
 
 
 def scenarios(n: int, seconds: float, law: str) -> list[scenario.Scenario]:
+    ground = law.removesuffix("-python")
+    if ground in GROUNDS:
+        base = scenario.load("paper-a").replace(**{"simulation.integrator": "implicitfast",
+                                                   "simulation.duration": seconds, **GROUNDS[ground]})
+        rng = np.random.default_rng(0)
+        if ground == "bumps":  # one start (the bumps keep clear of it), headings apart: one batch
+            yaw = rng.uniform(-np.pi, np.pi, n)
+            turn = [[[np.cos(a), -np.sin(a), 0.0], [np.sin(a), np.cos(a), 0.0], [0.0, 0.0, 1.0]] for a in yaw]
+            return [base.replace(**{"initial.rotation": r}) for r in turn]
+        return [base.replace(**{"initial.position": rng.uniform(-4, 4, 2).tolist()}) for _ in range(n)]
     if law == "wheels":  # the wheels' drive in the callback; euler: one controller call a step
         base = scenario.load("wheels-los-a").replace(**{"simulation.integrator": "euler",
                                                         "simulation.duration": seconds})
@@ -63,7 +115,8 @@ def open_loop(scs: list[scenario.Scenario], control: np.ndarray, nthread: int) -
         st = np.empty(mujoco.mj_stateSize(m, spec))
         mujoco.mj_getState(m, d, st, spec)
         states.append(st)
-    with rollout.Rollout(nthread=nthread) as r:
+    friction = FloorFriction(models, scs)  # patches: the same friction under the ball (the filter)
+    with rollout.Rollout(nthread=nthread) as r, friction.stepping():
         t0 = time.perf_counter()
         state, _ = r.rollout(models, datas, np.array(states), control)
         return len(scs) * control.shape[1] / (time.perf_counter() - t0), state
@@ -110,7 +163,8 @@ def main() -> None:
     ap.add_argument("--threads", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--rounds", type=int, default=7)
     ap.add_argument("--laws", default="paper,los,wheels",
-                    help="comma-separated: built-in laws, and wheels (wheels-los-a, los-budget)")
+                    help="comma-separated: built-in laws, wheels (wheels-los-a, los-budget), and real "
+                         "ground on paper-a: patches, bumps (the Python paths: patches-python, bumps-python)")
     args = ap.parse_args()
     laws = [x.strip() for x in args.laws.split(",") if x.strip()]
     scs = {law: scenarios(args.robots, args.seconds, law) for law in laws}
@@ -118,7 +172,8 @@ def main() -> None:
     ratios: dict[str, dict[str, list[float]]] = {law: {"sweep": [], "single": []} for law in laws}
     for i in range(args.rounds):
         for law in laws if i % 2 == 0 else laws[::-1]:  # interleaved, alternating order
-            r = one_round(scs[law], nstep, args.threads)
+            with python_path(law):
+                r = one_round(scs[law], nstep, args.threads)
             ratios[law]["sweep"].append(r["sweep"] / r["open"])
             ratios[law]["single"].append(r["single"] / r["open1"])
             print(f"round {i + 1} {law:6s}: sweep engine {r['sweep']:10.0f}  open-loop {r['open']:10.0f}  "

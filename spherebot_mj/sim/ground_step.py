@@ -30,11 +30,10 @@ Python before each step (:func:`stepping` clears the flag for its call and sets 
 
 from __future__ import annotations
 
-import contextlib
 import ctypes
 import threading
 import types as _types
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from typing import Any
 
 import mujoco
@@ -175,42 +174,48 @@ def ground_filter(m, d, g1, g2):
     return cf.ctypes
 
 
-@contextlib.contextmanager
-def installed() -> Iterator[bool]:
+class installed:  # noqa: N801 - used as a function: ``with installed() as ours``
     """The filter as ``mjcb_contactfilter`` for the block (nested and concurrent blocks share it);
     yields False, installing nothing, where another contact filter is set (the loops then set
-    the friction in Python before each step)."""
-    with _LOCK:
-        if _USERS[0] == 0:
-            if mujoco.get_mjcb_contactfilter() is not None:
-                ours = False
-            else:
+    the friction in Python before each step). A class, not a generator: it is entered twice a
+    sample."""
+
+    def __init__(self) -> None:
+        self.ours = False
+
+    def __enter__(self) -> bool:
+        with _LOCK:
+            if _USERS[0] == 0:
+                if mujoco.get_mjcb_contactfilter() is not None:
+                    return False
                 mujoco.set_mjcb_contactfilter(compiled_filter())
-                ours = True
-        else:
-            ours = True
-        if ours:
             _USERS[0] += 1
-    try:
-        yield ours
-    finally:
-        if ours:
+            self.ours = True
+        return True
+
+    def __exit__(self, *exc: object) -> None:
+        if self.ours:
             with _LOCK:
                 _USERS[0] -= 1
                 if _USERS[0] == 0:
                     mujoco.set_mjcb_contactfilter(None)
 
 
-@contextlib.contextmanager
-def stepping(tables: Sequence[np.ndarray]) -> Iterator[bool]:
+class stepping:  # noqa: N801 - used as a function: ``with stepping(tables) as inside``
     """For one stepping call: the filter installed and ``tables`` released (the friction set at
     each step's first collision); held again after. Yields whether the filter is in place."""
-    with installed() as ours:
+
+    def __init__(self, tables: Sequence[np.ndarray]) -> None:
+        self.tables, self.hook = tables, installed()
+
+    def __enter__(self) -> bool:
+        ours = self.hook.__enter__()
         if ours:
-            for t in tables:
+            for t in self.tables:
                 t[HOLD] = 0.0
-        try:
-            yield ours
-        finally:
-            for t in tables:
-                t[HOLD] = 1.0
+        return ours
+
+    def __exit__(self, *exc: object) -> None:
+        for t in self.tables:
+            t[HOLD] = 1.0
+        self.hook.__exit__()

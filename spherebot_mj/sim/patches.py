@@ -21,8 +21,7 @@ the numpy controller, the viewer) and where another contact filter is installed,
 
 from __future__ import annotations
 
-import contextlib
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -60,14 +59,22 @@ class FloorFriction:
             for friction in frictions:
                 friction[0] = under
 
-    @contextlib.contextmanager
-    def stepping(self) -> Iterator[bool]:
-        """For one stepping call of many steps: yields True where the compiled contact filter
-        sets each step's friction inside ``mj_step`` (:mod:`.ground_step`), False where the
-        caller must :meth:`apply` before each step (a model built without the table, another
-        contact filter installed)."""
+    def stepping(self) -> Any:
+        """A context for one stepping call of many steps, entered as True where the compiled
+        contact filter sets each step's friction inside ``mj_step`` (:mod:`.ground_step`), as
+        False where the caller must :meth:`apply` before each step (no patches, a model built
+        without the table, another contact filter installed)."""
         if not self.rows or not self.tables:
-            yield False
-            return
-        with ground_step.stepping(self.tables) as on:
-            yield on
+            return _NOT_INSIDE
+        return ground_step.stepping(self.tables)
+
+
+class _NotInside:
+    def __enter__(self) -> bool:
+        return False
+
+    def __exit__(self, *exc: object) -> None:
+        return None
+
+
+_NOT_INSIDE = _NotInside()

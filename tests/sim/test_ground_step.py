@@ -88,7 +88,7 @@ def test_the_filter_is_the_bitmask_and_sets_the_friction_once_a_step():
 def test_another_contact_filter_keeps_the_python_path():
     """A contact filter installed by other code is left alone: the loops set the friction in
     Python before each step, with the same results."""
-    s = sb.load_scenario("patch-paper-a", **{"simulation.duration": 1.0, "simulation.integrator": "implicitfast"})
+    s = sb.load_scenario("patch-paper-a", **{"simulation.duration": 1.0})
     m = M.compile_model(s)
     f = patches.FloorFriction([m], [s])
     mine = ground_step.compiled_filter()

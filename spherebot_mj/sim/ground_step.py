@@ -25,7 +25,7 @@ steps in ``d->timer[mjTIMER_STEP].number``; the filter sets the friction once pe
 RK4's three later stages (whose ``qpos`` is a stage's) keep the step's friction, as the Python
 path does. Between the loops' stepping calls the table is *held* (the flag): the loops'
 forwards at a sample keep the friction the last step left, as they did when it was set in
-Python before each step (:func:`stepping` clears the flag for its call and sets it after).
+Python before each step (:class:`Session` clears the flag for each call and sets it after).
 """
 
 from __future__ import annotations
@@ -33,6 +33,7 @@ from __future__ import annotations
 import ctypes
 import threading
 import types as _types
+import weakref
 from collections.abc import Sequence
 from typing import Any
 
@@ -201,21 +202,25 @@ class installed:  # noqa: N801 - used as a function: ``with installed() as ours`
                     mujoco.set_mjcb_contactfilter(None)
 
 
-class stepping:  # noqa: N801 - used as a function: ``with stepping(tables) as inside``
-    """For one stepping call: the filter installed and ``tables`` released (the friction set at
-    each step's first collision); held again after. Yields whether the filter is in place."""
+class Session:
+    """The stepping calls of one run (:meth:`.patches.FloorFriction.stepping`): the filter is
+    installed at the first (:class:`installed`) and stays until the session is collected (the
+    run's end; a held table makes it change nothing meanwhile), since installing it costs
+    microseconds, twice a sample. Each ``with`` block releases ``tables`` for its call and
+    holds them after; it is entered as whether the filter is in place."""
 
     def __init__(self, tables: Sequence[np.ndarray]) -> None:
-        self.tables, self.hook = tables, installed()
+        self.tables = tables
+        hook = installed()
+        self.ours = hook.__enter__()
+        weakref.finalize(self, hook.__exit__)
 
     def __enter__(self) -> bool:
-        ours = self.hook.__enter__()
-        if ours:
+        if self.ours:
             for t in self.tables:
                 t[HOLD] = 0.0
-        return ours
+        return self.ours
 
     def __exit__(self, *exc: object) -> None:
         for t in self.tables:
             t[HOLD] = 1.0
-        self.hook.__exit__()

@@ -44,6 +44,7 @@ class FloorFriction:
         # each model's table for the compiled filter (.ground_step), held until a stepping call
         filled = [ground_step.fill(m, ground_geoms(m), s.ground.patches, s.contact.friction)
                   for m, s in zip(models, scenarios) if s.ground.patches]
+        self._session: ground_step.Session | None = None
         self.tables = ([t for m, s in zip(models, scenarios) if s.ground.patches
                         if (t := ground_step.views(m)) is not None] if all(filled) else [])
 
@@ -66,7 +67,9 @@ class FloorFriction:
         without the table, another contact filter installed)."""
         if not self.rows or not self.tables:
             return _NOT_INSIDE
-        return ground_step.stepping(self.tables)
+        if self._session is None:  # the filter installed once for the run, not once a call
+            self._session = ground_step.Session(self.tables)
+        return self._session
 
 
 class _NotInside:

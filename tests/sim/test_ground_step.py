@@ -47,7 +47,7 @@ def test_a_run_on_patches_is_the_python_paths_bit_for_bit(integrator, monkeypatc
         np.testing.assert_array_equal(a, b)
     plain = _single(s.replace(**{"ground.patches": []}))
     assert not np.array_equal(plain[0], new_single[0])
-    assert mujoco.get_mjcb_contactfilter() is None  # installed only while stepping
+    assert mujoco.get_mjcb_contactfilter() is None  # installed only while a run steps
 
 
 def test_the_filter_is_the_bitmask_and_sets_the_friction_once_a_step():
@@ -91,10 +91,13 @@ def test_another_contact_filter_keeps_the_python_path():
     s = sb.load_scenario("patch-paper-a", **{"simulation.duration": 1.0})
     m = M.compile_model(s)
     f = patches.FloorFriction([m], [s])
-    mine = ground_step.compiled_filter()
-    mujoco.set_mjcb_contactfilter(mine)  # (the same function, standing in for another)
+    def theirs(m, d, g1, g2):
+        return 0
+
+    mujoco.set_mjcb_contactfilter(theirs)
     try:
         with f.stepping() as inside:
             assert not inside
+        assert mujoco.get_mjcb_contactfilter() is theirs
     finally:
         mujoco.set_mjcb_contactfilter(None)

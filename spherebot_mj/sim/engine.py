@@ -423,8 +423,8 @@ def simulate_batch(
             mu_b[:, j] = ground.friction_at(buf_q[:B, j, 0:2], p, mu[j])
         res = sample_metrics(buf_q[:B], buf_v[:B], buf_a[:B], radius=radius, mu=mu_b, g=g,
                              spin_rate=spin_rate, normal=normal)
-        for j, m_j, d_j, f_j in shaped:  # off the plane: MuJoCo's own contacts, as the single run reads
-            diag = shaped_diagnostics.block(m_j, d_j, f_j, buf_q[:B, j], buf_v[:B, j])  # compiled
+        diags = shaped_diagnostics.blocks(shaped, buf_q[:B], buf_v[:B], nthread=nthread)  # compiled
+        for (j, *_), diag in zip(shaped, diags):  # off the plane: MuJoCo's own contacts, as the single run
             res["friction_utilization"][:, j], res["slip_speed"][:, j] = diag[:, 1], diag[:, 2]
             res["penetration"][:, j] = diag[:, 3]
             res["normal_force_over_weight"][:, j] = diag[:, 0] / weight[j]

@@ -21,6 +21,8 @@ from __future__ import annotations
 import ctypes
 import os
 import types as _types
+from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
 import mujoco
@@ -143,7 +145,7 @@ def _compiled() -> Any:
     fake = _types.SimpleNamespace(name="shaped_diagnostics", fingerprint="")
     fn, from_file = cache.function(source, scope, "diagnose",
                                    cache_key=cache.key(source, constants, law=fake, plan=("shaped", 0)))
-    jitted = numba.njit(error_model="numpy", cache=from_file)(fn)
+    jitted = numba.njit(error_model="numpy", nogil=True, cache=from_file)(fn)  # robots on threads
     _COMPILED.append(jitted)
     return jitted
 
@@ -278,6 +280,28 @@ def diagnose(model: mujoco.MjModel, data: mujoco.MjData, qpos: np.ndarray, qvel:
 
 
 _FNS: list[np.ndarray] = []
+
+
+def blocks(shaped: Sequence[tuple[int, Any, Any, Any]], qpos: np.ndarray, qvel: np.ndarray, *,
+           nthread: int = 0) -> list[np.ndarray]:
+    """:func:`block` of each robot (j, model, data, friction) of ``shaped`` at its states
+    ``qpos[:, j]`` (B, nq), ``qvel[:, j]`` (B, nv), on up to ``nthread`` threads (0: the CPUs;
+    the compiled code releases the GIL, and each robot has its own model and data, so the
+    results do not depend on them)."""
+    jobs = [(m, d, f, qpos[:, j], qvel[:, j]) for j, m, d, f in shaped]
+    n = min(len(jobs), nthread or os.cpu_count() or 1)
+    if n <= 1:
+        return [block(*job) for job in jobs]
+    try:
+        _compiled()  # once, before the threads
+    except (RuntimeError, ImportError):
+        return [block(*job) for job in jobs]
+    if n not in _POOLS:
+        _POOLS[n] = ThreadPoolExecutor(max_workers=n, thread_name_prefix="spherebot-shaped")
+    return list(_POOLS[n].map(lambda job: block(*job), jobs))
+
+
+_POOLS: dict[int, ThreadPoolExecutor] = {}
 
 
 def block(model: mujoco.MjModel, data: mujoco.MjData, friction: Any, qpos: np.ndarray,

@@ -44,9 +44,14 @@ class FloorFriction:
         # each model's table for the compiled filter (.ground_step), held until a stepping call
         filled = [ground_step.fill(m, ground_geoms(m), s.ground.patches, s.contact.friction)
                   for m, s in zip(models, scenarios) if s.ground.patches]
-        self._session: ground_step.Session | None = None
         self.tables = ([t for m, s in zip(models, scenarios) if s.ground.patches
                         if (t := ground_step.views(m)) is not None] if all(filled) else [])
+        self._session: ground_step.Session | None = None
+        if self.tables:  # compiled (or loaded from the disk cache) now, in the run's set-up
+            try:
+                ground_step.compiled_filter()
+            except Exception:  # noqa: BLE001 - no numba, another layout: the Python path, same results
+                self.tables = []
 
     def __bool__(self) -> bool:
         return bool(self.rows)

@@ -55,8 +55,7 @@ from ..control.state import BatchMemory
 from ..errors import LawError
 from ..scenario import Scenario
 from ..sensing import plugin
-from . import divergence, sensed
-from .diagnostics import contact_diagnostics
+from . import divergence, sensed, shaped_diagnostics
 from .hook import control_hook
 from .model import compile_model, initial_state
 from .patches import FloorFriction
@@ -424,14 +423,11 @@ def simulate_batch(
             mu_b[:, j] = ground.friction_at(buf_q[:B, j, 0:2], p, mu[j])
         res = sample_metrics(buf_q[:B], buf_v[:B], buf_a[:B], radius=radius, mu=mu_b, g=g,
                              spin_rate=spin_rate, normal=normal)
-        for j, m_j, d_j, f_j in shaped:  # off the plane: MuJoCo's own contacts, as the single run reads
-            for b in range(B):
-                d_j.qpos[:], d_j.qvel[:] = buf_q[b, j], buf_v[b, j]
-                f_j.apply(d_j.qpos)
-                mujoco.mj_forward(m_j, d_j)
-                fn, _, res["friction_utilization"][b, j], res["slip_speed"][b, j], depth, _ = (
-                    contact_diagnostics(m_j, d_j, mu[j], d_j.qvel))
-                res["penetration"][b, j], res["normal_force_over_weight"][b, j] = depth, fn / weight[j]
+        diags = shaped_diagnostics.blocks(shaped, buf_q[:B], buf_v[:B], nthread=nthread)  # compiled
+        for (j, *_), diag in zip(shaped, diags):  # off the plane: MuJoCo's own contacts, as the single run
+            res["friction_utilization"][:, j], res["slip_speed"][:, j] = diag[:, 1], diag[:, 2]
+            res["penetration"][:, j] = diag[:, 3]
+            res["normal_force_over_weight"][:, j] = diag[:, 0] / weight[j]
         for name, arr in res.items():
             arr[buf_dead[:B]] = np.nan
             out[name][:, idx] = arr.T
@@ -508,21 +504,22 @@ def simulate_batch(
         counter[0] += nstep
         for _ in range(nstep):
             t_ref[0] += dt
-        if floor_friction:  # one step a call: the friction under each robot before each step
-            for j in range(nstep):
-                floor_friction.apply(qpos)
-                try:
-                    b.step(ids=ids_now[0])
-                except mjbatch.SimulationError as exc:
-                    errors(exc, t + (j + 1) * dt)
-                    if not active.any():
-                        break
-            law_status()
-            return
-        try:
-            b.step(ids=ids_now[0], nstep=nstep)
-        except mjbatch.SimulationError as exc:
-            errors(exc, t + nstep * dt, by=nstep > 1)
+        with floor_friction.stepping() as inside:  # patches: set inside mj_step (sim/ground_step.py)
+            if floor_friction and not inside:  # another contact filter: in Python, one step a call
+                for j in range(nstep):
+                    floor_friction.apply(qpos)
+                    try:
+                        b.step(ids=ids_now[0])
+                    except mjbatch.SimulationError as exc:
+                        errors(exc, t + (j + 1) * dt)
+                        if not active.any():
+                            break
+                law_status()
+                return
+            try:
+                b.step(ids=ids_now[0], nstep=nstep)
+            except mjbatch.SimulationError as exc:
+                errors(exc, t + nstep * dt, by=nstep > 1)
         law_status()
 
     for j, why in refused.items():  # a law that cannot answer, or keeps state: that robot, now

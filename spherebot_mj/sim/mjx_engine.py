@@ -1,7 +1,7 @@
 """The MJX sweep engine: many robots stepped at once by MuJoCo XLA, on whatever device
 JAX has (``JAX_PLATFORMS``: a GPU where one is present, else the CPU).
 
-The same contract as :mod:`.engine` (a :class:`~.engine.BatchResult` per batch, the same
+The same contract as :mod:`.engine` (:mod:`.batch`: a :class:`~.batch.BatchResult` per batch, the same
 metric formulas), so sweeps give the same table, verdicts and report:
 
 * **Physics.** ``mjx.step`` (MJX-JAX) on each robot's own model (mass, inertia, radius,
@@ -40,7 +40,8 @@ from ..control.gains import Gains
 from ..control.law import Law, check_start
 from ..errors import EngineError, LawError
 from ..scenario import Scenario
-from .engine import BatchResult, sample_metrics, structure_key
+from .batch import BatchEngine, BatchResult, structure_key
+from .batch_metrics import sample_metrics
 from .model import compile_model, initial_state, physics_key
 
 PRECISIONS = ("float32", "float64")
@@ -437,3 +438,6 @@ def _simulate(
                        law_failed=law_failed,
                        wall_time_s=time.perf_counter() - start, setup_s=setup_s, steps=total,
                        **res)  # type: ignore[arg-type]
+
+
+_engine: BatchEngine = simulate_batch  # the batch contract (sim/batch.py), checked by mypy

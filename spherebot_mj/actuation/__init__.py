@@ -7,7 +7,9 @@ this folder and no law:
 * :mod:`.wheels` (``kind = "wheels"``): reaction wheels inside the shell, driven by DC
   motors that push against them (:mod:`.wheels_math` is their arithmetic).
 
-Each gives: the MJCF parts (:func:`build`, through ``MjSpec``), the sizes of the MuJoCo
+Each is a module with the functions of :class:`.kind.Actuation` (a ``typing.Protocol``, which
+the type checker holds each module to), and its compiled drive is a :class:`.kind.Plan`. Each
+gives: the MJCF parts (:func:`build`, through ``MjSpec``), the sizes of the MuJoCo
 state (:func:`sizes`), the data its drive reads from the model's numeric field
 (:func:`data`), the initial state of its own joints (:func:`initial`), and, for the
 idealized models, their extra state and terms. Laws keep their contract either way: they
@@ -16,17 +18,19 @@ return the body torque they want, and the actuation realizes it as well as it ca
 
 from __future__ import annotations
 
-from types import ModuleType
 from typing import TYPE_CHECKING
 
 from . import body_torque, wheels
+from .kind import Actuation, Plan
 
 if TYPE_CHECKING:
     from ..scenario import Scenario
 
-KINDS = {"body-torque": body_torque, "wheels": wheels}
+__all__ = ["KINDS", "Actuation", "Plan", "of"]
+
+KINDS: dict[str, Actuation] = {"body-torque": body_torque, "wheels": wheels}
 
 
-def of(scenario: Scenario) -> ModuleType:
+def of(scenario: Scenario) -> Actuation:
     """The actuation module of ``scenario`` (``actuators.kind``)."""
     return KINDS[scenario.actuators.kind]

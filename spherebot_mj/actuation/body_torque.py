@@ -8,11 +8,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .kind import BODY, Drive, Momentum, Plan
+
 if TYPE_CHECKING:
     from ..scenario import Scenario
 
 ACTUATORS = ("torque_x", "torque_y", "torque_z")  # in models/spherebot.xml
-PLAN = ("body", 3)  # what the compiled callback's drive is (control/compiled.py)
+PLAN = BODY  # what the compiled callback's drive is (control/compiled.py)
 
 
 def sizes(scenario: Scenario) -> tuple[int, int, int]:
@@ -20,7 +22,8 @@ def sizes(scenario: Scenario) -> tuple[int, int, int]:
     return 7, 6, 3
 
 
-def plan(scenario: Scenario) -> tuple[str, int]:
+def plan(scenario: Scenario) -> Plan:
+    """Body torques: the torque is the control."""
     return PLAN
 
 
@@ -52,7 +55,7 @@ def initial(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
     return np.zeros(0), np.zeros(0)
 
 
-def drive(scenario: Scenario) -> Any:
+def drive(scenario: Scenario | None) -> Drive:
     """``drive(t1, t2, t3, qvel, ctrl)``: the Python callbacks' drive, the torque as the control."""
 
     def apply(t1: float, t2: float, t3: float, qvel: Any, ctrl: Any) -> None:
@@ -61,6 +64,6 @@ def drive(scenario: Scenario) -> Any:
     return apply
 
 
-def momentum(scenario: Scenario) -> Any:
+def momentum(scenario: Scenario | None) -> Momentum:
     """``momentum(qvel)``: the wheels' momentum a law may ask for: none here (zeros)."""
     return lambda qvel: (0.0, 0.0, 0.0)

@@ -36,6 +36,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from . import wheels_math as wm
+from .kind import Drive, Momentum, Plan
 
 if TYPE_CHECKING:
     from ..scenario import Scenario
@@ -54,9 +55,9 @@ def sizes(scenario: Scenario) -> tuple[int, int, int]:
     return 7 + k, 6 + k, k
 
 
-def plan(scenario: Scenario) -> tuple[str, int]:
+def plan(scenario: Scenario) -> Plan:
     """What the compiled callback's drive is: wheels, and how many."""
-    return ("wheels", len(_w(scenario).axes))
+    return Plan("wheels", len(_w(scenario).axes))
 
 
 def axes(scenario: Scenario) -> np.ndarray:
@@ -220,7 +221,7 @@ def equivalent_torque(w: np.ndarray, W: np.ndarray, q: np.ndarray, scenario: Sce
 
 
 
-def drive(scenario: Scenario) -> Any:
+def drive(scenario: Scenario) -> Drive:
     """``drive(t1, t2, t3, qvel, ctrl)``: the Python callbacks' drive, the very arithmetic the
     compiled callback runs (:func:`~.wheels_math.command`) on floats."""
     p = [float(v) for v in data(scenario)]
@@ -343,7 +344,7 @@ def tail(n: int) -> int:
     return min(int(n * (1.0 - TAIL)), n - 1)
 
 
-def momentum(scenario: Scenario) -> Any:
+def momentum(scenario: Scenario) -> Momentum:
     """``momentum(qvel)``: the wheels' axial momentum h (3, N m s, body frame) from MuJoCo's
     qvel (or a list laid out as it), the arithmetic the compiled callback runs."""
     p = [float(v) for v in data(scenario)]

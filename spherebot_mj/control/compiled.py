@@ -62,6 +62,7 @@ import numpy as np
 
 from .. import actuation
 from ..actuation import wheels_math
+from ..actuation.kind import BODY, Plan
 from ..errors import CallbackError, SpherebotWarning
 from . import cache, layout, sensing
 from .gains import CONTROLLER
@@ -73,21 +74,21 @@ if TYPE_CHECKING:
 _ALIVE: list[Any] = []
 
 
-def nuserdata(plan: tuple[str, int]) -> int:
+def nuserdata(plan: Plan) -> int:
     """The userdata words of a spherebot model with the actuation ``plan`` (a wheeled one: the
     motors' commands, then :data:`NTALLY` words of the motors' work, :mod:`spherebot_mj.sim.work`)."""
-    return NUSERDATA + (3 * plan[1] + NTALLY if plan[0] == "wheels" else 0)
+    return NUSERDATA + (3 * plan.wheels + NTALLY if plan.wheels else 0)
 
 
-def sizes(plan: tuple[str, int]) -> tuple[int, int, int]:
-    """(nq, nv, nu) of a spherebot model whose actuation is ``plan``: ``("body", 3)`` (three
-    body torques) or ``("wheels", k)`` (k reaction wheels, one hinge and motor each)."""
+def sizes(plan: Plan) -> tuple[int, int, int]:
+    """(nq, nv, nu) of a spherebot model whose actuation is ``plan``: ``Plan("body", 3)`` (three
+    body torques) or ``Plan("wheels", k)`` (k reaction wheels, one hinge and motor each)."""
     kind, k = plan
     return (7, 6, 3) if kind == "body" else (7 + k, 6 + k, k)
 
 
 def check(model: mujoco.MjModel, data: mujoco.MjData | None = None, *, nvalues: int | None = None,
-          plan: tuple[str, int] = ("body", 3), ndata: int = 0) -> None:
+          plan: Plan = BODY, ndata: int = 0) -> None:
     """Raise CallbackError unless the callback reads the right memory of this model and data
     (:func:`.layout.check`), the model is a spherebot's with the actuation ``plan``, and,
     given ``nvalues``, it carries that many law parameters and ``ndata`` numbers of the
@@ -160,10 +161,10 @@ def _answers(scenario: Scenario) -> bool:
 
 
 _WARNED: set[tuple[str, str]] = set()
-_ORIGIN: dict[tuple[str, str, tuple[str, int]], str] = {}
+_ORIGIN: dict[tuple[str, str, Plan], str] = {}
 
 
-def origin(law: Law, plan: tuple[str, int] = ("body", 3)) -> str | None:
+def origin(law: Law, plan: Plan = BODY) -> str | None:
     """Where this process got the callback of ``law`` and ``plan``: ``"disk cache"`` (numba's
     cache, compiled by an earlier process), ``"compiled, cached"`` (compiled here and stored),
     ``"compiled"`` (in memory: the cache is off or cannot be written), or None (not yet)."""
@@ -249,7 +250,7 @@ def _numba_reason(exc: BaseException) -> str:
 
 
 @functools.lru_cache(maxsize=16)
-def callback(law: Law, plan: tuple[str, int] = ("body", 3)) -> Any:
+def callback(law: Law, plan: Plan = BODY) -> Any:
     """The compiled ``mjcb_control`` of ``law`` (one version of its code) driving the actuation
     ``plan`` (:func:`sizes`): a ctypes function pointer, compiled once per law, plan and
     process, and from numba's cache on disk (:mod:`.cache`) once compiled by any process for
@@ -285,7 +286,7 @@ def callback(law: Law, plan: tuple[str, int] = ("body", 3)) -> Any:
                      *([types.float64] * k))
     entries = numba.njit(so3.quat_entries, error_model="numpy")
     nq, nv, nu = sizes(plan)
-    nwheel = plan[1] if plan[0] == "wheels" else 0
+    nwheel = plan.wheels
     ndata = 1 + wheels_math.WHEEL * nwheel if nwheel else 0
     nnum = max(k + ndata, 1)
     W = wheels_math.WHEEL
@@ -385,7 +386,8 @@ def callback(law: Law, plan: tuple[str, int] = ("body", 3)) -> Any:
     # from a file of the disk cache (control/cache.py) where it can be: numba then compiles it
     # once per law, plan and package version, for every process, not once per process
     control, from_file = cache.function(source, {**functions, **constants}, "control",
-                                        cache_key=cache.key(source, constants, law=law, plan=plan))
+                                        cache_key=cache.key(source, constants, law=law,
+                                                            plan=(plan.kind, plan.motors)))
     try:
         cf = numba.cfunc(types.void(types.voidptr, types.voidptr), error_model="numpy",
                          cache=from_file)(control)

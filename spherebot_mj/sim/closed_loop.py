@@ -90,8 +90,11 @@ def make_callback(
     :class:`~spherebot_mj.control.state.Memory`, advanced once an update).
     """
     law, values = _checked(gains.law if memory is None else memory, gains.law.name), gains.values
-    act = actuation.of(scenario) if scenario is not None else body_torque
-    drive, momentum = act.drive(scenario), act.momentum(scenario)
+    if scenario is None:  # the paper's robot: the torque is the control
+        drive, momentum = body_torque.drive(None), body_torque.momentum(None)
+    else:
+        act = actuation.of(scenario)
+        drive, momentum = act.drive(scenario), act.momentum(scenario)
     if scenario is not None and scenario.wheels is not None:  # the motors' work, stage by stage
         plain = _make_callback(law, values, scenario, clock, drive, momentum)
         add = work_tally(scenario)

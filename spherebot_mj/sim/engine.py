@@ -20,7 +20,7 @@ The ways to run the controller, each giving the single-run path's trajectories
   is bit-identical to the single-run path; RK4 calls the callback at its 4 stages,
   while this holds the control over each step: the difference is first order in the
   timestep (measured on paper-a at 1 ms: about 1.4e-3 in qpos during the first
-  seconds; see tests/test_engine.py). With a controller rate or noise
+  seconds; see tests/sim/test_engine.py). With a controller rate or noise
   (:mod:`spherebot_mj.control.sensing`) both paths hold the control over each update, and
   agree bit for bit for every integrator. So does a law with state (:mod:`spherebot_mj.control.state`):
   held, each robot's state its own array entry, advanced once an update.

@@ -72,7 +72,7 @@ class BatchStepper:
         s0, models = scenarios[0], setup.models
         self.scenarios, self.controls, self.estimates = scenarios, controls, setup.estimates
         self.compiled = setup.callback is not None
-        self.samples_n, self.steps_per_sample = s0.n_samples, s0.simulation.steps_per_sample
+        self.n_samples, self.steps_per_sample = s0.n_samples, s0.simulation.steps_per_sample
         self.dt = s0.simulation.timestep
         on_estimate = sensing.estimated(s0)
         # persistent: one MjData per robot, no state-row copies on every call (much faster here)
@@ -195,7 +195,7 @@ class BatchStepper:
         (RK4, whose stages overwrite it, and the last sample), from the compiled callback,
         which captures it inside the call that steps the whole interval, or from the
         sample's first step; ``progress`` is told the simulated time every second."""
-        S, k, dt = self.samples_n, self.steps_per_sample, self.dt
+        S, k, dt = self.n_samples, self.steps_per_sample, self.dt
         next_report = 1.0
         if self.estimates is not None:
             # the IMU's first reading: the sensors at the start (zero control), as the single run

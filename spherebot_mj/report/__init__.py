@@ -1,6 +1,6 @@
 """Reports built from stored results, never simulating: the validation report
-(:mod:`.build`, :mod:`.page`, :mod:`.figures`: report.html, figures, metrics.json) and the
-sweep report (:mod:`.sweep`)."""
+(:mod:`.build`, :mod:`.page`, :mod:`.fragments`, :mod:`.schedule`, :mod:`.figures`: report.html,
+figures, metrics.json) and the sweep report (:mod:`.sweep`)."""
 
 from .build import build
 

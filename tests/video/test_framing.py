@@ -105,13 +105,13 @@ def test_overlay_colours_are_distinct_and_said_the_same_everywhere():
     import importlib
     from pathlib import Path
 
-    build = importlib.import_module("spherebot_mj.report.build")
+    fragments = importlib.import_module("spherebot_mj.report.fragments")
     readme = " ".join(Path(__file__).parents[2].joinpath("README.md").read_text().split())
     caption = palette.caption()
     for what, colour, _ in palette.PALETTE.values():
         assert colour in caption and what in caption
         assert colour in readme, f"README does not name the {colour} of the {what}"
-    assert caption[1:] in build._video_caption()
+    assert caption[1:] in fragments.video_caption()
 
 
 def test_the_vertical_goes_through_the_centre(monkeypatch):

@@ -1,4 +1,5 @@
-"""The report's figures (matplotlib, Agg). Each function saves one PNG and returns its path.
+"""The report's figures (matplotlib, Agg; laid out and saved by :mod:`.plotting`). Each function
+saves one PNG and returns its path.
 
 Inputs are stored trajectories and the analysis dict; no figure simulates.
 """
@@ -8,15 +9,12 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from ..checks import metrics  # noqa: E402
-from ..sim.trajectory import Trajectory  # noqa: E402
-from ..validation.analysis import gaps  # noqa: E402
+from ..checks import metrics
+from ..sim.trajectory import Trajectory
+from ..validation.analysis import gaps
+from .plotting import save, subplots
 
 STYLE = {
     "paper": {"color": "#1f77b4", "ls": "--", "lw": 1.6, "label": "paper model"},
@@ -24,12 +22,6 @@ STYLE = {
     "mujoco": {"color": "#d62728", "ls": "-", "lw": 1.2, "label": "MuJoCo"},
 }
 Runs = dict[str, Trajectory]
-
-
-def _save(fig: plt.Figure, path: Path) -> Path:
-    fig.savefig(path, dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    return path
 
 
 def _each(runs: Runs):
@@ -58,7 +50,8 @@ def _positive(y: np.ndarray, floor: float = 1e-12) -> np.ndarray:
 
 def attitude_response(runs: Runs, name: str, path: Path) -> Path:
     """The paper's time-response figure: w components and r3 components, all models."""
-    fig, axes = plt.subplots(2, 3, figsize=(12, 5.5), sharex=True)
+    fig, axes = subplots(2, 3, sharex=True, axes=(2.75, 1.95), margins=(0.85, 0.55, 0.12, 0.65),
+                         gaps=(0.85, 0.4))
     for tr, st in _each(runs):
         for k in range(3):
             axes[0, k].plot(tr.t, tr.angular_velocity[:, k], **st)
@@ -71,11 +64,11 @@ def attitude_response(runs: Runs, name: str, path: Path) -> Path:
             ax.grid(alpha=0.3)
     axes[0, 0].legend(loc="best", fontsize=8)
     fig.suptitle(f"{name}: time response of the attitude (body angular velocity, third row of R)")
-    return _save(fig, path)
+    return save(fig, path)
 
 
 def xy_path(runs: Runs, name: str, path: Path) -> Path:
-    fig, ax = plt.subplots(figsize=(6, 5.5))
+    fig, ax = subplots(axes=(4.65, 4.25), margins=(0.78, 0.55, 0.12, 0.33))
     for tr, st in _each(runs):
         ax.plot(tr.position[:, 0], tr.position[:, 1], **st)
     first = next(iter(runs.values()))
@@ -89,7 +82,7 @@ def xy_path(runs: Runs, name: str, path: Path) -> Path:
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     ax.set_title(f"{name}: (x, y) path of the centre")
-    return _save(fig, path)
+    return save(fig, path, tight=not first.scenario.ground.plain)  # a box of the ground's shape
 
 
 def _draw_ground(ax: Any, s: Any) -> None:
@@ -134,7 +127,7 @@ def _draw_ground(ax: Any, s: Any) -> None:
 
 def errors(runs: Runs, name: str, path: Path, tol: dict[str, float]) -> Path:
     """Position error and spin error, log scale, with the claims' tolerances."""
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4))
+    fig, axes = subplots(1, 2, axes=(4.25, 3.1), margins=(0.82, 0.55, 0.12, 0.5), gaps=(0.95, 0))
     for tr, st in _each(runs):
         axes[0].semilogy(tr.t, _positive(metrics.position_error(tr)), **st)
         axes[1].semilogy(tr.t, _positive(metrics.spin_error(tr)), **st)
@@ -143,11 +136,11 @@ def errors(runs: Runs, name: str, path: Path, tol: dict[str, float]) -> Path:
     _time_axis(axes[0], "position error |(x, y)| (m)")
     _time_axis(axes[1], "spin error |R ω − e3| (rad/s)")
     fig.suptitle(f"{name}: convergence of position and spin (the proof's guarantees)")
-    return _save(fig, path)
+    return save(fig, path)
 
 
 def line_of_sight(runs: Runs, name: str, path: Path, expected: str, tol_deg: float) -> Path:
-    fig, ax = plt.subplots(figsize=(8, 4))
+    fig, ax = subplots(axes=(6.2, 3.1), margins=(0.7, 0.55, 0.12, 0.33))
     for tr, st in _each(runs):
         ax.plot(tr.t, metrics.los_tilt_deg(tr), **st)
     target = 0.0 if expected == "up" else 180.0
@@ -157,7 +150,7 @@ def line_of_sight(runs: Runs, name: str, path: Path, expected: str, tol_deg: flo
     ax.set_yticks([0, 30, 60, 90, 120, 150, 180])
     _time_axis(ax, "tilt of Z_b from Z_i (deg)")
     ax.set_title(f"{name}: line-of-sight tilt")
-    return _save(fig, path)
+    return save(fig, path)
 
 
 LAW_COLORS = ("#d62728", "#1f77b4", "#2ca02c", "#9467bd", "#8c564b", "#e377c2")
@@ -166,7 +159,7 @@ LAW_COLORS = ("#d62728", "#1f77b4", "#2ca02c", "#9467bd", "#8c564b", "#e377c2")
 def laws_tilt(runs: dict[str, Runs], laws: dict[str, str], path: Path) -> Path:
     """Line-of-sight tilt over time of every scenario, one colour per law: MuJoCo solid,
     the rolling model dashed (the two overlay where contact behaves as rolling)."""
-    fig, ax = plt.subplots(figsize=(9, 4.2))
+    fig, ax = subplots(axes=(7.0, 3.25), margins=(0.7, 0.55, 0.12, 0.33))
     colors = {law: LAW_COLORS[i % len(LAW_COLORS)] for i, law in enumerate(dict.fromkeys(laws.values()))}
     styles = ("-", "--", "-.", ":")
     k: dict[str, int] = {}
@@ -183,36 +176,36 @@ def laws_tilt(runs: dict[str, Runs], laws: dict[str, str], path: Path) -> Path:
     _time_axis(ax, "tilt of Z_b from Z_i (deg)")
     ax.legend(fontsize=7, ncol=2)
     ax.set_title("line of sight under each law (0° = Z_b up)")
-    return _save(fig, path)
+    return save(fig, path)
 
 
 def lyapunov(runs: Runs, name: str, path: Path) -> Path:
-    fig, ax = plt.subplots(figsize=(8, 4))
+    fig, ax = subplots(axes=(6.2, 3.1), margins=(0.82, 0.55, 0.5, 0.33))
     for tr, st in _each(runs):
         V = metrics.lyapunov_function(tr)
         if V is not None:
             ax.semilogy(tr.t, _positive(V, 1e-16), **st)
     _time_axis(ax, "V = ½ eᵀJe + ½ kp (x² + y²)  (J)")
     ax.set_title(f"{name}: Lyapunov function (non-increasing along the paper's model)")
-    return _save(fig, path)
+    return save(fig, path)
 
 
 def torques(runs: Runs, name: str, path: Path) -> Path:
-    fig, axes = plt.subplots(1, 3, figsize=(12, 3.6), sharex=True)
+    fig, axes = subplots(1, 3, sharex=True, axes=(2.75, 2.8), margins=(0.78, 0.55, 0.12, 0.65), gaps=(0.8, 0))
     for tr, st in _each(runs):
         for k in range(3):
             axes[k].plot(tr.t, tr.torque[:, k], **st)
     for k, ax in enumerate(axes):
         ax.set_title(f"$\\tau_{k + 1}$ (body {'xyz'[k]})")
         _time_axis(ax, "N m", legend=k == 0)
-    fig.suptitle(f"{name}: control torques", y=1.03)
-    return _save(fig, path)
+    fig.suptitle(f"{name}: control torques")
+    return save(fig, path)
 
 
 def contact(runs: Runs, name: str, path: Path, mu: float, slip_tol: float) -> Path:
     """Slip speed, and friction utilization against the rolling model's mu_required / mu."""
     mj = runs["mujoco"]
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4))
+    fig, axes = subplots(1, 2, axes=(4.25, 3.1), margins=(0.78, 0.55, 0.12, 0.5), gaps=(0.95, 0))
     axes[0].semilogy(mj.t, _positive(mj.extras["slip_speed"], 1e-9), **STYLE["mujoco"])
     axes[0].axhline(slip_tol, color="gray", ls=":", label="no-slip tolerance")
     axes[1].plot(mj.t, mj.extras["friction_utilization"], label="MuJoCo |F_t| / (μ F_n)",
@@ -225,11 +218,11 @@ def contact(runs: Runs, name: str, path: Path, mu: float, slip_tol: float) -> Pa
     _time_axis(axes[0], "slip speed at the contact (m/s)")
     _time_axis(axes[1], "friction utilization")
     fig.suptitle(f"{name}: does no-slip hold? (μ = {mu:g})")
-    return _save(fig, path)
+    return save(fig, path)
 
 
 def differences(runs: Runs, name: str, path: Path) -> Path:
-    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8), sharex=True)
+    fig, axes = subplots(1, 3, sharex=True, axes=(2.97, 2.95), margins=(0.82, 0.55, 0.12, 0.5), gaps=(0.9, 0))
     pairs = [("mujoco", "rolling", "#2ca02c"), ("mujoco", "paper", "#1f77b4"),
              ("rolling", "paper", "#9467bd")]
     for a, b, color in pairs:
@@ -242,11 +235,11 @@ def differences(runs: Runs, name: str, path: Path) -> Path:
     for i, (ax, lab) in enumerate(zip(axes, labels)):
         _time_axis(ax, lab, legend=i == 0)
     fig.suptitle(f"{name}: where the models part")
-    return _save(fig, path)
+    return save(fig, path)
 
 
 def mass_study(rows: list[dict[str, Any]], name: str, path: Path) -> Path:
-    fig, ax = plt.subplots(figsize=(7.5, 4.5))
+    fig, ax = subplots(axes=(5.8, 3.45), margins=(0.78, 0.58, 0.12, 0.85))
     m = np.array([r["mass"] for r in rows])
     for key, color, label in (("mujoco-paper", "#1f77b4", "MuJoCo vs paper model"),
                               ("mujoco-rolling", "#2ca02c", "MuJoCo vs rolling model"),
@@ -260,15 +253,15 @@ def mass_study(rows: list[dict[str, Any]], name: str, path: Path) -> Path:
                                                lambda y: y * rows[0]["mass"] / rows[0]["mr2_over_J1"]))
     sec.set_xlabel("m r² / J1")
     ax.legend(fontsize=8)
-    fig.suptitle(f"{name}: the gap to the paper's model grows with m r² / J", fontsize=11, y=1.04)
-    return _save(fig, path)
+    fig.suptitle(f"{name}: the gap to the paper's model grows with m r² / J", fontsize=11)
+    return save(fig, path)
 
 
 def numerics(study: dict[str, Any], name: str, path: Path) -> Path | None:
     """The convergence plot of the numerics study; None when no run of it could be a reference."""
     if study["reference"] is None:
         return None
-    fig, ax = plt.subplots(figsize=(7.5, 4.5))
+    fig, ax = subplots(axes=(5.8, 3.45), margins=(0.82, 0.58, 0.12, 0.33))
     rows = [r for r in study["rows"] if r["status"] == "ok"]
     for integ in sorted({r["integrator"] for r in rows}):
         rs = sorted((r for r in rows if r["integrator"] == integ), key=lambda r: r["timestep"])
@@ -282,7 +275,7 @@ def numerics(study: dict[str, Any], name: str, path: Path) -> Path | None:
     ax.legend(fontsize=8)
     ax.set_title(f"{name}: convergence (reference {ref['integrator']} at "
                  f"{ref['timestep'] * 1e3:g} ms)", fontsize=10)
-    return _save(fig, path)
+    return save(fig, path)
 
 
 WHEEL_COLORS = ("#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9")
@@ -317,7 +310,8 @@ def wheels(runs: Runs, name: str, path: Path) -> Path | None:
         return None
     w = next(iter(runs.values())).scenario.wheels
     assert w is not None
-    fig, axes = plt.subplots(1, 3, figsize=(16, 4.4), gridspec_kw={"width_ratios": [1, 1, 0.8]})
+    fig, axes = subplots(1, 3, gridspec_kw={"width_ratios": [1, 1, 0.8]}, axes=(3.65, 3.4),
+                         margins=(0.82, 0.55, 0.12, 0.55), gaps=(0.85, 0))
     axes[1].sharex(axes[0])
     for m, ls, lw in (("mujoco", "-", 1.3), ("rolling", "--", 1.0)):
         tr = runs.get(m)
@@ -342,7 +336,7 @@ def wheels(runs: Runs, name: str, path: Path) -> Path | None:
     _time_axis(axes[1], "motor torque (N m)")
     _motor_curve(axes[2], runs.get("mujoco", next(iter(runs.values()))), w)
     fig.suptitle(f"{name}: the wheels against their limits (MuJoCo solid, rolling model dashed)")
-    return _save(fig, path)
+    return save(fig, path)
 
 
 def belief(runs: Runs, name: str, path: Path) -> Path | None:
@@ -354,7 +348,7 @@ def belief(runs: Runs, name: str, path: Path) -> Path | None:
     tr = runs.get("mujoco")
     if tr is None or not bf.has_belief(tr) or not len(tr):
         return None
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4))
+    fig, axes = subplots(1, 2, axes=(4.25, 3.1), margins=(0.82, 0.55, 0.12, 0.5), gaps=(0.95, 0))
     believed = np.hypot(*tr.extras["belief_position"].T)
     axes[0].semilogy(tr.t, _positive(metrics.position_error(tr)), color="#d62728", label="true (MuJoCo)")
     axes[0].semilogy(tr.t, _positive(believed), color="#0072b2", ls="--", label="as the robot believes")
@@ -368,4 +362,4 @@ def belief(runs: Runs, name: str, path: Path) -> Path | None:
     axes[1].plot(tr.t, np.abs(bf.heading_error_deg(tr)), color="#009e73", lw=1, label="heading error, |deg|")
     _time_axis(axes[1], "angle (deg)")
     fig.suptitle(f"{name}: what the robot believes (its law reads the estimate) against the truth")
-    return _save(fig, path)
+    return save(fig, path)

@@ -9,7 +9,7 @@ from ..conftest import quiet
 
 def test_robots_that_differ_in_their_physics_share_a_batch():
     s = quiet("paper-a")
-    assert structure_key(s) == structure_key(s.replace(**{"contact.friction": 0.3, "robot.mass": 2.0,
+    assert structure_key(s) == structure_key(s.replace(**{"contact.friction": 0.3, "robot.mass": 5.0,
                                                            "initial.angular_velocity": [0.5, 0.0, -1.0]}))
 
 

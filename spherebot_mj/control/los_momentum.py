@@ -58,7 +58,7 @@ from .los_budget import within
 
 def los_momentum(x, y, R, w, wheel_momentum, radius, mass, J1, J2, J3,  # type: ignore[no-untyped-def]
                  torque_budget, momentum_budget, s=1.0, sigma_max=1.0, kw=8.0, direction=1.0,
-                 load=0.9, u_min=0.05):
+                 load=0.9, u_min=0.05, spin_share=0.0, spin_floor=0.3, spin_near=0.5):
     """Body torque (N m) of the line-of-sight law with its rolling rate bounded by the load of
     holding the momentum about the contact point while spinning; see the module docstring.
 
@@ -77,14 +77,21 @@ def los_momentum(x, y, R, w, wheel_momentum, radius, mass, J1, J2, J3,  # type: 
     m2 = r21 * l1 + r22 * l2 + r23 * l3 + mr2 * o2
     m3 = r31 * l1 + r32 * l2 + r33 * l3
     mh = np.sqrt(m1 * m1 + m2 * m2)
-    cs = m3 + mr2 * s  # the load per unit rolling rate (N m s), signed
-    c = abs(cs) + 1e-9
     # the wheels' horizontal momentum g = (R h)_h; the stall torque derated by their back-EMF
     # at its worst, T' = T (1 - |g| / H) (clamped at 0, branch-free)
     g1 = r11 * h1 + r12 * h2 + r13 * h3
     g2 = r21 * h1 + r22 * h2 + r23 * h3
     der = 1.0 - np.sqrt(g1 * g1 + g2 * g2) / momentum_budget
     tq = torque_budget * (der + abs(der)) * 0.5 + 1e-9
+    # the spin it travels at: holding M_h costs |s| |M_h|; far off, at most spin_share of the load
+    phi = spin_share * load * tq / (abs(s) * mh + 1e-12)
+    phi = (phi + spin_floor + abs(phi - spin_floor)) * 0.5
+    phi = (phi + 1.0 - abs(phi - 1.0)) * 0.5  # min(1, max(spin_floor, ...))
+    dd = (x * x + y * y) / (spin_near * spin_near)
+    near = 1.0 / (1.0 + dd * dd)
+    s = s * (phi + (1.0 - phi) * near)
+    cs = m3 + mr2 * s  # the load per unit rolling rate (N m s), signed
+    c = abs(cs) + 1e-9
     u_w = (load * tq - abs(s) * mh) / c  # whichever way it rolls (the triangle inequality)
     u_w = (u_w + u_min + abs(u_w - u_min)) * 0.5  # max(u_min, u_w)
     kg = load * torque_budget / momentum_budget

@@ -58,7 +58,7 @@ from .los_budget import within
 
 def los_momentum(x, y, R, w, wheel_momentum, radius, mass, J1, J2, J3,  # type: ignore[no-untyped-def]
                  torque_budget, momentum_budget, s=1.0, sigma_max=1.0, kw=8.0, direction=1.0,
-                 load=0.9, u_min=0.05, spin_share=0.0, spin_floor=0.3, spin_near=0.5):
+                 load=0.9, u_min=0.05, spin_share=0.5, spin_floor=0.3, spin_near=0.5, steer=1.0):
     """Body torque (N m) of the line-of-sight law with its rolling rate bounded by the load of
     holding the momentum about the contact point while spinning; see the module docstring.
 
@@ -96,6 +96,18 @@ def los_momentum(x, y, R, w, wheel_momentum, radius, mass, J1, J2, J3,  # type: 
     u_w = (u_w + u_min + abs(u_w - u_min)) * 0.5  # max(u_min, u_w)
     kg = load * torque_budget / momentum_budget
     L = load * torque_budget
+    # steer: far off, the law settles into rolling off the line home (settled_direction); it
+    # sees the target turned by that offset, so that it rolls straight home (steer = 1)
+    es1, es2 = settled_direction(x, y, u_w, tq, radius, mass, J1, J2, J3, momentum_budget, s, sigma_max)
+    dn = np.sqrt(x * x + y * y) + 1e-12
+    eh1, eh2 = y / dn, -x / dn
+    # only where it travels at a reduced spin (phi < 1): elsewhere the law is unchanged
+    b = steer * (1.0 - near) * (1.0 - phi) / (1.0 - spin_floor + 1e-12)
+    rr = 1.0 - b + b * (eh1 * es1 + eh2 * es2)
+    ri = b * (eh2 * es1 - eh1 * es2)
+    rn = np.sqrt(rr * rr + ri * ri) + 1e-12
+    rr, ri = rr / rn, ri / rn
+    x, y = rr * x - ri * y, ri * x + rr * y
     # along the plain law's U at its fastest pole, with P unbounded (far off: its tangential
     # position gain, the way it rolls while its command is bounded hard)
     k0 = sigma_max * sigma_max / s

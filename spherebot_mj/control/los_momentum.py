@@ -84,12 +84,17 @@ def los_momentum(x, y, R, w, wheel_momentum, radius, mass, J1, J2, J3,  # type: 
     der = 1.0 - np.sqrt(g1 * g1 + g2 * g2) / momentum_budget
     tq = torque_budget * (der + abs(der)) * 0.5 + 1e-9
     # the spin it travels at: holding M_h costs |s| |M_h|; far off, at most spin_share of the load
-    phi = spin_share * load * tq / (abs(s) * mh + 1e-12)
-    phi = (phi + spin_floor + abs(phi - spin_floor)) * 0.5
-    phi = (phi + 1.0 - abs(phi - 1.0)) * 0.5  # min(1, max(spin_floor, ...))
+    # (s phi far off, phi = min(1, max(spin_floor, spin_share load T' / (|s| |M_h|)))): the cut
+    # 1 - phi, through exact branch-free clamps (0 exactly where it holds M_h for less)
+    cut = 1.0 - spin_share * load * tq / (abs(s) * mh + 1e-12)
+    cut = (cut + abs(cut)) * 0.5
+    cap = 1.0 - spin_floor
+    cap = (cap + abs(cap)) * 0.5  # a floor of 1 or more: s throughout
+    top = cut - cap
+    cut = cut - (top + abs(top)) * 0.5  # min(1 - spin_floor, max(0, 1 - ...))
     dd = (x * x + y * y) / (spin_near * spin_near)
-    near = 1.0 / (1.0 + dd * dd)
-    s = s * (phi + (1.0 - phi) * near)
+    near = 1.0 / (1.0 + dd * dd)  # 1 at the target, 1/2 at spin_near
+    s = s * (1.0 - cut * (1.0 - near))
     cs = m3 + mr2 * s  # the load per unit rolling rate (N m s), signed
     c = abs(cs) + 1e-9
     u_w = (load * tq - abs(s) * mh) / c  # whichever way it rolls (the triangle inequality)
@@ -102,10 +107,10 @@ def los_momentum(x, y, R, w, wheel_momentum, radius, mass, J1, J2, J3,  # type: 
     dn = np.sqrt(x * x + y * y) + 1e-12
     eh1, eh2 = y / dn, -x / dn
     # only where it travels at a reduced spin (phi < 1): elsewhere the law is unchanged
-    b = steer * (1.0 - near) * (1.0 - phi) / (1.0 - spin_floor + 1e-12)
+    b = steer * (1.0 - near) * cut / (cap + 1e-12)
     rr = 1.0 - b + b * (eh1 * es1 + eh2 * es2)
     ri = b * (eh2 * es1 - eh1 * es2)
-    rn = np.sqrt(rr * rr + ri * ri) + 1e-12
+    rn = np.sqrt(rr * rr + ri * ri + 1e-300)  # 1 exactly where b = 0: the law unchanged, bit for bit
     rr, ri = rr / rn, ri / rn
     x, y = rr * x - ri * y, ri * x + rr * y
     # along the plain law's U at its fastest pole, with P unbounded (far off: its tangential

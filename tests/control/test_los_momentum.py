@@ -43,17 +43,29 @@ def settled(x, y, u, Tp, H, s, sigma_max):
     return Omega / abs(Omega)
 
 
-def bound(x, y, R, w, h, T, H, s, load=0.9, u_min=0.05, sigma_max=1.0):
-    """u_max and sigma from the docstring, with numpy: M = R (J w + h) + m r^2 (R w)_h."""
+def bound(x, y, R, w, h, T, H, s, load=0.9, u_min=0.05, sigma_max=1.0, share=0.5, floor=0.3, near_d=0.5,
+          steer=1.0):
+    """u_max, sigma, the travel spin and the position the loop sees, from the docstring, with
+    numpy: M = R (J w + h) + m r^2 (R w)_h."""
     r, m, J = ROBOT
     Rm = np.array(R).reshape(3, 3)
     Om = Rm @ np.array(w)
     M = Rm @ (np.array(J) * w + np.array(h)) + m * r * r * np.array([Om[0], Om[1], 0.0])
     hw = Rm @ np.array(h)
     Tp = T * max(0.0, 1.0 - math.hypot(hw[0], hw[1]) / H)
-    c = M[2] + m * r * r * s
     Mh, g = complex(M[0], M[1]), complex(hw[0], hw[1])
+    # the travel spin: holding M_h at most share of the load far off, s within near_d of the target
+    phi = min(1.0, max(floor, share * load * Tp / (abs(s) * abs(Mh))))
+    near = 1.0 / (1.0 + ((x * x + y * y) / near_d ** 2) ** 2)
+    s = s * (phi + (1.0 - phi) * near)
+    c = M[2] + m * r * r * s
     u_t = max(u_min, (load * Tp - abs(s) * abs(Mh)) / abs(c))
+    # steering: the target turned by the offset of the way it settles into from the line home
+    es, eh = settled(x, y, u_t, Tp, H, s, sigma_max), complex(y, -x) / math.hypot(x, y)
+    b = steer * (1.0 - near) * (1.0 - phi) / (1.0 - floor)
+    turn = (1.0 - b) + b * eh * np.conj(es)
+    P = turn / abs(turn) * complex(x, y)
+    x, y = P.real, P.imag
     # along the plain law's U at sigma_max (complex), Omega_h = i U
     U = (-1j * sigma_max ** 2 / s * complex(x, y) / r
          - (2 * sigma_max + 1j * (s - sigma_max ** 2 / s)) * complex(Rm[0, 2], Rm[1, 2]))
@@ -64,7 +76,7 @@ def bound(x, y, R, w, h, T, H, s, load=0.9, u_min=0.05, sigma_max=1.0):
     roll = max(J) + m * r * r
     u_max = min(2.0, u, H / (3 * roll))
     sigma = min(sigma_max, Tp / (roll * u_max))
-    return u_max, sigma
+    return u_max, sigma, s, x, y
 
 
 def test_the_rate_along_a_direction_is_where_the_worst_wheel_phase_meets_the_load():
@@ -103,13 +115,15 @@ def test_the_branch_free_law_is_line_of_sight_with_the_momentum_bound():
         w = tuple(rng.normal(0, 1, 3))
         h = tuple(rng.normal(0, 0.4, 3))
         s = float(rng.choice([1.0, -1.5, 2.0]))
-        u_max, sigma = bound(x, y, tuple(R.ravel()), w, h, 0.5, 3.0, s)
+        u_max, sigma, st, xs, ys = bound(x, y, tuple(R.ravel()), w, h, 0.5, 3.0, s)
         binds.add("floor" if u_max == 0.05 else "load" if u_max < 3.0 / (3 * 1.135) else "momentum")
+        binds.add("travel spin" if st != s else "target spin")
+        binds.add("steered" if abs(xs - x) > 1e-3 else "not steered")
         got = los_momentum(x, y, tuple(R.ravel()), w, h, r, m, *J, 0.5, 3.0, s=s)
         p_max = 2 * u_max / sigma
-        want = line_of_sight(x, y, tuple(R.ravel()), w, r, m, *J, s, sigma, 8.0, u_max, 1.0, 1 / p_max ** 2)
+        want = line_of_sight(xs, ys, tuple(R.ravel()), w, r, m, *J, st, sigma, 8.0, u_max, 1.0, 1 / p_max ** 2)
         np.testing.assert_allclose(got, want, rtol=1e-7, atol=1e-9)
-    assert {"floor", "load"} <= binds
+    assert {"floor", "load", "travel spin", "target spin", "steered", "not steered"} <= binds
 
 
 def test_from_rest_it_is_the_budget_bound_less_the_headroom():

@@ -38,7 +38,32 @@ what holding it costs:
   the ball crawled home at 1.1-1.4 cm/s (12 of wheel-sizing's 105 feasible starts ended
   0.25-3.8 m off after 300 s). For 4 of those 12 the wheels allow 0.14-0.83 rad/s straight
   home; for the other 8 0-0.08 rad/s (the load of rolling adds to that of holding M_h): 3 of
-  those come home within 300 s all the same, rolling 40 deg off straight, and 5 still crawl.
+  those come home within 300 s all the same, rolling 40 deg off straight, and 5 still crawled
+  (runs 42, 47, 74, 141, 167: 0.35 N m motors, |M_h| at 79-96 % of what the wheels hold, 1.7-2.4
+  m off after 300 s). No route helps those at the target spin: the rolling rates whose steady
+  load fits form the disc |s M_h - c Omega_h| <= load T', and straight home its chord is
+  0-0.06 rad/s; a path home averages velocities in that disc, so no zigzag does better.
+* **The spin it travels at.** Holding M_h costs |s| |M_h| whichever way it rolls, and the spin
+  is judged only over the tail of the run. Where holding M_h at s would take more than
+  ``spin_share`` (0.5) of the load, it travels at the spin s phi, phi = max(``spin_floor``,
+  spin_share load T' / (|s| |M_h|)) (at most 1, at least 0.3 by default), and spins up to s as
+  it comes within ``spin_near`` (0.5 m) of the target: s (1 - (1 - phi) (1 - n)), n = 1 / (1 +
+  (d / spin_near)^4), d the distance (1 at the target, 1/2 at spin_near). Every bound above is
+  taken at that spin; the disc's centre s M_h / c moves in and straight home opens up (run 47:
+  0.007 rad/s at s = 1, 0.14 at s / 2). Tried without the steering below, rolling model, 150 s:
+  spin_share 0.5 brought 42 and 74 home (95, 137 s; the other three 0.09-0.98 m off, all five
+  home within 300 s, in 95-171 s); 0.3, a lower spin, only 42; 0.7 none of 47, 141, 167: at a lower
+  spin the tilt the roll takes, A = U_c / s, grows, and so does the settled offset below. Where
+  it holds M_h for less (phi = 1), the law is the one before, bit for bit (exact branch-free
+  clamps; checked on 3000 random states).
+* **Steering.** Far off, the law settles into rolling about 40-55 deg off the line home
+  (:func:`settled_direction`; run 47 at the travel spin: 53 deg, measured). Where it travels at a
+  reduced spin, the loop sees the target turned by that offset (the position only, not the
+  attitude: the outer loop's P and its rate, taken from the true Omega, then differ by the turn,
+  which the inner loop absorbs), so that it rolls straight home: a share ``steer`` (1) (1 - n) (1
+  - phi) / (1 - spin_floor) of the turn, none within spin_near or where phi = 1. All bounds are
+  taken along the turned loop's directions. Both together, rolling model, 150 s: runs 42, 47, 74
+  and 141 settle in 64, 141, 101 and 106 s; 167 is 0.21 m off (MuJoCo, 300 s: see docs/laws.md).
 * **The momentum of rolling** and **accelerating**: as `los-budget`, u_max <= I_a W0 / (3 (J +
   m r^2)) and sigma <= T' / ((J + m r^2) u_max), at most ``sigma_max``; the position error the
   outer loop sees is bounded at p_max = 2 u_max / sigma.
@@ -64,7 +89,9 @@ def los_momentum(x, y, R, w, wheel_momentum, radius, mass, J1, J2, J3,  # type: 
 
     Args: as :func:`.los_budget.los_budget`, with ``wheel_momentum`` h (3, N m s, body frame),
       ``load`` the share of the derated stall torque the steady load may take, ``u_min`` the
-      least rolling-rate bound (rad/s)."""
+      least rolling-rate bound (rad/s), ``spin_share``, ``spin_floor`` (a share of s; 1: s
+      throughout), ``spin_near`` (m) the travel spin and ``steer`` (0..1) the share of the settled
+      offset it corrects, as the module docstring says."""
     r11, r12, r13, r21, r22, r23, r31, r32, r33 = R
     w1, w2, w3 = w
     h1, h2, h3 = wheel_momentum

@@ -121,7 +121,8 @@ def test_the_branch_free_law_is_line_of_sight_with_the_momentum_bound():
         binds.add("steered" if abs(xs - x) > 1e-3 else "not steered")
         got = los_momentum(x, y, tuple(R.ravel()), w, h, r, m, *J, 0.5, 3.0, s=s)
         p_max = 2 * u_max / sigma
-        want = line_of_sight(xs, ys, tuple(R.ravel()), w, r, m, *J, st, sigma, 8.0, u_max, 1.0, 1 / p_max ** 2)
+        want = line_of_sight(xs, ys, tuple(R.ravel()), w, r, m, *J, st, sigma, 8.0, u_max, 1.0,
+                             1 / p_max ** 2)
         np.testing.assert_allclose(got, want, rtol=1e-7, atol=1e-9)
     assert {"floor", "load", "travel spin", "target spin", "steered", "not steered"} <= binds
 
@@ -185,3 +186,27 @@ def test_a_start_near_the_bound_rolls_home_along_the_way_it_settles_into():
     assert metrics.los_tilt_deg(tr)[-1] < s.checks.los_tolerance_deg
     assert metrics.spin_error(tr)[-1] < s.checks.spin_tolerance
     assert wheel_checks.assess(tr)["saturated_fraction"] < 0.2
+
+
+def test_a_start_that_crawled_at_the_target_spin_travels_at_a_lower_one_and_comes_home():
+    """wheel-sizing's run 42 (I_a 0.003 kg m^2, 600 rad/s, 0.35 N m; 5.7 m off, |M_h| 96 % of what
+    the wheels hold): at the target spin no rate home fits beside the load of holding M_h, and the
+    law before (spin_floor 1, steer 0: that law bit for bit) crawled at u_min, 4.0 m off after
+    150 s (rolling model). Travelling at a reduced spin and steered straight home it settles within
+    80 s (measured 64 s; MuJoCo 64 s), every claim met at the end, and a motor at its limit in under
+    10 % of its samples (measured 1 % in MuJoCo); after 40 s the law before is still more than 4 m
+    off (measured 5.4 m at 37.5 s)."""
+    from spherebot_mj.checks import metrics
+    from spherebot_mj.checks import wheels as wheel_checks
+    from spherebot_mj.sim import ideal
+    from spherebot_mj.sweeps import spec
+
+    s = spec.load("wheel-sizing").scenario(42).replace(**{"simulation.duration": 80.0})
+    tr = ideal.simulate(s, "rolling")
+    assert metrics.position_error(tr)[-1] < s.checks.position_tolerance
+    assert metrics.los_tilt_deg(tr)[-1] < s.checks.los_tolerance_deg
+    assert metrics.spin_error(tr)[-1] < s.checks.spin_tolerance
+    assert wheel_checks.assess(tr)["saturated_fraction"] < 0.1
+    before = ideal.simulate(s.replace(**{"simulation.duration": 40.0, "controller.spin_floor": 1.0,
+                                         "controller.steer": 0.0}), "rolling")
+    assert metrics.position_error(before)[-1] > 4.0

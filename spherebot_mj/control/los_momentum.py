@@ -38,7 +38,32 @@ what holding it costs:
   the ball crawled home at 1.1-1.4 cm/s (12 of wheel-sizing's 105 feasible starts ended
   0.25-3.8 m off after 300 s). For 4 of those 12 the wheels allow 0.14-0.83 rad/s straight
   home; for the other 8 0-0.08 rad/s (the load of rolling adds to that of holding M_h): 3 of
-  those come home within 300 s all the same, rolling 40 deg off straight, and 5 still crawl.
+  those come home within 300 s all the same, rolling 40 deg off straight, and 5 still crawled
+  (runs 42, 47, 74, 141, 167: 0.35 N m motors, |M_h| at 79-96 % of what the wheels hold, 1.7-2.4
+  m off after 300 s). No route helps those at the target spin: the rolling rates whose steady
+  load fits form the disc |s M_h - c Omega_h| <= load T', and straight home its chord is
+  0-0.06 rad/s; a path home averages velocities in that disc, so no zigzag does better.
+* **The spin it travels at.** Holding M_h costs |s| |M_h| whichever way it rolls, and the spin
+  is judged only over the tail of the run. Where holding M_h at s would take more than
+  ``spin_share`` (0.5) of the load, it travels at the spin s phi, phi = max(``spin_floor``,
+  spin_share load T' / (|s| |M_h|)) (at most 1, at least 0.3 by default), and spins up to s as
+  it comes within ``spin_near`` (0.5 m) of the target: s (1 - (1 - phi) (1 - n)), n = 1 / (1 +
+  (d / spin_near)^4), d the distance (1 at the target, 1/2 at spin_near). Every bound above is
+  taken at that spin; the disc's centre s M_h / c moves in and straight home opens up (run 47:
+  0.007 rad/s at s = 1, 0.14 at s / 2). Tried without the steering below, rolling model, 150 s:
+  spin_share 0.5 brought 42 and 74 home (95, 137 s; the other three 0.09-0.98 m off, all five
+  home within 300 s, in 95-171 s); 0.3, a lower spin, only 42; 0.7 none of 47, 141, 167: at a lower
+  spin the tilt the roll takes, A = U_c / s, grows, and so does the settled offset below. Where
+  it holds M_h for less (phi = 1), the law is the one before, bit for bit (exact branch-free
+  clamps; checked on 3000 random states).
+* **Steering.** Far off, the law settles into rolling about 40-55 deg off the line home
+  (:func:`settled_direction`; run 47 at the travel spin: 53 deg, measured). Where it travels at a
+  reduced spin, the loop sees the target turned by that offset (the position only, not the
+  attitude: the outer loop's P and its rate, taken from the true Omega, then differ by the turn,
+  which the inner loop absorbs), so that it rolls straight home: a share ``steer`` (1) (1 - n) (1
+  - phi) / (1 - spin_floor) of the turn, none within spin_near or where phi = 1. All bounds are
+  taken along the turned loop's directions. Both together, rolling model, 150 s: runs 42, 47, 74
+  and 141 settle in 64, 141, 101 and 106 s; 167 is 0.21 m off (MuJoCo, 300 s: see docs/laws.md).
 * **The momentum of rolling** and **accelerating**: as `los-budget`, u_max <= I_a W0 / (3 (J +
   m r^2)) and sigma <= T' / ((J + m r^2) u_max), at most ``sigma_max``; the position error the
   outer loop sees is bounded at p_max = 2 u_max / sigma.
@@ -58,13 +83,15 @@ from .los_budget import within
 
 def los_momentum(x, y, R, w, wheel_momentum, radius, mass, J1, J2, J3,  # type: ignore[no-untyped-def]
                  torque_budget, momentum_budget, s=1.0, sigma_max=1.0, kw=8.0, direction=1.0,
-                 load=0.9, u_min=0.05):
+                 load=0.9, u_min=0.05, spin_share=0.5, spin_floor=0.3, spin_near=0.5, steer=1.0):
     """Body torque (N m) of the line-of-sight law with its rolling rate bounded by the load of
     holding the momentum about the contact point while spinning; see the module docstring.
 
     Args: as :func:`.los_budget.los_budget`, with ``wheel_momentum`` h (3, N m s, body frame),
       ``load`` the share of the derated stall torque the steady load may take, ``u_min`` the
-      least rolling-rate bound (rad/s)."""
+      least rolling-rate bound (rad/s), ``spin_share``, ``spin_floor`` (a share of s; 1: s
+      throughout), ``spin_near`` (m) the travel spin and ``steer`` (0..1) the share of the settled
+      offset it corrects, as the module docstring says."""
     r11, r12, r13, r21, r22, r23, r31, r32, r33 = R
     w1, w2, w3 = w
     h1, h2, h3 = wheel_momentum
@@ -77,18 +104,42 @@ def los_momentum(x, y, R, w, wheel_momentum, radius, mass, J1, J2, J3,  # type: 
     m2 = r21 * l1 + r22 * l2 + r23 * l3 + mr2 * o2
     m3 = r31 * l1 + r32 * l2 + r33 * l3
     mh = np.sqrt(m1 * m1 + m2 * m2)
-    cs = m3 + mr2 * s  # the load per unit rolling rate (N m s), signed
-    c = abs(cs) + 1e-9
     # the wheels' horizontal momentum g = (R h)_h; the stall torque derated by their back-EMF
     # at its worst, T' = T (1 - |g| / H) (clamped at 0, branch-free)
     g1 = r11 * h1 + r12 * h2 + r13 * h3
     g2 = r21 * h1 + r22 * h2 + r23 * h3
     der = 1.0 - np.sqrt(g1 * g1 + g2 * g2) / momentum_budget
     tq = torque_budget * (der + abs(der)) * 0.5 + 1e-9
+    # the spin it travels at: holding M_h costs |s| |M_h|; far off, at most spin_share of the load
+    # (s phi far off, phi = min(1, max(spin_floor, spin_share load T' / (|s| |M_h|)))): the cut
+    # 1 - phi, through exact branch-free clamps (0 exactly where it holds M_h for less)
+    cut = 1.0 - spin_share * load * tq / (abs(s) * mh + 1e-12)
+    cut = (cut + abs(cut)) * 0.5
+    cap = 1.0 - spin_floor
+    cap = (cap + abs(cap)) * 0.5  # a floor of 1 or more: s throughout
+    top = cut - cap
+    cut = cut - (top + abs(top)) * 0.5  # min(1 - spin_floor, max(0, 1 - ...))
+    dd = (x * x + y * y) / (spin_near * spin_near)
+    near = 1.0 / (1.0 + dd * dd)  # 1 at the target, 1/2 at spin_near
+    s = s * (1.0 - cut * (1.0 - near))
+    cs = m3 + mr2 * s  # the load per unit rolling rate (N m s), signed
+    c = abs(cs) + 1e-9
     u_w = (load * tq - abs(s) * mh) / c  # whichever way it rolls (the triangle inequality)
     u_w = (u_w + u_min + abs(u_w - u_min)) * 0.5  # max(u_min, u_w)
     kg = load * torque_budget / momentum_budget
     L = load * torque_budget
+    # steer: far off, the law settles into rolling off the line home (settled_direction); it
+    # sees the target turned by that offset, so that it rolls straight home (steer = 1)
+    es1, es2 = settled_direction(x, y, u_w, tq, radius, mass, J1, J2, J3, momentum_budget, s, sigma_max)
+    dn = np.sqrt(x * x + y * y) + 1e-12
+    eh1, eh2 = y / dn, -x / dn
+    # only where it travels at a reduced spin (phi < 1): elsewhere the law is unchanged
+    b = steer * (1.0 - near) * cut / (cap + 1e-12)
+    rr = 1.0 - b + b * (eh1 * es1 + eh2 * es2)
+    ri = b * (eh2 * es1 - eh1 * es2)
+    rn = np.sqrt(rr * rr + ri * ri + 1e-300)  # 1 exactly where b = 0: the law unchanged, bit for bit
+    rr, ri = rr / rn, ri / rn
+    x, y = rr * x - ri * y, ri * x + rr * y
     # along the plain law's U at its fastest pole, with P unbounded (far off: its tangential
     # position gain, the way it rolls while its command is bounded hard)
     k0 = sigma_max * sigma_max / s

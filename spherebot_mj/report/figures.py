@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from matplotlib.ticker import NullFormatter
 
 from ..checks import metrics
 from ..sim.trajectory import Trajectory
@@ -157,9 +158,10 @@ LAW_COLORS = ("#d62728", "#1f77b4", "#2ca02c", "#9467bd", "#8c564b", "#e377c2")
 
 
 def laws_tilt(runs: dict[str, Runs], laws: dict[str, str], path: Path) -> Path:
-    """Line-of-sight tilt over time of every scenario, one colour per law: MuJoCo solid,
-    the rolling model dashed (the two overlay where contact behaves as rolling)."""
-    fig, ax = subplots(axes=(7.0, 3.25), margins=(0.7, 0.55, 0.12, 0.33))
+    """Line-of-sight tilt over time of every scenario, one colour per law and one line style per
+    scenario of that law: MuJoCo bold, the rolling model faint beside it (the two overlay where
+    contact behaves as rolling). The legend, one entry a scenario, stands right of the plot."""
+    fig, ax = subplots(axes=(6.4, 3.25), margins=(0.7, 0.55, 2.45, 0.33))
     colors = {law: LAW_COLORS[i % len(LAW_COLORS)] for i, law in enumerate(dict.fromkeys(laws.values()))}
     styles = ("-", "--", "-.", ":")
     k: dict[str, int] = {}
@@ -167,15 +169,17 @@ def laws_tilt(runs: dict[str, Runs], laws: dict[str, str], path: Path) -> Path:
         law = laws[n]
         ls = styles[k.setdefault(law, 0) % len(styles)]
         k[law] += 1
-        for m, lw, alpha in (("mujoco", 1.6, 1.0), ("rolling", 1.0, 0.6)):
+        for m, lw, alpha in (("mujoco", 1.6, 1.0), ("rolling", 1.0, 0.45)):
             if m in r:
                 ax.plot(r[m].t, metrics.los_tilt_deg(r[m]), color=colors[law], ls=ls, lw=lw, alpha=alpha,
-                        label=f"{n} (law {law}), {'MuJoCo' if m == 'mujoco' else 'rolling model'}")
+                        label=f"{n} ({law})" if m == "mujoco" or "mujoco" not in r else None)
     ax.set_ylim(-5, 185)
     ax.set_yticks([0, 30, 60, 90, 120, 150, 180])
     _time_axis(ax, "tilt of Z_b from Z_i (deg)")
-    ax.legend(fontsize=7, ncol=2)
-    ax.set_title("line of sight under each law (0° = Z_b up)")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0,
+              title="scenario (law)", title_fontsize=7)
+    ax.set_title("line of sight under each law (0° = Z_b up); bold: MuJoCo, faint: rolling model",
+                 fontsize=10)
     return save(fig, path)
 
 
@@ -269,6 +273,9 @@ def numerics(study: dict[str, Any], name: str, path: Path) -> Path | None:
         ax.loglog([r["timestep"] * 1e3 for r in rs], [r["max_position_diff"] for r in rs], "o-",
                   label=integ)
     ref = study["reference"]
+    steps = sorted({r["timestep"] * 1e3 for r in rows})  # the steps run, labelled as they read (0.5, 1, 2)
+    ax.set_xticks(steps, labels=[f"{t:g}" for t in steps])
+    ax.xaxis.set_minor_formatter(NullFormatter())
     ax.set_xlabel("timestep (ms)")
     ax.set_ylabel("max position difference from the reference (m)")
     ax.grid(alpha=0.3, which="both")

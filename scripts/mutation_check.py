@@ -22,7 +22,7 @@ ROOT = Path(__file__).resolve().parents[1]
 FAST = ["tests/control", "tests/sim/test_ideal.py", "tests/sim/test_closed_loop.py",
         "tests/checks", "tests/test_readme.py"]
 WHEELS = ["tests/actuation", "tests/control/test_los_budget.py"]
-GROUND = ["tests/test_ground.py", "tests/test_floor.py"]
+GROUND = ["tests/test_ground.py", "tests/test_floor.py", "tests/sim/test_ground_step.py"]
 
 # name: (file, original text, mutated text, tests to run)
 MUTATIONS = {
@@ -58,10 +58,10 @@ MUTATIONS = {
         "    v0 = -lever * np.array([o2 * n3 - o3 * n2,", ["tests/sim"]),
     # the rules of issue #18: a failing law never passes, no stale result, slip over the whole run
     "compiled callback: a law's failure ignored (single run)": (
-        "spherebot_mj/sim/closed_loop.py", "        if use_compiled and data.userdata[status]:",
-        "        if False and use_compiled and data.userdata[status]:", ["tests/test_law_failures.py"]),
+        "spherebot_mj/sim/closed_loop.py", "        if use_compiled and userdata[status]:",
+        "        if False and use_compiled and userdata[status]:", ["tests/test_law_failures.py"]),
     "compiled callback: a law's failure ignored (batched engine)": (
-        "spherebot_mj/sim/engine.py", "        if status is None:\n            return\n",
+        "spherebot_mj/sim/batch_health.py", "        if self.status is None:\n            return\n",
         "        if True:\n            return\n", ["tests/test_law_failures.py"]),
     "idealized models: the law's output unchecked": (
         "spherebot_mj/control/law.py", "    tau = three_torques(out)\n    if tau is None and strict:",
@@ -124,9 +124,9 @@ MUTATIONS = {
         "spherebot_mj/sim/patches.py",
         "            friction[0] = ground.friction_under(float(q[j, 0]), float(q[j, 1]), patches, mu)",
         "            friction[0] = mu", GROUND),
-    "patch: the batched engine steps a whole sample on one friction": (
-        "spherebot_mj/sim/engine.py", "        if floor_friction:  # one step a call",
-        "        if not floor_friction:  # one step a call", GROUND),
+    "patch: the contact filter held (no friction set under the ball inside mj_step)": (
+        "spherebot_mj/sim/ground_step.py", "                t[HOLD] = 0.0",
+        "                t[HOLD] = 1.0", GROUND),
     "los-slope: gravity's moment fed forward with the wrong sign": (
         "spherebot_mj/control/los_slope.py", "    return (t1 + mgr * (r11 * n2 - r21 * n1),",
         "    return (t1 - mgr * (r11 * n2 - r21 * n1),", ["tests/control/test_los_slope.py"]),

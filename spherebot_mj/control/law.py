@@ -59,6 +59,7 @@ class Param:
     positive: bool = False
     nonzero: bool = False
     choices: tuple[float, ...] = ()
+    within: tuple[float, float] | None = None  # (low, high): low <= value <= high
 
     def check(self, value: Any, *, law: str) -> float:
         """The value as a float, or a one-line ScenarioError naming the law and the key."""
@@ -78,6 +79,9 @@ class Param:
         if self.choices and v not in self.choices:
             allowed = " or ".join(f"{c:g}" for c in self.choices)
             raise ScenarioError(f"{key} = {value!r}: must be {allowed}{about}")
+        if self.within is not None and not self.within[0] <= v <= self.within[1]:
+            low, high = self.within
+            raise ScenarioError(f"{key} = {value!r}: must be from {low:g} to {high:g}{about}")
         return v
 
 

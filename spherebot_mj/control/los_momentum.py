@@ -52,8 +52,9 @@ what holding it costs:
   taken at that spin; the disc's centre s M_h / c moves in and straight home opens up (run 47:
   0.007 rad/s at s = 1, 0.14 at s / 2). Tried without the steering below, rolling model, 150 s:
   spin_share 0.5 brought 42 and 74 home (95, 137 s; the other three 0.09-0.98 m off, all five
-  home within 300 s, in 95-171 s); 0.3, a lower spin, only 42; 0.7 none of 47, 141, 167: at a lower
-  spin the tilt the roll takes, A = U_c / s, grows, and so does the settled offset below. Where
+  home within 300 s, in 95-171 s); 0.3, a lower spin, only 42 (the tilt the roll takes, A = U_c /
+  s, grows, and so does the settled offset below); 0.7, a higher one, none of 47, 141, 167 (holding
+  M_h takes more of the load). Where
   it holds M_h for less (phi = 1), the law is the one before, bit for bit (exact branch-free
   clamps; checked on 3000 random states).
 * **Steering.** Far off, the law settles into rolling about 40-55 deg off the line home

@@ -102,13 +102,13 @@ BUILTIN: dict[str, Law] = {
                 Param("load", 0.9, "share of the derated stall torque the steady load may take",
                       positive=True),
                 Param("u_min", 0.05, "rad/s, the least bound on the rolling rate", positive=True),
-                Param("spin_share", 0.5, "far off, the share of the load that holding M_h may take "
-                      "(the spin it travels at)"),
+                Param("spin_share", 0.5, "far off, the share of the load that holding M_h may take, "
+                      "which sets the spin it travels at", positive=True),
                 Param("spin_floor", 0.3, "the least travel spin, a share of s (1: s throughout)",
                       positive=True),
                 Param("spin_near", 0.5, "m, the distance within which it spins at s", positive=True),
                 Param("steer", 1.0, "far off, the share of its settled offset from the line home "
-                      "it corrects (0..1)")),
+                      "it corrects", within=(0.0, 1.0))),
     ),
     "los-slope": Law(
         name="los-slope", function=los_slope, builtin=True, spin="s", direction="direction",

@@ -91,7 +91,7 @@ class BatchStepper:
                   if self.compiled else None)
         self.health = BatchHealth(batch, simtime=self.simtime, qpos=self.qpos, scratch=setup.scratch,
                                   status=status)
-        self.floor_friction = FloorFriction(models, scenarios)  # set under each robot before every step
+        self.floor_friction = FloorFriction(models, scenarios)  # the friction under each robot, every step
         hold = sensing.hold_steps(s0) if sensing.held(s0) else 1
         # a law with state: one state per robot (arrays (N,)), advanced once an update (control/state.py)
         # (an estimated robot's is its own, in SensedBatch, as its single run's)
@@ -161,7 +161,8 @@ class BatchStepper:
 
     def run(self, nstep: int, t: float) -> None:
         """``nstep`` physics steps of every running robot, from time ``t``: one by one on the
-        numpy path; compiled, in one call (one a call on patches: the friction before each)."""
+        numpy path; compiled, in one call (on patches too, their friction set inside mj_step by the
+        contact filter; one a call, the friction set before each, where another filter is installed)."""
         if nstep <= 0:  # one physics step per sample: nothing between samples
             return
         if not self.compiled:

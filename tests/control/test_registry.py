@@ -78,6 +78,12 @@ def test_parameters_are_validated_for_their_law():
         scenario.from_dict({"controller": {"law": "los", "direction": 0.5}})
     with pytest.raises(ScenarioError, match="controller.sigma = 'fast': must be a number"):
         scenario.from_dict({"controller": {"law": "los", "sigma": "fast"}})
+    with pytest.raises(ScenarioError, match=r"controller.steer = 1.5: must be from 0 to 1 \(far off"):
+        scenario.from_dict({"controller": {"law": "los-momentum", "steer": 1.5}})
+    with pytest.raises(ScenarioError, match=r"controller.spin_share = 0.0: must be > 0"):
+        scenario.from_dict({"controller": {"law": "los-momentum", "spin_share": 0}})
+    for steer in (0.0, 1.0):  # both ends are the law's: no steering, all of the offset
+        scenario.from_dict({"controller": {"law": "los-momentum", "steer": steer}})
 
 
 def test_values_come_from_the_table_then_the_default_then_the_belief():

@@ -262,7 +262,6 @@ def callback(law: Law, plan: Plan = BODY) -> Any:
     cannot compile the law, saying what and where."""
     import numba  # lazily: 0.2 s to import
     from numba import types
-    from numba.extending import intrinsic
 
     from .. import so3
 
@@ -271,14 +270,7 @@ def callback(law: Law, plan: Plan = BODY) -> Any:
     mw_ = {f: off // 8 for f, off in layout.offsets("mjModel", layout.MODEL_FIELDS).items()}
     k = len(law.params)
 
-    @intrinsic
-    def as_doubles(typingctx, address):  # type: ignore[no-untyped-def]
-        sig = types.CPointer(types.float64)(types.uint64)
-
-        def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
-            return builder.inttoptr(args[0], context.get_value_type(types.CPointer(types.float64)))
-
-        return sig, codegen
+    as_doubles = layout.pointer_of(types.float64)
 
     fn = _jitted(law.function, numba, {})  # with the helpers of its module (los_budget's core)
     state = [types.UniTuple(types.float64, 3)] * (2 if law.uses_momentum else 1)  # w (and h)

@@ -125,7 +125,6 @@ def callback(law: Law, code: Any = None) -> Any:
     once any process compiled it. Raises CallbackError when numba cannot."""
     import numba
     from numba import types
-    from numba.extending import intrinsic
 
     from .. import so3
     from ..sensing import buffer, builtin, plugin
@@ -135,18 +134,6 @@ def callback(law: Law, code: Any = None) -> Any:
     dw_ = {f: off // 8 for f, off in layout.offsets("mjData", (*layout.DATA_FIELDS, "sensordata")).items()}
     mw_ = {f: off // 8 for f, off in layout.offsets("mjModel", layout.MODEL_FIELDS).items()}
     k = len(law.params)
-
-    def pointer(kind: Any) -> Any:
-        @intrinsic
-        def cast(typingctx, address):  # type: ignore[no-untyped-def]
-            sig = types.CPointer(kind)(types.uint64)
-
-            def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
-                return builder.inttoptr(args[0], context.get_value_type(types.CPointer(kind)))
-
-            return sig, codegen
-
-        return cast
 
     nuser = nuserdata()
     args = (", (0.0, 0.0, 0.0)" if law.uses_momentum else "") + "".join(f", u[{i}]" for i in range(k))
@@ -263,8 +250,8 @@ def callback(law: Law, code: Any = None) -> Any:
               + "".join(f"    {line}\n" for line in body))
     seen: dict[Any, Any] = {}
     fn = compiled._jitted(law.function, numba, seen)
-    functions = {"numba": numba, "np": np, "as_doubles": pointer(types.float64),
-                 "as_words": pointer(types.uint64),
+    functions = {"numba": numba, "np": np, "as_doubles": layout.pointer_of(types.float64),
+                 "as_words": layout.pointer_of(types.uint64),
                  "entries": numba.njit(so3.quat_entries, error_model="numpy"), "law": fn,
                  "read": compiled._jitted(buffer.read, numba, seen, _SENSING),
                  "update": compiled._jitted(code.update, numba, seen, _SENSING),

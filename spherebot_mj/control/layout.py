@@ -33,6 +33,25 @@ DATA_POINTERS = DATA_FIELDS[:-1]  # ``time`` is a double in the struct itself
 MODEL_FIELDS = ("nq", "nv", "nu", "nnumeric", "nnumericdata", "nuserdata", "numeric_data")
 
 
+def pointer_of(kind: Any) -> Any:
+    """A numba intrinsic that reads an address (``uint64``) as a ``CPointer(kind)``, for the
+    compiled code that reaches MuJoCo's arrays through the offsets above (numba imported here,
+    on first use)."""
+    from numba import types
+    from numba.extending import intrinsic
+
+    @intrinsic
+    def as_pointer(typingctx, address):  # type: ignore[no-untyped-def]
+        sig = types.CPointer(kind)(types.uint64)
+
+        def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+            return builder.inttoptr(args[0], context.get_value_type(types.CPointer(kind)))
+
+        return sig, codegen
+
+    return as_pointer
+
+
 def _ctype(t: Any, where: str) -> Any:
     kind = type(t).__name__
     if kind == "PointerType":

@@ -69,17 +69,7 @@ def _compiled() -> Any:
     from numba import types
     from numba.extending import intrinsic
 
-    def pointer_of(kind: Any) -> Any:
-        @intrinsic
-        def as_pointer(typingctx, address):  # type: ignore[no-untyped-def]
-            sig = types.CPointer(kind)(types.uint64)
-
-            def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
-                return builder.inttoptr(args[0], context.get_value_type(types.CPointer(kind)))
-
-            return sig, codegen
-
-        return as_pointer
+    pointer_of = layout.pointer_of
 
     @intrinsic
     def forward(typingctx, fn, m, d):  # type: ignore[no-untyped-def]

@@ -71,8 +71,8 @@ MUTATIONS = {
         "spherebot_mj/sim/ideal.py", "            if steps > budget * (solver.t + 0.5):",
         "            if False and steps > budget * (solver.t + 0.5):", ["tests/test_law_failures.py"]),
     "stale law: the cache keyed by its name, not its code": (
-        "spherebot_mj/control/registry.py", '    key = ("code", where, func, sha)',
-        '    key = ("code", where, func, "")', ["tests/control/test_registry.py"]),
+        "spherebot_mj/control/registry.py", '    key = ("code", where, func, sha, contract)',
+        '    key = ("code", where, func, "", contract)', ["tests/control/test_registry.py"]),
     "stale result: the package's source left out of the digest": (
         "spherebot_mj/validation/study.py",
         'PINNED = ("spherebot_mj", "spherebot_mj_source", "mujoco", "numpy", "scipy")',
@@ -118,12 +118,12 @@ MUTATIONS = {
         "spherebot_mj/ground.py", "    moment = (-mgr * (r11 * n2 - r21 * n1),",
         "    moment = (mgr * (r11 * n2 - r21 * n1),", GROUND),
     "patch: the shell's friction decides the contact (no priority for the floor)": (
-        "spherebot_mj/sim/model.py", "        spec.geom(FLOOR).priority = 1",
-        "        spec.geom(FLOOR).priority = 0", GROUND),
+        "spherebot_mj/sim/model.py", "            geom.priority = 1",
+        "            geom.priority = 0", GROUND),
     "patch: the floor's friction never set under the ball": (
         "spherebot_mj/sim/patches.py",
-        "            friction[0] = ground.friction_under(float(q[j, 0]), float(q[j, 1]), patches, mu)",
-        "            friction[0] = mu", GROUND),
+        "                friction[0] = under",
+        "                friction[0] = mu", GROUND),
     "patch: the contact filter held (no friction set under the ball inside mj_step)": (
         "spherebot_mj/sim/ground_step.py", "                t[HOLD] = 0.0",
         "                t[HOLD] = 1.0", GROUND),

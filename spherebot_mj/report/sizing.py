@@ -72,7 +72,7 @@ def section(cols: dict[str, np.ndarray], spec: dict[str, Any], figdir: Path, out
         passes = n > 0 and k / n >= TARGET
         if robust[(ia, w0, ts)] and best is None and n:
             best = (ia, w0, ts, k, n, lo, hi)
-        times = settle[m & ok]
+        times = settle[mf & ok]  # of those it counts: the feasible starts that met the claims
         times = times[np.isfinite(times)]
         when = f"{np.median(times):.0f} s ({times.min():.0f}–{times.max():.0f})" if times.size else "–"
         row = [f"{ia:g}", f"{w0:g}", f"{ia * w0:.3g}", f"{ts:g}"]

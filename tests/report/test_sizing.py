@@ -60,3 +60,21 @@ def test_the_rate_is_over_the_feasible_starts_and_the_settling_time_is_its_own_c
     del cols["feasible"]
     plain = "".join(sizing.section(cols, spec, tmp_path, tmp_path, grid_index, wilson))
     assert "axial inertia 0.005 kg m², no-load speed 300 rad/s" in plain and "20 of 20 runs" in plain
+
+
+def test_an_infeasible_start_that_met_the_claims_is_named_but_not_timed_with_the_feasible(tmp_path):
+    """The settling-time column is of the runs its cell counts, the feasible ones that met the
+    claims: an infeasible start that met them too (at the bound's edge) is flagged, not timed."""
+    n = 20
+    spec = {"grid": GRID, "n_random": n, "set": {}, "base": {"wheels": {}}}
+    feasible = np.ones(4 * n, bool)
+    feasible[n] = False  # the second cell's first start: beyond the bound, yet it met the claims
+    converged = np.ones(4 * n, bool)
+    settle = np.full(4 * n, 40.0)
+    settle[n] = 140.0
+    cols = {"run": np.arange(4 * n), "converged": converged, "wheels_within_limits": np.ones(4 * n, bool),
+            "feasible": feasible, "settling_time": settle,
+            "momentum_horizontal": np.linspace(0.0, 0.6, 4 * n), "horizontal_limit": np.full(4 * n, 0.49)}
+    html = "".join(sizing.section(cols, spec, tmp_path, tmp_path, grid_index, wilson))
+    assert "19/20 (1 infeasible met them!)" in html
+    assert "40 s (40–140)" not in html and html.count("40 s (40–40)") == 4

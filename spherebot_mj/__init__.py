@@ -27,7 +27,7 @@ from ._version import __version__
 _WHERE = {
     "load_scenario": "api.runs", "simulate": "api.runs", "metrics": "api.runs", "Metrics": "api.runs",
     "validate": "api.validation", "ValidationResult": "api.validation", "Verdict": "api.validation",
-    "DEFAULT_SCENARIOS": "api.validation",
+    "DEFAULT_SCENARIOS": "scenario.builtin",
     "render_frames": "api.media", "write_video": "api.media", "view": "video.viewer",
     "sweep": "api.sweeps", "load_sweep": "api.sweeps", "SweepTable": "api.sweeps",
     "Scenario": "scenario", "Trajectory": "sim.trajectory",
@@ -51,13 +51,14 @@ if TYPE_CHECKING:
     from .api.media import render_frames, write_video
     from .api.runs import Metrics, load_scenario, metrics, simulate
     from .api.sweeps import SweepTable, load_sweep, sweep
-    from .api.validation import DEFAULT_SCENARIOS, ValidationResult, Verdict, validate
+    from .api.validation import ValidationResult, Verdict, validate
     from .control.law import Law
     from .control.registry import names as laws
     from .control.registry import resolve as resolve_law
     from .control.state import law_state
     from .errors import EngineError, ScenarioError, SimulationError, SpecError, SpherebotError, UsageError
     from .scenario import Scenario
+    from .scenario.builtin import DEFAULT_SCENARIOS
     from .sim.trajectory import Trajectory
     from .video.viewer import ViewerError, view
 

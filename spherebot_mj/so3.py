@@ -83,15 +83,41 @@ def quat_to_matrix(q_in: ArrayLike) -> Array:
 def quat_from_matrix(R_in: ArrayLike) -> Array:
     """Unit quaternion (w, x, y, z) with w >= 0 of the rotation ``R`` (..., 3, 3).
 
-    Uses scipy's ``Rotation`` (which is x, y, z, w) and reorders.
+    scipy's ``Rotation.from_matrix`` (which is x, y, z, w), reordered: for rotations orthonormal
+    to 1e-12 its arithmetic written out in numpy (the largest of the trace and the diagonal
+    picks the formula, then the quaternion is normalized), bit for bit the same (tests/test_so3.py)
+    without importing ``scipy.spatial`` (a third of a second in every process that builds a
+    start); anything else (a matrix to project first, a reflection to refuse) goes to scipy.
     """
-    from scipy.spatial.transform import Rotation
-
     R: Array = np.asarray(R_in, dtype=float)
-    xyzw = Rotation.from_matrix(R.reshape(-1, 3, 3)).as_quat()
+    m = R.reshape(-1, 3, 3)
+    gram = m @ np.swapaxes(m, -1, -2)
+    if len(m) and np.all(np.abs(gram - np.eye(3)) <= 1e-12) and np.all(np.linalg.det(m) > 0):
+        xyzw = _xyzw_orthonormal(m)
+    else:
+        from scipy.spatial.transform import Rotation
+
+        xyzw = Rotation.from_matrix(m).as_quat()
     wxyz = xyzw[:, [3, 0, 1, 2]]
     wxyz *= np.where(wxyz[:, :1] < 0, -1.0, 1.0)
     return wxyz.reshape(R.shape[:-2] + (4,))
+
+
+def _xyzw_orthonormal(m: Array) -> Array:
+    """(N, 4) x, y, z, w of the rotations ``m`` (N, 3, 3), as scipy computes them."""
+    trace = m[:, 0, 0] + m[:, 1, 1] + m[:, 2, 2]
+    choice = np.argmax(np.stack([m[:, 0, 0], m[:, 1, 1], m[:, 2, 2], trace], axis=-1), axis=-1)[:, None]
+    a = [[m[:, i, j] for j in range(3)] for i in range(3)]
+    cases = (
+        (1 - trace + 2 * a[0][0], a[1][0] + a[0][1], a[2][0] + a[0][2], a[2][1] - a[1][2]),
+        (a[1][0] + a[0][1], 1 - trace + 2 * a[1][1], a[2][1] + a[1][2], a[0][2] - a[2][0]),
+        (a[2][0] + a[0][2], a[2][1] + a[1][2], 1 - trace + 2 * a[2][2], a[1][0] - a[0][1]),
+        (a[2][1] - a[1][2], a[0][2] - a[2][0], a[1][0] - a[0][1], 1 + trace),
+    )
+    quat = np.empty((len(m), 4))
+    for k, case in enumerate(cases):
+        quat = np.where(choice == k, np.stack(case, axis=-1), quat)
+    return quat / np.linalg.norm(quat, axis=-1, keepdims=True)
 
 
 def quat_multiply(p_in: ArrayLike, q_in: ArrayLike) -> Array:

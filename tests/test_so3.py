@@ -92,3 +92,27 @@ def test_orthonormalize_projects_to_nearest_rotation():
 def test_angle_between():
     np.testing.assert_allclose(so3.angle_between([0, 0, 1], [0, 0, -1]), np.pi)
     np.testing.assert_allclose(so3.angle_between([1, 0, 0], [1, 1e-9, 0]), 1e-9, rtol=1e-6)
+
+
+def test_quat_from_matrix_is_scipys_bit_for_bit_and_refers_the_rest_to_it():
+    """Orthonormal rotations (random ones, every axis's half turn, the built-in starts) get
+    scipy's quaternion to the last bit, without scipy.spatial; a matrix off SO(3) by more than
+    1e-12 is projected by scipy as before, and a reflection refused by it."""
+    from scipy.spatial.transform import Rotation
+
+    from spherebot_mj import scenario
+    from spherebot_mj.scenario.builtin import BUILTIN
+
+    def scipy_wxyz(R):
+        m = np.asarray(R, dtype=float).reshape(-1, 3, 3)
+        q = Rotation.from_matrix(m).as_quat()[:, [3, 0, 1, 2]]
+        return (q * np.where(q[:, :1] < 0, -1.0, 1.0)).reshape(np.shape(R)[:-2] + (4,))
+
+    starts = [np.array(scenario.load(name).initial.rotation) for name in BUILTIN]
+    turns = [np.diag(d) for d in ([1.0, -1.0, -1.0], [-1.0, 1.0, -1.0], [-1.0, -1.0, 1.0], [1.0, 1.0, 1.0])]
+    for R in (Rotation.random(20000, random_state=5).as_matrix(), np.array(starts), np.array(turns),
+              so3.expm(VECS[0]), so3.expm(VECS[:3]) + 1e-9):
+        got = so3.quat_from_matrix(R)
+        assert got.shape == np.shape(R)[:-2] + (4,) and np.array_equal(got, scipy_wxyz(R))
+    with pytest.raises(ValueError, match="determinant"):
+        so3.quat_from_matrix(np.diag([1.0, 1.0, -1.0]))

@@ -7,9 +7,9 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from ..api.validation import DEFAULT_SCENARIOS
 from ..errors import SpherebotError
 from ..scenario import REQUIRED_CHOICES
+from ..scenario.builtin import DEFAULT_SCENARIOS
 from ..sim.run import MODELS
 
 

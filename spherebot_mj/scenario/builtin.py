@@ -123,6 +123,17 @@ for _name, _base, _sensing in (("odometry-patch-paper-a", "patch-paper-a", _IMU)
                       "checks": {**BUILTIN[_base]["checks"], "required": ["no_warnings"]}}
 
 
+DEFAULT_SCENARIOS = ("paper-a", "paper-b", "los-a", "los-b", "wheels-paper-a", "wheels-paper-b",
+                     "wheels-los-a", "wheels-los-b", "slope-paper-a", "slope-los-a", "patch-paper-a",
+                     "odometry-patch-paper-a")
+"""What ``validate`` runs by default: the paper's two simulations under its own law, the same
+starts under the law that meets its line-of-sight claim, both again through reaction wheels
+(the paper's law, and the line-of-sight law within the wheels' budget), and the first start of
+both laws on a 5 degree slope, and the paper's law across a wet strip of friction 0.05, on the
+truth and with its law reading its own IMU and odometry (all three measured, not required: the
+proof is for level ground of one friction and an exact state)."""
+
+
 def builtin(name: str) -> Scenario:
     """A built-in scenario by name (see :data:`BUILTIN`)."""
     if name not in BUILTIN:

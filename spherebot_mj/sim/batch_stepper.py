@@ -239,6 +239,8 @@ class BatchStepper:
         if self.control is not None:
             self.control(self.steps)  # the control of the coming step, computed once (noise draws)
             self.pending = True
+        if self.floor_friction:  # as the single run: the friction under each ball first (the filter
+            self.floor_friction.apply(self.qpos)  # is held outside the steps; it set the last step's)
         self.batch.forward(ids=self.health.ids)
         self.recorder.at_sample = None
         self.health.law_status()  # the law at this sample's state (compiled): a failure stops it here

@@ -101,3 +101,16 @@ def test_another_contact_filter_keeps_the_python_path():
         assert mujoco.get_mjcb_contactfilter() is theirs
     finally:
         mujoco.set_mjcb_contactfilter(None)
+
+
+def test_the_batchs_forwarded_samples_read_the_friction_under_the_ball():
+    """RK4 (and every run's last sample) records from a forward at the sample's state, outside
+    the steps, where the filter is held: the batch sets the friction under each ball first, as
+    the single run does. A robot starting on the wet strip (friction 0.05) then uses at most its
+    friction at every sample (it measured 3.05 at the first, read with the dry floor's 1.0)."""
+    s = sb.load_scenario("patch-paper-a", **{"simulation.duration": 1.0, "simulation.integrator": "rk4"})
+    on_strip = s.replace(**{"initial.position": [2.0, 0.5]})  # the strip: 1.5 <= x < 3
+    r = engine.simulate_batch([s, on_strip])
+    assert np.nanmax(r.friction_utilization) <= 1.0 + 1e-6
+    single = sb.simulate(on_strip, model="mujoco")
+    assert single.extras["friction_utilization"][0] <= 1.0 + 1e-6

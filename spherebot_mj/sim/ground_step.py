@@ -187,8 +187,8 @@ class installed:  # noqa: N801 - used as a function: ``with installed() as ours`
         if self.ours:
             with _LOCK:
                 _USERS[0] -= 1
-                if _USERS[0] == 0:
-                    mujoco.set_mjcb_contactfilter(None)
+                if _USERS[0] == 0 and mujoco.get_mjcb_contactfilter() is compiled_filter():
+                    mujoco.set_mjcb_contactfilter(None)  # another's, installed since, stays
 
 
 class Session:
@@ -205,10 +205,13 @@ class Session:
         weakref.finalize(self, hook.__exit__)
 
     def __enter__(self) -> bool:
-        if self.ours:
+        # ours, and still the one installed (other code may have set its own since: then the
+        # caller sets the friction in Python, and that filter is left alone)
+        inside = self.ours and mujoco.get_mjcb_contactfilter() is compiled_filter()
+        if inside:
             for t in self.tables:
                 t[HOLD] = 0.0
-        return self.ours
+        return inside
 
     def __exit__(self, *exc: object) -> None:
         for t in self.tables:

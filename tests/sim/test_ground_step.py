@@ -114,3 +114,29 @@ def test_the_batchs_forwarded_samples_read_the_friction_under_the_ball():
     assert np.nanmax(r.friction_utilization) <= 1.0 + 1e-6
     single = sb.simulate(on_strip, model="mujoco")
     assert single.extras["friction_utilization"][0] <= 1.0 + 1e-6
+
+
+def test_a_filter_installed_by_other_code_mid_run_is_left_alone_and_the_friction_still_set():
+    """Installed at a run's first stepping call, the filter stays for the run; if other code
+    sets a contact filter of its own meanwhile, the next calls step on the Python path (the
+    friction still set, before each step), and the run's end leaves that filter in place."""
+    s = sb.load_scenario("patch-paper-a", **{"simulation.duration": 1.0})
+    m = M.compile_model(s)
+    f = patches.FloorFriction([m], [s])
+    with f.stepping() as inside:
+        assert inside and mujoco.get_mjcb_contactfilter() is ground_step.compiled_filter()
+
+    def theirs(m, d, g1, g2):
+        return 0
+
+    mujoco.set_mjcb_contactfilter(theirs)
+    try:
+        with f.stepping() as inside:
+            assert not inside  # the caller applies the friction itself
+        del f  # the run's end: its session collected
+        import gc
+
+        gc.collect()
+        assert mujoco.get_mjcb_contactfilter() is theirs
+    finally:
+        mujoco.set_mjcb_contactfilter(None)

@@ -134,8 +134,8 @@ class BatchRecorder:
                              spin_rate=self.spin_rate, normal=self.normal)
         diags = shaped_diagnostics.blocks(self.shaped, buf_q[:B], buf_v[:B], nthread=self.nthread)  # compiled
         for (j, *_), diag in zip(self.shaped, diags):  # off the plane: MuJoCo's contacts, as the single run
-            res["friction_utilization"][:, j], res["slip_speed"][:, j] = diag[:, 1], diag[:, 2]
-            res["penetration"][:, j] = diag[:, 3]
+            res["friction_utilization"][:, j], res["slip_speed"][:, j] = diag[:, 2], diag[:, 3]
+            res["penetration"][:, j] = diag[:, 4]
             res["normal_force_over_weight"][:, j] = diag[:, 0] / self.weight[j]
         for name, arr in res.items():
             arr[self.buf_dead[:B]] = np.nan

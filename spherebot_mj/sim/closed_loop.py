@@ -43,7 +43,7 @@ from ..control.law import check_start, failure_message, three_torques
 from ..control.state import Memory
 from ..errors import CallbackError, DivergenceError, LawError
 from ..scenario import Scenario
-from . import divergence, sensed
+from . import divergence, sensed, shaped_diagnostics
 from .diagnostics import DIAGNOSTICS as _DIAGNOSTICS
 from .diagnostics import ContactProbe
 from .hook import control_hook
@@ -249,18 +249,22 @@ def simulate(
     if tally is not None:
         rec["work"] = np.empty(n)
 
+    patched, step = bool(floor_friction), mujoco.mj_step
+
     def advance(nstep: int) -> bool:
         """nstep physics steps; False on a divergence: a reset (time off) or any warning.
         A law that failed (compiled: its status in userdata; Python: LawError) stops the run."""
         t_next = data.time
         for _ in range(nstep):
             t_next += dt  # as MuJoCo advances time
-        if per_step:
+        if not (per_step or patched):
+            step(model, data, nstep=nstep)
+        elif per_step:
             for _ in range(nstep):
                 floor_friction.apply(data.qpos)  # the friction under the ball (patches only)
                 mujoco.mj_step(model, data)
                 clock.step += 1
-        elif floor_friction:
+        else:
             with floor_friction.stepping() as inside:  # set inside mj_step (sim/ground_step.py)
                 if inside:
                     mujoco.mj_step(model, data, nstep=nstep)
@@ -268,8 +272,6 @@ def simulate(
                     for _ in range(nstep):
                         floor_friction.apply(data.qpos)
                         mujoco.mj_step(model, data)
-        else:
-            mujoco.mj_step(model, data, nstep=nstep)
         law_answered()
         return data.time == t_next and not any(warnings.tolist())
 
@@ -286,13 +288,18 @@ def simulate(
             mujoco.mj_forward(model, data)
 
     probe = ContactProbe(model, data, body=body)
+    # the same diagnostics compiled, into rec_diag's row (sim/shaped_diagnostics.py); None: in Python
+    fast = shaped_diagnostics.probe(model, data, rec_diag, body=body)
     rec_qpos, rec_qvel, rec_torque = rec["qpos"], rec["qvel"], rec["torque"]
     qpos_now, qvel_now, force_now = data.qpos, data.qvel, data.actuator_force  # live views
 
     def record(i: int, qvel: np.ndarray) -> None:
         rec_qvel[i] = qvel
         rec_torque[i] = force_now
-        rec_diag[i] = probe(qvel)
+        if fast is not None:
+            fast(qvel, i)
+        else:
+            rec_diag[i] = probe(qvel)
         if estimator is not None:
             rec["belief"][i] = sensed.belief_row(estimator)
         if memory is not None:  # the state the torque in force was computed with

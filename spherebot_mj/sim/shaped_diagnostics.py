@@ -1,4 +1,5 @@
-"""Contact diagnostics of robots on shaped ground (obstacles, bumps), compiled, for the batch.
+"""Contact diagnostics, compiled: of robots on shaped ground (obstacles, bumps) for the batch,
+and of the single run at every sample (:func:`probe`).
 
 Off the plane the batched engine cannot read the contacts from the accelerations (the contact
 normal is not the floor's), so at every sample it forwards each such robot's own model at the
@@ -10,6 +11,8 @@ model's table, :mod:`.ground_step`), calls MuJoCo's C ``mj_forward`` and ``mj_co
 through their addresses in the MuJoCo library, and computes the diagnostics with the very
 arithmetic of :func:`.diagnostics.contact_diagnostics` (the same operations in the same order,
 IEEE, no fused multiply-add): bit for bit with it (tests/sim/test_shaped_diagnostics.py).
+The single run reads the same at the derived fields its step left (no state written, no
+forward), a fifth of the Python probe's time a sample.
 
 The struct offsets come from ``mujoco.introspect`` (:mod:`spherebot_mj.control.layout`) and
 are checked on the data it runs on; the function addresses are arguments, so the compiled code
@@ -31,7 +34,8 @@ import numpy as np
 from ..control import cache, layout
 from . import ground_step
 
-NOUT = 4  # normal force (N), friction utilization, slip speed (m/s), deepest penetration (m)
+NOUT = 6  # as diagnostics.DIAGNOSTICS: normal force (N), |tangential force| (N), friction utilization,
+# slip speed (m/s), deepest penetration (m), contact count
 _COMPILED: list[Any] = []
 
 _D_POINTERS = ("qpos", "qvel", "xpos", "xmat", "contact")
@@ -141,7 +145,7 @@ def _compiled() -> Any:
 
 
 SOURCE = '''
-def diagnose(m, d, fns, qs, vs, body, out, force):
+def diagnose(m, d, fns, qs, vs, body, out, force, forwarded, at):
     mw = numba.carray(as_u64(m), (MLAST + 1,))
     dw = numba.carray(as_u64(d), (DLAST + 1,))
     di = numba.carray(as_i32(d), (2 * DLAST + 2,))
@@ -166,12 +170,13 @@ def diagnose(m, d, fns, qs, vs, body, out, force):
                     has = True
                     break
     fptr = force.ctypes.data
-    for b in range(qs.shape[0]):
-        for i in range(nq):
-            q[i] = qs[b, i]
-        for i in range(nv):
-            v[i] = vs[b, i]
-        if has:  # FloorFriction.apply: the friction under the centre, the last patch that holds it
+    for b in range(vs.shape[0]):
+        if forwarded:  # the state written, the friction under the ball set, then forwarded
+            for i in range(nq):
+                q[i] = qs[b, i]
+            for i in range(nv):
+                v[i] = vs[b, i]
+        if forwarded and has:  # FloorFriction.apply: the friction under the centre (the last patch's)
             x = q[0]
             y = q[1]
             ng = int(t[NGEOM])
@@ -184,18 +189,19 @@ def diagnose(m, d, fns, qs, vs, body, out, force):
                     break
             for i in range(ng):
                 fr[3 * int(t[HEAD + i])] = under
-        forward(fns[0], m, d)
+        if forwarded:
+            forward(fns[0], m, d)
         xp = numba.carray(as_f64(dw[D_XPOS] + np.uint64(24 * body)), (3,))
         r = numba.carray(as_f64(dw[D_XMAT] + np.uint64(72 * body)), (9,))
         cx = xp[0]
         cy = xp[1]
         cz = xp[2]
-        v1 = v[0]
-        v2 = v[1]
-        v3 = v[2]
-        b1 = v[3]
-        b2 = v[4]
-        b3 = v[5]
+        v1 = vs[b, 0]
+        v2 = vs[b, 1]
+        v3 = vs[b, 2]
+        b1 = vs[b, 3]
+        b2 = vs[b, 4]
+        b3 = vs[b, 5]
         w1 = r[0] * b1 + r[1] * b2 + r[2] * b3
         w2 = r[3] * b1 + r[4] * b2 + r[5] * b3
         w3 = r[6] * b1 + r[7] * b2 + r[8] * b3
@@ -244,20 +250,21 @@ def diagnose(m, d, fns, qs, vs, body, out, force):
             if -cf[CDIST] > depth:
                 depth = -cf[CDIST]
         ftn = np.sqrt(ftx * ftx + fty * fty + ftz * ftz)
-        out[b, 0] = fn
-        out[b, 1] = ftn / limit if fn > 0 and limit > 0 else NAN
-        out[b, 2] = NAN if count == 0 else slip
-        out[b, 3] = depth
+        out[at + b, 0] = fn
+        out[at + b, 1] = ftn
+        out[at + b, 2] = ftn / limit if fn > 0 and limit > 0 else NAN
+        out[at + b, 3] = NAN if count == 0 else slip
+        out[at + b, 4] = depth
+        out[at + b, 5] = count
 '''
 
 
 def diagnose(model: mujoco.MjModel, data: mujoco.MjData, qpos: np.ndarray, qvel: np.ndarray, *,
              body: int) -> np.ndarray:
-    """(B, :data:`NOUT`): normal force (N), friction utilization, slip speed (m/s) and deepest
-    penetration (m) of :func:`.diagnostics.contact_diagnostics`, at each of the B states
-    ``qpos`` (B, nq), ``qvel`` (B, nv), each forwarded in ``data`` (which is left at the last)
-    with the friction under the ball set first where ``model`` has patches. Raises
-    RuntimeError where the layout does not hold (the caller then does it in Python)."""
+    """(B, :data:`NOUT`): :func:`.diagnostics.contact_diagnostics`, its six in its order, at
+    each of the B states ``qpos`` (B, nq), ``qvel`` (B, nv), each forwarded in ``data`` (which
+    is left at the last) with the friction under the ball set first where ``model`` has
+    patches. Raises RuntimeError where the layout does not hold (the caller then does it in Python)."""
     check(model, data)
     fn = _compiled()
     if not _FNS:
@@ -265,8 +272,31 @@ def diagnose(model: mujoco.MjModel, data: mujoco.MjData, qpos: np.ndarray, qvel:
     out = np.empty((len(qpos), NOUT))
     fn(np.uint64(model._address), np.uint64(data._address), _FNS[0],
        np.ascontiguousarray(qpos, dtype=float), np.ascontiguousarray(qvel, dtype=float), int(body), out,
-       np.zeros(6))
+       np.zeros(6), True, 0)
     return out
+
+
+def probe(model: mujoco.MjModel, data: mujoco.MjData, out: np.ndarray, *, body: int) -> Any:
+    """The single run's :class:`.diagnostics.ContactProbe`, compiled: ``at(qvel, i)`` writes
+    the diagnostics at the derived fields ``data`` holds, the ball's velocity ``qvel`` (nv,),
+    into row i of ``out`` (n, :data:`NOUT`), bit for bit those of the probe
+    (tests/sim/test_shaped_diagnostics.py); None where it cannot run (the layout, numba)."""
+    try:
+        check(model, data)
+        fn = _compiled()
+    except (RuntimeError, ImportError):
+        return None
+    if not _FNS:
+        _FNS.append(np.array([*_addresses(), _pow_address()], dtype=np.uint64))
+    if out.dtype != np.float64 or not out.flags.c_contiguous or out.shape[1:] != (NOUT,):
+        raise ValueError(f"out must be a C-contiguous float64 array (n, {NOUT})")
+    m, d, fns = np.uint64(model._address), np.uint64(data._address), _FNS[0]
+    none, force = np.empty((1, 0)), np.zeros(6)  # no states to write; mj_contactForce's six
+
+    def at(qvel: np.ndarray, i: int) -> None:
+        fn(m, d, fns, none, qvel.reshape(1, -1), body, out, force, False, i)
+
+    return at
 
 
 _FNS: list[np.ndarray] = []
@@ -313,8 +343,7 @@ def block(model: mujoco.MjModel, data: mujoco.MjData, friction: Any, qpos: np.nd
         data.qpos[:], data.qvel[:] = qpos[b], qvel[b]
         friction.apply(data.qpos)
         mujoco.mj_forward(model, data)
-        fn, _, util, slip, depth, _ = contact_diagnostics(model, data, 0.0, data.qvel, body=body)
-        out[b] = fn, util, slip, depth
+        out[b] = contact_diagnostics(model, data, 0.0, data.qvel, body=body)
     return out
 
 

@@ -17,8 +17,8 @@ from spherebot_mj.sim.hook import control_hook
 def test_the_compiled_diagnostics_are_pythons_at_every_state_of_a_run():
     """Over bumps in a patch (the friction under the ball set before each forward), at every
     sample of a 12 s run that climbs them: the six diagnostics (forces, friction use, slip,
-    depth, contacts) of the compiled block equal those of mj_forward and contact_diagnostics in Python, NaN where
-    off the floor included; and the run met the bumps (several contacts, slip)."""
+    depth, contacts) of the compiled block equal those of mj_forward and contact_diagnostics in
+    Python, NaN where off the floor included; and the run met the bumps (several contacts, slip)."""
     s = sb.load_scenario("rough-los-a", **{"simulation.duration": 12.0,
                                             "ground.patches": [[1.0, -5.0, 3.5, 5.0, 0.05]]})
     tr = sb.simulate(s, model="mujoco")

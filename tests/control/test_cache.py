@@ -64,13 +64,14 @@ def test_an_edited_law_is_compiled_anew(tmp_path):
     law_file = tmp_path / "my_law.py"
     law_file.write_text("def my_law(x, y, R, w):\n    return (0.5, 0.0, 0.0)\n")
     a_origin, a = _run(tmp_path, "my_law.py:my_law", "a", cache_dir=where)
+    files = set(Path(where).glob("*/callback_*.py"))  # the law's, and the run's compiled diagnostics
     law_file.write_text("def my_law(x, y, R, w):\n    return (0.0, 0.5, 0.0)\n")
     b_origin, b = _run(tmp_path, "my_law.py:my_law", "b", cache_dir=where)
     assert (a_origin, b_origin) == ("compiled, cached", "compiled, cached")
     # a torque about body x rolls the ball along -y at first, about body y along +x: the edit ran
     da, db = a["position"][-1] - a["position"][0], b["position"][-1] - b["position"][0]
     assert da[1] < -1e-3 < 1e-3 < db[0], (da, db)
-    assert len(list(Path(where).glob("*/callback_*.py"))) == 2
+    assert len(set(Path(where).glob("*/callback_*.py")) - files) == 1  # the edited law's, anew
 
 
 def test_no_cache_where_the_folder_cannot_be_written(tmp_path, monkeypatch):

@@ -262,16 +262,16 @@ def simulate(
         elif per_step:
             for _ in range(nstep):
                 floor_friction.apply(data.qpos)  # the friction under the ball (patches only)
-                mujoco.mj_step(model, data)
+                step(model, data)
                 clock.step += 1
         else:
             with floor_friction.stepping() as inside:  # set inside mj_step (sim/ground_step.py)
                 if inside:
-                    mujoco.mj_step(model, data, nstep=nstep)
+                    step(model, data, nstep=nstep)
                 else:  # another contact filter is installed: set in Python, one step a call
                     for _ in range(nstep):
                         floor_friction.apply(data.qpos)
-                        mujoco.mj_step(model, data)
+                        step(model, data)
         law_answered()
         return data.time == t_next and not any(warnings.tolist())
 
@@ -287,16 +287,16 @@ def simulate(
         with Paused(data, tally):
             mujoco.mj_forward(model, data)
 
-    probe = ContactProbe(model, data, body=body)
-    # the same diagnostics compiled, into rec_diag's row (sim/shaped_diagnostics.py); None: in Python
+    # the contact diagnostics compiled, into rec_diag's row (sim/shaped_diagnostics.py); else in Python
     fast = shaped_diagnostics.probe(model, data, rec_diag, body=body)
+    probe = ContactProbe(model, data, body=body) if fast is None else None
     rec_qpos, rec_qvel, rec_torque = rec["qpos"], rec["qvel"], rec["torque"]
     qpos_now, qvel_now, force_now = data.qpos, data.qvel, data.actuator_force  # live views
 
     def record(i: int, qvel: np.ndarray) -> None:
         rec_qvel[i] = qvel
         rec_torque[i] = force_now
-        if fast is not None:
+        if probe is None:
             fast(qvel, i)
         else:
             rec_diag[i] = probe(qvel)
@@ -316,7 +316,8 @@ def simulate(
             qvel, t_i = qvel_now.copy(), data.time
             try:
                 if i == n - 1 or rk4:
-                    floor_friction.apply(data.qpos)
+                    if patched:
+                        floor_friction.apply(data.qpos)
                     forward()
                     law_answered()  # the law at this sample's state, before it is recorded
                     record(i, qvel)

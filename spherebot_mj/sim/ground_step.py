@@ -31,6 +31,8 @@ Python before each step (:class:`Session` clears the flag for each call and sets
 from __future__ import annotations
 
 import ctypes
+import re
+import textwrap
 import threading
 import types as _types
 import weakref
@@ -87,6 +89,27 @@ def views(model: mujoco.MjModel) -> np.ndarray | None:
 
 _LOCK = threading.Lock()
 _USERS = [0]
+# The friction under the ball from a model's table (the rule of ground.friction_under: the last
+# patch that holds (x, y), else the floor's): numba source, spliced into each compiled source
+# that sets it (this filter, and sim/shaped_diagnostics.py), where ``t`` is the table and x, y
+# the centre; it leaves ``under`` and ``ng``, the number of geoms it applies to.
+UNDER = """ng = int(t[NGEOM])
+base = HEAD + ng + 1
+under = t[MU]
+for p in range(int(t[HEAD + ng]) - 1, -1, -1):  # the last that holds it
+    o = base + 5 * p
+    if x >= t[o] and x < t[o + 2] and y >= t[o + 1] and y < t[o + 3]:
+        under = t[o + 4]
+        break
+"""
+
+
+def with_under(source: str) -> str:
+    """``source`` with each line ``<<UNDER k>>`` replaced by :data:`UNDER` indented by k spaces."""
+    return re.sub(r"^<<UNDER (\d+)>>\n", lambda m: textwrap.indent(UNDER, " " * int(m.group(1))), source,
+                  flags=re.M)
+
+
 _FILTER: list[Any] = []  # the compiled filter, once per process (and from the disk cache)
 
 
@@ -134,14 +157,7 @@ def ground_filter(m, d, g1, g2):
                             q = numba.carray(as_doubles(dq[QPOS]), (2,))
                             x = q[0]
                             y = q[1]
-                            ng = int(t[NGEOM])
-                            base = HEAD + ng + 1
-                            under = t[MU]
-                            for p in range(int(t[HEAD + ng]) - 1, -1, -1):  # the last that holds it
-                                o = base + 5 * p
-                                if x >= t[o] and x < t[o + 2] and y >= t[o + 1] and y < t[o + 3]:
-                                    under = t[o + 4]
-                                    break
+<<UNDER 28>>
                             fr = numba.carray(as_doubles(mw[GEOM_FRICTION]), (3 * ngeom,))
                             for i in range(ng):
                                 fr[3 * int(t[HEAD + i])] = under
@@ -151,6 +167,7 @@ def ground_filter(m, d, g1, g2):
         return 1  # MuJoCo's own filter: neither contype meets the other's conaffinity
     return 0
 '''
+    source = with_under(source)
     constants["NGEOM_"] = constants.pop("NGEOM")  # mjModel.ngeom's word
     constants["NGEOM"] = NGEOM  # the table's word
     scope = {"numba": numba, "np": np, "as_doubles": pointer_of(types.float64),

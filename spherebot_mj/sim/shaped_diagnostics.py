@@ -132,7 +132,7 @@ def _compiled() -> Any:
                  "HEAD": ground_step.HEAD,
                  **{"D_" + f.upper(): w for f, w in dw.items()},
                  **{"M_" + f.upper(): w for f, w in mw.items()}}
-    source = SOURCE
+    source = ground_step.with_under(SOURCE)
     scope = {"numba": numba, "np": np, "as_f64": pointer_of(types.float64), "as_i32": pointer_of(types.int32),
              "as_u64": pointer_of(types.uint64), "forward": forward, "contact_force": contact_force,
              "power": power, "NAN": float("nan"), **constants}
@@ -179,14 +179,7 @@ def diagnose(m, d, fns, qs, vs, body, out, force, forwarded, at):
         if forwarded and has:  # FloorFriction.apply: the friction under the centre (the last patch's)
             x = q[0]
             y = q[1]
-            ng = int(t[NGEOM])
-            base = HEAD + ng + 1
-            under = t[MU]
-            for p in range(int(t[HEAD + ng]) - 1, -1, -1):
-                o = base + 5 * p
-                if x >= t[o] and x < t[o + 2] and y >= t[o + 1] and y < t[o + 3]:
-                    under = t[o + 4]
-                    break
+<<UNDER 12>>
             for i in range(ng):
                 fr[3 * int(t[HEAD + i])] = under
         if forwarded:
@@ -265,12 +258,9 @@ def diagnose(model: mujoco.MjModel, data: mujoco.MjData, qpos: np.ndarray, qvel:
     each of the B states ``qpos`` (B, nq), ``qvel`` (B, nv), each forwarded in ``data`` (which
     is left at the last) with the friction under the ball set first where ``model`` has
     patches. Raises RuntimeError where the layout does not hold (the caller then does it in Python)."""
-    check(model, data)
-    fn = _compiled()
-    if not _FNS:
-        _FNS.append(np.array([*_addresses(), _pow_address()], dtype=np.uint64))
+    fn, fns = _ready(model, data)
     out = np.empty((len(qpos), NOUT))
-    fn(np.uint64(model._address), np.uint64(data._address), _FNS[0],
+    fn(np.uint64(model._address), np.uint64(data._address), fns,
        np.ascontiguousarray(qpos, dtype=float), np.ascontiguousarray(qvel, dtype=float), int(body), out,
        np.zeros(6), True, 0)
     return out
@@ -282,21 +272,28 @@ def probe(model: mujoco.MjModel, data: mujoco.MjData, out: np.ndarray, *, body: 
     into row i of ``out`` (n, :data:`NOUT`), bit for bit those of the probe
     (tests/sim/test_shaped_diagnostics.py); None where it cannot run (the layout, numba)."""
     try:
-        check(model, data)
-        fn = _compiled()
+        fn, fns = _ready(model, data)
     except (RuntimeError, ImportError):
         return None
-    if not _FNS:
-        _FNS.append(np.array([*_addresses(), _pow_address()], dtype=np.uint64))
     if out.dtype != np.float64 or not out.flags.c_contiguous or out.shape[1:] != (NOUT,):
         raise ValueError(f"out must be a C-contiguous float64 array (n, {NOUT})")
-    m, d, fns = np.uint64(model._address), np.uint64(data._address), _FNS[0]
+    m, d = np.uint64(model._address), np.uint64(data._address)
     none, force = np.empty((1, 0)), np.zeros(6)  # no states to write; mj_contactForce's six
 
     def at(qvel: np.ndarray, i: int) -> None:
         fn(m, d, fns, none, qvel.reshape(1, -1), body, out, force, False, i)
 
     return at
+
+
+def _ready(model: mujoco.MjModel, data: mujoco.MjData) -> tuple[Any, np.ndarray]:
+    """The compiled function and the C functions it calls (mj_forward, mj_contactForce, pow),
+    once the layout holds on ``data``; RuntimeError or ImportError where it cannot run."""
+    check(model, data)
+    fn = _compiled()
+    if not _FNS:
+        _FNS.append(np.array([*_addresses(), _pow_address()], dtype=np.uint64))
+    return fn, _FNS[0]
 
 
 _FNS: list[np.ndarray] = []
@@ -330,7 +327,7 @@ def block(model: mujoco.MjModel, data: mujoco.MjData, friction: Any, qpos: np.nd
     (:class:`.patches.FloorFriction`) at the B states ``qpos`` (B, nq), ``qvel`` (B, nv); where
     it cannot run (a MuJoCo whose layout differs, no numba), the same in Python, one
     ``mj_forward`` and :func:`.diagnostics.contact_diagnostics` a state."""
-    from .diagnostics import contact_diagnostics
+    from .diagnostics import ContactProbe
     from .model import BODY
 
     body = model.body(BODY).id
@@ -339,11 +336,12 @@ def block(model: mujoco.MjModel, data: mujoco.MjData, friction: Any, qpos: np.nd
     except (RuntimeError, ImportError):
         pass
     out = np.empty((len(qpos), NOUT))
+    probe = ContactProbe(model, data, body=body)
     for b in range(len(qpos)):
         data.qpos[:], data.qvel[:] = qpos[b], qvel[b]
         friction.apply(data.qpos)
         mujoco.mj_forward(model, data)
-        out[b] = contact_diagnostics(model, data, 0.0, data.qvel, body=body)
+        out[b] = probe(data.qvel)
     return out
 
 

@@ -22,7 +22,7 @@ import numpy as np  # noqa: E402
 
 from ..control import registry  # noqa: E402
 from ..sweeps import worst  # noqa: E402
-from ..sweeps.runner import C_ENGINE  # noqa: E402
+from ..sweeps.runner import C_ENGINE, EXCLUSIONS  # noqa: E402
 from ..sweeps.spec import spec_toml  # noqa: E402
 from . import belief_sweep, sizing, slope_belief  # noqa: E402
 from .page import CSS, esc, img, num, table  # noqa: E402
@@ -45,8 +45,8 @@ def load_table(path: Path) -> dict[str, np.ndarray]:
     cols: dict[str, np.ndarray] = {}
     for key in rows[0]:
         vals = [r[key] for r in rows]
-        if all(v in ("True", "False") for v in vals):
-            cols[key] = np.array([v == "True" for v in vals])
+        if all(v in ("True", "False", "") for v in vals) and any(vals):
+            cols[key] = np.array([v == "True" for v in vals])  # a blank (a row without it): False
         else:
             try:
                 cols[key] = np.array([float(v) if v != "" else np.nan for v in vals])
@@ -227,12 +227,11 @@ def _failures_html(cols: dict[str, np.ndarray], spec: dict[str, Any],
         reasons["slipped (not slip-free)"] = ~cols["slip_free"].astype(bool)
         reasons.update(_ground_reasons(cols, spec))
         if "wheels_within_limits" in cols:
-            reasons["a wheel past 95 % of its no-load speed"] = ~cols["wheels_within_limits"].astype(bool)
+            reasons[EXCLUSIONS["speed"]] = ~cols["wheels_within_limits"].astype(bool)
         if "saturation_holds" in cols:
-            reasons["a motor at its limit in more than half of the last quarter"] = (
-                ~cols["saturation_holds"].astype(bool) & ~stopped)
+            reasons[EXCLUSIONS["saturation"]] = ~cols["saturation_holds"].astype(bool) & ~stopped
         if "contact_physical" in cols:
-            reasons["a contact artefact (checks/artefacts.py: deep penetration, a force spike, contact "
+            reasons[f"{EXCLUSIONS['contact']} (checks/artefacts.py: deep penetration, a force spike, contact "
                     "lost on a plane)"] = ~cols["contact_physical"].astype(bool) & ~stopped
         rows = [[esc(k), f"{int((m & failed).sum())} of {n_failed}",
                  f"{int((m & ~failed).sum())} of {len(failed) - n_failed}"] for k, m in reasons.items()]

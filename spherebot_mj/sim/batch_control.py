@@ -70,9 +70,9 @@ class NumpyControl:
             return  # zero-order hold: ctrl keeps the last update's torque
         x, y, quat, w, speeds = self._measured()
         R = so3.quat_entries(*quat)
-        running = int(self.health.active.sum())
+        running = np.count_nonzero(self.health.active)
         tau = self._torques(step, x, y, R, w, speeds)
-        if int(self.health.active.sum()) != running:
+        if np.count_nonzero(self.health.active) != running:
             self.health.refresh()  # only when this step failed a robot (fail() already updated active)
         self._drive(tau, w, speeds)
 
@@ -154,9 +154,10 @@ class NumpyControl:
             cmd = np.empty((k, self.robots))
             # the measured state: the law's w (noise included), the wheels' speeds
             wheels_math.command(tau[0], tau[1], tau[2], w[0], w[1], w[2], speeds, self.wheel_data, k, cmd)
-            for i in range(k):  # robots that failed: each motor's zero-torque voltage, as compiled
-                idle = self.qvel.T[6 + i] * self.wheel_data[1 + wheels_math.WHEEL * i + 9]
-                cmd[i, ~active] = idle[~active]
+            stopped = ~active
+            for i in range(k) if stopped.any() else ():  # failed robots: each motor's zero-torque voltage
+                gain = self.wheel_data[1 + wheels_math.WHEEL * i + 9]
+                cmd[i, stopped] = self.qvel.T[6 + i, stopped] * gain[stopped]
             c[:] = cmd
         else:
             c[0], c[1], c[2] = tau

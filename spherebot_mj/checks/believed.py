@@ -23,11 +23,11 @@ def errors(tr: Trajectory) -> dict[str, np.ndarray]:
             "line_of_sight": los_error(measures.los_tilt_deg(Rb), tr.scenario.los_direction)}
 
 
-def claims(tr: Trajectory) -> dict[str, tuple[bool, float]]:
+def claims(tr: Trajectory, errs: dict[str, np.ndarray] | None = None) -> dict[str, tuple[bool, float]]:
     """Per claim, (holds, largest error over the tail) as the robot judges it from its belief:
-    the :func:`errors` judged as :func:`spherebot_mj.checks.claims.judge` judges the truth
-    (the same tail and tolerances)."""
+    the :func:`errors` (``errs``, where the caller has them already) judged as
+    :func:`spherebot_mj.checks.claims.judge` judges the truth (the same tail and tolerances)."""
     ch = tr.scenario.checks
     tol = {"position": ch.position_tolerance, "spin": ch.spin_tolerance,
            "line_of_sight": ch.los_tolerance_deg}
-    return {c: judge(tr.t, err, tol[c], ch) for c, err in errors(tr).items()}
+    return {c: judge(tr.t, err, tol[c], ch) for c, err in (errors(tr) if errs is None else errs).items()}

@@ -50,7 +50,7 @@ def columns(s: Any, results: Any, j: int, ok: bool, *, converged: bool) -> dict[
     tr = trajectory(s, results, j)
     gap = belief.gap(tr)
     errors = believed.errors(tr)
-    verdicts = believed.claims(tr)
+    verdicts = believed.claims(tr, errors)
     believes = {c: verdicts[c][0] for c in CLAIMS}
     believes_converged = all(believes[c] for c in s.law.guarantees)
     Rb = tr.extras["belief_rotation"][-1]

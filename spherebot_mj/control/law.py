@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ScenarioError
-from .state import Memory, declaration
+from .state import NO_MOMENTUM, Memory, declaration
 
 # filled from what the controller believes: the robot's radius, mass and inertia, what its
 # actuators can give (torque_budget N m, momentum_budget N m s), the floor's normal (its
@@ -46,7 +46,6 @@ STATE_ARGS = ("x", "y", "R", "w")
 # what a law may ask for by name, right after w: the wheels' axial momentum h (3, N m s, body
 # frame; zeros for a robot without wheels), to manage the momentum its torque costs them
 MOMENTUM = "wheel_momentum"
-NO_MOMENTUM = (0.0, 0.0, 0.0)
 
 
 @dataclass(frozen=True)

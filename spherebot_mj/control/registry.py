@@ -51,6 +51,7 @@ from .los_integral import los_integral
 from .los_momentum import los_momentum
 from .los_slope import los_slope
 from .paper import torque_law
+from .state import DECLARED
 
 # what the line-of-sight laws believe of the robot, and their loops' gains
 _ROBOT = (Param("radius"), Param("mass"), Param("J1"), Param("J2"), Param("J3"))
@@ -65,6 +66,9 @@ _BUDGETED = (
     Param("kw", 8.0, "1/s, inner-loop gain on w - w_d", positive=True),
     Param("direction", 1.0, "+1: Z_b onto +Z_i; -1: onto -Z_i", choices=(1.0, -1.0)),
 )
+
+# los-integral's state, its names and start, as its @law_state declares them
+_INTEGRAL_STATE: tuple[tuple[str, ...], tuple[float, ...]] = getattr(los_integral, DECLARED)
 
 BUILTIN: dict[str, Law] = {
     "paper": Law(
@@ -123,7 +127,8 @@ BUILTIN: dict[str, Law] = {
     ),
     "los-integral": Law(
         name="los-integral", function=los_integral, builtin=True, spin="s", direction="direction",
-        guarantees=("position", "spin", "line_of_sight"), state_names=("ix", "iy"), state0=(0.0, 0.0),
+        guarantees=("position", "spin", "line_of_sight"), state_names=_INTEGRAL_STATE[0],
+        state0=_INTEGRAL_STATE[1],
         summary="the line-of-sight law with integral action on the position error (a law with state): "
                 "a triple pole at -sigma; it holds the target on a slope it does not know",
         params=(*_ROBOT,

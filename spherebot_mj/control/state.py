@@ -37,7 +37,7 @@ if TYPE_CHECKING:  # law imports this module (its start's probe): no import back
     from .law import Law
 
 DECLARED = "__spherebot_law_state__"  # (names, initial) on a declared function (law.from_function)
-NO_MOMENTUM = (0.0, 0.0, 0.0)  # as law.NO_MOMENTUM
+NO_MOMENTUM = (0.0, 0.0, 0.0)  # a robot without wheels' momentum (law.py re-exports it)
 _STATE = "state"  # the parameter, right after w (after wheel_momentum), that receives the state
 
 

@@ -44,8 +44,14 @@ def command(t1, t2, t3, w1, w2, w3, W, p, k, c):  # type: ignore[no-untyped-def]
     voltage, c_i = u_i / gain + W_i / W0, for which the DC motor (:func:`motor`) delivers
     u_i while it can; ideal motors have gain 1 and 1 / W0 = 0 (c_i = u_i).
     """
-    comp = p[0]
     h1, h2, h3 = momentum(w1, w2, w3, W, p, k)
+    command_at(t1, t2, t3, w1, w2, w3, W, h1, h2, h3, p, k, c)
+
+
+def command_at(t1, t2, t3, w1, w2, w3, W, h1, h2, h3, p, k, c):  # type: ignore[no-untyped-def]
+    """:func:`command` given the wheels' momentum h = (h1, h2, h3) (:func:`momentum`), for a
+    caller that has it already."""
+    comp = p[0]
     f1 = 0.0 * w1
     f2 = 0.0 * w1
     f3 = 0.0 * w1
@@ -80,6 +86,11 @@ def shell_torque(q, w1, w2, w3, W, p, k):  # type: ignore[no-untyped-def]
     motor torques ``q`` (k): -sum_i (q_i - b W_i) a_i - w x h. Equal to the law's torque
     while the motors deliver what was asked and the drive compensates."""
     h1, h2, h3 = momentum(w1, w2, w3, W, p, k)
+    return shell_torque_at(q, w1, w2, w3, W, h1, h2, h3, p, k)
+
+
+def shell_torque_at(q, w1, w2, w3, W, h1, h2, h3, p, k):  # type: ignore[no-untyped-def]
+    """:func:`shell_torque` given the wheels' momentum h = (h1, h2, h3) (:func:`momentum`)."""
     s1 = -(w2 * h3 - w3 * h2)
     s2 = -(w3 * h1 - w1 * h3)
     s3 = -(w1 * h2 - w2 * h1)

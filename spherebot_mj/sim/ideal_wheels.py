@@ -64,18 +64,22 @@ class Plant:
                 for i in range(self.k)]
 
     def motors(self, tau: tuple[float, float, float], w: tuple[float, float, float],
-               W: list[float]) -> list[float]:
-        """q (k), N m: what the motors deliver for the law's body torque ``tau``."""
+               W: list[float], h: tuple[float, float, float]) -> list[float]:
+        """q (k), N m: what the motors deliver for the law's body torque ``tau``, the wheels'
+        momentum being ``h`` (:meth:`momentum`)."""
         c = [0.0] * self.k
-        wm.command(tau[0], tau[1], tau[2], w[0], w[1], w[2], W, self.p, self.k, c)
+        wm.command_at(tau[0], tau[1], tau[2], w[0], w[1], w[2], W, h[0], h[1], h[2], self.p, self.k, c)
         return [wm.motor(c[i], W[i], self.gain, self.bias, self.limit) for i in range(self.k)]
 
     def accelerations(self, R: tuple[float, ...], w: tuple[float, float, float], W: list[float],
-                      q: list[float]) -> tuple[np.ndarray, list[float]]:
-        """(w' (3), h' (k)) for motor torques ``q``."""
-        s1, s2, s3 = wm.shell_torque(q, w[0], w[1], w[2], W, self.p, self.k)
-        wv = np.array(w)
-        b = np.array([s1, s2, s3]) - np.cross(wv, self.Ic @ wv)
+                      q: list[float], h: tuple[float, float, float]) -> tuple[np.ndarray, list[float]]:
+        """(w' (3), h' (k)) for motor torques ``q``, the wheels' momentum being ``h``."""
+        w1, w2, w3 = w
+        s1, s2, s3 = wm.shell_torque_at(q, w1, w2, w3, W, h[0], h[1], h[2], self.p, self.k)
+        c1, c2, c3 = (self.Ic @ np.array(w)).tolist()
+        # s - w x I_c w, the cross product written out (numpy's np.cross, bit for bit, without
+        # its cost: this runs at every call of the solver)
+        b = np.array([s1 - (w2 * c3 - w3 * c2), s2 - (w3 * c1 - w1 * c3), s3 - (w1 * c2 - w2 * c1)])
         if self.slope is None:
             n = np.array(R[6:9])
         else:
@@ -101,10 +105,11 @@ def rhs_factory(scenario: Scenario, mass: float, *, memory: Any = None
         R = tuple(v[2:11])
         w = (v[11], v[12], v[13])
         W = plant.speeds(w, v[14:])
-        tau = answered(name, law, t, px, py, R, w, values, plant.momentum(w, W))
+        hw = plant.momentum(w, W)
+        tau = answered(name, law, t, px, py, R, w, values, hw)
         assert tau is not None  # strict: a failure raised
-        q = plant.motors(tau, w, W)
-        wdot, hdot = plant.accelerations(R, w, W, q)
+        q = plant.motors(tau, w, W, hw)
+        wdot, hdot = plant.accelerations(R, w, W, q, hw)
         r11, r12, r13, r21, r22, r23, r31, r32, r33 = R
         w1, w2, w3 = w
         if plant.slope is None:
@@ -157,8 +162,8 @@ def record(scenario: Scenario, mass: float, R: np.ndarray, omega: np.ndarray, h:
             tau = answered(gains.law.name, law, float(t[i]), xi, yi, Ri, w, hi, strict=strict)
         if tau is None:
             continue
-        qi = plant.motors(tau, w, Wi)
+        qi = plant.motors(tau, w, Wi, hi)
         q[i] = qi
-        wdot[i] = plant.accelerations(Ri, w, Wi, qi)[0]
+        wdot[i] = plant.accelerations(Ri, w, Wi, qi, hi)[0]
     torque = wheels.equivalent_torque(omega, W, q, scenario)
     return {"torque": torque, "wheel_speed": W, "motor_torque": q, "angular_acceleration": wdot}

@@ -12,10 +12,20 @@ from ..errors import SpecError
 from ..paths import under
 from .builtin import BUILTIN
 from .plan import SweepSpec
-from .runner import SweepError, run
 from .spec import load
 
 __all__ = ["BUILTIN", "SpecError", "SweepError", "SweepSpec", "keep_runs", "load", "run", "worst"]
+
+
+def __getattr__(name: str) -> Any:
+    """The runner on first use (it imports MuJoCo): the command line's parser reads
+    :data:`BUILTIN` before ``render`` and ``validate`` choose the OpenGL backend, which must
+    precede importing MuJoCo (it reads ``MUJOCO_GL`` once)."""
+    if name in ("SweepError", "run"):
+        from . import runner
+
+        return getattr(runner, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def worst(table: Path, k: int) -> list[dict[str, Any]]:

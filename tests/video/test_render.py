@@ -37,13 +37,18 @@ def have_osmesa():
     return ctypes.util.find_library("OSMesa") is not None
 
 
-@pytest.mark.parametrize("backend", ["egl", "osmesa"])
+@pytest.mark.parametrize("backend", ["egl", "osmesa", None])
 def test_short_clip_decodes_with_the_asked_size_rate_and_motion(tmp_path, backend):
+    """None: MUJOCO_GL unset on a machine with no display, as a user's headless machine is;
+    the command chooses a backend, before MuJoCo is imported (it reads MUJOCO_GL once: the
+    parser importing the sweeps' runner, and so MuJoCo, broke ``render`` there)."""
     if backend == "osmesa" and not have_osmesa() and not os.environ.get("CI"):
         pytest.skip("Debian's libosmesa6 is not installed (CI installs it)")
     (tmp_path / "clip.toml").write_text(SHORT)
-    env = {k: v for k, v in os.environ.items() if k != "PYOPENGL_PLATFORM"}  # mujoco sets it
-    env["MUJOCO_GL"] = backend
+    env = {k: v for k, v in os.environ.items()  # mujoco sets PYOPENGL_PLATFORM
+           if k not in ("PYOPENGL_PLATFORM", "MUJOCO_GL", "DISPLAY", "WAYLAND_DISPLAY")}
+    if backend is not None:
+        env["MUJOCO_GL"] = backend
     out = tmp_path / f"{backend}.mp4"
     res = subprocess.run(
         [sys.executable, "-m", "spherebot_mj.cli", "render", str(tmp_path / "clip.toml"),
@@ -61,6 +66,7 @@ def test_short_clip_decodes_with_the_asked_size_rate_and_motion(tmp_path, backen
     assert min(diffs[5:]) > 0.01  # the ball moves: every later frame differs from the last
     assert np.abs(frames[0].astype(int) - frames[-1]).mean() > 1.0
     assert (tmp_path / f"{backend}.png").exists()
+    assert backend is not None or "rendering with MUJOCO_GL=" in res.stderr
 
 
 @pytest.fixture(scope="module")

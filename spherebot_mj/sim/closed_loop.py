@@ -43,7 +43,7 @@ from ..control.law import check_start, failure_message, three_torques
 from ..control.state import Memory
 from ..errors import CallbackError, DivergenceError, LawError
 from ..scenario import Scenario
-from . import divergence, sensed, shaped_diagnostics
+from . import divergence, sample_loop, sensed, shaped_diagnostics
 from .diagnostics import DIAGNOSTICS as _DIAGNOSTICS
 from .diagnostics import ContactProbe
 from .hook import control_hook
@@ -305,11 +305,42 @@ def simulate(
         if memory is not None:  # the state the torque in force was computed with
             rec["law_state"][i] = memory.used
 
+    # whole blocks of samples in one compiled call where no sample needs Python (sim/sample_loop.py)
+    run_blocks = (sample_loop.prepare(model, data, rec, rec_diag, body=body, k=k, status=status)
+                  if use_compiled and fast is not None and estimator is None and memory is None
+                  and tally is None and not per_step and not patched else None)
+    # blocks of a simulated second with a progress report (called after each), else the run whole
+    per_block = max(1, int(round(sim.sample_rate))) if progress is not None else n
+
     filled = 0
     next_report = 1.0
     setup_s = time.perf_counter() - start
     with control_hook(callback) as messages:
-        for i in range(n):
+        done = 0  # the samples the compiled loop recorded
+        while run_blocks is not None and done < n - 1:  # the last sample below, in Python
+            j, code, t_i = run_blocks(done, min(n - 1, done + per_block))
+            filled = j + 1 if code in (sample_loop.LAW_AFTER, sample_loop.DIVERGED_REST) else j
+            try:
+                if code in (sample_loop.LAW_BEFORE, sample_loop.LAW_AFTER):
+                    law_answered()  # raises, with the law's words
+                elif code == sample_loop.DIVERGED_FIRST:  # as below: forward the sample again, keep it
+                    reason = _reason(data, messages)
+                    data.qpos[:], data.qvel[:], data.time = rec_qpos[j], rec_qvel[j], t_i
+                    forward()
+                    law_answered()
+                    record(j, rec_qvel[j].copy())
+                    _diverged(scenario, reason, t_i, 1, rec, j + 1)
+                elif code == sample_loop.DIVERGED_REST:  # RK4: all k steps; else the k - 1 after the first
+                    t_from, steps = (t_i, k) if rk4 else (t_i + dt, k - 1)
+                    _diverged(scenario, _reason(data, messages), t_from, steps, rec, filled)
+            except LawError as exc:
+                raise LawError(f"{scenario.name}/mujoco: {exc}",
+                               partial=_trajectory(scenario, rec, filled, {})) from exc.__cause__
+            done = j
+            if progress is not None:  # a block is a simulated second
+                progress(float(data.time))
+                next_report = float(np.floor(data.time)) + 1.0
+        for i in range(done, n):
             rec_qpos[i] = qpos_now
             if tally is not None:
                 rec["work"][i] = work(data, tally)  # at this sample's state, before its steps

@@ -44,13 +44,36 @@ _M_FIELDS = ("nq", "nv", "ngeom", "geom_bodyid", "geom_friction", "nnumeric", "n
 _C_FIELDS = ("dist", "pos", "frame", "friction", "geom1", "geom2")
 
 
-def _addresses() -> tuple[int, int]:
-    """The addresses of ``mj_forward`` and ``mj_contactForce`` in the MuJoCo library loaded."""
+def addresses(*names: str) -> tuple[int, ...]:
+    """The addresses of MuJoCo's C functions ``names`` (e.g. ``mj_forward``) in the library loaded."""
     where = os.path.dirname(mujoco.__file__)
     name = next(f for f in sorted(os.listdir(where)) if f.startswith("libmujoco.so"))
     lib = ctypes.CDLL(os.path.join(where, name))
-    return (int(ctypes.cast(lib.mj_forward, ctypes.c_void_p).value or 0),
-            int(ctypes.cast(lib.mj_contactForce, ctypes.c_void_p).value or 0))
+    return tuple(int(ctypes.cast(getattr(lib, f), ctypes.c_void_p).value or 0) for f in names)
+
+
+def model_data_call() -> Any:
+    """A numba intrinsic ``call(fn, m, d)``: the C function at address ``fn`` of MuJoCo's
+    ``void f(const mjModel*, mjData*)`` kind (``mj_forward``, ``mj_step``) on the model and
+    data at addresses ``m`` and ``d`` (numba imported here, on first use)."""
+    from llvmlite import ir
+    from numba import types
+    from numba.extending import intrinsic
+
+    @intrinsic
+    def call(typingctx, fn, m, d):  # type: ignore[no-untyped-def]
+        sig = types.void(types.uint64, types.uint64, types.uint64)
+
+        def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+            ptr = ir.IntType(8).as_pointer()
+            fnty = ir.FunctionType(ir.VoidType(), [ptr, ptr])
+            f = builder.inttoptr(args[0], fnty.as_pointer())
+            builder.call(f, [builder.inttoptr(args[1], ptr), builder.inttoptr(args[2], ptr)])
+            return context.get_dummy_value()
+
+        return sig, codegen
+
+    return call
 
 
 def check(model: mujoco.MjModel, data: mujoco.MjData) -> None:
@@ -74,20 +97,6 @@ def _compiled() -> Any:
     from numba.extending import intrinsic
 
     pointer_of = layout.pointer_of
-
-    @intrinsic
-    def forward(typingctx, fn, m, d):  # type: ignore[no-untyped-def]
-        """mj_forward(m, d) through its address ``fn``."""
-        sig = types.void(types.uint64, types.uint64, types.uint64)
-
-        def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
-            ptr = ir.IntType(8).as_pointer()
-            fnty = ir.FunctionType(ir.VoidType(), [ptr, ptr])
-            f = builder.inttoptr(args[0], fnty.as_pointer())
-            builder.call(f, [builder.inttoptr(args[1], ptr), builder.inttoptr(args[2], ptr)])
-            return context.get_dummy_value()
-
-        return sig, codegen
 
     @intrinsic
     def power(typingctx, fn, x, y):  # type: ignore[no-untyped-def]
@@ -134,7 +143,7 @@ def _compiled() -> Any:
                  **{"M_" + f.upper(): w for f, w in mw.items()}}
     source = ground_step.with_under(SOURCE)
     scope = {"numba": numba, "np": np, "as_f64": pointer_of(types.float64), "as_i32": pointer_of(types.int32),
-             "as_u64": pointer_of(types.uint64), "forward": forward, "contact_force": contact_force,
+             "as_u64": pointer_of(types.uint64), "forward": model_data_call(), "contact_force": contact_force,
              "power": power, "NAN": float("nan"), **constants}
     fake = _types.SimpleNamespace(name="shaped_diagnostics", fingerprint="")
     fn, from_file = cache.function(source, scope, "diagnose",
@@ -292,7 +301,7 @@ def _ready(model: mujoco.MjModel, data: mujoco.MjData) -> tuple[Any, np.ndarray]
     check(model, data)
     fn = _compiled()
     if not _FNS:
-        _FNS.append(np.array([*_addresses(), _pow_address()], dtype=np.uint64))
+        _FNS.append(np.array([*addresses("mj_forward", "mj_contactForce"), _pow_address()], dtype=np.uint64))
     return fn, _FNS[0]
 
 

@@ -1,0 +1,112 @@
+"""The single run's compiled sample loop gives the Python loop's run bit for bit: on every
+integrator, off the plane, with wheels, and where the law fails or the run diverges (at a
+sample's first step or in the rest of it), with the same error and the same partial run."""
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+from spherebot_mj import scenario
+from spherebot_mj.errors import SimulationError, SpherebotWarning
+from spherebot_mj.sim import closed_loop, sample_loop
+
+LATE = '''
+import math
+
+
+def late(x, y, R, w, at=4.02, blow=1.0):
+    """Rolls the ball along +x; past x = at, a torque that blows the run up (blow > 0) or NaN."""
+    if x > at:
+        if blow > 0:
+            return 1e14, 1e14, 1e14
+        return math.nan, 0.0, 0.0
+    return 0.5 * R[3], 0.5 * R[4], 0.5 * R[5]
+'''
+
+
+def run_both(s, monkeypatch):
+    """(trajectory or partial, error, codes the blocks stopped with) on the compiled loop, then on
+    the Python loop."""
+    codes = []
+    prepare = sample_loop.prepare
+
+    def spy(*args, **kw):
+        run = prepare(*args, **kw)
+        assert run is not None, "the compiled loop should run here"
+
+        def spied(i0, i1):
+            got = run(i0, i1)
+            codes.append(got[1])
+            return got
+
+        return spied
+
+    out = []
+    for loop in (spy, lambda *a, **k: None):
+        monkeypatch.setattr(sample_loop, "prepare", loop)
+        try:
+            tr, err = closed_loop.simulate(s), None
+        except SimulationError as exc:
+            tr, err = exc.partial, str(exc)
+        out.append((tr, err))
+    monkeypatch.undo()
+    (a, err_a), (b, err_b) = out
+    assert err_a == err_b
+    assert len(a.t) == len(b.t) > 0
+    for name in ("t", "position", "rotation", "angular_velocity", "torque"):
+        assert np.array_equal(getattr(a, name), getattr(b, name), equal_nan=True), name
+    assert a.extras.keys() == b.extras.keys()
+    for name in a.extras:
+        assert np.array_equal(a.extras[name], b.extras[name], equal_nan=True), name
+    return a, err_a, codes
+
+
+def quiet(name, **changes):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SpherebotWarning)
+        return scenario.load(name).replace(**changes)
+
+
+@pytest.mark.parametrize("name, changes", [
+    ("paper-a", {"simulation.integrator": "rk4"}),
+    ("los-b", {"simulation.integrator": "implicitfast"}),
+    ("paper-b", {"simulation.integrator": "euler"}),
+    ("paper-a", {"simulation.integrator": "implicitfast", "ground.roughness_amplitude": 0.02}),
+    ("wheels-los-a", {"simulation.integrator": "euler"}),
+])
+def test_a_whole_run_is_the_python_loops_bit_for_bit(name, changes, monkeypatch):
+    s = quiet(name, **{"simulation.duration": 2.0, **changes})
+    tr, err, codes = run_both(s, monkeypatch)
+    assert err is None and codes == [sample_loop.DONE] and len(tr.t) == s.n_samples
+    assert tr.info["compiled_controller"]
+
+
+def test_where_the_law_fails_or_the_run_diverges_it_stops_as_the_python_loop_does(tmp_path, monkeypatch):
+    """The law turns at x = at, at some step of some sample: thresholds a step's travel apart
+    meet a sample's first step and the rest of it, on RK4 (a forward, then every step) and
+    implicitfast (the first step, then the rest)."""
+    (tmp_path / "late.py").write_text(LATE)
+    seen = set()
+    for integrator in ("rk4", "implicitfast"):
+        for blow in (1.0, 0.0):
+            for j in range(6):
+                s = quiet("paper-a", **{"simulation.duration": 0.6, "simulation.integrator": integrator,
+                                        "controller.law": f"{tmp_path / 'late.py'}:late",
+                                        "controller.at": 4.02 + 0.00013 * j, "controller.blow": blow})
+                tr, err, codes = run_both(s, monkeypatch)
+                assert err is not None and len(tr.t) < s.n_samples
+                assert ("diverged" in err) == (blow > 0)
+                assert ("not three finite torques" in err) == (blow == 0)
+                seen.update(codes)
+    assert {sample_loop.LAW_BEFORE, sample_loop.LAW_AFTER, sample_loop.DIVERGED_FIRST,
+            sample_loop.DIVERGED_REST} <= seen, seen
+
+
+def test_progress_comes_about_once_a_simulated_second(monkeypatch):
+    s = quiet("paper-a", **{"simulation.duration": 3.0})
+    said = []
+    tr = closed_loop.simulate(s, progress=said.append)
+    assert len(tr.t) == s.n_samples
+    assert len(said) == 3 and all(math.isclose(t, k + 1, abs_tol=0.02) for k, t in enumerate(said)), said

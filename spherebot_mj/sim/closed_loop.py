@@ -8,7 +8,11 @@ give bit-identical runs. ``mjcb_control`` is process-global:
 and models are compiled before it is entered.
 
 Stepping: ``mj_step`` runs a whole sample interval per call (``nstep``), so the
-controller and the physics stay in C between samples.
+controller and the physics stay in C between samples. With the compiled controller and
+nothing at a sample that needs Python (no estimator, law with state, held controller,
+friction patches or motor-work tally), whole blocks of samples run in one compiled call
+(:mod:`.sample_loop`: the same calls in the same order, bit for bit), and Python only words
+what stopped a block.
 
 Divergence guard: MuJoCo resets the data on a bad state (NaN or huge qpos, qvel,
 qacc), which silently restarts time and clears the warning counters. After every
@@ -28,6 +32,7 @@ overwrite them. Either leaves the trajectory bit-identical.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from typing import Any
@@ -309,8 +314,9 @@ def simulate(
     run_blocks = (sample_loop.prepare(model, data, rec, rec_diag, body=body, k=k, status=status)
                   if use_compiled and fast is not None and estimator is None and memory is None
                   and tally is None and not per_step and not patched else None)
-    # blocks of a simulated second with a progress report (called after each), else the run whole
-    per_block = max(1, int(round(sim.sample_rate))) if progress is not None else n
+    # a block is at most a simulated second (Ctrl-C is seen between blocks), and ends where the
+    # Python loop would report progress
+    per_block = max(1, int(round(sim.sample_rate)))
 
     filled = 0
     next_report = 1.0
@@ -318,7 +324,8 @@ def simulate(
     with control_hook(callback) as messages:
         done = 0  # the samples the compiled loop recorded
         while run_blocks is not None and done < n - 1:  # the last sample below, in Python
-            j, code, t_i = run_blocks(done, min(n - 1, done + per_block))
+            j, code, t_i = run_blocks(done, min(n - 1, done + per_block),
+                                      next_report if progress is not None else math.inf)
             filled = j + 1 if code in (sample_loop.LAW_AFTER, sample_loop.DIVERGED_REST) else j
             try:
                 if code in (sample_loop.LAW_BEFORE, sample_loop.LAW_AFTER):
@@ -337,8 +344,8 @@ def simulate(
                 raise LawError(f"{scenario.name}/mujoco: {exc}",
                                partial=_trajectory(scenario, rec, filled, {})) from exc.__cause__
             done = j
-            if progress is not None:  # a block is a simulated second
-                progress(float(data.time))
+            if progress is not None and data.time >= next_report:
+                progress(float(data.time))  # outside the law's try: the caller's own errors are theirs
                 next_report = float(np.floor(data.time)) + 1.0
         for i in range(done, n):
             rec_qpos[i] = qpos_now

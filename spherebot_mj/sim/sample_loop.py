@@ -40,8 +40,8 @@ DIVERGED_REST = 4  # the rest of the sample's steps diverged (RK4: all of them),
 _COMPILED: list[Any] = []
 
 SOURCE = '''
-def blocks(m, d, steps, fns, body, i0, i1, k, dt, rk4, status, qpos, qvel, force, userdata, warn,
-           rec_qpos, rec_qvel, rec_torque, rec_diag, none, cforce):
+def blocks(m, d, steps, fns, body, i0, i1, k, dt, rk4, status, report_at, qpos, qvel, force, userdata,
+           warn, rec_qpos, rec_qvel, rec_torque, rec_diag, none, cforce):
     tp = numba.carray(as_f64(d + np.uint64(D_TIME)), (1,))
     for i in range(i0, i1):
         for j in range(qpos.shape[0]):
@@ -83,6 +83,8 @@ def blocks(m, d, steps, fns, body, i0, i1, k, dt, rk4, status, qpos, qvel, force
                     bad = True
             if bad:
                 return i, DIVERGED_REST, t_i
+        if tp[0] >= report_at:  # the sample after which the Python loop reports progress
+            return i + 1, DONE, 0.0
     return i1, DONE, 0.0
 '''
 
@@ -102,18 +104,22 @@ def _compiled() -> Any:
     fake = _types.SimpleNamespace(name="sample_loop", fingerprint="")
     fn, from_file = cache.function(SOURCE, scope, "blocks", cache_key=cache.key(
         SOURCE + shaped_diagnostics.SOURCE, constants, law=fake, plan=("sample_loop", 0)))
-    jitted = numba.njit(error_model="numpy", cache=from_file)(fn)
+    # without the GIL, as mj_step from Python: MuJoCo's warning handler takes it to append
+    jitted = numba.njit(error_model="numpy", nogil=True, cache=from_file)(fn)
     _COMPILED.append(jitted)
     return jitted
 
 
 def prepare(model: mujoco.MjModel, data: mujoco.MjData, rec: dict[str, np.ndarray], rec_diag: np.ndarray,
-            *, body: int, k: int, status: int) -> Callable[[int, int], tuple[int, int, float]] | None:
-    """``run(i0, i1) -> (i, code, t_i)``: samples ``i0`` to ``i1 - 1`` of the run, recorded into
-    ``rec``'s qpos, qvel and torque (n, ...) and ``rec_diag`` (n, NOUT), ``k`` physics steps a
-    sample; it stops at sample ``i`` (time ``t_i``) with ``code`` (:data:`LAW_BEFORE`, ...), or
-    returns (i1, :data:`DONE`, 0.0). The caller holds the compiled controller in ``mjcb_control``,
-    whose status word is ``userdata[status]``. None where it cannot run (the layout, numba)."""
+            *, body: int, k: int, status: int) -> Callable[[int, int, float], tuple[int, int, float]] | None:
+    """``run(i0, i1, report_at) -> (i, code, t_i)``: samples ``i0`` to ``i1 - 1`` of the run,
+    recorded into ``rec``'s qpos, qvel and torque (n, ...) and ``rec_diag`` (n, NOUT), ``k``
+    physics steps a sample; it stops at sample ``i`` (time ``t_i``) with ``code``
+    (:data:`LAW_BEFORE`, ...), or returns (i, :data:`DONE`, 0.0) with i = i1, or with i the
+    first sample not run once the simulated time has reached ``report_at`` (s; where the
+    Python loop would report progress). The caller holds the compiled controller in
+    ``mjcb_control``, whose status word is ``userdata[status]``. None where it cannot run
+    (the layout, numba)."""
     try:
         _, fns = shaped_diagnostics._ready(model, data)
         layout.check(model, data)
@@ -128,8 +134,9 @@ def prepare(model: mujoco.MjModel, data: mujoco.MjData, rec: dict[str, np.ndarra
     recs = (rec["qpos"], rec["qvel"], rec["torque"], rec_diag)
     none, cforce = np.empty((1, 0)), np.zeros(6)
 
-    def run(i0: int, i1: int) -> tuple[int, int, float]:
-        i, code, t_i = fn(m, d, steps, fns, body, i0, i1, k, dt, rk4, status, *views, *recs, none, cforce)
+    def run(i0: int, i1: int, report_at: float) -> tuple[int, int, float]:
+        i, code, t_i = fn(m, d, steps, fns, body, i0, i1, k, dt, rk4, status, report_at, *views, *recs,
+                          none, cforce)
         return int(i), int(code), float(t_i)
 
     return run

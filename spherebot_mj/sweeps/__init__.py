@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import csv
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .. import scenario as sc
 from ..control import registry
@@ -13,6 +13,9 @@ from ..paths import under
 from .builtin import BUILTIN
 from .plan import SweepSpec
 from .spec import load
+
+if TYPE_CHECKING:  # at run time, on first use (__getattr__)
+    from .runner import SweepError, run
 
 __all__ = ["BUILTIN", "SpecError", "SweepError", "SweepSpec", "keep_runs", "load", "run", "worst"]
 
@@ -26,6 +29,10 @@ def __getattr__(name: str) -> Any:
 
         return getattr(runner, name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), "SweepError", "run"})
 
 
 def worst(table: Path, k: int) -> list[dict[str, Any]]:

@@ -2,7 +2,6 @@
 integrator, off the plane, with wheels, and where the law fails or the run diverges (at a
 sample's first step or in the rest of it), with the same error and the same partial run."""
 
-import math
 import warnings
 
 import numpy as np
@@ -28,7 +27,7 @@ def late(x, y, R, w, at=4.02, blow=1.0):
 
 def run_both(s, monkeypatch):
     """(trajectory or partial, error, codes the blocks stopped with) on the compiled loop, then on
-    the Python loop."""
+    the Python loop; each reports its progress, at the same times."""
     codes = []
     prepare = sample_loop.prepare
 
@@ -36,8 +35,8 @@ def run_both(s, monkeypatch):
         run = prepare(*args, **kw)
         assert run is not None, "the compiled loop should run here"
 
-        def spied(i0, i1):
-            got = run(i0, i1)
+        def spied(i0, i1, report_at):
+            got = run(i0, i1, report_at)
             codes.append(got[1])
             return got
 
@@ -46,14 +45,16 @@ def run_both(s, monkeypatch):
     out = []
     for loop in (spy, lambda *a, **k: None):
         monkeypatch.setattr(sample_loop, "prepare", loop)
+        said = []
         try:
-            tr, err = closed_loop.simulate(s), None
+            tr, err = closed_loop.simulate(s, progress=said.append), None
         except SimulationError as exc:
             tr, err = exc.partial, str(exc)
-        out.append((tr, err))
+        out.append((tr, err, said))
     monkeypatch.undo()
-    (a, err_a), (b, err_b) = out
+    (a, err_a, said_a), (b, err_b, said_b) = out
     assert err_a == err_b
+    assert said_a == said_b and len(said_a) == int(a.t[-1])  # once a simulated second, at the same times
     assert len(a.t) == len(b.t) > 0
     for name in ("t", "position", "rotation", "angular_velocity", "torque"):
         assert np.array_equal(getattr(a, name), getattr(b, name), equal_nan=True), name
@@ -77,24 +78,25 @@ def quiet(name, **changes):
     ("wheels-los-a", {"simulation.integrator": "euler"}),
 ])
 def test_a_whole_run_is_the_python_loops_bit_for_bit(name, changes, monkeypatch):
-    s = quiet(name, **{"simulation.duration": 2.0, **changes})
+    s = quiet(name, **{"simulation.duration": 2.5, **changes})
     tr, err, codes = run_both(s, monkeypatch)
-    assert err is None and codes == [sample_loop.DONE] and len(tr.t) == s.n_samples
+    assert err is None and set(codes) == {sample_loop.DONE} and len(codes) >= 3 and len(tr.t) == s.n_samples
     assert tr.info["compiled_controller"]
 
 
 def test_where_the_law_fails_or_the_run_diverges_it_stops_as_the_python_loop_does(tmp_path, monkeypatch):
-    """The law turns at x = at, at some step of some sample: thresholds a step's travel apart
-    meet a sample's first step and the rest of it, on RK4 (a forward, then every step) and
+    """The law turns at x = at, at some step of some sample (about 0.46 s in, within the first
+    block, or later, after a progress report): thresholds a step's travel apart meet a
+    sample's first step and the rest of it, on RK4 (a forward, then every step) and
     implicitfast (the first step, then the rest)."""
     (tmp_path / "late.py").write_text(LATE)
     seen = set()
     for integrator in ("rk4", "implicitfast"):
         for blow in (1.0, 0.0):
-            for j in range(6):
-                s = quiet("paper-a", **{"simulation.duration": 0.6, "simulation.integrator": integrator,
+            for at in [4.02 + 0.00013 * j for j in range(6)] + [4.1]:  # 4.1: after a progress report
+                s = quiet("paper-a", **{"simulation.duration": 2.0, "simulation.integrator": integrator,
                                         "controller.law": f"{tmp_path / 'late.py'}:late",
-                                        "controller.at": 4.02 + 0.00013 * j, "controller.blow": blow})
+                                        "controller.at": at, "controller.blow": blow})
                 tr, err, codes = run_both(s, monkeypatch)
                 assert err is not None and len(tr.t) < s.n_samples
                 assert ("diverged" in err) == (blow > 0)
@@ -104,9 +106,13 @@ def test_where_the_law_fails_or_the_run_diverges_it_stops_as_the_python_loop_doe
             sample_loop.DIVERGED_REST} <= seen, seen
 
 
-def test_progress_comes_about_once_a_simulated_second(monkeypatch):
+def test_an_error_in_the_progress_report_is_the_callers_and_frees_the_hook():
     s = quiet("paper-a", **{"simulation.duration": 3.0})
-    said = []
-    tr = closed_loop.simulate(s, progress=said.append)
-    assert len(tr.t) == s.n_samples
-    assert len(said) == 3 and all(math.isclose(t, k + 1, abs_tol=0.02) for k, t in enumerate(said)), said
+
+    def enough(t):
+        if t > 1.5:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        closed_loop.simulate(s, progress=enough)
+    assert len(closed_loop.simulate(s.replace(**{"simulation.duration": 0.5})).t) == 51

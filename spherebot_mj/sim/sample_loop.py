@@ -40,6 +40,16 @@ DIVERGED_REST = 4  # the rest of the sample's steps diverged (RK4: all of them),
 _COMPILED: list[Any] = []
 
 SOURCE = '''
+@numba.njit(inline="always")
+def diverged(t, t_next, warn):
+    """MuJoCo reset the data (time is not where the steps take it) or warned."""
+    bad = t != t_next
+    for j in range(warn.shape[0]):
+        if warn[j] != 0:
+            bad = True
+    return bad
+
+
 def blocks(m, d, steps, fns, body, i0, i1, k, dt, rk4, status, report_at, qpos, qvel, force, userdata,
            warn, rec_qpos, rec_qvel, rec_torque, rec_diag, none, cforce):
     tp = numba.carray(as_f64(d + np.uint64(D_TIME)), (1,))
@@ -59,11 +69,7 @@ def blocks(m, d, steps, fns, body, i0, i1, k, dt, rk4, status, report_at, qpos, 
             call(steps[1], m, d)
             if userdata[status] != 0.0:
                 return i, LAW_BEFORE, t_i
-            bad = tp[0] != t_next
-            for j in range(warn.shape[0]):
-                if warn[j] != 0:
-                    bad = True
-            if bad:
+            if diverged(tp[0], t_next, warn):
                 return i, DIVERGED_FIRST, t_i
         for j in range(force.shape[0]):
             rec_torque[i, j] = force[j]
@@ -77,11 +83,7 @@ def blocks(m, d, steps, fns, body, i0, i1, k, dt, rk4, status, report_at, qpos, 
                 call(steps[1], m, d)
             if userdata[status] != 0.0:
                 return i, LAW_AFTER, t_i
-            bad = tp[0] != t_next
-            for j in range(warn.shape[0]):
-                if warn[j] != 0:
-                    bad = True
-            if bad:
+            if diverged(tp[0], t_next, warn):
                 return i, DIVERGED_REST, t_i
         if tp[0] >= report_at:  # the sample after which the Python loop reports progress
             return i + 1, DONE, 0.0

@@ -35,7 +35,7 @@ from . import sensed
 
 
 class _Clock:
-    """Physics steps completed, as :class:`~spherebot_mj.sim.closed_loop.Clock` (set by the batch)."""
+    """Physics steps completed, as :class:`~spherebot_mj.sim.callback.Clock` (set by the batch)."""
 
     step = 0
 
@@ -60,7 +60,7 @@ class SensedBatch:
 
     def __init__(self, scenarios: list[Scenario], models: list[Any], qpos0: np.ndarray):
         from ..control.state import Memory
-        from .closed_loop import _checked  # the single run's check of a law's answer, as is
+        from .callback import checked  # the single run's check of a law's answer, as is
 
         self.clock = _Clock()
         self.hold = sensing.hold_steps(scenarios[0])  # the same for the batch (structure_key)
@@ -71,7 +71,7 @@ class SensedBatch:
         self.rows = [_Row() for _ in scenarios]
         # a law with state: each robot's own, as its single run's (control/state.py)
         self.memories = [Memory(s.law, dt=self.hold * dt) if s.law.stateful else None for s in scenarios]
-        self.callbacks = [sensed.make_callback(s, _checked(z or s.law, s.law.name), s.law_values, self.clock,
+        self.callbacks = [sensed.make_callback(s, checked(z or s.law, s.law.name), s.law_values, self.clock,
                                                m, q)
                           for s, m, q, z in zip(scenarios, models, qpos0, self.memories)]
 

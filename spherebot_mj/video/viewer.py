@@ -199,7 +199,7 @@ def _draw(handle: Any, p: Any, k: int, radius: float, overlays: frozenset[str]) 
 def _live(mujoco: Any, model: Any, data: Any, scenario: Scenario, speed: float,
           close_after: float | None, overlays: frozenset[str], say: Callable[[str], None]) -> ViewSummary:
     from ..control.gains import Gains
-    from ..sim.closed_loop import Clock, make_callback
+    from ..sim.callback import Clock, make_callback
     from ..sim.hook import control_hook
     from ..sim.patches import FloorFriction
     from .render import Poses

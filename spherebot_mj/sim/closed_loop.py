@@ -10,7 +10,7 @@ and models are compiled before it is entered.
 Stepping: ``mj_step`` runs a whole sample interval per call (``nstep``), so the
 controller and the physics stay in C between samples. With the compiled controller and
 nothing at a sample that needs Python (no estimator, law with state, held controller,
-friction patches or motor-work tally), whole blocks of samples run in one compiled call
+friction patches), whole blocks of samples run in one compiled call
 (:mod:`.sample_loop`: the same calls in the same order, bit for bit), and Python only words
 what stopped a block.
 
@@ -217,9 +217,9 @@ def simulate(
             rec["law_state"][i] = memory.used
 
     # whole blocks of samples in one compiled call where no sample needs Python (sim/sample_loop.py)
-    run_blocks = (sample_loop.prepare(model, data, rec, rec_diag, body=body, k=k, status=status)
+    run_blocks = (sample_loop.prepare(model, data, rec, rec_diag, body=body, k=k, status=status, tally=tally)
                   if use_compiled and fast is not None and estimator is None and memory is None
-                  and tally is None and not per_step and not patched else None)
+                  and not per_step and not patched else None)
     # a block is at most a simulated second (Ctrl-C is seen between blocks), and ends where the
     # Python loop would report progress
     per_block = max(1, int(round(sim.sample_rate)))

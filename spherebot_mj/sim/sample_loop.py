@@ -14,8 +14,9 @@ It returns at the first sample where the law failed or the run diverged, saying 
 the Python loop then words the error and keeps the partial run as it always has.
 
 It runs where the controller is the compiled callback and nothing at a sample needs Python:
-no estimator, no law with state, no held controller, no friction patches, no motor-work
-tally (wheels under RK4); elsewhere :func:`prepare` answers None.
+no estimator, no law with state, no held controller, no friction patches (the motors' work,
+tallied for wheels under RK4, is recorded as the Python loop records it); elsewhere the
+caller runs the Python loop.
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ import numpy as np
 
 from ..control import cache, layout
 from ..errors import CallbackError
-from . import shaped_diagnostics
+from . import shaped_diagnostics, work
 
 # what a call of the blocks ends with (the sample where it stopped, and why)
 DONE = 0  # every sample of the block recorded; the state is the next sample's
@@ -50,17 +51,25 @@ def diverged(t, t_next, warn):
     return bad
 
 
-def blocks(m, d, steps, fns, body, i0, i1, k, dt, rk4, status, report_at, qpos, qvel, force, userdata,
-           warn, rec_qpos, rec_qvel, rec_torque, rec_diag, none, cforce):
+def blocks(m, d, steps, fns, body, i0, i1, k, dt, rk4, status, report_at, tally, qpos, qvel, force,
+           userdata, warn, rec_qpos, rec_qvel, rec_torque, rec_diag, rec_work, none, cforce):
     tp = numba.carray(as_f64(d + np.uint64(D_TIME)), (1,))
     for i in range(i0, i1):
         for j in range(qpos.shape[0]):
             rec_qpos[i, j] = qpos[j]
         for j in range(qvel.shape[0]):
             rec_qvel[i, j] = qvel[j]
+        if tally >= 0:  # the motors' work up to this sample's state, before its steps
+            rec_work[i] = closed(userdata, tally, qvel)
         t_i = tp[0]
         if rk4:  # RK4's stages overwrite the derived fields: forward the sample's state
+            was = 0.0
+            if tally >= 0:  # a look, not a step: left out of the tally (work.Paused)
+                was = userdata[tally]
+                userdata[tally] = 0.0
             call(steps[0], m, d)
+            if tally >= 0:
+                userdata[tally] = was
             if userdata[status] != 0.0:
                 return i, LAW_BEFORE, t_i
         else:  # the first step leaves the derived fields of the sample's state
@@ -102,7 +111,8 @@ def _compiled() -> Any:
                  "LAW_BEFORE": LAW_BEFORE, "LAW_AFTER": LAW_AFTER, "DIVERGED_FIRST": DIVERGED_FIRST,
                  "DIVERGED_REST": DIVERGED_REST}
     scope = {"numba": numba, "np": np, "as_f64": layout.pointer_of(types.float64),
-             "call": shaped_diagnostics.model_data_call(), "diagnose": diagnose, **constants}
+             "call": shaped_diagnostics.model_data_call(), "diagnose": diagnose,
+             "closed": numba.njit(work.closed), **constants}
     fake = _types.SimpleNamespace(name="sample_loop", fingerprint="")
     fn, from_file = cache.function(SOURCE, scope, "blocks", cache_key=cache.key(
         SOURCE + shaped_diagnostics.SOURCE, constants, law=fake, plan=("sample_loop", 0)))
@@ -113,15 +123,17 @@ def _compiled() -> Any:
 
 
 def prepare(model: mujoco.MjModel, data: mujoco.MjData, rec: dict[str, np.ndarray], rec_diag: np.ndarray,
-            *, body: int, k: int, status: int) -> Callable[[int, int, float], tuple[int, int, float]] | None:
+            *, body: int, k: int, status: int, tally: int | None = None
+            ) -> Callable[[int, int, float], tuple[int, int, float]] | None:
     """``run(i0, i1, report_at) -> (i, code, t_i)``: samples ``i0`` to ``i1 - 1`` of the run,
     recorded into ``rec``'s qpos, qvel and torque (n, ...) and ``rec_diag`` (n, NOUT), ``k``
     physics steps a sample; it stops at sample ``i`` (time ``t_i``) with ``code``
     (:data:`LAW_BEFORE`, ...), or returns (i, :data:`DONE`, 0.0) with i = i1, or with i the
     first sample not run once the simulated time has reached ``report_at`` (s; where the
     Python loop would report progress). The caller holds the compiled controller in
-    ``mjcb_control``, whose status word is ``userdata[status]``. None where it cannot run
-    (the layout, numba)."""
+    ``mjcb_control``, whose status word is ``userdata[status]``; with the motors' work
+    tallied at ``userdata[tally]`` (:mod:`.work`), it is recorded into ``rec["work"]`` (n,) at
+    each sample. None where it cannot run (the layout, numba)."""
     try:
         _, fns = shaped_diagnostics._ready(model, data)
         layout.check(model, data)
@@ -133,11 +145,13 @@ def prepare(model: mujoco.MjModel, data: mujoco.MjData, rec: dict[str, np.ndarra
     rk4 = model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
     dt = float(model.opt.timestep)
     views = (data.qpos, data.qvel, data.actuator_force, data.userdata, data.warning.number)
-    recs = (rec["qpos"], rec["qvel"], rec["torque"], rec_diag)
+    work_rec = rec["work"] if tally is not None else np.empty(0)
+    recs = (rec["qpos"], rec["qvel"], rec["torque"], rec_diag, work_rec)
     none, cforce = np.empty((1, 0)), np.zeros(6)
+    o = -1 if tally is None else int(tally)
 
     def run(i0: int, i1: int, report_at: float) -> tuple[int, int, float]:
-        i, code, t_i = fn(m, d, steps, fns, body, i0, i1, k, dt, rk4, status, report_at, *views, *recs,
+        i, code, t_i = fn(m, d, steps, fns, body, i0, i1, k, dt, rk4, status, report_at, o, *views, *recs,
                           none, cforce)
         return int(i), int(code), float(t_i)
 

@@ -87,12 +87,17 @@ def work(data: mujoco.MjData, o: int | None) -> float:
     """J: the work tallied up to the state now, the open step closed at it (NaN without a tally)."""
     if o is None:
         return float("nan")
-    u = data.userdata
+    return float(closed(data.userdata, o, data.qvel))
+
+
+def closed(u, o, qvel):  # type: ignore[no-untyped-def]
+    """:func:`work` on the words ``u`` (userdata) with the tally at ``o`` and the velocities
+    ``qvel`` (the wheels' speeds from index 6): plain arithmetic, which the compiled sample
+    loop (:mod:`.sample_loop`) runs too."""
     k = (len(u) - o - NTALLY) // 2
-    W = data.qvel[6:6 + k].tolist()
-    total = float(u[o + 1])
+    total = u[o + 1]
     for i in range(k):
-        total += float(u[o + 10 + i]) * (0.5 * (float(u[o + 10 + k + i]) + W[i]))
+        total += u[o + 10 + i] * (0.5 * (u[o + 10 + k + i] + qvel[6 + i]))
     return total
 
 

@@ -54,7 +54,8 @@ def run_both(s, monkeypatch):
     monkeypatch.undo()
     (a, err_a, said_a), (b, err_b, said_b) = out
     assert err_a == err_b
-    assert said_a == said_b and len(said_a) == int(a.t[-1])  # once a simulated second, at the same times
+    assert said_a == said_b  # at the same times: about once a simulated second
+    assert [round(t) for t in said_a] == list(range(1, len(said_a) + 1)) and len(said_a) >= int(a.t[-1]) - 1
     assert len(a.t) == len(b.t) > 0
     for name in ("t", "position", "rotation", "angular_velocity", "torque"):
         assert np.array_equal(getattr(a, name), getattr(b, name), equal_nan=True), name
@@ -76,12 +77,15 @@ def quiet(name, **changes):
     ("paper-b", {"simulation.integrator": "euler"}),
     ("paper-a", {"simulation.integrator": "implicitfast", "ground.roughness_amplitude": 0.02}),
     ("wheels-los-a", {"simulation.integrator": "euler"}),
+    ("wheels-paper-b", {"simulation.integrator": "rk4"}),  # the motors' work tallied, recorded
 ])
 def test_a_whole_run_is_the_python_loops_bit_for_bit(name, changes, monkeypatch):
     s = quiet(name, **{"simulation.duration": 2.5, **changes})
     tr, err, codes = run_both(s, monkeypatch)
     assert err is None and set(codes) == {sample_loop.DONE} and len(codes) >= 3 and len(tr.t) == s.n_samples
     assert tr.info["compiled_controller"]
+    tallied = name.startswith("wheels") and changes["simulation.integrator"] == "rk4"
+    assert ("wheel_work" in tr.extras) == tallied
 
 
 def test_where_the_law_fails_or_the_run_diverges_it_stops_as_the_python_loop_does(tmp_path, monkeypatch):
@@ -91,10 +95,12 @@ def test_where_the_law_fails_or_the_run_diverges_it_stops_as_the_python_loop_doe
     implicitfast (the first step, then the rest)."""
     (tmp_path / "late.py").write_text(LATE)
     seen = set()
-    for integrator in ("rk4", "implicitfast"):
-        for blow in (1.0, 0.0):
+    # the wheels' motors clip a torque that would blow the run up: with wheels, NaN only
+    for base, integrator, blows in (("paper-a", "rk4", (1.0, 0.0)), ("paper-a", "implicitfast", (1.0, 0.0)),
+                                    ("wheels-los-a", "rk4", (0.0,))):
+        for blow in blows:
             for at in [4.02 + 0.00013 * j for j in range(6)] + [4.1]:  # 4.1: after a progress report
-                s = quiet("paper-a", **{"simulation.duration": 2.0, "simulation.integrator": integrator,
+                s = quiet(base, **{"simulation.duration": 2.0, "simulation.integrator": integrator,
                                         "controller.law": f"{tmp_path / 'late.py'}:late",
                                         "controller.at": at, "controller.blow": blow})
                 tr, err, codes = run_both(s, monkeypatch)

@@ -9,8 +9,8 @@ and models are compiled before it is entered.
 
 Stepping: ``mj_step`` runs a whole sample interval per call (``nstep``), so the
 controller and the physics stay in C between samples. With the compiled controller and
-nothing at a sample that needs Python (no estimator, law with state, held controller,
-friction patches), whole blocks of samples run in one compiled call
+nothing at a sample that needs Python (no estimator, law with state or held controller),
+whole blocks of samples run in one compiled call
 (:mod:`.sample_loop`: the same calls in the same order, bit for bit), and Python only words
 what stopped a block.
 
@@ -32,6 +32,7 @@ overwrite them. Either leaves the trajectory bit-identical.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import time
 from collections.abc import Callable
@@ -219,7 +220,7 @@ def simulate(
     # whole blocks of samples in one compiled call where no sample needs Python (sim/sample_loop.py)
     run_blocks = (sample_loop.prepare(model, data, rec, rec_diag, body=body, k=k, status=status, tally=tally)
                   if use_compiled and fast is not None and estimator is None and memory is None
-                  and not per_step and not patched else None)
+                  and not per_step else None)
     # a block is at most a simulated second (Ctrl-C is seen between blocks), and ends where the
     # Python loop would report progress
     per_block = max(1, int(round(sim.sample_rate)))
@@ -230,8 +231,13 @@ def simulate(
     with control_hook(callback) as messages:
         done = 0  # the samples the compiled loop recorded
         while run_blocks is not None and done < n - 1:  # the last sample below, in Python
-            j, code, t_i = run_blocks(done, min(n - 1, done + per_block),
-                                      next_report if progress is not None else math.inf)
+            # patches: the friction under the ball set inside mj_step (and RK4's forward) by the
+            # compiled contact filter, released for the block and held after, as for advance
+            with floor_friction.stepping() if patched else contextlib.nullcontext(True) as inside:
+                if not inside:  # another contact filter is installed: the Python loop from here
+                    break
+                j, code, t_i = run_blocks(done, min(n - 1, done + per_block),
+                                          next_report if progress is not None else math.inf)
             filled = j + 1 if code in (sample_loop.LAW_AFTER, sample_loop.DIVERGED_REST) else j
             try:
                 if code in (sample_loop.LAW_BEFORE, sample_loop.LAW_AFTER):

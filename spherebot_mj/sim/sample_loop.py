@@ -14,9 +14,11 @@ It returns at the first sample where the law failed or the run diverged, saying 
 the Python loop then words the error and keeps the partial run as it always has.
 
 It runs where the controller is the compiled callback and nothing at a sample needs Python:
-no estimator, no law with state, no held controller, no friction patches (the motors' work,
-tallied for wheels under RK4, is recorded as the Python loop records it); elsewhere the
-caller runs the Python loop.
+no estimator, no law with state, no held controller (the motors' work, tallied for wheels
+under RK4, is recorded as the Python loop records it; on friction patches the caller makes
+each block a stepping call of the compiled contact filter, :mod:`.ground_step`, which sets
+the friction under the ball for RK4's forward too, from the state :meth:`.patches.FloorFriction.apply`
+reads); elsewhere the caller runs the Python loop.
 """
 
 from __future__ import annotations

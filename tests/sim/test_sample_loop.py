@@ -4,6 +4,7 @@ sample's first step or in the rest of it), with the same error and the same part
 
 import warnings
 
+import mujoco
 import numpy as np
 import pytest
 
@@ -78,6 +79,8 @@ def quiet(name, **changes):
     ("paper-a", {"simulation.integrator": "implicitfast", "ground.roughness_amplitude": 0.02}),
     ("wheels-los-a", {"simulation.integrator": "euler"}),
     ("wheels-paper-b", {"simulation.integrator": "rk4"}),  # the motors' work tallied, recorded
+    ("patch-paper-a", {"simulation.integrator": "rk4"}),  # across the wet strip (x 1.5-3 m) by 2 s
+    ("patch-paper-a", {"simulation.integrator": "implicitfast"}),
 ])
 def test_a_whole_run_is_the_python_loops_bit_for_bit(name, changes, monkeypatch):
     s = quiet(name, **{"simulation.duration": 2.5, **changes})
@@ -86,6 +89,8 @@ def test_a_whole_run_is_the_python_loops_bit_for_bit(name, changes, monkeypatch)
     assert tr.info["compiled_controller"]
     tallied = name.startswith("wheels") and changes["simulation.integrator"] == "rk4"
     assert ("wheel_work" in tr.extras) == tallied
+    if name.startswith("patch"):  # on the strip (friction 0.05) the contact slides: it was crossed
+        assert np.nanmax(tr.extras["friction_utilization"]) > 0.99 and tr.position[-1, 0] < 1.5
 
 
 def test_where_the_law_fails_or_the_run_diverges_it_stops_as_the_python_loop_does(tmp_path, monkeypatch):
@@ -122,3 +127,27 @@ def test_an_error_in_the_progress_report_is_the_callers_and_frees_the_hook():
     with pytest.raises(KeyboardInterrupt):
         closed_loop.simulate(s, progress=enough)
     assert len(closed_loop.simulate(s.replace(**{"simulation.duration": 0.5})).t) == 51
+
+
+def test_on_patches_under_another_contact_filter_the_python_loop_runs_with_the_same_result(monkeypatch):
+    """Where other code holds the contact filter, the friction under the ball is set in Python
+    before each step: no block runs, and the run is the one without that filter."""
+    s = quiet("patch-paper-a", **{"simulation.duration": 2.5, "simulation.integrator": "implicitfast"})
+    alone = closed_loop.simulate(s)
+    ran = []
+    prepare = sample_loop.prepare
+
+    def spy(*args, **kw):
+        run = prepare(*args, **kw)
+        return lambda *a: ran.append(a) or run(*a)
+
+    monkeypatch.setattr(sample_loop, "prepare", spy)
+    mujoco.set_mjcb_contactfilter(lambda m, d, g1, g2: 0)  # collide every pair, as MuJoCo would
+    try:
+        beside = closed_loop.simulate(s)
+    finally:
+        mujoco.set_mjcb_contactfilter(None)
+    assert ran == []
+    assert np.array_equal(alone.extras["qpos"], beside.extras["qpos"])
+    assert np.array_equal(alone.extras["friction_utilization"], beside.extras["friction_utilization"],
+                          equal_nan=True)

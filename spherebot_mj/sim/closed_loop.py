@@ -217,6 +217,28 @@ def simulate(
         if memory is not None:  # the state the torque in force was computed with
             rec["law_state"][i] = memory.used
 
+    def kept(i: int, qvel: np.ndarray, t_i: float, reason: str) -> None:
+        """Sample ``i``'s first step diverged: forward its state again to record it, then stop."""
+        data.qpos[:], data.qvel[:], data.time = rec_qpos[i], qvel, t_i
+        forward()
+        law_answered()
+        record(i, qvel)
+        _diverged(scenario, reason, t_i, 1, rec, i + 1)
+
+    def stopped(exc: LawError, filled: int) -> LawError:
+        """The run ends where the law failed; the ``filled`` samples before are kept."""
+        return LawError(f"{scenario.name}/mujoco: {exc}", partial=_trajectory(scenario, rec, filled, {}))
+
+    next_report = 1.0
+
+    def report() -> None:
+        """Progress about once a simulated second (outside the law's try: the caller's own
+        errors are theirs)."""
+        nonlocal next_report
+        if progress is not None and data.time >= next_report:
+            progress(float(data.time))
+            next_report = float(np.floor(data.time)) + 1.0
+
     # whole blocks of samples in one compiled call where no sample needs Python (sim/sample_loop.py)
     run_blocks = (sample_loop.prepare(model, data, rec, rec_diag, body=body, k=k, status=status, tally=tally)
                   if use_compiled and fast is not None and estimator is None and memory is None
@@ -226,7 +248,6 @@ def simulate(
     per_block = max(1, int(round(sim.sample_rate)))
 
     filled = 0
-    next_report = 1.0
     setup_s = time.perf_counter() - start
     with control_hook(callback) as messages:
         done = 0  # the samples the compiled loop recorded
@@ -242,23 +263,15 @@ def simulate(
             try:
                 if code in (sample_loop.LAW_BEFORE, sample_loop.LAW_AFTER):
                     law_answered()  # raises, with the law's words
-                elif code == sample_loop.DIVERGED_FIRST:  # as below: forward the sample again, keep it
-                    reason = _reason(data, messages)
-                    data.qpos[:], data.qvel[:], data.time = rec_qpos[j], rec_qvel[j], t_i
-                    forward()
-                    law_answered()
-                    record(j, rec_qvel[j].copy())
-                    _diverged(scenario, reason, t_i, 1, rec, j + 1)
+                elif code == sample_loop.DIVERGED_FIRST:
+                    kept(j, rec_qvel[j].copy(), t_i, _reason(data, messages))
                 elif code == sample_loop.DIVERGED_REST:  # RK4: all k steps; else the k - 1 after the first
                     t_from, steps = (t_i, k) if rk4 else (t_i + dt, k - 1)
                     _diverged(scenario, _reason(data, messages), t_from, steps, rec, filled)
             except LawError as exc:
-                raise LawError(f"{scenario.name}/mujoco: {exc}",
-                               partial=_trajectory(scenario, rec, filled, {})) from exc.__cause__
+                raise stopped(exc, filled) from exc.__cause__
             done = j
-            if progress is not None and data.time >= next_report:
-                progress(float(data.time))  # outside the law's try: the caller's own errors are theirs
-                next_report = float(np.floor(data.time)) + 1.0
+            report()
         for i in range(done, n):
             rec_qpos[i] = qpos_now
             if tally is not None:
@@ -279,23 +292,15 @@ def simulate(
                 else:
                     # after one step of these integrators the derived fields (contacts, forces,
                     # actuator_force) are those of the sample's state: no extra mj_forward
-                    if not advance(1):  # keep the sample: forward its state again to record it
-                        reason = _reason(data, messages)
-                        data.qpos[:], data.qvel[:], data.time = rec["qpos"][i], qvel, t_i
-                        forward()
-                        law_answered()
-                        record(i, qvel)
-                        _diverged(scenario, reason, t_i, 1, rec, i + 1)
+                    if not advance(1):  # keep the sample
+                        kept(i, qvel, t_i, _reason(data, messages))
                     record(i, qvel)
                     filled = i + 1
                     if k > 1 and not advance(k - 1):
                         _diverged(scenario, _reason(data, messages), t_i + dt, k - 1, rec, filled)
-            except LawError as exc:  # the run ends where the law failed; what came before is kept
-                raise LawError(f"{scenario.name}/mujoco: {exc}",
-                               partial=_trajectory(scenario, rec, filled, {})) from exc.__cause__
-            if progress is not None and data.time >= next_report:
-                progress(float(data.time))  # outside the law's try: the caller's own errors are theirs
-                next_report = float(np.floor(data.time)) + 1.0
+            except LawError as exc:
+                raise stopped(exc, filled) from exc.__cause__
+            report()
     info = {"wall_time_s": time.perf_counter() - start, "setup_wall_time_s": setup_s,
             "rest_height": float(qpos0[2]),
             "compiled_controller": bool(use_compiled),

@@ -41,6 +41,7 @@ LAW_AFTER = 2  # the law failed in the rest of the sample's steps, the sample re
 DIVERGED_FIRST = 3  # the sample's first step diverged (not RK4): the sample is not yet recorded
 DIVERGED_REST = 4  # the rest of the sample's steps diverged (RK4: all of them), the sample recorded
 _COMPILED: list[Any] = []
+_STEPS: list[np.ndarray] = []  # mj_forward, mj_step
 
 SOURCE = '''
 @numba.njit(inline="always")
@@ -142,7 +143,9 @@ def prepare(model: mujoco.MjModel, data: mujoco.MjData, rec: dict[str, np.ndarra
         fn = _compiled()
     except (RuntimeError, ImportError, CallbackError):  # the layout, or numba: the Python loop
         return None
-    steps = np.array(shaped_diagnostics.addresses("mj_forward", "mj_step"), dtype=np.uint64)
+    if not _STEPS:  # the library's addresses, looked up once a process
+        _STEPS.append(np.array(shaped_diagnostics.addresses("mj_forward", "mj_step"), dtype=np.uint64))
+    steps = _STEPS[0]
     m, d = np.uint64(model._address), np.uint64(data._address)
     rk4 = model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
     dt = float(model.opt.timestep)

@@ -19,9 +19,11 @@ robot-steps per second of
 Real ground (``patches``, ``bumps``: paper-a on three friction patches, or on 2 cm bumps): the
 friction under each ball is set inside ``mj_step`` by the compiled contact filter (also in the
 open-loop replay, so it reproduces the engine), and the robots on bumps get their contact
-diagnostics from the compiled block at every sample; ``patches-python`` and ``bumps-python`` run
-the same through the Python paths (one step a call; a forward a robot and sample), interleaved
-with them: the before and after in one run.
+diagnostics from their contact sensor, computed inside the sample's first step
+(``spherebot_mj.sim.contact_sensor``); ``bumps-forward`` gets them as before it, from a compiled
+forward of each robot at every sample, and ``patches-python`` and ``bumps-python`` through the
+Python paths (one step a call; a forward a robot and sample in Python), interleaved with them:
+the before and after in one run.
 
     python scripts/bench_throughput.py [--robots 256] [--seconds 2] [--threads 2] [--laws paper,los,wheels]
 
@@ -62,10 +64,19 @@ def python_path(case: str) -> Iterator[None]:
     """``patches-python``, ``bumps-python``: the engine and the single run as before the compiled
     path (the friction set in Python before each step, one step a call; each shaped robot's
     forward and diagnostics in Python at every sample), for the before/after in one run."""
-    if not case.endswith("-python"):
+    if not case.endswith(("-python", "-forward")):
         yield
         return
-    from spherebot_mj.sim import patches, shaped_diagnostics
+    from spherebot_mj.sim import contact_sensor, patches, shaped_diagnostics
+
+    saved_usable = contact_sensor.usable
+    contact_sensor.usable = lambda *_a: False  # type: ignore[assignment]
+    if case.endswith("-forward"):  # bumps as before the contact sensor: a compiled forward a robot and sample
+        try:
+            yield
+        finally:
+            contact_sensor.usable = saved_usable
+        return
 
     @contextlib.contextmanager
     def per_step(self: Any) -> Iterator[bool]:
@@ -80,10 +91,11 @@ def python_path(case: str) -> Iterator[None]:
         yield
     finally:
         patches.FloorFriction.stepping, shaped_diagnostics.diagnose = saved  # type: ignore[method-assign]
+        contact_sensor.usable = saved_usable
 
 
 def scenarios(n: int, seconds: float, law: str) -> list[scenario.Scenario]:
-    ground = law.removesuffix("-python")
+    ground = law.removesuffix("-python").removesuffix("-forward")
     if ground in GROUNDS:
         base = scenario.load("paper-a").replace(**{"simulation.integrator": "implicitfast",
                                                    "simulation.duration": seconds, **GROUNDS[ground]})
@@ -164,7 +176,8 @@ def main() -> None:
     ap.add_argument("--rounds", type=int, default=7)
     ap.add_argument("--laws", default="paper,los,wheels",
                     help="comma-separated: built-in laws, wheels (wheels-los-a, los-budget), and real "
-                         "ground on paper-a: patches, bumps (the Python paths: patches-python, bumps-python)")
+                         "ground on paper-a: patches, bumps (before the contact sensor: bumps-forward; the "
+                         "Python paths: patches-python, bumps-python)")
     args = ap.parse_args()
     laws = [x.strip() for x in args.laws.split(",") if x.strip()]
     scs = {law: scenarios(args.robots, args.seconds, law) for law in laws}

@@ -169,9 +169,9 @@ def test_mjx_refuses_real_ground():
 
 @pytest.mark.parametrize("name", ["sill-paper-a", "rough-los-a"])
 def test_batched_runs_over_obstacles_and_bumps_are_the_single_runs(name):
-    """Off the plane the batched engine reads each robot's contacts from a forward of its own
-    model at the samples, as the single run does: the same trajectory and slip, bit for bit, and
-    the friction use within 1e-3 (the single run reads it before the step's forward)."""
+    """Off the plane the batched engine reads each robot's contacts where the single run does,
+    in the forward of the sample's first step (sim/contact_sensor.py): the same trajectory, slip,
+    friction use and penetration, bit for bit."""
     from spherebot_mj.sim import engine
 
     s = sb.load_scenario(name, **{"simulation.duration": 12.0})
@@ -180,8 +180,8 @@ def test_batched_runs_over_obstacles_and_bumps_are_the_single_runs(name):
     np.testing.assert_array_equal(batch.qpos[0, :, :3], single.position)
     np.testing.assert_array_equal(batch.slip_speed[0], single.extras["slip_speed"])
     assert np.nanmax(single.extras["slip_speed"]) > 0.01  # it met the sill or the bumps
-    np.testing.assert_allclose(batch.friction_utilization[0], single.extras["friction_utilization"],
-                               atol=1e-3)
+    np.testing.assert_array_equal(batch.friction_utilization[0], single.extras["friction_utilization"])
+    np.testing.assert_array_equal(batch.penetration[0], single.extras["penetration"])
 
 
 def test_batched_runs_on_a_patch_are_the_single_runs():

@@ -4,7 +4,9 @@
 stepping loop hands them over (:meth:`~BatchRecorder.sample`), buffers up to
 :data:`BLOCK` samples and computes their metrics together (:meth:`~BatchRecorder.flush`,
 :func:`.batch_metrics.sample_metrics`: few numpy calls), with the friction under each robot
-on patches and MuJoCo's own contacts for robots with obstacles or bumps. A robot that had
+on patches and MuJoCo's own contacts for robots with obstacles or bumps: read from their
+contact sensor, which the steps fill (:mod:`.contact_sensor`), or, where it is not installed,
+from a forward of each at its samples (:func:`.shaped_diagnostics.blocks`). A robot that had
 stopped by a sample has NaN there.
 """
 
@@ -19,7 +21,7 @@ from .. import ground
 from ..actuation import wheels
 from ..control.state import BatchMemory
 from ..scenario import Scenario
-from . import sensed, shaped_diagnostics
+from . import contact_sensor, sensed, shaped_diagnostics
 from .batch import METRICS
 from .batch_health import BatchHealth
 from .batch_metrics import sample_metrics
@@ -39,11 +41,15 @@ class BatchRecorder:
       memory, estimates, estimators: where a law's state and a robot's belief are read
         (None, None, []: a law without state on the truth).
       estimated: the law reads the estimate: keep each robot's belief (N, S, BELIEF).
+      sensor: the shaped robots' contact sensors (:class:`.contact_sensor.Tables`, in the order
+        of the robots with obstacles or bumps), where their models carry it; None: a forward
+        of each at its samples.
     """
 
     def __init__(self, scenarios: list[Scenario], models: list[Any], health: BatchHealth, *,
                  force: np.ndarray, record: bool, memory: BatchMemory | None, estimates: SensedBatch | None,
-                 estimators: list[Any], estimated: bool, nthread: int = 0) -> None:
+                 estimators: list[Any], estimated: bool, nthread: int = 0,
+                 sensor: contact_sensor.Tables | None = None) -> None:
         s0, robots, samples = scenarios[0], len(scenarios), scenarios[0].n_samples
         nq, nv = models[0].nq, models[0].nv
         self.health, self.force, self.memory, self.estimates, self.estimators = (
@@ -68,6 +74,10 @@ class BatchRecorder:
         self.buf_q, self.buf_v = np.empty((block, robots, nq)), np.empty((block, robots, nv))
         self.buf_a, self.buf_dead = np.empty((block, robots, 3)), np.empty((block, robots), bool)
         self.buf_i: list[int] = []
+        # off the plane: the diagnostics each shaped robot's sensor computed at each sample,
+        # (block, shaped, 6); the stepper sets from_sensor while the sensor is installed
+        self.sensor, self.from_sensor = sensor, False
+        self.buf_c = np.empty((block, len(self.shaped), shaped_diagnostics.NOUT))
 
     def _floors(self, scenarios: list[Scenario], models: list[Any]) -> None:
         """What the metrics need of each robot and its floor, arrays (N,)."""
@@ -101,6 +111,8 @@ class BatchRecorder:
         active = self.health.active
         j = len(self.buf_i)
         self.buf_q[j], self.buf_v[j], self.buf_a[j], self.buf_dead[j] = q, v, acc, ~active
+        if self.from_sensor and self.sensor is not None:  # what the sample's first forward computed
+            self.buf_c[j] = self.sensor.answers()
         self.buf_i.append(i)
         if self.qpos is not None and self.qvel is not None:
             self.qpos[:, i], self.qvel[:, i] = q, v
@@ -132,7 +144,10 @@ class BatchRecorder:
             mu_b[:, j] = ground.friction_at(buf_q[:B, j, 0:2], p, mu[j])
         res = sample_metrics(buf_q[:B], buf_v[:B], self.buf_a[:B], radius=self.radius, mu=mu_b, g=self.g,
                              spin_rate=self.spin_rate, normal=self.normal)
-        diags = shaped_diagnostics.blocks(self.shaped, buf_q[:B], buf_v[:B], nthread=self.nthread)  # compiled
+        if self.from_sensor:  # (B, shaped, 6) from the steps, else a forward of each at its samples
+            diags = [self.buf_c[:B, r] for r in range(len(self.shaped))]
+        else:
+            diags = shaped_diagnostics.blocks(self.shaped, buf_q[:B], buf_v[:B], nthread=self.nthread)
         for (j, *_), diag in zip(self.shaped, diags):  # off the plane: MuJoCo's contacts, as the single run
             res["friction_utilization"][:, j], res["slip_speed"][:, j] = diag[:, 2], diag[:, 3]
             res["penetration"][:, j] = diag[:, 4]

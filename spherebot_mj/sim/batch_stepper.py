@@ -31,7 +31,7 @@ from ..control.gains import Gains
 from ..control.state import BatchMemory
 from ..scenario import Scenario
 from ..sensing import plugin
-from . import divergence, sensed
+from . import contact_sensor, divergence, sensed
 from .batch import BatchResult
 from .batch_control import BatchControl, EstimatedControl, NumpyControl
 from .batch_health import BatchHealth, CompiledStatus
@@ -99,9 +99,15 @@ class BatchStepper:
         memory = (BatchMemory(law, len(scenarios), hold * self.dt) if law.stateful and self.estimates is None
                   else None)
         self.control = None if self.compiled else self._controller(gains, memory)
+        # off the plane (every robot of the batch: the ground is in structure_key): each robot's
+        # contact diagnostics from its sensor, computed inside the sample's first step
+        # (sim/contact_sensor.py), where it can run; else a forward of each at its samples
+        self.sensor = (contact_sensor.Tables(models) if s0.ground.shapes and contact_sensor.usable(
+            models[0], setup.scratch) else None)
         self.recorder = BatchRecorder(scenarios, models, self.health, force=batch.bind("actuator_force"),
                                       record=record or on_estimate, memory=memory, estimates=self.estimates,
-                                      estimators=estimators, estimated=on_estimate, nthread=nthread)
+                                      estimators=estimators, estimated=on_estimate, nthread=nthread,
+                                      sensor=self.sensor)
         self.wheels = self.recorder.wheels
         self.steps = 0  # physics steps taken (the numpy controller's hold and noise count them)
         self.t_expected = 0.0  # as MuJoCo advances time: a healthy robot's clock equals it exactly
@@ -202,13 +208,18 @@ class BatchStepper:
         if self.estimates is not None:
             # the IMU's first reading: the sensors at the start (zero control), as the single run
             self.batch.forward()
-        with self.hook, np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        sensor = self.sensor
+        hook = contact_sensor.installed() if sensor is not None else contextlib.nullcontext(False)
+        with self.hook, hook as from_sensor, np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+            self.recorder.from_sensor = from_sensor
             for i in range(S):
                 t_i = i * k * dt
                 if i:
                     self._check(t_i, last=i == S - 1)
                 if not self.health.active.any():
                     break
+                if from_sensor and sensor is not None:  # the sample's first forward: its contacts
+                    sensor.ask()
                 if i == S - 1:
                     self._sample_forwarded(i)
                     break

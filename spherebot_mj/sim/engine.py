@@ -53,6 +53,7 @@ from ..control.law import check_start
 from ..errors import LawError
 from ..scenario import Scenario
 from ..sensing import plugin
+from . import contact_sensor
 from .batch import BatchEngine, BatchResult, structure_key
 from .batch_metrics import sample_metrics
 from .batch_stepper import BatchSetup, BatchStepper
@@ -116,7 +117,8 @@ def _prepare(scenarios: list[Scenario], *, controls: np.ndarray | None,
             check_start(s.law, s)
         except LawError as exc:
             refused[j] = str(exc)
-    models = [compile_model(s) for s in scenarios]
+    # off the plane, the contact diagnostics as a sensor filled inside the steps (sim/contact_sensor.py)
+    models = [contact_sensor.compile_model(s) if s.ground.shapes else compile_model(s) for s in scenarios]
     scratch = mujoco.MjData(models[0])  # each robot's data is copied here to read its warnings
     first = 0
     if use_compiled is None:

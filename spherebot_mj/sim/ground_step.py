@@ -33,7 +33,6 @@ from __future__ import annotations
 import ctypes
 import re
 import textwrap
-import threading
 import types as _types
 import weakref
 from collections.abc import Sequence
@@ -43,6 +42,7 @@ import mujoco
 import numpy as np
 
 from ..control import cache, layout
+from .hook import shared_hook
 
 GROUND = "spherebot_ground"  # the custom numeric field of a model with patches
 MARKER = 7309.0625  # its first word: a table of this module (exact in binary)
@@ -87,8 +87,6 @@ def views(model: mujoco.MjModel) -> np.ndarray | None:
     return model.numeric_data[adr:adr + int(model.numeric_size[k])]
 
 
-_LOCK = threading.Lock()
-_USERS = [0]
 # The friction under the ball from a model's table (the rule of ground.friction_under: the last
 # patch that holds (x, y), else the floor's): numba source, spliced into each compiled source
 # that sets it (this filter, and sim/shaped_diagnostics.py), where ``t`` is the table and x, y
@@ -181,31 +179,11 @@ def ground_filter(m, d, g1, g2):
     return cf.ctypes
 
 
-class installed:  # noqa: N801 - used as a function: ``with installed() as ours``
-    """The filter as ``mjcb_contactfilter`` for the block (nested and concurrent blocks share it);
-    yields False, installing nothing, where another contact filter is set (the loops then set
-    the friction in Python before each step). A class, not a generator: it is entered twice a
-    sample."""
-
-    def __init__(self) -> None:
-        self.ours = False
-
-    def __enter__(self) -> bool:
-        with _LOCK:
-            if _USERS[0] == 0:
-                if mujoco.get_mjcb_contactfilter() is not None:
-                    return False
-                mujoco.set_mjcb_contactfilter(compiled_filter())
-            _USERS[0] += 1
-            self.ours = True
-        return True
-
-    def __exit__(self, *exc: object) -> None:
-        if self.ours:
-            with _LOCK:
-                _USERS[0] -= 1
-                if _USERS[0] == 0 and mujoco.get_mjcb_contactfilter() is compiled_filter():
-                    mujoco.set_mjcb_contactfilter(None)  # another's, installed since, stays
+def installed() -> shared_hook:
+    """The filter as ``mjcb_contactfilter`` for a ``with`` block (:class:`.hook.shared_hook`),
+    entered as False, installing nothing, where another contact filter is set (the loops then
+    set the friction in Python before each step)."""
+    return shared_hook("mjcb_contactfilter", compiled_filter)
 
 
 class Session:

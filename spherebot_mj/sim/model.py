@@ -213,7 +213,8 @@ def _ground_parts(spec: mujoco.MjSpec, scenario: Scenario) -> list:
     return parts
 
 
-def _check_no_hook() -> None:
+def check_no_hook() -> None:
+    """Raise CallbackError while a Python mjcb_control is installed (MuJoCo then refuses to compile)."""
     if mujoco.get_mjcb_control() is not None:
         raise CallbackError(
             "cannot compile a MuJoCo model while a Python mjcb_control is installed "
@@ -223,7 +224,7 @@ def _check_no_hook() -> None:
 
 def compile_model(scenario: Scenario, *, scene: str = "scene.xml") -> mujoco.MjModel:
     """The compiled model of ``scenario``. Must run while no Python mjcb_control is set."""
-    _check_no_hook()
+    check_no_hook()
     return build_spec(scenario, scene=scene).compile()
 
 
@@ -234,7 +235,7 @@ def to_xml(scenario: Scenario) -> str:
     """Self-contained MJCF text of the scenario's model (what ``spherebot-mj model`` writes),
     with the scenario's initial state as the keyframe :data:`START_KEY` and a comment that
     says the controller is not in the file and how to run it."""
-    _check_no_hook()
+    check_no_hook()
     spec = build_spec(scenario)
     qpos, qvel = initial_state(scenario, spec.compile())
     spec.add_key(name=START_KEY, qpos=qpos.tolist(), qvel=qvel.tolist())

@@ -2,10 +2,12 @@
 and of the single run at every sample (:func:`probe`).
 
 Off the plane the batched engine cannot read the contacts from the accelerations (the contact
-normal is not the floor's), so at every sample it forwards each such robot's own model at the
-sample's state, in an ``MjData`` of its own, and reads MuJoCo's contacts there, as the single
-run does (:func:`.diagnostics.contact_diagnostics`). :func:`diagnose` does that for a block of
-samples in one compiled call: it writes the state into the data, sets the friction under the
+normal is not the floor's). It reads them inside the sample's first step, through the sensor
+callback of :mod:`.contact_sensor`, which runs this module's arithmetic (:func:`source`); where
+that callback cannot be installed, at every sample it forwards each such robot's own model at
+the sample's state, in an ``MjData`` of its own, and reads MuJoCo's contacts there
+(:func:`.diagnostics.contact_diagnostics`). :func:`diagnose` does that for a block of samples
+in one compiled call: it writes the state into the data, sets the friction under the
 ball where the model has patches (the logic of :meth:`.patches.FloorFriction.apply`, from the
 model's table, :mod:`.ground_step`), calls MuJoCo's C ``mj_forward`` and ``mj_contactForce``
 through their addresses in the MuJoCo library, and computes the diagnostics with the very
@@ -92,6 +94,20 @@ def _compiled() -> Any:
     if _COMPILED:
         return _COMPILED[0]
     import numba
+
+    src, scope, constants = source()
+    fake = _types.SimpleNamespace(name="shaped_diagnostics", fingerprint="")
+    fn, from_file = cache.function(src, scope, "diagnose",
+                                   cache_key=cache.key(src, constants, law=fake, plan=("shaped", 0)))
+    jitted = numba.njit(error_model="numpy", nogil=True, cache=from_file)(fn)  # robots on threads
+    _COMPILED.append(jitted)
+    return jitted
+
+
+def source() -> tuple[str, dict[str, Any], dict[str, Any]]:
+    """The source of ``diagnose`` (numba), the globals it runs with and the constants compiled
+    into it (the struct offsets): also the per-state arithmetic of :mod:`.contact_sensor`."""
+    import numba
     from llvmlite import ir
     from numba import types
     from numba.extending import intrinsic
@@ -145,12 +161,7 @@ def _compiled() -> Any:
     scope = {"numba": numba, "np": np, "as_f64": pointer_of(types.float64), "as_i32": pointer_of(types.int32),
              "as_u64": pointer_of(types.uint64), "forward": model_data_call(), "contact_force": contact_force,
              "power": power, "NAN": float("nan"), **constants}
-    fake = _types.SimpleNamespace(name="shaped_diagnostics", fingerprint="")
-    fn, from_file = cache.function(source, scope, "diagnose",
-                                   cache_key=cache.key(source, constants, law=fake, plan=("shaped", 0)))
-    jitted = numba.njit(error_model="numpy", nogil=True, cache=from_file)(fn)  # robots on threads
-    _COMPILED.append(jitted)
-    return jitted
+    return source, scope, constants
 
 
 SOURCE = '''
@@ -299,10 +310,15 @@ def _ready(model: mujoco.MjModel, data: mujoco.MjData) -> tuple[Any, np.ndarray]
     """The compiled function and the C functions it calls (mj_forward, mj_contactForce, pow),
     once the layout holds on ``data``; RuntimeError or ImportError where it cannot run."""
     check(model, data)
-    fn = _compiled()
+    return _compiled(), functions()
+
+
+def functions() -> np.ndarray:
+    """(3,) uint64: the addresses of ``mj_forward``, ``mj_contactForce`` and libm's ``pow`` in
+    this process, as the compiled diagnostics take them (looked up once a process)."""
     if not _FNS:
         _FNS.append(np.array([*addresses("mj_forward", "mj_contactForce"), _pow_address()], dtype=np.uint64))
-    return fn, _FNS[0]
+    return _FNS[0]
 
 
 _FNS: list[np.ndarray] = []

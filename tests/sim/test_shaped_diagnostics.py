@@ -9,7 +9,7 @@ import numpy as np
 
 import spherebot_mj as sb
 from spherebot_mj.control import compiled
-from spherebot_mj.sim import diagnostics, engine, patches, shaped_diagnostics
+from spherebot_mj.sim import contact_sensor, diagnostics, engine, patches, shaped_diagnostics
 from spherebot_mj.sim import model as M
 from spherebot_mj.sim.hook import control_hook
 
@@ -41,8 +41,10 @@ def test_the_compiled_diagnostics_are_pythons_at_every_state_of_a_run():
 
 
 def test_a_batch_over_bumps_is_todays_bit_for_bit(monkeypatch):
-    """The batch of two robots over the sill and the bumps: every metric equal with the
-    compiled diagnostics and with today's Python forward per robot and sample."""
+    """Where the contact sensor cannot run (sim/contact_sensor.py), the batch of two robots over
+    the sill and the bumps forwards each at its samples: every metric equal with the compiled
+    diagnostics and with a Python forward per robot and sample."""
+    monkeypatch.setattr(contact_sensor, "usable", lambda *_a: False)
     for name in ("sill-paper-a", "rough-los-a"):
         s = sb.load_scenario(name, **{"simulation.duration": 6.0, "simulation.integrator": "implicitfast"})
         scs = [s, s.replace(**{"initial.position": [1.0, -0.5]})]

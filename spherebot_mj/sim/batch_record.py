@@ -76,16 +76,20 @@ class BatchRecorder:
         self.buf_i: list[int] = []
         # off the plane: the diagnostics each shaped robot's sensor computed at each sample,
         # (block, shaped, 6); the stepper sets from_sensor while the sensor is installed
+        if sensor is not None and len(sensor.words) != len(self.shaped_rows):
+            raise ValueError("the contact sensors must be those of the robots with obstacles or bumps")
         self.sensor, self.from_sensor = sensor, False
-        self.buf_c = np.empty((block, len(self.shaped), shaped_diagnostics.NOUT))
+        self.buf_c = np.empty((block, len(self.shaped_rows), shaped_diagnostics.NOUT))
 
     def _floors(self, scenarios: list[Scenario], models: list[Any]) -> None:
         """What the metrics need of each robot and its floor, arrays (N,)."""
         self.mu = np.array([s.contact.friction for s in scenarios])
         self.patches = [(j, s.ground.patches) for j, s in enumerate(scenarios) if s.ground.patches]
-        # robots with obstacles or bumps: their contact measures from a forward of their own model
-        self.shaped = [(j, models[j], mujoco.MjData(models[j]), FloorFriction([models[j]], [s]))
-                       for j, s in enumerate(scenarios) if s.ground.shapes]
+        # robots with obstacles or bumps: their contact measures from their sensor, or a forward
+        # of their own model (its data and friction made on first use: shaped())
+        self.shaped_rows = [j for j, s in enumerate(scenarios) if s.ground.shapes]
+        self._shaped_of = [(j, models[j], scenarios[j]) for j in self.shaped_rows]
+        self._shaped: list[tuple[int, Any, Any, FloorFriction]] | None = None
         self.g = np.array([s.simulation.gravity for s in scenarios])
         self.radius = np.array([s.robot.radius for s in scenarios])
         self.weight = np.array([s.robot.mass for s in scenarios]) * self.g  # N
@@ -93,6 +97,13 @@ class BatchRecorder:
         sloped = any(s.ground.tilted is not None for s in scenarios)
         # (N, 3) the floors' normals; None: every floor level
         self.normal = np.array([s.ground.normal for s in scenarios]) if sloped else None
+
+    def shaped(self) -> list[tuple[int, Any, Any, FloorFriction]]:
+        """The robots with obstacles or bumps, each (j, model, an MjData of its own, its friction),
+        for a forward at their samples (:func:`.shaped_diagnostics.blocks`); made on first use."""
+        if self._shaped is None:
+            self._shaped = [(j, m, mujoco.MjData(m), FloorFriction([m], [s])) for j, m, s in self._shaped_of]
+        return self._shaped
 
     def delivered(self, speeds: np.ndarray) -> np.ndarray:
         """(N, k) N m: the motors' torques at the sample: MuJoCo's own where it forwarded the
@@ -113,6 +124,13 @@ class BatchRecorder:
         self.buf_q[j], self.buf_v[j], self.buf_a[j], self.buf_dead[j] = q, v, acc, ~active
         if self.from_sensor and self.sensor is not None:  # what the sample's first forward computed
             self.buf_c[j] = self.sensor.answers()
+            missed = np.flatnonzero(self.sensor.unanswered() & active[self.shaped_rows])
+            if missed.size:  # (other code took the sensor callback's slot since): a forward of each
+                shaped = self.shaped()
+                diags = shaped_diagnostics.blocks([shaped[r] for r in missed], q[None], v[None],
+                                                  nthread=self.nthread)
+                for r, diag in zip(missed, diags):
+                    self.buf_c[j, r] = diag[0]
         self.buf_i.append(i)
         if self.qpos is not None and self.qvel is not None:
             self.qpos[:, i], self.qvel[:, i] = q, v
@@ -145,10 +163,12 @@ class BatchRecorder:
         res = sample_metrics(buf_q[:B], buf_v[:B], self.buf_a[:B], radius=self.radius, mu=mu_b, g=self.g,
                              spin_rate=self.spin_rate, normal=self.normal)
         if self.from_sensor:  # (B, shaped, 6) from the steps, else a forward of each at its samples
-            diags = [self.buf_c[:B, r] for r in range(len(self.shaped))]
+            diags = [self.buf_c[:B, r] for r in range(len(self.shaped_rows))]
+        elif self.shaped_rows:
+            diags = shaped_diagnostics.blocks(self.shaped(), buf_q[:B], buf_v[:B], nthread=self.nthread)
         else:
-            diags = shaped_diagnostics.blocks(self.shaped, buf_q[:B], buf_v[:B], nthread=self.nthread)
-        for (j, *_), diag in zip(self.shaped, diags):  # off the plane: MuJoCo's contacts, as the single run
+            diags = []
+        for j, diag in zip(self.shaped_rows, diags):  # off the plane: MuJoCo's contacts, as the single run
             res["friction_utilization"][:, j], res["slip_speed"][:, j] = diag[:, 2], diag[:, 3]
             res["penetration"][:, j] = diag[:, 4]
             res["normal_force_over_weight"][:, j] = diag[:, 0] / self.weight[j]

@@ -31,6 +31,8 @@ samples, as before).
 
 from __future__ import annotations
 
+import itertools
+import threading
 import types as _types
 import weakref
 from typing import Any
@@ -50,9 +52,17 @@ NAME = "spherebot_contact"  # the user sensor (1 number, 0): MuJoCo calls mjcb_s
 TABLE = "spherebot_contact_table"  # its numeric field
 MARKER = 5147.3125  # the table's first word (exact in binary)
 MARK, BODY, FNS, FORCE = 0, 1, 2, 5  # FNS: mj_forward (unused, 0), mj_contactForce, pow
-BUF, ROW = FORCE + 6, FORCE + 7  # the address of the batch's answers (Tables.words), the robot's row
-SIZE = ROW + 1
+BUF, ROW, KEY = FORCE + 6, FORCE + 7, FORCE + 8  # the batch's answers (Tables.words): address, row, key
+SIZE = KEY + 1
+ASKED, ROW_KEY, ANSWER = 0, 1, 2  # a row of the answers: the question, the key, then the NOUT numbers
+WIDTH = ANSWER + NOUT
 _COMPILED: list[Any] = []
+# The answers' arrays are never freed: a model that still points at one (a copy of a batch's
+# model, say) then reads memory that is there, and its old key, which the row no longer holds,
+# keeps it from writing. Arrays a Tables gave back are handed to the next.
+_POOL_LOCK = threading.Lock()
+_FREE: list[np.ndarray] = []
+_KEYS = itertools.count(1)
 
 
 def compile_model(scenario: Scenario) -> mujoco.MjModel:
@@ -132,7 +142,8 @@ def compiled_sensor() -> Any:
                                                                "numeric_size", "numeric_data")).items()}
     constants = {"S_DLAST": max(dw.values()), "S_MLAST": max(mw.values()),
                  "STAGE_ACC": int(mujoco.mjtStage.mjSTAGE_ACC), "C_MARKER": MARKER, "C_SIZE": SIZE,
-                 "C_BODY": BODY, "C_FNS": FNS, "C_FORCE": FORCE, "C_BUF": BUF, "C_ROW": ROW, "NOUT": NOUT,
+                 "C_BODY": BODY, "C_FNS": FNS, "C_FORCE": FORCE, "C_BUF": BUF, "C_ROW": ROW, "C_KEY": KEY,
+                 "ASKED": ASKED, "ROW_KEY": ROW_KEY, "ANSWER": ANSWER, "WIDTH": WIDTH, "NOUT": NOUT,
                  **{"S_D_" + f.upper(): w for f, w in dw.items()},
                  **{"S_M_" + f.upper(): w for f, w in mw.items()},
                  **constants}
@@ -170,52 +181,69 @@ def contact_sensor(m, d, stage):
                 tu = numba.carray(as_u64(mw[S_M_NUMERIC_DATA] + np.uint64(8 * nadr[k])), (C_SIZE,))
                 if tu[C_BUF] == 0:
                     return
-                row = numba.carray(as_f64(tu[C_BUF] + np.uint64(8 * (NOUT + 1) * int(t[C_ROW]))), (NOUT + 1,))
-                if row[0] == 1.0:  # asked: the sample's state, its diagnostics once
+                at = tu[C_BUF] + np.uint64(8 * WIDTH * int(t[C_ROW]))
+                row = numba.carray(as_f64(at), (WIDTH,))
+                if row[ROW_KEY] == t[C_KEY] and row[ASKED] == 1.0:  # asked: the sample's state, once
                     dw = numba.carray(as_u64(da), (S_DLAST + 1,))
                     v = numba.carray(as_f64(dw[S_D_QVEL]), (1, int(mw[S_M_NV])))
-                    out = numba.carray(as_f64(tu[C_BUF] + np.uint64(8 * ((NOUT + 1) * int(t[C_ROW]) + 1))),
-                                       (1, NOUT))
+                    out = numba.carray(as_f64(at + np.uint64(8 * ANSWER)), (1, NOUT))
                     diagnose(ma, da, tu[C_FNS:C_FNS + 3], v, v, int(t[C_BODY]), out, t[C_FORCE:C_FORCE + 6],
                              False, 0)
-                    row[0] = 0.0
+                    row[ASKED] = 0.0
                 return
 '''
 
 
 class Tables:
-    """The contact sensors of the robots ``models`` (built with it): each model's table filled
-    for this process and pointed at its row of :attr:`words` (N, 1 + NOUT), where the batch
-    asks (column 0) and the callback answers (the others), so that both are one numpy call a
-    sample. Keep it alive while the models step."""
+    """The contact sensors of the robots ``models`` (built with it), in this process: each
+    model's table filled and pointed at its row of :attr:`words` (N, :data:`WIDTH`), where the
+    batch asks (:meth:`ask`), the callback answers and clears the question, and the batch reads
+    the answers and which robots were not answered (:meth:`answers`, :meth:`unanswered`): one
+    numpy call each a sample. Its key, in each table and row, ties them: a model whose table
+    holds another key is not answered. Keep it alive while the models step."""
 
     def __init__(self, models: list[mujoco.MjModel]) -> None:
-        self.words = np.zeros((len(models), 1 + NOUT))
+        n = len(models)
+        with _POOL_LOCK:
+            fits = [i for i, w in enumerate(_FREE) if len(w) >= n]
+            store = (_FREE.pop(min(fits, key=lambda i: len(_FREE[i]))) if fits
+                     else np.zeros((max(n, 1), WIDTH)))
+            key = float(next(_KEYS))
+        self.words = store[:n]
+        self.words[:] = 0.0
+        self.words[:, ROW_KEY] = key
         views = []
         for r, m in enumerate(models):
             if not fill(m):
                 raise ValueError("a model without the contact sensor: "
                                  "build it with contact_sensor.compile_model")
             t = table(m)
-            t[ROW] = r
-            t.view(np.uint64)[BUF] = self.words.ctypes.data
+            t[ROW], t[KEY] = r, key
+            t.view(np.uint64)[BUF] = store.ctypes.data
             views.append(t)
-        # gone with this object: the models point nowhere (the callback then leaves them alone)
-        weakref.finalize(self, _unpoint, views)
+        # gone with this object: the models point nowhere, the rows hold no key, the array is reused
+        weakref.finalize(self, _release, views, store)
 
     def ask(self) -> None:
         """Have the next forward of each robot compute its diagnostics."""
-        self.words[:, 0] = 1.0
+        self.words[:, ASKED] = 1.0
+
+    def unanswered(self) -> np.ndarray:
+        """(N,) bool: the robots asked whose forward has not answered since."""
+        return self.words[:, ASKED] != 0.0
 
     def answers(self) -> np.ndarray:
         """(N, :data:`.shaped_diagnostics.NOUT`): what each robot's last asked forward computed
         (a view)."""
-        return self.words[:, 1:]
+        return self.words[:, ANSWER:]
 
 
-def _unpoint(views: list[np.ndarray]) -> None:
+def _release(views: list[np.ndarray], store: np.ndarray) -> None:
     for t in views:
         t.view(np.uint64)[BUF] = 0
+    store[:, ROW_KEY] = 0.0
+    with _POOL_LOCK:
+        _FREE.append(store)
 
 
 def table(model: mujoco.MjModel) -> np.ndarray:

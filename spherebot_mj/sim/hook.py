@@ -78,12 +78,15 @@ class shared_hook:  # noqa: N801 - used as a function: ``with shared_hook(slot, 
         self.slot, self.callback, self.ours = slot, callback, False
 
     def __enter__(self) -> bool:
-        fn = self.callback()
-        with _SHARED_LOCK:
+        with _SHARED_LOCK:  # (the callback compiled under it too: one, whichever thread comes first)
+            fn = self.callback()
+            held = getattr(mujoco, "get_" + self.slot)()
             if not _SHARED_USERS.get(self.slot):
-                if getattr(mujoco, "get_" + self.slot)() is not None:
+                if held is not None:
                     return False
                 getattr(mujoco, "set_" + self.slot)(fn)
+            elif held is not fn:  # other code replaced it since the first block came in
+                return False
             _SHARED_USERS[self.slot] = _SHARED_USERS.get(self.slot, 0) + 1
             self.ours = True
         return True

@@ -76,8 +76,8 @@ class BatchRecorder:
         self.buf_i: list[int] = []
         # off the plane: the diagnostics each shaped robot's sensor computed at each sample,
         # (block, shaped, 6); the stepper sets from_sensor while the sensor is installed
-        if sensor is not None and len(sensor.words) != len(self.shaped_rows):
-            raise ValueError("the contact sensors must be those of the robots with obstacles or bumps")
+        if sensor is not None and not len(sensor.words) == len(self.shaped_rows) == robots:
+            raise ValueError("contact sensors are for a batch whose robots all have obstacles or bumps")
         self.sensor, self.from_sensor = sensor, False
         self.buf_c = np.empty((block, len(self.shaped_rows), shaped_diagnostics.NOUT))
 
@@ -124,7 +124,7 @@ class BatchRecorder:
         self.buf_q[j], self.buf_v[j], self.buf_a[j], self.buf_dead[j] = q, v, acc, ~active
         if self.from_sensor and self.sensor is not None:  # what the sample's first forward computed
             self.buf_c[j] = self.sensor.answers()
-            missed = np.flatnonzero(self.sensor.unanswered() & active[self.shaped_rows])
+            missed = np.flatnonzero(self.sensor.unanswered() & active)  # (every robot is shaped)
             if missed.size:  # (other code took the sensor callback's slot since): a forward of each
                 shaped = self.shaped()
                 diags = shaped_diagnostics.blocks([shaped[r] for r in missed], q[None], v[None],

@@ -19,7 +19,7 @@ import time
 from pathlib import Path
 
 from spherebot_mj.sim import engine
-from spherebot_mj.sweeps import runner
+from spherebot_mj.sweeps import rows as sweep_rows
 from spherebot_mj.sweeps import spec as spec_mod
 
 
@@ -41,7 +41,7 @@ def main() -> None:
     start = time.perf_counter()
     done = []
     for i, s in zip(order, scenarios):  # one at a time: a robot per batch, the rows as the sweep's
-        done += runner.rows_for(spec, engine.simulate_batch([s], nthread=1), [i], [s])
+        done += sweep_rows.rows_for(spec, engine.simulate_batch([s], nthread=1), [i], [s])
     for r, old in zip(done, todo):
         margin = float(old["momentum_horizontal"]) / float(old["horizontal_limit"])
         settle = "-" if r["settling_time"] is None else f"{r['settling_time']:.0f} s"

@@ -22,7 +22,8 @@ import numpy as np  # noqa: E402
 
 from ..control import registry  # noqa: E402
 from ..sweeps import worst  # noqa: E402
-from ..sweeps.runner import C_ENGINE, EXCLUSIONS  # noqa: E402
+from ..sweeps.rows import EXCLUSIONS  # noqa: E402
+from ..sweeps.runner import C_ENGINE  # noqa: E402
 from ..sweeps.spec import spec_toml  # noqa: E402
 from . import belief_sweep, sizing, slope_belief  # noqa: E402
 from .page import CSS, esc, img, num, table  # noqa: E402

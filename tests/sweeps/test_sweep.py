@@ -282,7 +282,7 @@ def test_wheel_sizing_samples_spinning_moving_starts_on_both_sides_of_the_bounds
     its rows carry the closed-form prediction: for the smallest wheels of its grid some starts
     are feasible and some are not (the original sampled only starts at rest: all feasible)."""
     from spherebot_mj.checks import feasibility
-    from spherebot_mj.sweeps import runner
+    from spherebot_mj.sweeps import rows
 
     spec = sweep.load("wheel-sizing")
     cell = {"wheels.inertia": [0.003, 0.0015], "wheels.max_torque": 0.35, "wheels.max_speed": 450.0}
@@ -291,7 +291,7 @@ def test_wheel_sizing_samples_spinning_moving_starts_on_both_sides_of_the_bounds
     assert all(s.controller.law == "los-momentum" and s.simulation.duration >= 120 for s in scen)
     spins = [abs(float(np.array(s.initial.angular_velocity)[2])) for s in scen]
     assert max(spins) > 1.5
-    cols = [runner._feasibility_columns(s) for s in scen]
+    cols = [rows.feasibility_columns(s) for s in scen]
     assert {c["feasible"] for c in cols} == {True, False}
     for c, s in zip(cols, scen):
         f = feasibility.assess(s, "mujoco")

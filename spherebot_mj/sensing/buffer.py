@@ -9,8 +9,8 @@ the two give the same numbers bit for bit. One array a run: the robots of a batc
 share one.
 
 The noise is drawn before the run, from the streams of :mod:`.imu` (``default_rng([seed,
-k])``, in the same blocks as :class:`.imu.Stream`, so the draws are those a stream gives
-one by one): a row per update for the gyro's and the accelerometer's noise and bias walks
+k])``, standard normals in blocks of :data:`BLOCK` rows, so a longer run draws the same
+numbers first): a row per update for the gyro's and the accelerometer's noise and bias walks
 (only those whose density or walk is not 0), a row per fix for the fixes' noise and
 dropouts. Memory: 8 bytes x 3 a row and noise, 0.6 MB for 60 s of both IMU noises at 200 Hz.
 """
@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from . import builtin, imu, plugin, position
+from . import builtin, plugin, position
 
 if TYPE_CHECKING:
     from ..scenario import Scenario
@@ -37,6 +37,7 @@ TRIG, PREV, STEP, CALLS, QHEAD, QLEN, CTRL = 41, 42, 43, 44, 45, 46, 47  # the c
 GYRO, ACCEL, FIX = 50, 53, 56  # the readings of the last update (3, 3, 5)
 GYRO_ADR, ACCEL_ADR, LENGTH = 61, 62, 63  # the sensors' addresses in sensordata, the buffer's words
 HEADER = 64
+BLOCK = 1024  # rows of noise drawn at a time, from each stream
 
 
 def updates(scenario: Scenario) -> int:
@@ -49,7 +50,7 @@ def updates(scenario: Scenario) -> int:
 
 def _normals(seed: int, k: int, rows: int, width: int) -> np.ndarray:
     rng = np.random.default_rng([seed, k])
-    blocks = [rng.standard_normal((imu._BLOCK, width)) for _ in range(-(-rows // imu._BLOCK))]
+    blocks = [rng.standard_normal((BLOCK, width)) for _ in range(-(-rows // BLOCK))]
     return np.concatenate(blocks)[:rows].ravel() if blocks else np.empty(0)
 
 
@@ -96,7 +97,7 @@ def make(scenario: Scenario, q0: tuple[float, float, float, float], x0: float, y
     buf[FIX_NOISE], buf[DROPOUT], buf[FIX_EVERY], buf[LAG] = se.fix_noise, se.fix_dropout, every, lag
     buf[HOLD], buf[CTRL_LAG] = hold, ctrl_lag
     buf[RK4], buf[STEP_S] = scenario.simulation.integrator == "rk4", scenario.simulation.timestep
-    # as imu.Axis3 computes them
+    # white noise of density / sqrt(dt) a reading, a walk of walk * sqrt(dt) a reading (:mod:`.imu`)
     buf[GSIG], buf[GSTEP] = se.gyro_noise_density / math.sqrt(dt), se.gyro_bias_walk * math.sqrt(dt)
     buf[ASIG], buf[ASTEP] = se.accel_noise_density / math.sqrt(dt), se.accel_bias_walk * math.sqrt(dt)
     buf[NGAP], buf[NQUEUE], buf[NUP], buf[NFIX] = len(se.fix_gaps), nqueue, n_up, n_fix
@@ -155,7 +156,7 @@ def read(buf, t: float, gx: float, gy: float, gz: float, ax: float, ay: float, a
 
 def _axis(buf, out: int, bias: int, x: float, y: float, z: float, o_noise: int, sigma: float,  # type: ignore[no-untyped-def]
           o_walk: int, step: float, n: int) -> None:
-    """One three-axis sensor (as :class:`.imu.Axis3` reads): truth + bias + sigma n; the bias walks."""
+    """One three-axis sensor: truth + bias + sigma n; the bias walks (:mod:`.imu`)."""
     buf[out] = x + buf[bias]
     buf[out + 1] = y + buf[bias + 1]
     buf[out + 2] = z + buf[bias + 2]

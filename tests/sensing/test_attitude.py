@@ -8,11 +8,66 @@ import numpy as np
 import pytest
 
 from spherebot_mj.scenario.sensing import Sensing
-from spherebot_mj.sensing import imu
+from spherebot_mj.sensing import buffer
 from spherebot_mj.sensing.attitude import mahony
 from spherebot_mj.sim import model
 
 from ..conftest import quiet
+
+
+class Axis3:
+    """The IMU noise model, one reading at a time (sensing/imu.py's convention): truth + bias +
+    density sqrt(f_s) n, then the bias walks by walk sqrt(dt) m; n and m standard normals, 3 a
+    reading, from ``default_rng([seed, stream])`` in blocks of 1024 (the oracle of the run's
+    pre-drawn buffer, test_the_buffer_reads_what_the_noise_model_reads)."""
+
+    def __init__(self, *, density, bias, walk, dt, seed, noise_stream, walk_stream):
+        self.bias = list(bias)
+        self._sigma, self._step = density / math.sqrt(dt), walk * math.sqrt(dt)
+        self._noise = self._stream(seed, noise_stream) if density > 0 else None
+        self._walk = self._stream(seed, walk_stream) if walk > 0 else None
+
+    @staticmethod
+    def _stream(seed, k):
+        rng = np.random.default_rng([seed, k])
+        while True:
+            yield from rng.standard_normal((1024, 3)).tolist()
+
+    def read(self, truth):
+        out = [truth[i] + self.bias[i] for i in range(3)]
+        if self._noise is not None:
+            n = next(self._noise)
+            out = [out[i] + self._sigma * n[i] for i in range(3)]
+        if self._walk is not None:
+            m = next(self._walk)
+            self.bias = [self.bias[i] + self._step * m[i] for i in range(3)]
+        return out[0], out[1], out[2]
+
+
+def test_the_buffer_reads_what_the_noise_model_reads():
+    """The run's buffer (its noise drawn before the run, past one block of draws) gives, update
+    by update, the readings of the noise model taking its draws one at a time: white noise,
+    initial biases and their walks, on both sensors."""
+    se = Sensing(state="estimated", rate=200.0, gyro_bias=(0.0087, -0.0087, 0.0087), gyro_bias_walk=1e-4,
+                 accel_bias=(0.1, 0.0, -0.1), accel_bias_walk=1e-3, seed=7)
+    import dataclasses
+
+    s = dataclasses.replace(quiet("paper-a", **{"simulation.duration": 6.0}), sensing=se)
+    buf = buffer.make(s, (1.0, 0.0, 0.0, 0.0), 0.0, 0.0)
+    dt = 1.0 / se.rate
+    gyro = Axis3(density=se.gyro_noise_density, bias=se.gyro_bias, walk=se.gyro_bias_walk, dt=dt, seed=7,
+                 noise_stream=10, walk_stream=12)
+    acc = Axis3(density=se.accel_noise_density, bias=se.accel_bias, walk=se.accel_bias_walk, dt=dt, seed=7,
+                noise_stream=11, walk_stream=13)
+    rng = np.random.default_rng(0)
+    n = buffer.updates(s)
+    assert n > 1024
+    for k in range(n):
+        g, a = rng.normal(size=3), rng.normal(9.81, 1.0, size=3)
+        buffer.read(buf, k * dt, *g, *a, 0.0, 0.0)
+        assert tuple(buf[buffer.GYRO:buffer.GYRO + 3]) == gyro.read(g.tolist()), k
+        assert tuple(buf[buffer.ACCEL:buffer.ACCEL + 3]) == acc.read(a.tolist()), k
+
 
 ahrs = pytest.importorskip("ahrs")
 
@@ -32,9 +87,9 @@ def recorded_stream(seconds=4.0, rate=200.0):
     g_adr, a_adr = m.sensor_adr[m.sensor(model.GYRO).id], m.sensor_adr[m.sensor(model.ACCELEROMETER).id]
     hold = int(round(1 / (rate * m.opt.timestep)))
     dt = 1.0 / rate
-    gyro = imu.Axis3(density=se.gyro_noise_density, bias=se.gyro_bias, walk=0.0, dt=dt, seed=3,
+    gyro = Axis3(density=se.gyro_noise_density, bias=se.gyro_bias, walk=0.0, dt=dt, seed=3,
                      noise_stream=10, walk_stream=12)
-    acc = imu.Axis3(density=se.accel_noise_density, bias=se.accel_bias, walk=0.0, dt=dt, seed=3,
+    acc = Axis3(density=se.accel_noise_density, bias=se.accel_bias, walk=0.0, dt=dt, seed=3,
                     noise_stream=11, walk_stream=13)
     G, A = [], []
     for k in range(int(seconds * rate)):

@@ -44,7 +44,8 @@ def _pair(name, **change):
 def test_the_batch_reads_the_single_runs_contacts_bit_for_bit(name, change, compiled):
     """Two robots over the bumps: every contact metric of each is its single run's to the last
     bit (before the sensor the friction use and the normal force came from a second forward,
-    whose solver started elsewhere: up to 6e-4 and 0.06 N apart), on every integrator, with the
+    whose solver started elsewhere: on rough-los-a over 12 s up to 3e-4 and 7e-4 N apart with the
+    compiled controller, 0.49 and 0.06 N with the numpy one), on every integrator, with the
     compiled and the numpy controller, at one step a sample, and with the law on the estimate
     (compiled, and in Python); and the runs met what they test (several contacts, slip)."""
     _, scs = _pair(name, **change)

@@ -120,7 +120,7 @@ def compiled_sensor() -> Any:
     disk cache (:mod:`spherebot_mj.control.cache`). RuntimeError or ImportError where it
     cannot be had."""
     if _COMPILED:
-        return _COMPILED[0]
+        return _COMPILED[0][1]
     import numba
     from llvmlite import ir
     from numba import types
@@ -156,8 +156,7 @@ def compiled_sensor() -> Any:
     space["diagnose"] = numba.njit(error_model="numpy", nogil=True, cache=from_file)(space["diagnose"])
     cf = numba.cfunc(types.void(types.voidptr, types.voidptr, types.int32), error_model="numpy",
                      cache=from_file)(fn)
-    _COMPILED.append(cf.ctypes)
-    _COMPILED.append(cf)  # kept alive with its pointer
+    _COMPILED.append((cf, cf.ctypes))  # the cfunc kept alive with its pointer
     return cf.ctypes
 
 

@@ -22,6 +22,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .page import esc, img, table  # noqa: E402
+from .table import grid_index, wilson  # noqa: E402
 
 
 def _flag(cols: dict[str, np.ndarray], key: str) -> np.ndarray:
@@ -55,8 +56,7 @@ def _label(key: str, value: Any) -> str:
     return f"{name} {value:g}" if isinstance(value, (int, float)) else f"{name} {value}"
 
 
-def _cells(cols: dict[str, np.ndarray], spec: dict[str, Any],
-           grid_index: Any) -> list[tuple[str, np.ndarray]]:
+def _cells(cols: dict[str, np.ndarray], spec: dict[str, Any]) -> list[tuple[str, np.ndarray]]:
     """(label, mask) per grid point, in the grid's order (the whole sweep without a grid)."""
     grid = list(spec["grid"])
     if not grid:
@@ -75,8 +75,7 @@ def _pct(k: int, n: int) -> str:
     return f"{k / n:.0%}" if n else "–"
 
 
-def section(cols: dict[str, np.ndarray], spec: dict[str, Any], figdir: Path, out: Path,
-            grid_index: Any, wilson: Any) -> list[str]:
+def section(cols: dict[str, np.ndarray], spec: dict[str, Any], figdir: Path, out: Path) -> list[str]:
     """HTML (a list of parts) of the belief against the truth, with its figure; [] for a sweep
     whose rows carry no belief (every law read the truth)."""
     if "false_confidence" not in cols:
@@ -109,7 +108,7 @@ def section(cols: dict[str, np.ndarray], spec: dict[str, Any], figdir: Path, out
              f"{int((holds & ~believes & est).sum())}. "
              f"{_position_sentence(pos_false, true_d, believed_d, cols)}"
              "</p>"]
-    cells = _cells(cols, spec, grid_index)
+    cells = _cells(cols, spec)
     rows, classes, rates = [], [], []
     for label, m in cells:
         m = m & est
@@ -134,7 +133,7 @@ def section(cols: dict[str, np.ndarray], spec: dict[str, Any], figdir: Path, out
     parts.append(table(["cell", "runs", "claims hold (truth)", "robot believes they hold",
                         "false confidence (believes, and they do not)", "end gap, position",
                         "end gap, line of sight", "end gap, heading"], rows, classes))
-    parts += _factors(cols, spec, grid_index, est, holds, believes, false)
+    parts += _factors(cols, spec, est, holds, believes, false)
     tol = spec["set"].get("checks.position_tolerance",
                           spec["base"].get("checks", {}).get("position_tolerance"))
     fig = _figure(cells, est, holds, believes, false, true_d, believed_d, tol, figdir)
@@ -192,7 +191,7 @@ def _worst_sentence(rates: list[tuple[str, int, int]]) -> str:
             + "; ".join(esc(label) for label, _, _ in worst) + ".")
 
 
-def _factors(cols: dict[str, np.ndarray], spec: dict[str, Any], grid_index: Any, est: np.ndarray,
+def _factors(cols: dict[str, np.ndarray], spec: dict[str, Any], est: np.ndarray,
              holds: np.ndarray, believes: np.ndarray, false: np.ndarray) -> list[str]:
     """Along each swept parameter (aggregated over the others): the rates, in a table."""
     rows = []

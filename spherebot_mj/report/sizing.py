@@ -24,12 +24,13 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .page import esc, table  # noqa: E402
+from .table import grid_index, wilson  # noqa: E402
 
 TARGET = 0.95
 KEYS = ("wheels.inertia", "wheels.max_speed", "wheels.max_torque")
 
 
-def _value(spec: dict[str, Any], cols: dict[str, np.ndarray], key: str, grid_index: Any) -> np.ndarray:
+def _value(spec: dict[str, Any], cols: dict[str, np.ndarray], key: str) -> np.ndarray:
     """Per run, the value of ``key`` (its grid value, or the base's, or [set]'s)."""
     n = len(cols["run"])
     if key in spec["grid"]:
@@ -41,15 +42,14 @@ def _value(spec: dict[str, Any], cols: dict[str, np.ndarray], key: str, grid_ind
     return np.full(n, float(v))
 
 
-def section(cols: dict[str, np.ndarray], spec: dict[str, Any], figdir: Path, out: Path,
-            grid_index: Any, wilson: Any) -> list[str]:
+def section(cols: dict[str, np.ndarray], spec: dict[str, Any], figdir: Path, out: Path) -> list[str]:
     """HTML (a list of parts) answering the sizing question, with its picture; [] for a sweep
     that varies no wheel."""
     if not any(k in spec["grid"] for k in KEYS) or "wheels_within_limits" not in cols:
         return []
-    axial = _value(spec, cols, "wheels.inertia", grid_index)
-    speed = _value(spec, cols, "wheels.max_speed", grid_index)
-    torque = _value(spec, cols, "wheels.max_torque", grid_index)
+    axial = _value(spec, cols, "wheels.inertia")
+    speed = _value(spec, cols, "wheels.max_speed")
+    torque = _value(spec, cols, "wheels.max_torque")
     ok = cols["converged"].astype(bool) & cols["wheels_within_limits"].astype(bool)
     saturated = ~cols["wheels_within_limits"].astype(bool)
     split = "feasible" in cols  # rows that carry the closed-form prediction

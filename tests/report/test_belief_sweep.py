@@ -5,7 +5,7 @@ cell and along each parameter, and the figure."""
 import numpy as np
 
 from spherebot_mj.report import belief_sweep
-from spherebot_mj.report.sweep import grid_index, wilson
+from spherebot_mj.report.table import wilson
 
 STRIP = [[1.5, -4.0, 3.0, 4.0, 0.05]]
 SPEC = {"grid": {"ground.patches": [[], STRIP], "sensing.fix_rate": [0.0, 10.0]}, "n_random": 3,
@@ -33,7 +33,7 @@ def table():
 def test_the_section_counts_false_confidence_as_the_table_holds_it(tmp_path):
     cols = table()
     (tmp_path / "figures").mkdir()
-    html = "".join(belief_sweep.section(cols, SPEC, tmp_path / "figures", tmp_path, grid_index, wilson))
+    html = "".join(belief_sweep.section(cols, SPEC, tmp_path / "figures", tmp_path))
     # 3 false: runs 2, 7, 8; every run believes it succeeded
     lo, hi = wilson(3, 12)
     assert f"in 3 of 12 runs (25%, 95 % interval {lo:.0%} – {hi:.0%})" in html
@@ -52,7 +52,7 @@ def test_the_section_counts_false_confidence_as_the_table_holds_it(tmp_path):
 
 def test_no_section_for_a_sweep_on_the_truth(tmp_path):
     cols = {k: v for k, v in table().items() if "belie" not in k and k != "false_confidence"}
-    assert belief_sweep.section(cols, SPEC, tmp_path, tmp_path, grid_index, wilson) == []
+    assert belief_sweep.section(cols, SPEC, tmp_path, tmp_path) == []
 
 
 def test_labels_say_the_value_in_words():

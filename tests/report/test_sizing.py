@@ -4,7 +4,6 @@ interval of their rate; a small cell that passed by luck beside a larger failing
 import numpy as np
 
 from spherebot_mj.report import sizing
-from spherebot_mj.report.sweep import grid_index, wilson
 
 GRID = {"wheels.inertia": [[0.002, 0.001], [0.005, 0.0025]], "wheels.max_speed": [300.0, 600.0],
         "wheels.max_torque": [0.5]}
@@ -16,7 +15,7 @@ def answer(successes, tmp_path, n=20):
     spec = {"grid": GRID, "n_random": n, "set": {}, "base": {"wheels": {}}}
     converged = np.concatenate([np.arange(n) < k for k in successes])
     cols = {"run": np.arange(4 * n), "converged": converged, "wheels_within_limits": np.ones(4 * n, bool)}
-    html = "".join(sizing.section(cols, spec, tmp_path, tmp_path, grid_index, wilson))
+    html = "".join(sizing.section(cols, spec, tmp_path, tmp_path))
     assert (tmp_path / "wheel-sizing.png").stat().st_size > 1000
     return html
 
@@ -51,14 +50,14 @@ def test_the_rate_is_over_the_feasible_starts_and_the_settling_time_is_its_own_c
     cols = {"run": np.arange(4 * n), "converged": converged, "wheels_within_limits": np.ones(4 * n, bool),
             "feasible": feasible, "settling_time": np.where(converged, 40.0 + np.arange(4 * n) % 7, np.nan),
             "momentum_horizontal": np.linspace(0.0, 0.6, 4 * n), "horizontal_limit": np.full(4 * n, 0.49)}
-    html = "".join(sizing.section(cols, spec, tmp_path, tmp_path, grid_index, wilson))
+    html = "".join(sizing.section(cols, spec, tmp_path, tmp_path))
     assert "axial inertia 0.002 kg m², no-load speed 600 rad/s" in html and "18 of 18 runs" in html
     assert "of their feasible starts" in html and "18/20" in html
     assert "43 s (40–46)" in html  # median (range) of the settling times
     assert (tmp_path / "wheel-sizing-feasible.png").stat().st_size > 1000
     # without the prediction the same runs are 18 of 20, below the target: the answer moves up
     del cols["feasible"]
-    plain = "".join(sizing.section(cols, spec, tmp_path, tmp_path, grid_index, wilson))
+    plain = "".join(sizing.section(cols, spec, tmp_path, tmp_path))
     assert "axial inertia 0.005 kg m², no-load speed 300 rad/s" in plain and "20 of 20 runs" in plain
 
 
@@ -75,6 +74,6 @@ def test_an_infeasible_start_that_met_the_claims_is_named_but_not_timed_with_the
     cols = {"run": np.arange(4 * n), "converged": converged, "wheels_within_limits": np.ones(4 * n, bool),
             "feasible": feasible, "settling_time": settle,
             "momentum_horizontal": np.linspace(0.0, 0.6, 4 * n), "horizontal_limit": np.full(4 * n, 0.49)}
-    html = "".join(sizing.section(cols, spec, tmp_path, tmp_path, grid_index, wilson))
+    html = "".join(sizing.section(cols, spec, tmp_path, tmp_path))
     assert "19/20 (1 infeasible met them!)" in html
     assert "40 s (40–140)" not in html and html.count("40 s (40–40)") == 4

@@ -12,7 +12,6 @@ import numpy as np
 import pytest
 
 from spherebot_mj import sweeps as sweep
-from spherebot_mj.report import sweep as sweep_report
 from spherebot_mj.sweeps import runner
 from spherebot_mj.sweeps.spec import SpecError
 
@@ -163,11 +162,6 @@ def test_worst_runs_are_kept_and_reproduce(reference):
     assert m["final"]["position_error"] == float(row["final_position_error"])  # bit for bit
     page = (out / "report.html").read_text()
     assert "spherebot-mj simulate" in page and "Region of attraction" in page
-
-
-def test_wilson_interval():
-    lo, hi = sweep_report.wilson(8, 10)
-    assert 0.49 < lo < 0.5 and 0.94 < hi < 0.95  # textbook values 0.490, 0.943
 
 
 @pytest.mark.parametrize("text, words", [

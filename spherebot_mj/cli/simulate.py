@@ -31,7 +31,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     from .. import scenario as sc
     from ..api import load_scenario, metrics
     from ..sim.trajectory import write_json
-    from ..validation.analysis import contact_gaps, slip_window
+    from ..validation.no_slip import contact_gaps, slip_window
 
     scenario = load_scenario(args.scenario)
     out = writable_dir(args.out or f"results/{scenario.name}-{args.model}")

@@ -13,22 +13,22 @@ What the callback reads:
 * ``m->numeric_data``: the custom numeric field ``spherebot_controller`` of the
   model (the law's parameter values in its order; see :mod:`spherebot_mj.sim.model`),
   so each model of a batch carries its own gains and beliefs;
-* ``d->userdata`` (:data:`NUSERDATA`): a capture the sweep engine asks for, so that it
+* ``d->userdata`` (its words are :mod:`.words`'): a capture the sweep engine asks for, so that it
   can step a whole sample interval in one call and still know the acceleration at the
   sample. It sets userdata[0] = 1 before the call; the first callback of the call (at the
   sample's state) sets it to 2, the second (one step later) copies
   ``d->qacc_warmstart[0:3]``, which MuJoCo set to the first step's qacc, into
   userdata[1:4] and clears the flag. Controller calls with the flag 0 (the
   single-run path) only compute the torque.
-* and the law's **status** (userdata[:data:`STATUS`]): a law that raises, or returns a
-  torque that is not finite, sets it (:data:`RAISED`, :data:`NOT_FINITE`) with the time,
-  what it returned and the state it was called on (:data:`FAIL_TIME`, :data:`FAIL_OUT`,
-  :data:`FAIL_STATE`); from then on the callback applies no torque and calls the law no
+* and the law's **status** (userdata[:data:`.words.STATUS`]): a law that raises, or returns a
+  torque that is not finite, sets it (:data:`.words.RAISED`, ``NOT_FINITE``) with the time,
+  what it returned and the state it was called on (``FAIL_TIME``, ``FAIL_OUT``,
+  ``FAIL_STATE``); from then on the callback applies no torque and calls the law no
   more. The loops read the status after every call of ``mj_step`` and stop that run with
-  the law's failure (:func:`failure`), as the Python callback does: a failing law never
+  the law's failure (:func:`.words.failure`), as the Python callback does: a failing law never
   runs on with its last torque, and nothing is printed from inside MuJoCo.
 * with wheels, the motors' work at every call while the single run asks for it (its last
-  :data:`NTALLY` + 2 k words; :mod:`spherebot_mj.sim.work` says what they hold).
+  :data:`.words.NTALLY` + 2 k words; :mod:`spherebot_mj.sim.work` says what they hold).
 
 The byte offsets of those fields inside MuJoCo's structs are derived from
 ``mujoco.introspect``'s description of them (:mod:`.layout`: a ``ctypes.Structure``, so
@@ -44,11 +44,11 @@ so the compiled and Python callbacks give bit-identical trajectories
 Controllers that hold their output (a rate or noise, :mod:`spherebot_mj.control.sensing`)
 stay on the Python paths. A law on the estimate (``[sensing] state = "estimated"``) has a
 compiled callback of its own, :mod:`.compiled_sensed` (the sensors, the estimator, the hold
-and the latency queue compiled with the law; the shared pieces, :func:`_jitted`, the status
-words and :func:`failure`, are this module's). A user's law that numba cannot compile stays
-on the Python paths (with
-one warning that says why and where). Plain Python functions of the law's own module that
-it calls are compiled with it (a helper need not be decorated).
+and the latency queue compiled with the law; the pieces both share are :mod:`.jit`, numba's
+side, and :mod:`.words`, the status words and :func:`.words.failure`). A user's law that
+numba cannot compile stays on the Python paths (with one warning that says why and where).
+Plain Python functions of the law's own module that it calls are compiled with it (a helper
+need not be decorated).
 """
 
 from __future__ import annotations
@@ -64,54 +64,16 @@ from .. import actuation
 from ..actuation import wheels_math
 from ..actuation.kind import BODY, Plan
 from ..errors import CallbackError, SpherebotWarning
-from . import cache, layout, sensing
-from .gains import CONTROLLER
+from . import cache, jit, layout, sensing, words
 from .law import Law
 
 if TYPE_CHECKING:
     from ..scenario import Scenario
 
-_ALIVE: list[Any] = []
-
-
-def nuserdata(plan: Plan) -> int:
-    """The userdata words of a spherebot model with the actuation ``plan`` (a wheeled one: the
-    motors' commands, then :data:`NTALLY` words of the motors' work, :mod:`spherebot_mj.sim.work`)."""
-    return NUSERDATA + (3 * plan.wheels + NTALLY if plan.wheels else 0)
-
-
-def sizes(plan: Plan) -> tuple[int, int, int]:
-    """(nq, nv, nu) of a spherebot model whose actuation is ``plan``: ``Plan("body", 3)`` (three
-    body torques) or ``Plan("wheels", k)`` (k reaction wheels, one hinge and motor each)."""
-    kind, k = plan
-    return (7, 6, 3) if kind == "body" else (7 + k, 6 + k, k)
-
-
-def check(model: mujoco.MjModel, data: mujoco.MjData | None = None, *, nvalues: int | None = None,
-          plan: Plan = BODY, ndata: int = 0) -> None:
-    """Raise CallbackError unless the callback reads the right memory of this model and data
-    (:func:`.layout.check`), the model is a spherebot's with the actuation ``plan``, and,
-    given ``nvalues``, it carries that many law parameters and ``ndata`` numbers of the
-    actuation's drive."""
-    names = [model.numeric(k).name for k in range(model.nnumeric)]
-    want = sizes(plan)
-    nuser = nuserdata(plan)
-    if (model.nq, model.nv, model.nu) != want or model.nuserdata != nuser or CONTROLLER not in names:
-        raise CallbackError(f"the compiled controller needs a spherebot model (nq, nv, nu = {want}, "
-                            f"{nuser} userdata, custom numeric '{CONTROLLER}'): "
-                            "build it with spherebot_mj.sim.model")
-    i = names.index(CONTROLLER)
-    if model.numeric_adr[i] != 0 or (nvalues is not None
-                                     and model.numeric_size[i] != max(nvalues + ndata, 1)):
-        raise CallbackError(f"custom numeric '{CONTROLLER}' must come first and hold the law's "
-                            f"{nvalues} parameter values and the drive's {ndata} numbers")
-    layout.check(model, data)
-
-
 def eligible(scenario: Scenario) -> bool:
     """True when a compiled callback would compute what the Python one does: no held
     controller (rate or noise), and numba (a dependency) installed."""
-    return not sensing.held(scenario) and _have_numba()
+    return not sensing.held(scenario) and jit.have_numba()
 
 
 def usable(scenario: Scenario, model: mujoco.MjModel, data: mujoco.MjData | None = None) -> bool:
@@ -127,15 +89,15 @@ def usable(scenario: Scenario, model: mujoco.MjModel, data: mujoco.MjData | None
     try:
         plan = actuation.of(scenario).plan(scenario)
         callback(law, plan)
-        check(model, data, nvalues=len(law.params), plan=plan,
+        words.check(model, data, nvalues=len(law.params), plan=plan,
               ndata=len(actuation.of(scenario).data(scenario)))
     except Exception as exc:  # noqa: BLE001 - any failure here means: use the Python paths
-        _warn(law, exc)
+        warn_python(law, exc)
         return False
     return True
 
 
-def _warn(law: Law, exc: BaseException) -> None:
+def warn_python(law: Law, exc: BaseException) -> None:
     """Once per law: it runs as a Python callback, and why."""
     if (law.name, law.fingerprint) not in _WARNED:
         _WARNED.add((law.name, law.fingerprint))
@@ -170,89 +132,10 @@ def origin(law: Law, plan: Plan = BODY) -> str | None:
     ``"compiled"`` (in memory: the cache is off or cannot be written), or None (not yet)."""
     return _ORIGIN.get((law.name, law.fingerprint, plan))
 
-# d->userdata, word by word (see the module docstring)
-CAPTURE, ACC = 0, 1  # the engine's capture flag, and the acceleration it captured (3)
-STATUS, FAIL_TIME, FAIL_OUT, FAIL_STATE = 4, 5, 6, 9  # the law's status; when, what, on what (9)
-RAISED, NOT_FINITE = 1.0, 2.0  # status values (0: the law has answered every call)
-CTRL_AT = FAIL_STATE + 12  # after x, y, quaternion (w, x, y, z), body angular velocity, wheels' momentum:
-# the motors' commands at the captured sample's state (one per motor of a wheeled model)
-NUSERDATA = CTRL_AT  # the words every spherebot model has; a wheeled one has one more per motor
-NTALLY = 10  # a wheeled model's last words, and 2 a motor: the motors' work (spherebot_mj.sim.work)
-
-
-@functools.lru_cache(maxsize=1)
-def _have_numba() -> bool:
-    import importlib.util
-
-    return importlib.util.find_spec("numba") is not None
-
-
-def failure(law: Law, values: tuple[float, ...], userdata: Any) -> str:
-    """The law's failure recorded in a run's ``userdata``, in the Python path's words
-    (:func:`~spherebot_mj.control.law.failure_message`): the exception (the law called again
-    in Python on the stored state gives its text), or the value it returned."""
-    from .. import so3
-    from .law import failure_message, three_torques
-
-    u = [float(v) for v in userdata]
-    x, y, qw, qx, qy, qz, w1, w2, w3, h1, h2, h3 = u[FAIL_STATE:FAIL_STATE + 12]
-    R, w = so3.quat_entries(qw, qx, qy, qz), (w1, w2, w3)
-    got = tuple(u[FAIL_OUT:FAIL_OUT + 3])
-    try:  # the same state in Python: its words (math.sqrt(-1) raises there, is NaN compiled)
-        out = law(x, y, R, w, values, (h1, h2, h3))
-    except Exception as exc:  # noqa: BLE001 - the law's own exception, now with its text
-        return failure_message(law.name, u[FAIL_TIME], x, y, w, exc=exc)
-    if three_torques(out) is None:  # NaN in Python too, or None, which compiled code cannot unpack
-        return failure_message(law.name, u[FAIL_TIME], x, y, w, out=out)
-    if u[STATUS] == NOT_FINITE:
-        return failure_message(law.name, u[FAIL_TIME], x, y, w, out=got)
-    return failure_message(law.name, u[FAIL_TIME], x, y, w,
-                           note=f"raised inside the compiled callback; called again in Python on "
-                                f"the same state it returned {out!r}")
-
-
-def _jitted(fn: Any, numba: Any, seen: dict[Any, Any], within: tuple[str, ...] = ()) -> Any:
-    """``numba.njit`` of ``fn``, with the plain Python functions of its own module that it
-    calls (its helpers) compiled too, recursively (and those of the modules named by
-    ``within``, prefixes of module names)."""
-    import inspect
-    import types as pytypes
-
-    if fn in seen:
-        return seen[fn]
-    glob = dict(fn.__globals__)
-    new = pytypes.FunctionType(fn.__code__, glob, fn.__name__, fn.__defaults__, fn.__closure__)
-    jit = numba.njit(new, error_model="numpy")
-    seen[fn] = jit
-    for name in fn.__code__.co_names:
-        v = glob.get(name)
-        if inspect.isfunction(v) and (v.__module__ == fn.__module__
-                                      or v.__module__.startswith((_LAWS, *within))):
-            glob[name] = _jitted(v, numba, seen, within)
-    return jit
-
-
-_LAWS = "spherebot_mj.control."  # the built-in laws' helpers (los_budget calls los.line_of_sight)
-
-
-def _numba_reason(exc: BaseException) -> str:
-    """numba's error in one line: what failed, and where (its first line is only the stage)."""
-    import re
-
-    lines = [re.sub(r"\x1b\[[0-9;]*m", "", ln).strip() for ln in str(exc).splitlines()]
-    lines = [ln for ln in lines if ln]
-    what = next((ln for ln in lines if not ln.startswith(("Failed in", "During:", "File ", "^"))
-                 and "<source elided>" not in ln), lines[0] if lines else type(exc).__name__)
-    where = next((ln for ln in lines if ln.startswith("File ")), "")
-    m = re.match(r'File "(.*)", line (\d+)', where)
-    at = f" ({m.group(1).rsplit('/', 1)[-1]}, line {m.group(2)})" if m else ""
-    return f"numba cannot compile it: {what}{at}"
-
-
 @functools.lru_cache(maxsize=16)
 def callback(law: Law, plan: Plan = BODY) -> Any:
     """The compiled ``mjcb_control`` of ``law`` (one version of its code) driving the actuation
-    ``plan`` (:func:`sizes`): a ctypes function pointer, compiled once per law, plan and
+    ``plan`` (:func:`.words.sizes`): a ctypes function pointer, compiled once per law, plan and
     process, and from numba's cache on disk (:mod:`.cache`) once compiled by any process for
     this law's code, the package's and the struct offsets (the first compile of a law takes a
     few seconds; a cached one loads in a fraction of that).
@@ -272,12 +155,12 @@ def callback(law: Law, plan: Plan = BODY) -> Any:
 
     as_doubles = layout.pointer_of(types.float64)
 
-    fn = _jitted(law.function, numba, {})  # with the helpers of its module (los_budget's core)
+    fn = jit.jitted(law.function, numba, {})  # with the helpers of its module (los_budget's core)
     state = [types.UniTuple(types.float64, 3)] * (2 if law.uses_momentum else 1)  # w (and h)
     law_signature = (types.float64, types.float64, types.UniTuple(types.float64, 9), *state,
                      *([types.float64] * k))
     entries = numba.njit(so3.quat_entries, error_model="numpy")
-    nq, nv, nu = sizes(plan)
+    nq, nv, nu = words.sizes(plan)
     nwheel = plan.wheels
     ndata = 1 + wheels_math.WHEEL * nwheel if nwheel else 0
     nnum = max(k + ndata, 1)
@@ -297,10 +180,10 @@ def callback(law: Law, plan: Plan = BODY) -> Any:
         "mw = numba.carray(m, (MLAST + 1,), dtype=np.uint64)",
         "# a model that is not a spherebot's (the hook is process-global): leave it alone",
         f"if (mw[NQ] != {nq} or mw[NV] != {nv} or mw[NU] != {nu} or mw[NNUMERIC] < 1",
-        f"        or mw[NNUMERICDATA] < {nnum} or mw[NUSERDATA] < {NUSERDATA + nwheel}):",
+        f"        or mw[NNUMERICDATA] < {nnum} or mw[NUSERDATA] < {words.NUSERDATA + nwheel}):",
         "    return",
         "dw = numba.carray(d, (DLAST + 1,), dtype=np.uint64)",
-        f"flag = numba.carray(as_doubles(dw[USER]), ({NUSERDATA + nwheel},))",
+        f"flag = numba.carray(as_doubles(dw[USER]), ({words.NUSERDATA + nwheel},))",
         f"c = numba.carray(as_doubles(dw[CTRL]), ({nu},))",
         f"q = numba.carray(as_doubles(dw[QPOS]), ({nq},))",
         f"v = numba.carray(as_doubles(dw[QVEL]), ({nv},))",
@@ -348,9 +231,9 @@ def callback(law: Law, plan: Plan = BODY) -> Any:
         "    flag[ACC + 2] = acc[2]",
         "    flag[CAPTURE] = 0.0",
         # wheels: the motors' impulse at this stage, with its weight, when the loop asks (sim/work.py)
-        *([f"if mw[NUSERDATA] >= {NUSERDATA + 3 * nwheel + NTALLY}:",
-           f"    tw = numba.carray(as_doubles(dw[USER]), ({NUSERDATA + 3 * nwheel + NTALLY},))",
-           f"    o = {NUSERDATA + nwheel}",
+        *([f"if mw[NUSERDATA] >= {words.NUSERDATA + 3 * nwheel + words.NTALLY}:",
+           f"    tw = numba.carray(as_doubles(dw[USER]), ({words.NUSERDATA + 3 * nwheel + words.NTALLY},))",
+           f"    o = {words.NUSERDATA + nwheel}",
            "    if tw[o] > 0.0:",
            "        j = int(tw[o] - 1.0) % int(tw[o + 2])",
            f"        for i in range({nwheel}):",
@@ -364,17 +247,17 @@ def callback(law: Law, plan: Plan = BODY) -> Any:
     ]
     source = "def control(m, d):\n" + "".join(f"    {line}\n" for line in body)
     functions = {"numba": numba, "np": np, "as_doubles": as_doubles, "entries": entries, "law": fn,
-                 "command": _jitted(wheels_math.command, numba, {}),
-                 "momentum": _jitted(wheels_math.momentum, numba, {}),
-                 "motor": _jitted(wheels_math.motor, numba, {})}
+                 "command": jit.jitted(wheels_math.command, numba, {}),
+                 "momentum": jit.jitted(wheels_math.momentum, numba, {}),
+                 "motor": jit.jitted(wheels_math.motor, numba, {})}
     constants = {"QPOS": dw_["qpos"], "QVEL": dw_["qvel"], "CTRL": dw_["ctrl"], "WARM": dw_["qacc_warmstart"],
              "USER": dw_["userdata"], "TIME": dw_["time"], "DLAST": max(dw_.values()), "NU": mw_["nu"],
              "NQ": mw_["nq"], "NV": mw_["nv"],
              "NNUMERIC": mw_["nnumeric"], "NNUMERICDATA": mw_["nnumericdata"],
              "NUSERDATA": mw_["nuserdata"], "NUMERIC": mw_["numeric_data"], "MLAST": max(mw_.values()),
-             "NUSER": NUSERDATA, "STATUS": STATUS, "FAIL_TIME": FAIL_TIME, "FAIL_OUT": FAIL_OUT,
-             "FAIL_STATE": FAIL_STATE, "RAISED": RAISED, "NOT_FINITE": NOT_FINITE, "CAPTURE": CAPTURE,
-             "ACC": ACC, "CTRL_AT": CTRL_AT}
+             "NUSER": words.NUSERDATA,
+             **{w: getattr(words, w) for w in ("STATUS", "FAIL_TIME", "FAIL_OUT", "FAIL_STATE", "RAISED",
+                                               "NOT_FINITE", "CAPTURE", "ACC", "CTRL_AT")}}
     # from a file of the disk cache (control/cache.py) where it can be: numba then compiles it
     # once per law, plan and package version, for every process, not once per process
     control, from_file = cache.function(source, {**functions, **constants}, "control",
@@ -387,9 +270,9 @@ def callback(law: Law, plan: Plan = BODY) -> Any:
         try:  # the law alone: numba's words about the user's own code, where it fails
             fn.compile(law_signature)
         except Exception as law_exc:  # noqa: BLE001
-            raise CallbackError(_numba_reason(law_exc)) from None
-        raise CallbackError(_numba_reason(exc)) from None
-    _ALIVE.append(cf)  # the machine code lives as long as the CFunc: keep it for the process
+            raise CallbackError(jit.numba_reason(law_exc)) from None
+        raise CallbackError(jit.numba_reason(exc)) from None
+    jit.keep(cf)
     _ORIGIN[(law.name, law.fingerprint, plan)] = (
         "disk cache" if cf.cache_hits else "compiled, cached" if from_file else "compiled")
     return cf.ctypes

@@ -36,7 +36,7 @@ import mujoco
 import numpy as np
 
 from ..errors import CallbackError
-from . import cache, compiled, layout
+from . import cache, compiled, jit, layout, words
 from .gains import CONTROLLER
 from .law import Law
 
@@ -48,7 +48,7 @@ _SENSING = ("spherebot_mj.sensing.", "spherebot_mj.so3")  # the estimator's help
 
 def nuserdata() -> int:
     """The userdata words of a spherebot model with body torques whose law reads the estimate."""
-    return compiled.NUSERDATA + 1
+    return words.NUSERDATA + 1
 
 
 def eligible(scenario: Scenario) -> bool:
@@ -58,7 +58,7 @@ def eligible(scenario: Scenario) -> bool:
     from . import sensing
 
     return (sensing.estimated(scenario) and scenario.wheels is None and scenario.controller.rate is None
-            and not sensing.noisy(scenario) and not scenario.law.stateful and compiled._have_numba())
+            and not sensing.noisy(scenario) and not scenario.law.stateful and jit.have_numba())
 
 
 def usable(scenario: Scenario, model: mujoco.MjModel, data: mujoco.MjData | None = None) -> bool:
@@ -72,7 +72,7 @@ def usable(scenario: Scenario, model: mujoco.MjModel, data: mujoco.MjData | None
         callback(scenario.law, plugin.of(scenario))
         check(model, data, nvalues=len(scenario.law.params))
     except Exception as exc:  # noqa: BLE001 - any failure here means: use the Python path
-        compiled._warn(scenario.law, exc)
+        compiled.warn_python(scenario.law, exc)
         return False
     return True
 
@@ -104,17 +104,17 @@ def attach(buf: np.ndarray, userdata: np.ndarray, gyro: int, accel: int) -> None
     userdata.view(np.uint64)[nuserdata() - 1] = buf.ctypes.data
 
 
-ESTIMATOR = 3.0  # a status value beside compiled.RAISED and NOT_FINITE: the estimator failed
+ESTIMATOR = 3.0  # a status value beside words.RAISED and NOT_FINITE: the estimator failed
 
 
 def failure(law: Law, values: tuple[float, ...], userdata: Any, code: Any) -> str:
     """The failure recorded in a run's ``userdata``: the estimator's (``code``, a
-    :class:`spherebot_mj.sensing.plugin.Code`), else the law's (:func:`.compiled.failure`)."""
+    :class:`spherebot_mj.sensing.plugin.Code`), else the law's (:func:`.words.failure`)."""
     from ..sensing import plugin
 
-    if float(userdata[compiled.STATUS]) == ESTIMATOR:
-        return plugin.failure_message(code.name, float(userdata[compiled.FAIL_TIME]))
-    return compiled.failure(law, values, userdata)
+    if float(userdata[words.STATUS]) == ESTIMATOR:
+        return plugin.failure_message(code.name, float(userdata[words.FAIL_TIME]))
+    return words.failure(law, values, userdata)
 
 
 @functools.lru_cache(maxsize=16)
@@ -205,7 +205,7 @@ def callback(law: Law, code: Any = None) -> Any:
         "            status = RAISED",
         "          if status == 0.0 and not (t1 - t1 == 0.0 and t2 - t2 == 0.0 and t3 - t3 == 0.0):",
         "            status = NOT_FINITE",
-        "        if status == RAISED or status == NOT_FINITE:  # as compiled.failure() reads it: the belief",
+        "        if status == RAISED or status == NOT_FINITE:  # as words.failure() reads it: the belief",
         "            flag[STATUS] = status",
         "            flag[FAIL_TIME] = t",
         "            flag[FAIL_OUT] = t1",
@@ -249,29 +249,29 @@ def callback(law: Law, code: Any = None) -> Any:
     source = (f"# estimator {code.name} {code.fingerprint}\ndef control(m, d):\n"
               + "".join(f"    {line}\n" for line in body))
     seen: dict[Any, Any] = {}
-    fn = compiled._jitted(law.function, numba, seen)
+    fn = jit.jitted(law.function, numba, seen)
     functions = {"numba": numba, "np": np, "as_doubles": layout.pointer_of(types.float64),
                  "as_words": layout.pointer_of(types.uint64),
                  "entries": numba.njit(so3.quat_entries, error_model="numpy"), "law": fn,
-                 "read": compiled._jitted(buffer.read, numba, seen, _SENSING),
-                 "update": compiled._jitted(code.update, numba, seen, _SENSING),
-                 "belief": compiled._jitted(code.belief, numba, seen, _SENSING)}
+                 "read": jit.jitted(buffer.read, numba, seen, _SENSING),
+                 "update": jit.jitted(code.update, numba, seen, _SENSING),
+                 "belief": jit.jitted(code.belief, numba, seen, _SENSING)}
     constants = {"QPOS": dw_["qpos"], "DCTRL": dw_["ctrl"], "WARM": dw_["qacc_warmstart"],
                  "USER": dw_["userdata"],
                  "TIME": dw_["time"], "SENSOR": dw_["sensordata"], "DLAST": max(dw_.values()),
                  "NU": mw_["nu"], "NQ": mw_["nq"], "NV": mw_["nv"], "NNUMERIC": mw_["nnumeric"],
                  "NNUMERICDATA": mw_["nnumericdata"], "NUSERDATA": mw_["nuserdata"],
                  "NUMERIC": mw_["numeric_data"], "MLAST": max(mw_.values()), "HEADER": buffer.HEADER,
-                 "STATUS": compiled.STATUS, "FAIL_TIME": compiled.FAIL_TIME, "FAIL_OUT": compiled.FAIL_OUT,
-                 "FAIL_STATE": compiled.FAIL_STATE, "RAISED": compiled.RAISED,
-                 "NOT_FINITE": compiled.NOT_FINITE, "ESTIMATOR": ESTIMATOR, "CAPTURE": compiled.CAPTURE,
-                 "ACC": compiled.ACC, **B}
+                 "STATUS": words.STATUS, "FAIL_TIME": words.FAIL_TIME, "FAIL_OUT": words.FAIL_OUT,
+                 "FAIL_STATE": words.FAIL_STATE, "RAISED": words.RAISED,
+                 "NOT_FINITE": words.NOT_FINITE, "ESTIMATOR": ESTIMATOR, "CAPTURE": words.CAPTURE,
+                 "ACC": words.ACC, **B}
     control, from_file = cache.function(source, {**functions, **constants}, "control",
                                         cache_key=cache.key(source, constants, law=law, plan=("sensed", 3)))
     try:
         cf = numba.cfunc(types.void(types.voidptr, types.voidptr), error_model="numpy",
                          cache=from_file)(control)
     except Exception as exc:  # noqa: BLE001 - numba's errors are many; the message says it
-        raise CallbackError(compiled._numba_reason(exc)) from None
-    compiled._ALIVE.append(cf)
+        raise CallbackError(jit.numba_reason(exc)) from None
+    jit.keep(cf)
     return cf.ctypes

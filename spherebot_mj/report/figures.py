@@ -14,7 +14,7 @@ from matplotlib.ticker import NullFormatter
 
 from ..checks import metrics
 from ..sim.trajectory import Trajectory
-from ..validation.analysis import gaps
+from ..validation.studies import gaps
 from .plotting import save, subplots
 
 STYLE = {

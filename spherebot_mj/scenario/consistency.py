@@ -34,7 +34,23 @@ def check(scenario: Scenario) -> None:
     check_bumps(scenario)
     check_sensing(scenario)
     check_controller_rate(scenario)
+    check_law_budget(scenario)
     check_memory(scenario)
+
+
+def check_law_budget(scenario: Scenario) -> None:
+    """``los-momentum`` spends a share of the torque its actuators give (its travel spin and
+    rolling rate are cut by how much of it holding the momentum takes): an unbounded budget
+    leaves nothing to share (inf - inf), and the law would answer NaN at its first call."""
+    law = scenario.law
+    if not (law.builtin and law.name == "los-momentum"):
+        return
+    names = [p.name for p in law.params]
+    if not math.isfinite(scenario.law_values[names.index("torque_budget")]):
+        raise ScenarioError(
+            "controller.law = 'los-momentum' budgets the torque its actuators give, and this robot's "
+            "is unbounded (body torques without actuators.torque_limit): give it [wheels], "
+            "actuators.torque_limit or controller.torque_budget, or use the law 'los'")
 
 
 def _memory_bytes() -> float:

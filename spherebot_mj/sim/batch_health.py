@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 from mujoco import batch as mjbatch
 
-from ..control import compiled, compiled_sensed
+from ..control import compiled_sensed, words
 from ..control.law import Law
 from . import divergence
 
@@ -33,13 +33,13 @@ class CompiledStatus:
 
     def failed(self, active: np.ndarray) -> np.ndarray:
         """The running robots whose law failed inside the last call."""
-        return np.flatnonzero(active & (self.words[:, compiled.STATUS] != 0))
+        return np.flatnonzero(active & (self.words[:, words.STATUS] != 0))
 
     def why(self, j: int) -> str:
         values = tuple(float(np.atleast_1d(v)[j]) for v in self.values)
         if self.estimator is not None:
             return compiled_sensed.failure(self.law, values, self.words[j], self.estimator)
-        return compiled.failure(self.law, values, self.words[j])
+        return words.failure(self.law, values, self.words[j])
 
 
 class BatchHealth:

@@ -26,7 +26,7 @@ import numpy as np
 from mujoco import batch as mjbatch
 
 from .. import actuation
-from ..control import compiled, sensing
+from ..control import sensing, words
 from ..control.gains import Gains
 from ..control.state import BatchMemory
 from ..scenario import Scenario
@@ -264,7 +264,7 @@ class BatchStepper:
         self.userdata[:, 0] = 1.0
         self.run(self.steps_per_sample, t)
         if self.wheels:
-            self.recorder.at_sample = self.userdata[:, compiled.CTRL_AT:compiled.CTRL_AT + self.wheels].copy()
+            self.recorder.at_sample = self.userdata[:, words.CTRL_AT:words.CTRL_AT + self.wheels].copy()
         self.recorder.sample(i, q_i, v_i, self.userdata[:, 1:4])
 
     def _sample_stepped(self, i: int, t: float) -> None:

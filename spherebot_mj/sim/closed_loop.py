@@ -43,7 +43,7 @@ import numpy as np
 
 from .. import actuation, so3
 from ..actuation import wheels
-from ..control import compiled, compiled_sensed, sensing
+from ..control import compiled, compiled_sensed, sensing, words
 from ..control.gains import Gains
 from ..control.law import check_start
 from ..control.state import Memory
@@ -119,7 +119,7 @@ def simulate(
         if sensing.held(scenario):
             raise CallbackError("use_compiled=True: the compiled callback runs no controller rate or "
                                 "noise (nor a law with state); pass use_compiled=None or False")
-        compiled.check(model, data, nvalues=len(law.params), plan=plan, ndata=len(act.data(scenario)))
+        words.check(model, data, nvalues=len(law.params), plan=plan, ndata=len(act.data(scenario)))
     estimator = None
     # a law with state: its state, one forward-Euler update per controller update (control/state.py)
     memory = Memory(law, dt=sensing.hold_steps(scenario) * dt) if law.stateful else None
@@ -152,7 +152,7 @@ def simulate(
     body = model.body(BODY).id
     rk4 = model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4  # its stages overwrite derived fields
 
-    status = compiled.STATUS
+    status = words.STATUS
     userdata, warnings = data.userdata, data.warning.number  # live views, read after every call
     floor_friction = FloorFriction([model], [scenario])
     # the motors' work at the physics rate (sim/work.py): RK4's update is the tally's exactly; the
@@ -192,7 +192,7 @@ def simulate(
         if use_compiled and userdata[status]:
             values, u = scenario.law_values, userdata
             raise LawError(compiled_sensed.failure(law, values, u, estimator.code) if estimator is not None
-                           else compiled.failure(law, values, u))
+                           else words.failure(law, values, u))
 
     def forward() -> None:
         """mj_forward at the state in data: a look, not a step, so the motors' work is not tallied."""

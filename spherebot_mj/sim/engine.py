@@ -48,7 +48,7 @@ import mujoco
 import numpy as np
 
 from .. import actuation
-from ..control import compiled, compiled_sensed, sensing
+from ..control import compiled, compiled_sensed, sensing, words
 from ..control.law import check_start
 from ..errors import LawError
 from ..scenario import Scenario
@@ -132,7 +132,7 @@ def _prepare(scenarios: list[Scenario], *, controls: np.ndarray | None,
             compiled_sensed.check(m, scratch if first == 0 else None, nvalues=len(law.params))
     elif use_compiled:
         for s, m in zip(scenarios[first:], models[first:]):
-            compiled.check(m, scratch if first == 0 else None, nvalues=len(law.params), plan=plan,
+            words.check(m, scratch if first == 0 else None, nvalues=len(law.params), plan=plan,
                            ndata=len(act.data(s)))
     states = [initial_state(s, m) for s, m in zip(scenarios, models)]
     # robots whose law reads the estimate, not compiled: one estimator each, on the Python path

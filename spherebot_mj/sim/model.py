@@ -34,8 +34,8 @@ import mujoco
 import numpy as np
 
 from .. import actuation, ground, so3
-from ..control.compiled import nuserdata as compiled_nuserdata  # the callback's capture and status
 from ..control.gains import CONTROLLER, Gains
+from ..control.words import nuserdata as compiled_nuserdata  # the callback's capture and status
 from ..errors import CallbackError, SpherebotWarning
 from ..scenario import Scenario
 from ..scenario.sections import Ground

@@ -39,7 +39,7 @@ import mujoco
 
 from ..actuation import wheels
 from ..actuation import wheels_math as wm
-from ..control.compiled import NTALLY, NUSERDATA
+from ..control.words import NTALLY, NUSERDATA
 from ..scenario import Scenario
 
 RK4_WEIGHTS = (1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0)  # of the step h, stage by stage

@@ -7,7 +7,7 @@ import pytest
 
 from spherebot_mj import actuation
 from spherebot_mj.actuation.kind import BODY, Plan
-from spherebot_mj.control import compiled
+from spherebot_mj.control import words
 from spherebot_mj.sim.model import compile_model
 
 from ..conftest import quiet
@@ -19,8 +19,8 @@ def test_each_kind_builds_the_model_its_plan_says(kind):
     act = actuation.of(s)
     plan = act.plan(s)
     model = compile_model(s)
-    assert (model.nq, model.nv, model.nu) == act.sizes(s) == compiled.sizes(plan)
-    assert model.nuserdata == compiled.nuserdata(plan)
+    assert (model.nq, model.nv, model.nu) == act.sizes(s) == words.sizes(plan)
+    assert model.nuserdata == words.nuserdata(plan)
     assert plan.wheels == (model.nu if kind == "wheels" else 0)
     q, v = act.initial(s)
     assert len(q) == model.nq - 7 and len(v) == model.nv - 6  # its own joints, after the free joint

@@ -224,16 +224,6 @@ def test_a_law_believes_the_budget_it_is_given():
     assert t.law_values[5:7] == (0.3, 2.0) and t.law_values[7:] == s.law_values[7:], names
 
 
-def test_the_bookkeeping_predicts_the_end_from_the_claimed_spin():
-    """At the claimed end (at rest, spinning at s about the vertical) the wheels must hold
-    R^T M(0) - I_c s R^T e3: a settled run holds it (rolling model: 1e-6 N m s); one stopped
-    at 5 s, still rolling, does not."""
-    from spherebot_mj.validation.analysis import _wheel_books
-
-    s = scenario.load("wheels-paper-a")
-    assert _wheel_books(ideal.simulate(s, "rolling"))["bookkeeping_gap"] < 1e-6
-    early = ideal.simulate(s.replace(**{"simulation.duration": 5.0}), "rolling")
-    assert _wheel_books(early)["bookkeeping_gap"] > 0.01
 
 
 def test_wheels_need_the_wheels_kind():

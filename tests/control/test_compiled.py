@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from spherebot_mj import scenario, so3
-from spherebot_mj.control import compiled
+from spherebot_mj.control import compiled, words
 from spherebot_mj.control.gains import Gains
 from spherebot_mj.errors import CallbackError, SpherebotWarning
 from spherebot_mj.sim import closed_loop, model
@@ -38,7 +38,7 @@ def test_the_callback_computes_the_controller_bit_for_bit_on_random_states(law):
     s = mismatched(law)
     m = model.compile_model(s)
     d = mujoco.MjData(m)
-    compiled.check(m, d, nvalues=len(s.law.params))
+    words.check(m, d, nvalues=len(s.law.params))
     gains = Gains.from_scenario(s)
     rng = np.random.default_rng(1)
     with closed_loop.control_hook(compiled.callback(s.law)):
@@ -90,7 +90,7 @@ def test_foreign_models_are_refused():
     m = mujoco.MjModel.from_xml_string("<mujoco><worldbody><body><freejoint/><geom size='.1'/>"
                                        "</body></worldbody></mujoco>")
     with pytest.raises(CallbackError, match="spherebot model"):
-        compiled.check(m)
+        words.check(m)
 
 
 def test_held_controllers_stay_on_the_python_path():
@@ -140,7 +140,7 @@ def test_a_layout_it_cannot_read_falls_back_to_python_with_a_warning(monkeypatch
     try:
         m = model.compile_model(s)
         with pytest.raises(CallbackError, match="fields qpos, qvel are elsewhere"):
-            compiled.check(m, mujoco.MjData(m))
+            words.check(m, mujoco.MjData(m))
         with pytest.warns(SpherebotWarning, match="runs as a Python callback"):
             slow = closed_loop.simulate(s)
         assert not slow.info["compiled_controller"]

@@ -83,7 +83,22 @@ def test_parameters_are_validated_for_their_law():
     with pytest.raises(ScenarioError, match=r"controller.spin_share = 0.0: must be > 0"):
         scenario.from_dict({"controller": {"law": "los-momentum", "spin_share": 0}})
     for steer in (0.0, 1.0):  # both ends are the law's: no steering, all of the offset
-        scenario.from_dict({"controller": {"law": "los-momentum", "steer": steer}})
+        scenario.from_dict({"controller": {"law": "los-momentum", "steer": steer, "torque_budget": 2.0}})
+    unbounded = r"'los-momentum' budgets the torque .* unbounded .* give it \[wheels\]"
+    with pytest.raises(ScenarioError, match=unbounded):
+        scenario.from_dict({"controller": {"law": "los-momentum"}})  # body torques without a limit: NaN
+
+
+def test_los_momentum_runs_within_a_body_torque_limit():
+    """With a limit on the body torques (and no wheels: an unbounded momentum budget) the law
+    answers three finite torques; without one the scenario is refused (above), where its first
+    call answered NaN (inf - inf in its spin cut)."""
+    s = scenario.load("paper-a").replace(**{"controller.law": "los-momentum",
+                                            "actuators.torque_limit": [2.0] * 3})
+    i = s.initial
+    out = s.law(*i.position, tuple(np.ravel(i.rotation)), tuple(i.angular_velocity), s.law_values,
+                s.initial_momentum)
+    assert np.all(np.isfinite(out)) and np.linalg.norm(out) > 0
 
 
 def test_values_come_from_the_table_then_the_default_then_the_belief():

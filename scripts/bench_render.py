@@ -36,14 +36,17 @@ from spherebot_mj import scenario  # noqa: E402
 from spherebot_mj.sim import closed_loop, ideal  # noqa: E402
 from spherebot_mj.sim.model import compile_model  # noqa: E402
 from spherebot_mj.video import encode as video  # noqa: E402
-from spherebot_mj.video import render  # noqa: E402
+from spherebot_mj.video import (
+    poses,  # noqa: E402
+    render,  # noqa: E402
+)
 
 
 def bare(tr, opts, n):  # type: ignore[no-untyped-def]
     t0 = time.perf_counter()  # from the states to the last frame, as write_video is timed
     model = compile_model(tr.scenario)
     data = mujoco.MjData(model)
-    p = render.poses(tr, render.frame_times(tr, opts)[:n])
+    p = poses.poses(tr, render.frame_times(tr, opts)[:n])
     with mujoco.Renderer(model, opts.height, opts.width) as r:
         for k in range(len(p.t)):
             data.qpos[0:3], data.qpos[3:7] = p.position[k], p.quat[k]

@@ -17,7 +17,7 @@ motors must supply: each wheel's torque q_i = (A^+ h')_i + b W_i, at its speed r
 shell W_i = h_i / I_a - s a_i . n (A^+ the drive's allocation; for three wheels the only
 one). A DC motor of stall torque T and no-load speed W0 gives, at the speed W, at most
 T (1 - |W| / W0) in the direction that speeds its wheel up (back-EMF) and T braking it; and the
-``within_limits`` claim keeps every wheel below :data:`~spherebot_mj.actuation.wheels.NEAR_NO_LOAD`
+``within_limits`` claim keeps every wheel below :data:`~spherebot_mj.actuation.motors.NEAR_NO_LOAD`
 of W0. Sampling the phase of M_h over a turn (:data:`PHASES`) gives the worst torque and the
 worst speed the end state asks for, and, when the line of sight is free, the attitude n (of
 :data:`DIRECTIONS` on the sphere) that asks least. Where the end state asks for more than the
@@ -41,7 +41,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..actuation import wheels
+from ..actuation import motors, wheels
 
 if TYPE_CHECKING:
     from ..scenario import Scenario
@@ -128,7 +128,7 @@ def horizontal_limit(spin: float, max_torque: float, axial: float, max_speed: fl
     capacity = axial * max_speed
     with np.errstate(divide="ignore"):
         torque = 1.0 / math.hypot(abs(spin) / max_torque, 1.0 / capacity)
-    return min(torque, wheels.NEAR_NO_LOAD * capacity)
+    return min(torque, motors.NEAR_NO_LOAD * capacity)
 
 
 def _frames(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -204,7 +204,7 @@ def assess(scenario: Scenario, model: str = "rolling") -> Feasibility | None:
     else:
         n = _sphere(DIRECTIONS)
     d = demand(M, s, n, scenario)
-    limit = wheels.NEAR_NO_LOAD * w.max_speed
+    limit = motors.NEAR_NO_LOAD * w.max_speed
     # the attitude that asks least: within the torque, then the slowest wheel
     score = np.maximum(d["ratio"], d["speed"] / limit)
     i = int(np.argmin(score))

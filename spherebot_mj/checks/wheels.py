@@ -1,7 +1,7 @@
 """What a run of a robot with reaction wheels shows: the wheels against their limits, and the
 invariants the physics keeps (:mod:`spherebot_mj.actuation.wheels`).
 
-* ``within_limits``: every wheel stays below :data:`~spherebot_mj.actuation.wheels.NEAR_NO_LOAD`
+* ``within_limits``: every wheel stays below :data:`~spherebot_mj.actuation.motors.NEAR_NO_LOAD`
   of its no-load speed (there the motor has 5 % of its torque left: a wheel approaches its
   no-load speed only asymptotically, so reaching it is not the test).
 * ``momentum``: the angular momentum about the contact point, R (I_c w + h) + m z e3 x v, is
@@ -29,9 +29,9 @@ invariants the physics keeps (:mod:`spherebot_mj.actuation.wheels`).
   engine, and MuJoCo's other integrators), the work is the trapezoid rule's on the sample grid,
   within 1e-3 of the energy scale plus that rule's error, estimated as sum h |P_{i+1} - 2 P_i +
   P_{i-1}| / 12 (the power is only known at the samples).
-* ``saturation``: the motors at their limit (:func:`~spherebot_mj.actuation.wheels.at_limit`)
+* ``saturation``: the motors at their limit (:func:`~spherebot_mj.actuation.motors.at_limit`)
   in at most :data:`SATURATED_TAIL` of the samples of the run's last quarter
-  (:data:`~spherebot_mj.actuation.wheels.TAIL`): a law that has settled has left its motors'
+  (:data:`~spherebot_mj.actuation.motors.TAIL`): a law that has settled has left its motors'
   limits there (the wheeled built-ins: 0 %, while their whole runs spend 3 to 53 % at a limit
   on the way), and one asking far more than the motors give stays at them (100 %).
 * ``saturation_time``: with torsional friction (condim >= 4) a spin about the vertical costs
@@ -45,7 +45,7 @@ from typing import Any
 
 import numpy as np
 
-from ..actuation import wheels
+from ..actuation import motors, wheels
 from ..sim.trajectory import Trajectory
 
 MOMENTUM_TOL = {"paper": 1e-6, "rolling": 1e-6, "mujoco": 7e-4}  # of I_a W0 (see the docstring)
@@ -90,21 +90,21 @@ def _energy(tr: Trajectory, T: np.ndarray, P: np.ndarray) -> dict[str, Any]:
 
 
 def assess(tr: Trajectory) -> dict[str, Any]:
-    """The wheels' summary (:func:`~spherebot_mj.actuation.wheels.summary`) with the checks
+    """The wheels' summary (:func:`~spherebot_mj.actuation.motors.summary`) with the checks
     above, as plain data; {} for a robot without wheels."""
     s = tr.scenario
     if s.wheels is None or len(tr) < 2:
         return {}
     w = s.wheels
-    out = wheels.summary(tr.t, tr.wheel_speed, tr.motor_torque, w.max_torque, w.max_speed)
+    out = motors.summary(tr.t, tr.wheel_speed, tr.motor_torque, w.max_torque, w.max_speed)
     capacity = w.inertia[0] * w.max_speed
     limit_text = (f"peak {out['peak_wheel_speed']:.4g} rad/s, "
                   f"{out['peak_speed_fraction']:.1%} of the no-load speed {w.max_speed:g} rad/s"
                   if np.isfinite(w.max_speed) else "no speed limit")
     checks = {"within_limits": {
         "holds": bool(out["peak_speed_fraction"] is not None
-                      and out["peak_speed_fraction"] <= wheels.NEAR_NO_LOAD),
-        "value": out["peak_speed_fraction"], "tolerance": wheels.NEAR_NO_LOAD, "detail": limit_text}}
+                      and out["peak_speed_fraction"] <= motors.NEAR_NO_LOAD),
+        "value": out["peak_speed_fraction"], "tolerance": motors.NEAR_NO_LOAD, "detail": limit_text}}
     v, z = _velocity(tr)
     mass = _plant_mass(tr)
     finite = np.isfinite(tr.motor_torque).all(axis=1)
@@ -121,7 +121,7 @@ def assess(tr: Trajectory) -> dict[str, Any]:
         checks["momentum"] = {"holds": drift <= tol, "value": drift, "tolerance": tol,
                               "detail": f"|R M(t) - R M(0)| <= {drift:.3g} N m s (tolerance {tol:.3g})"}
     T = wheels.kinetic_energy(tr.angular_velocity, tr.wheel_speed, v, s, mass)
-    P = wheels.power(tr.motor_torque, tr.wheel_speed) - w.friction * np.sum(tr.wheel_speed ** 2, axis=1)
+    P = motors.power(tr.motor_torque, tr.wheel_speed) - w.friction * np.sum(tr.wheel_speed ** 2, axis=1)
     if finite.all() and flat and s.ground.plain:  # rolling without slip loses no energy (a patch: slip)
         checks["energy"] = _energy(tr, T, P)
     if out["saturated_tail_fraction"] is not None:
@@ -134,7 +134,7 @@ def assess(tr: Trajectory) -> dict[str, Any]:
         g = s.simulation.gravity
         predicted = capacity / (s.contact.torsional_friction * s.robot.mass * g)
         frac = np.abs(tr.wheel_speed).max(axis=1) / w.max_speed
-        hit = np.flatnonzero(frac >= wheels.NEAR_NO_LOAD)
+        hit = np.flatnonzero(frac >= motors.NEAR_NO_LOAD)
         out["saturation_time"] = {"predicted": predicted,
                                   "measured": float(tr.t[hit[0]]) if hit.size else None}
     out["checks"] = checks

@@ -18,7 +18,7 @@ import mujoco
 import numpy as np
 
 from .. import ground
-from ..actuation import wheels
+from ..actuation import motors, wheels
 from ..control.state import BatchMemory
 from ..scenario import Scenario
 from . import contact_sensor, sensed, shaped_diagnostics
@@ -178,10 +178,11 @@ class BatchRecorder:
         self.buf_i.clear()
 
     def wheel_rows(self, scenarios: list[Scenario]) -> list[dict]:
-        """Each robot's wheels' summary (:func:`.wheels.summary`); [] without wheels."""
+        """Each robot's wheels' summary (:func:`~spherebot_mj.actuation.motors.summary`); [] without
+        wheels."""
         if not self.wheels:
             return []
-        tau_s, w0 = wheels.limits(scenarios)
+        tau_s, w0 = motors.limits(scenarios)
         t = scenarios[0].sample_times
-        return [wheels.summary(t, self.wheel_speed[j], self.wheel_torque[j], float(tau_s[j]), float(w0[j]))
+        return [motors.summary(t, self.wheel_speed[j], self.wheel_torque[j], float(tau_s[j]), float(w0[j]))
                 for j in range(len(scenarios))]

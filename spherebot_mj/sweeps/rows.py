@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from ..actuation import wheels
+from ..actuation import motors
 from ..checks import artefacts, claims, feasibility, metrics
 from ..checks import wheels as wheel_checks
 from . import belief
@@ -111,7 +111,7 @@ def _wheel_columns(results: Any, j: int, ok: bool) -> dict[str, Any]:
     w = results.wheels[j]
     row = {k: (w.get(k) if ok else None) for k in WHEEL_COLUMNS}
     frac, tail = w["peak_speed_fraction"], w.get("saturated_tail_fraction")
-    row["wheels_within_limits"] = bool(ok and frac is not None and frac <= wheels.NEAR_NO_LOAD)
+    row["wheels_within_limits"] = bool(ok and frac is not None and frac <= motors.NEAR_NO_LOAD)
     row["saturation_holds"] = bool(ok and tail is not None and tail <= wheel_checks.SATURATED_TAIL)
     return row
 

@@ -11,7 +11,7 @@ import numpy as np
 from .palette import RGBA
 
 if TYPE_CHECKING:
-    from .render import Poses
+    from .poses import Poses
 
 TRAIL_PX = 3.0  # trail line width, pixels
 

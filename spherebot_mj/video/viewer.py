@@ -202,7 +202,7 @@ def _live(mujoco: Any, model: Any, data: Any, scenario: Scenario, speed: float,
     from ..sim.callback import Clock, make_callback
     from ..sim.hook import control_hook
     from ..sim.patches import FloorFriction
-    from .render import Poses
+    from .poses import Poses
 
     floor_friction = FloorFriction([model], [scenario])
     clock = Clock()
@@ -255,7 +255,7 @@ def _live(mujoco: Any, model: Any, data: Any, scenario: Scenario, speed: float,
 
 def _replay(mujoco: Any, model: Any, data: Any, tr: Trajectory, speed: float,
             close_after: float | None, overlays: frozenset[str], say: Callable[[str], None]) -> ViewSummary:
-    from .render import poses
+    from .poses import poses
 
     end = float(tr.t[-1]) if close_after is None else min(close_after, float(tr.t[-1]))
     times = np.arange(float(tr.t[0]), float(tr.t[-1]) + 1e-9, 1 / 60)  # 60 Hz of simulated time

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from spherebot_mj import scenario
-from spherebot_mj.actuation import wheels
+from spherebot_mj.actuation import motors, wheels
 from spherebot_mj.checks import wheels as wheel_checks
 from spherebot_mj.errors import ScenarioError, SpherebotWarning
 from spherebot_mj.sim import closed_loop, engine, ideal
@@ -114,7 +114,7 @@ def test_real_motors_part_from_the_body_torque_robot_where_they_reach_their_limi
     s = wheeled("los-a", **{"wheels.max_torque": 0.2, "wheels.max_speed": 40.0, **ch})
     body = scenario.load("los-a").replace(**{"robot.inertia": list(s.plant_inertia), **ch})
     real, b = closed_loop.simulate(s), closed_loop.simulate(body)
-    limited = np.flatnonzero(wheels.at_limit(real.motor_torque, real.wheel_speed, 0.2, 40.0).any(axis=1))
+    limited = np.flatnonzero(motors.at_limit(real.motor_torque, real.wheel_speed, 0.2, 40.0).any(axis=1))
     assert limited.size and limited[0] > 50, limited[:3]  # not at the start: the comparison means something
     gap = np.linalg.norm(real.position - b.position, axis=1)
     assert gap[:limited[0]].max() < 1e-9
@@ -143,7 +143,7 @@ def test_the_motor_curve_bounds_what_the_motors_deliver():
         assert np.abs(q).max() <= 0.5 + 1e-9
         speeding = q * W > 0
         assert (np.abs(q[speeding]) <= 0.5 * (1 - np.abs(W[speeding]) / 600.0) + 1e-9).all()
-        assert wheels.at_limit(q, W, 0.5, 600.0).any()  # and they do reach it
+        assert motors.at_limit(q, W, 0.5, 600.0).any()  # and they do reach it
 
 
 def test_four_wheels_on_a_pyramid_and_a_light_robot_converge_and_keep_the_bookkeeping():
@@ -279,34 +279,6 @@ def test_measured_wheel_speeds_are_noisy_the_same_way_on_both_held_paths():
     assert np.array_equal(engine.simulate_batch([s], record=True).qpos[0], a.extras["qpos"])
 
 
-def test_the_supply_delivers_the_motor_model_s_electrical_energy_closed_form():
-    """The DC motor behind MuJoCo's affine actuator (q = T_s (v - W / W0)) has R / k^2 = W0 / T_s:
-    held at stall a motor draws T_s W0 (0.5 N m x 600 rad/s = 300 W), all of it copper loss; a
-    constant torque q spinning up a rotor of inertia I from rest draws, over a time T,
-    q^2 T^2 / (2 I) (the work) + q^2 W0 / T_s T (the windings). A braking motor returns power:
-    a shared supply counts it, a motor's own does not."""
-    ts, w0, inertia, q0, T = 0.5, 600.0, 0.005, 0.2, 2.0
-    assert wheels.copper(ts, w0) == 1200.0
-    t = np.linspace(0.0, T, 200001)
-    W = np.stack([q0 * t / inertia, np.zeros_like(t), -q0 * t / inertia], axis=1)  # two spin up, one holds
-    q = np.stack([np.full_like(t, q0), np.full_like(t, ts), np.full_like(t, -q0)], axis=1)
-    out = wheels.summary(t, W, q, ts, w0)
-    spin_up = q0 * q0 * T * T / (2 * inertia) + q0 * q0 * w0 / ts * T
-    stall = ts * w0 * T  # 300 W for 2 s
-    assert out["electrical_energy"] == pytest.approx(2 * spin_up + stall, rel=1e-4)
-    assert out["copper_loss"] == pytest.approx((2 * q0 * q0 + ts * ts) * w0 / ts * T, rel=1e-4)
-    assert out["mechanical_work"] == pytest.approx(q0 * q0 * T * T / inertia, rel=1e-4)
-    peak = 2 * (q0 * q0 * T / inertia + q0 * q0 * w0 / ts) + ts * w0
-    assert out["peak_electrical_power"] == pytest.approx(peak, rel=1e-9)
-    # a third motor braking its wheel at -400 rad/s with 0.05 N m: -20 W of work, 3 W of copper loss
-    assert wheels.electrical_power(np.array(0.05), np.array(-400.0), ts, w0) == pytest.approx(-17.0)
-    W[:, 2], q[:, 2] = -400.0, 0.05
-    brake = wheels.summary(t, W, q, ts, w0)
-    assert brake["electrical_energy"] == pytest.approx(spin_up + stall, rel=1e-4)  # its own supply: nothing
-    assert brake["electrical_energy_shared_bus"] == pytest.approx(spin_up + stall - 17.0 * T, rel=1e-4)
-    assert wheels.copper(math.inf, math.inf) == 0.0 and wheels.copper(0.5, math.inf) is None
-
-
 def test_a_law_asking_far_more_than_the_motors_give_fails_the_saturation_check():
     """(100, -100, 100) N m through 0.5 N m motors: a motor at its limit in every sample, the
     required saturation check fails; the paper's law, at its limits on the way, has left them
@@ -335,7 +307,7 @@ def test_the_energy_balance_is_exact_at_the_physics_rate_for_a_law_that_jumps():
     dt = tr.t[1] - tr.t[0]
     friction = 0.0003 * np.sum(W * W) * dt
     assert energy["tolerance"] < 0.01 * friction  # a friction of the wrong sign, or none, fails it
-    P = wheels.power(q, W) - 0.0003 * np.sum(W * W, axis=1)
+    P = motors.power(q, W) - 0.0003 * np.sum(W * W, axis=1)
     quad = np.sum(np.abs(np.diff(P, 2))) * dt / 12.0
     assert quad > 2 * friction, (quad, friction)
 

@@ -8,7 +8,7 @@ import spherebot_mj as sb
 from spherebot_mj import scenario
 from spherebot_mj.sim import ideal
 from spherebot_mj.sim.model import compile_model
-from spherebot_mj.video import framing, overlay, palette, render, scene_overlays
+from spherebot_mj.video import framing, overlay, palette, poses, render, scene_overlays
 from spherebot_mj.video.render import VideoOptions
 
 SIZES = [(320, 240), (640, 480), (1280, 720), (1920, 1080)]  # the README's and the issue's
@@ -60,7 +60,7 @@ def test_projection_agrees_with_the_rendered_target_disc():
     tr = run_from(-5.0, -5.0, duration=2.0)
     opts = VideoOptions(width=320, height=240, camera="top", overlays=frozenset({"target"}))
     with render.FrameRenderer(tr, opts, frame=[tr.position]) as fr:
-        img = fr.frame(render.poses(tr, np.array([0.0])), 0)
+        img = fr.frame(poses.poses(tr, np.array([0.0])), 0)
         o, e = framing.project(fr.model, fr.data, "top", np.array([[0, 0, 0], [0.25, 0, 0]]),
                                width=320, height=240)
         start = framing.project(fr.model, fr.data, "top", tr.position[:1], width=320, height=240)[0]
@@ -81,7 +81,7 @@ def test_floor_squares_are_one_metre():
     tr = run_from(4.0, 3.0, duration=2.0)
     opts = VideoOptions(width=640, height=480, camera="top", overlays=frozenset())
     with render.FrameRenderer(tr, opts, frame=[tr.position]) as fr:
-        img = fr.frame(render.poses(tr, np.array([0.0])), 0).astype(float).mean(axis=2)
+        img = fr.frame(poses.poses(tr, np.array([0.0])), 0).astype(float).mean(axis=2)
         a, b = framing.project(fr.model, fr.data, "top", np.array([[0, 0, 0], [1, 0, 0]]),
                                width=640, height=480)
     per_metre = b[0] - a[0]
@@ -126,7 +126,7 @@ def test_the_vertical_goes_through_the_centre(monkeypatch):
 
     monkeypatch.setattr(scene_overlays.SceneOverlays, "_arrow", spy)
     opts = VideoOptions(width=96, height=64, fps=4, speed=1.0, overlays=frozenset({"axes"}))
-    p = render.poses(tr, np.array([0.5]))
+    p = poses.poses(tr, np.array([0.5]))
     with render.FrameRenderer(tr, opts) as fr:
         fr.frame(p, 0)
     vertical = [(a, b) for a, b, c in drawn if np.allclose(c, palette.RGBA["vertical"])]

@@ -5,7 +5,7 @@ import pytest
 
 from spherebot_mj import scenario
 from spherebot_mj.sim import closed_loop, ideal
-from spherebot_mj.video import overlay, render
+from spherebot_mj.video import overlay, poses, render
 from spherebot_mj.video.render import VideoOptions
 
 
@@ -49,7 +49,7 @@ def test_trail_simplification_stays_within_its_tolerance():
 def test_trail_follows_the_stored_path_with_few_vertices(runs):
     mj, _ = runs
     times = render.frame_times(mj, VideoOptions())
-    p = render.poses(mj, times, trail_points=32)
+    p = poses.poses(mj, times, trail_points=32)
     assert p.path is not None and 2 < len(p.path) <= 32
     r = mj.scenario.robot.radius
     # within r / 80 (the 6 s run needs fewer than 32 vertices for that: no coarsening)

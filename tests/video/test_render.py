@@ -12,7 +12,7 @@ import pytest
 from spherebot_mj import scenario
 from spherebot_mj.sim import closed_loop, ideal
 from spherebot_mj.video import encode as video
-from spherebot_mj.video import overlay, palette, render
+from spherebot_mj.video import overlay, palette, poses, render
 from spherebot_mj.video.render import RenderError, VideoOptions
 
 SHORT = """
@@ -175,7 +175,7 @@ def test_side_by_side_panes_each_show_their_own_model_and_numbers(monkeypatch):
     s = scenario.load("paper-a").replace(**{"simulation.duration": 4.0})
     mj, paper = closed_loop.simulate(s), ideal.simulate(s, "paper")
     seen = []
-    original = render.overlay_text
+    original = poses.overlay_text
 
     def spy(p, k, label, **kw):
         text = original(p, k, label, **kw)
@@ -195,7 +195,7 @@ def test_side_by_side_panes_each_show_their_own_model_and_numbers(monkeypatch):
 
     assert errors(texts["MuJoCo"][0]) != errors(texts["paper model"][0])  # their own numbers
     times = render.frame_times(mj, opts)
-    p_mj, p_pa = render.poses(mj, times), render.poses(paper, times)
+    p_mj, p_pa = poses.poses(mj, times), poses.poses(paper, times)
     assert texts["MuJoCo"][0] == original(p_mj, last, "MuJoCo", **texts["MuJoCo"][1])
     assert texts["paper model"][0] == original(p_pa, last, "paper model", **texts["paper model"][1])
 
@@ -218,7 +218,7 @@ def test_the_legend_shows_only_where_it_fits_and_never_over_a_ball():
     for (w, h), camera in [((640, 480), "track"), ((320, 240), "top"), ((640, 480), "top")]:
         opts = VideoOptions(width=w, height=h, camera=camera, fps=5, speed=1.0)
         times = render.frame_times(tr, opts)
-        p = render.poses(tr, times, trail_points=opts.trail_points)
+        p = poses.poses(tr, times, trail_points=opts.trail_points)
         with render.FrameRenderer(tr, opts, ghost="paper model", labels=(label,)) as fr:
             patch = fr.legend_patch(label)
             assert patch is not None and patch.shape[0] <= 0.3 * h

@@ -109,7 +109,7 @@ def warn_python(law: Law, exc: BaseException) -> None:
 
 def _answers(scenario: Scenario) -> bool:
     """The law, called in Python at the scenario's start, returns three finite torques."""
-    from .law import three_torques
+    from .answer import three_torques
 
     i = scenario.initial
     R = tuple(float(v) for v in np.ravel(i.rotation))

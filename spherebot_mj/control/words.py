@@ -62,10 +62,10 @@ def check(model: mujoco.MjModel, data: mujoco.MjData | None = None, *, nvalues: 
 
 def failure(law: Law, values: tuple[float, ...], userdata: Any) -> str:
     """The law's failure recorded in a run's ``userdata``, in the Python path's words
-    (:func:`~spherebot_mj.control.law.failure_message`): the exception (the law called again
+    (:func:`~spherebot_mj.control.answer.failure_message`): the exception (the law called again
     in Python on the stored state gives its text), or the value it returned."""
     from .. import so3
-    from .law import failure_message, three_torques
+    from .answer import failure_message, three_torques
 
     u = [float(v) for v in userdata]
     x, y, qw, qx, qy, qz, w1, w2, w3, h1, h2, h3 = u[FAIL_STATE:FAIL_STATE + 12]

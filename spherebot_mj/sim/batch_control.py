@@ -23,8 +23,8 @@ import numpy as np
 from .. import so3
 from ..actuation import wheels_math
 from ..control import sensing
+from ..control.answer import failure_message, three_torques
 from ..control.gains import Gains, saturate
-from ..control.law import failure_message, three_torques
 from ..control.state import BatchMemory
 from ..scenario import Scenario
 from .batch_health import BatchHealth

@@ -18,8 +18,8 @@ import mujoco
 from .. import actuation, so3
 from ..actuation import body_torque
 from ..control import sensing
+from ..control.answer import failure_message, three_torques
 from ..control.gains import Gains
-from ..control.law import failure_message, three_torques
 from ..errors import LawError
 from ..scenario import Scenario
 from .work import tally as work_tally
@@ -34,7 +34,7 @@ class Clock:
 def checked(law: Any, name: str) -> Callable[..., Any]:
     """``law`` (a ``Law``) with its output checked: three finite numbers, else
     :class:`LawError` (as is an exception it raises), in the words of
-    :func:`~spherebot_mj.control.law.failure_message`."""
+    :func:`~spherebot_mj.control.answer.failure_message`."""
 
     def run(t: float, x: float, y: float, R: Any, w: Any, values: tuple[float, ...], h: Any) -> Any:
         try:

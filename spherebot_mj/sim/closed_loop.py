@@ -44,8 +44,8 @@ import numpy as np
 from .. import actuation, so3
 from ..actuation import wheels
 from ..control import compiled, compiled_sensed, sensing, words
+from ..control.answer import check_start
 from ..control.gains import Gains
-from ..control.law import check_start
 from ..control.state import Memory
 from ..errors import CallbackError, DivergenceError, LawError
 from ..scenario import Scenario

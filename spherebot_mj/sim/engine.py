@@ -49,7 +49,7 @@ import numpy as np
 
 from .. import actuation
 from ..control import compiled, compiled_sensed, sensing, words
-from ..control.law import check_start
+from ..control.answer import check_start
 from ..errors import LawError
 from ..scenario import Scenario
 from ..sensing import plugin

@@ -30,8 +30,9 @@ import numpy as np
 from scipy.integrate import DOP853
 
 from .. import ground, so3
+from ..control.answer import answered, check_start
 from ..control.gains import Gains, clip3, saturate
-from ..control.law import NO_MOMENTUM, answered, check_start
+from ..control.law import NO_MOMENTUM
 from ..control.state import Memory
 from ..errors import DivergenceError, LawError
 from ..scenario import Scenario

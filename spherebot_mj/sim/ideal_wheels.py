@@ -26,8 +26,8 @@ import numpy as np
 from .. import ground
 from ..actuation import wheels
 from ..actuation import wheels_math as wm
+from ..control.answer import answered
 from ..control.gains import Gains
-from ..control.law import answered
 from ..scenario import Scenario
 
 

@@ -36,8 +36,9 @@ import numpy as np
 
 from .. import so3
 from ..control import cache, sensing
+from ..control.answer import check_start
 from ..control.gains import Gains
-from ..control.law import Law, check_start
+from ..control.law import Law
 from ..errors import EngineError, LawError
 from ..scenario import Scenario
 from .batch import BatchEngine, BatchResult, structure_key
@@ -235,7 +236,7 @@ PER_ROBOT = ("position_error", "spin_error", "los_tilt_deg", "slip_speed", "fric
 def _law_failure(law: Law, gains: Gains, j: int, fail: np.ndarray) -> str:
     """The message of robot ``j`` whose law returned a torque that was not finite at the
     time and state ``fail`` (t, qpos (7), qvel (6)): the law called again on that state."""
-    from ..control.law import failure_message, three_torques
+    from ..control.answer import failure_message, three_torques
 
     t, q, v = float(fail[0]), fail[1:8], fail[8:14]
     values = tuple(float(np.atleast_1d(x)[j]) for x in gains.values)

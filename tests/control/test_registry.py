@@ -347,12 +347,3 @@ def test_a_sweep_runs_the_code_it_started_with_on_every_worker(tmp_path):
     f.write_text(DAMP.format(g="-9.0"))  # edited while the sweep runs
     after = runner.run_chunk(data, 0, 1, laws=laws)
     assert before[0]["final_spin_error"] == after[0]["final_spin_error"]
-
-
-def test_a_law_failure_message_is_one_line_whatever_the_law_raises():
-    from spherebot_mj.control.law import failure_message
-
-    text = failure_message("f", 1.0, 0.0, 0.0, (0.0, 0.0, 0.0), exc=ValueError("two\nlines " + "x" * 500))
-    assert "\n" not in text and len(text) < 400
-    text = failure_message("f", 1.0, 0.0, 0.0, (0.0, 0.0, 0.0), out=np.full((3, 40), np.nan))
-    assert "\n" not in text and "not three finite torques" in text

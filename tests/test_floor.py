@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import spherebot_mj as sb
-from spherebot_mj import ground
+from spherebot_mj import ground, heightfield
 from spherebot_mj.errors import ScenarioError
 from spherebot_mj.sim import model as M
 from spherebot_mj.sim.patches import FloorFriction
@@ -429,8 +429,8 @@ def test_a_heightfield_from_a_file_relative_to_the_scenario(tmp_path):
 
     path = _ridge(tmp_path)
     matplotlib.image.imsave(tmp_path / "ridge.png", np.load(path), cmap="gray", vmin=0, vmax=1)
-    np.testing.assert_allclose(ground.read_heightfield(str(tmp_path / "ridge.png")),
-                               ground.read_heightfield(str(path)), atol=1 / 255 + 1e-9)
+    np.testing.assert_allclose(heightfield.read(str(tmp_path / "ridge.png")),
+                               heightfield.read(str(path)), atol=1 / 255 + 1e-9)
     (tmp_path / "s.toml").write_text('[ground]\nheightfield = "ridge.npy"\nheightfield_size = [6, 6, 0.03]\n'
                                      '[controller]\nlaw = "los"\n[simulation]\nduration = 60.0\n')
     s = sb.load_scenario(str(tmp_path / "s.toml"))

@@ -9,7 +9,7 @@ import spherebot_mj
 ROOT = Path(spherebot_mj.__file__).parent
 # bottom to top; a module may import from its own layer and from those before it
 LAYERS = [
-    {"_version", "errors", "so3", "paths", "ground"},  # ground: the floor's geometry, plain formulas
+    {"_version", "errors", "so3", "paths", "ground", "heightfield"},  # the floor: formulas, a field read
     {"measures"},
     {"actuation"},  # where the torque comes from (body torques, reaction wheels): plain physics
     {"control", "sensing"},  # laws are plain functions; a scenario names one and validates its parameters

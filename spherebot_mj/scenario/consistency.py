@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .. import ground
+from .. import ground, heightfield
 from ..actuation import rotors
 from ..errors import ScenarioError
 
@@ -146,13 +146,13 @@ def check_start_on_flat_field(scenario: Scenario) -> None:
     if g.heightfield is None or g.heightfield_size is None:
         return
     hx, hy, top = g.heightfield_size
-    field = ground.read_heightfield(g.heightfield)
+    field = heightfield.read(g.heightfield)
     ys, xs = np.linspace(-hy, hy, field.shape[0]), np.linspace(-hx, hx, field.shape[1])
     for what, (x0, y0) in _places(scenario):
         near = np.hypot(xs[None, :] - x0, ys[:, None] - y0) <= r
         if not near.any():
             continue
-        rise = float(field[near].max()) * (top + ground.HEIGHTFIELD_SINK) - ground.HEIGHTFIELD_SINK
+        rise = float(field[near].max()) * (top + heightfield.HEIGHTFIELD_SINK) - heightfield.HEIGHTFIELD_SINK
         if rise > 0.0:
             raise ScenarioError(f"{what} on ground.heightfield where it rises {rise:.3g} m: start the "
                                 "ball, and put the target, where the field is flat (its lowest value)")

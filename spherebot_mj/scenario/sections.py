@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import ground
+from .. import ground, heightfield
 from ..control import registry
 from ..control.law import Law
 from ..errors import ScenarioError
@@ -330,17 +330,17 @@ class Ground:
         if self.slope_deg or self.roughness_amplitude:
             raise ScenarioError("ground.heightfield on a slope or with roughness_amplitude is not supported: "
                                 "give one kind of rough ground on a level floor")
-        shape = ground.heightfield_shape(self.heightfield)  # from its header: nothing loaded yet
+        shape = heightfield.shape_of(self.heightfield)  # from its header: nothing loaded yet
         hx, hy, _ = self.heightfield_size
         cell = min(2.0 * hx / (shape[1] - 1), 2.0 * hy / (shape[0] - 1)) if len(shape) == 2 else 0.0
-        if len(shape) == 2 and min(shape) >= 2 and cell < ground.MIN_CELL:
+        if len(shape) == 2 and min(shape) >= 2 and cell < heightfield.MIN_CELL:
             raise ScenarioError(
                 f"ground.heightfield {self.heightfield!r}: cells of {cell:.3g} m are finer than MuJoCo's "
-                f"height field resolves for a rolling ball (at least {ground.MIN_CELL:g} m: every triangle "
-                "edge costs it speed, scripts/study_ground.py): enlarge heightfield_size or give fewer "
-                "samples")
-        ground.check_heightfield_size(self.heightfield, shape)  # too many, or not 2-D
-        ground.read_heightfield(self.heightfield)  # one-line errors for what only its values show
+                f"height field resolves for a rolling ball (at least {heightfield.MIN_CELL:g} m: every "
+                "triangle edge costs it speed, scripts/study_ground.py): enlarge heightfield_size or give "
+                "fewer samples")
+        heightfield.check_size(self.heightfield, shape)  # too many, or not 2-D
+        heightfield.read(self.heightfield)  # one-line errors for what only its values show
 
     @property
     def files(self) -> tuple[str, ...]:

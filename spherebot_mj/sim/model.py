@@ -33,7 +33,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from .. import actuation, ground, so3
+from .. import actuation, ground, heightfield, so3
 from ..control.gains import CONTROLLER, Gains
 from ..control.words import nuserdata as compiled_nuserdata  # the callback's capture and status
 from ..errors import CallbackError, SpherebotWarning
@@ -199,12 +199,12 @@ def _ground_parts(spec: mujoco.MjSpec, scenario: Scenario) -> list:
                        conaffinity=0, rgba=list(BUMP_RGBA))
     if g.heightfield is not None and g.heightfield_size is not None:  # its 0 a little below the floor:
         hx, hy, top = g.heightfield_size  # only where it rises is it touched; its highest at top
-        field = ground.read_heightfield(g.heightfield)
-        spec.add_hfield(name="heightfield", size=[hx, hy, top + ground.HEIGHTFIELD_SINK, 0.05],
+        field = heightfield.read(g.heightfield)
+        spec.add_hfield(name="heightfield", size=[hx, hy, top + heightfield.HEIGHTFIELD_SINK, 0.05],
                         nrow=field.shape[0],
                         ncol=field.shape[1], userdata=field.ravel().tolist())
         parts.append(world.add_geom(name="heightfield", type=mujoco.mjtGeom.mjGEOM_HFIELD,
-                                    hfieldname="heightfield", pos=[0.0, 0.0, -ground.HEIGHTFIELD_SINK],
+                                    hfieldname="heightfield", pos=[0.0, 0.0, -heightfield.HEIGHTFIELD_SINK],
                                     rgba=list(BUMP_RGBA)))
     for i, (x0, y0, x1, y1, _) in enumerate(g.patches):
         world.add_geom(name=f"patch{i}", type=mujoco.mjtGeom.mjGEOM_BOX, contype=0, conaffinity=0,

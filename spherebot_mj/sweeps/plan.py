@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from .. import ground
+from .. import heightfield
 from .. import scenario as sc
 from ..control import registry
 from ..errors import ScenarioError, SpherebotWarning
@@ -62,7 +62,7 @@ class SweepSpec:
         pinned = {k: v[k] for k in ("spherebot_mj", "spherebot_mj_source", "mujoco", "numpy", "scipy")}
         code = {law.name: law.fingerprint for law in self.laws()}  # a user's edited law file
         code.update(self.estimators())  # and estimator file
-        files = {path: ground.file_digest(path) for path in self.files()}  # an edited height field
+        files = {path: heightfield.file_digest(path) for path in self.files()}  # an edited height field
         data = json.dumps({"spec": spec, "versions": pinned, "laws": code, "files": files}, sort_keys=True,
                           default=str)
         return hashlib.sha256(data.encode()).hexdigest()[:16]

@@ -20,7 +20,7 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
-from .. import ground
+from .. import heightfield
 from ..control import registry
 from ..errors import SpherebotError
 from ..sim.trajectory import _atomic_write, write_json
@@ -145,7 +145,7 @@ def prepare(spec: SweepSpec, out: Path, *, overwrite: bool = False, chunk_size: 
                     raise SweepError(f"{out} holds rows computed with other versions ({changed}): rerun "
                                      "with --overwrite to recompute them all here, or resume under the "
                                      "old versions")
-                files = {p: ground.file_digest(p) for p in spec.files()}
+                files = {p: heightfield.file_digest(p) for p in spec.files()}
                 edited = [p for p, d in meta.get("files", {}).items() if files.get(p, d) != d]
                 if edited and same_spec:
                     raise SweepError(f"{out} holds rows computed from another version of {edited[0]} (the "
@@ -162,7 +162,7 @@ def prepare(spec: SweepSpec, out: Path, *, overwrite: bool = False, chunk_size: 
     out.mkdir(parents=True, exist_ok=True)
     (out / "chunks").mkdir(exist_ok=True)
     write_json(meta_path, {"name": spec.name, "digest": digest, "spec_digest": spec.digest(),
-                           "files": {p: ground.file_digest(p) for p in spec.files()},
+                           "files": {p: heightfield.file_digest(p) for p in spec.files()},
                            "n_runs": spec.n_runs, "chunk_size": chunk_size, "versions": _versions(engine),
                            "environment": _environment(),
                            "engine": engine or engine_info(), "spec": dataclasses.asdict(spec),

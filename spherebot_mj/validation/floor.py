@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from .. import ground, measures
+from .. import ground, heightfield, measures
 from ..checks import artefacts
 from ..scenario import Scenario
 from ..sim.trajectory import Trajectory
@@ -124,7 +124,7 @@ def floor(s: Scenario, main: dict[str, Trajectory | None]) -> dict[str, Any]:
         out["bumps"] = _bumps(s, mj, most, mgr)
     g = s.ground
     if g.heightfield is not None and g.heightfield_size is not None:
-        field = ground.read_heightfield(g.heightfield)
+        field = heightfield.read(g.heightfield)
         hx, hy, top = g.heightfield_size
         row = {"file": g.heightfield, "size": [hx, hy, top], "samples": list(field.shape),
                "cell": min(2 * hx / (field.shape[1] - 1), 2 * hy / (field.shape[0] - 1))}

@@ -317,9 +317,9 @@ def _digest(run: Run) -> str:
 
 def files_digest(s: Scenario) -> dict[str, str]:
     """The SHA-256 of each data file the scenario reads, by path (:attr:`Ground.files`)."""
-    from .. import ground
+    from .. import heightfield
 
-    return {path: ground.file_digest(path) for path in s.ground.files}
+    return {path: heightfield.file_digest(path) for path in s.ground.files}
 
 
 def _previous_runs(out: Path) -> dict[str, dict[str, Any]]:

@@ -42,7 +42,7 @@ MUTATIONS = {
         "spherebot_mj/measures.py", '''    return np.einsum("...ij,...j->...i"''',
         '''    return np.einsum("...ji,...j->...i"''', FAST),
     "callback: body angular velocity read as world": (
-        "spherebot_mj/sim/closed_loop.py",
+        "spherebot_mj/sim/callback.py",
         "            t1, t2, t3 = law(d.time, x, y, so3.quat_entries(qw, qx, qy, qz), (w1, w2, w3), values,",
         "            t1, t2, t3 = law(d.time, x, y, so3.quat_entries(qw, qx, qy, qz), "
         "tuple(so3.quat_to_matrix([qw, qx, qy, qz]) @ [w1, w2, w3]), values,",
@@ -64,7 +64,7 @@ MUTATIONS = {
         "spherebot_mj/sim/batch_health.py", "        if self.status is None:\n            return\n",
         "        if True:\n            return\n", ["tests/test_law_failures.py"]),
     "idealized models: the law's output unchecked": (
-        "spherebot_mj/control/law.py", "    tau = three_torques(out)\n    if tau is None and strict:",
+        "spherebot_mj/control/answer.py", "    tau = three_torques(out)\n    if tau is None and strict:",
         "    tau = tuple(out) if out is not None and len(out) == 3 else out\n    if tau is None and strict:",
         ["tests/test_law_failures.py"]),
     "idealized models: no bound on the solver's work": (
@@ -110,7 +110,7 @@ MUTATIONS = {
         ["tests/actuation/test_wheels.py::test_mujoco_keeps_the_momentum_to_its_measured_tolerance_with_the_"
          "motors_working"]),
     "wheel limit: judged at the no-load speed, which a wheel never reaches": (
-        "spherebot_mj/actuation/wheels.py", "NEAR_NO_LOAD = 0.95", "NEAR_NO_LOAD = 1.0", WHEELS),
+        "spherebot_mj/actuation/motors.py", "NEAR_NO_LOAD = 0.95", "NEAR_NO_LOAD = 1.0", WHEELS),
     "los-budget: the momentum bound ignored": (
         "spherebot_mj/control/los_budget.py", "    iu = (iu + i_h + abs(iu - i_h)) * 0.5",
         "    iu = iu + 0.0 * i_h", WHEELS),

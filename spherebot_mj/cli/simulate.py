@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 from typing import Any
 
 from ..errors import SimulationError
-from ..paths import writable_dir, writable_file
+from ..paths import locked, writable_dir, writable_file
 from ..sim.run import MODELS
 from .progress import progress_bar
 
@@ -28,29 +29,13 @@ def run_model(scenario: Any, model: str) -> Any:
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
-    from .. import scenario as sc
-    from ..api import load_scenario, metrics
-    from ..sim.trajectory import write_json
+    from ..api import load_scenario
     from ..validation.no_slip import contact_gaps, slip_window
 
     scenario = load_scenario(args.scenario)
     out = writable_dir(args.out or f"results/{scenario.name}-{args.model}")
-    (out / "scenario.toml").write_text(sc.to_toml(scenario))
-    from ..checks import feasibility
-
-    if (f := feasibility.assess(scenario, args.model)) is not None and not f.feasible:
-        print(f"{scenario.name}: {f.sentence()}", flush=True)  # a finding: the run goes on
-    try:
-        tr = run_model(scenario, args.model)
-    except SimulationError as exc:
-        if exc.partial is not None and len(exc.partial):
-            path = exc.partial.save(out / "trajectory.partial.npz")
-            n = len(exc.partial)
-            exc.args = (f"{exc.args[0]} (the {n} sample{'' if n == 1 else 's'} before it: {path})",)
-        raise
-    tr.save(out / "trajectory.npz")
-    summary = metrics(tr).to_dict()
-    write_json(out / "metrics.json", summary)
+    with locked(out, what=f"simulate {scenario.name} --model {args.model}"):  # one writer at a time
+        summary, tr = _run_into(out, scenario, args.model)
     f = summary["final"]
     settle = summary["settling_time"]
     print(f"{scenario.name} / {args.model}: {scenario.simulation.duration:g} s simulated "
@@ -97,6 +82,47 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         print(f"  max friction coefficient needed to roll: {summary['max_mu_required']:.3f}")
     print(f"  wrote {out}/metrics.json and {out}/trajectory.npz")
     return 0
+
+
+# what one run writes into its folder: an earlier run's are removed as this one's are written, so
+# the folder never holds one run's scenario beside another's results
+RESULTS = ("trajectory.npz", "trajectory.json", "metrics.json")
+PARTIAL = ("trajectory.partial.npz", "trajectory.partial.json")
+
+
+def _run_into(out: Path, scenario: Any, model: str) -> tuple[dict[str, Any], Any]:
+    """Run ``model`` of ``scenario`` and write its folder ``out``: the scenario, and its
+    trajectory and metrics, or the samples before it stopped (a SimulationError, re-raised with
+    their path). The folder is left as it was until the run has an outcome (Ctrl-C, or an error
+    of the package's own, writes nothing)."""
+    from .. import scenario as sc
+    from ..api import metrics
+    from ..checks import feasibility
+    from ..sim.trajectory import write_json
+
+    if (f := feasibility.assess(scenario, model)) is not None and not f.feasible:
+        print(f"{scenario.name}: {f.sentence()}", flush=True)  # a finding: the run goes on
+    try:
+        tr = run_model(scenario, model)
+    except SimulationError as exc:
+        _remove(out, RESULTS + PARTIAL)
+        (out / "scenario.toml").write_text(sc.to_toml(scenario))
+        if exc.partial is not None and len(exc.partial):
+            path = exc.partial.save(out / "trajectory.partial.npz")
+            n = len(exc.partial)
+            exc.args = (f"{exc.args[0]} (the {n} sample{'' if n == 1 else 's'} before it: {path})",)
+        raise
+    summary = metrics(tr).to_dict()
+    _remove(out, RESULTS + PARTIAL)
+    (out / "scenario.toml").write_text(sc.to_toml(scenario))
+    tr.save(out / "trajectory.npz")
+    write_json(out / "metrics.json", summary)
+    return summary, tr
+
+
+def _remove(out: Path, names: tuple[str, ...]) -> None:
+    for name in names:
+        (out / name).unlink(missing_ok=True)
 
 
 def cmd_model(args: argparse.Namespace) -> int:

@@ -121,6 +121,37 @@ def test_divergence_exits_1_and_keeps_the_partial_run(tmp_path):
         assert len(z["t"]) > 1
 
 
+def test_a_rerun_into_the_same_folder_never_leaves_another_runs_results(tmp_path, short):
+    """A run that fails where an earlier one finished removes that run's metrics and trajectory
+    (they would sit beside the new scenario.toml as if they were its results); a run that
+    finishes where an earlier one failed removes its partial trajectory. The paper model:
+    a divergence at a 50 ms step with a stiff damping gain, as above."""
+    out = tmp_path / "o"
+    assert run("simulate", str(short), "--model", "paper", "--out", str(out)).returncode == 0
+    assert (out / "metrics.json").exists()
+    bad = tmp_path / "d.toml"
+    bad.write_text("[controller]\nkv = 50.0\n[simulation]\ntimestep = 0.05\nsample_rate = 20.0\n")
+    assert run("simulate", str(bad), "--out", str(out)).returncode == 1
+    assert sorted(p.name for p in out.iterdir() if not p.name.startswith(".")) == [
+        "scenario.toml", "trajectory.partial.json", "trajectory.partial.npz"]
+    assert "kv = 50.0" in (out / "scenario.toml").read_text()
+    assert run("simulate", str(short), "--model", "paper", "--out", str(out)).returncode == 0
+    assert sorted(p.name for p in out.iterdir() if not p.name.startswith(".")) == [
+        "metrics.json", "scenario.toml", "trajectory.json", "trajectory.npz"]
+
+
+def test_a_folder_another_simulate_is_writing_is_refused_in_one_line(tmp_path, short):
+    from spherebot_mj.paths import locked
+
+    out = tmp_path / "o"
+    out.mkdir()
+    with locked(out, what="simulate short --model mujoco"):  # as the other process holds it
+        res = run("simulate", str(short), "--model", "paper", "--out", str(out))
+    assert res.returncode == 2 and res.stderr.count("\n") == 1 and "Traceback" not in res.stderr
+    assert "simulate short --model mujoco (pid" in res.stderr and "is writing there now" in res.stderr
+    assert not (out / "metrics.json").exists()
+
+
 def test_simulate_says_before_running_that_no_law_can_reach_an_infeasible_start(tmp_path):
     """The paper's 45 degree start with a body spin of 2 rad/s, through the default wheels: the
     sentence comes first, the run goes on (exit 0), and metrics.json holds the prediction."""

@@ -6,7 +6,7 @@ from spherebot_mj import scenario, so3
 from spherebot_mj.checks import metrics
 from spherebot_mj.control.gains import Gains, torque
 from spherebot_mj.control.paper import lyapunov, torque_law
-from spherebot_mj.sim import ideal
+from spherebot_mj.sim import ideal, ideal_rhs
 
 rng = np.random.default_rng(1)
 S = scenario.load("paper-a")
@@ -51,7 +51,7 @@ def test_scalar_and_batched_paths_agree_bitwise():
 
 def test_dV_dt_equals_minus_kv_e_squared_along_the_paper_model():
     """dV/dt = grad V . f(y) from the package's right-hand side, against -kv |e|^2."""
-    rhs = ideal.rhs_factory(S, "paper")
+    rhs = ideal_rhs.rhs_factory(S, "paper")
     J = np.array(S.robot.inertia)
     pos, R, w = random_states(300)
     for p, r, v in zip(pos, R, w):

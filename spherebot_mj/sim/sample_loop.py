@@ -32,7 +32,7 @@ import numpy as np
 
 from ..control import cache, layout
 from ..errors import CallbackError
-from . import shaped_diagnostics, work
+from . import c_calls, shaped_diagnostics, work
 
 # what a call of the blocks ends with (the sample where it stopped, and why)
 DONE = 0  # every sample of the block recorded; the state is the next sample's
@@ -114,7 +114,7 @@ def _compiled() -> Any:
                  "LAW_BEFORE": LAW_BEFORE, "LAW_AFTER": LAW_AFTER, "DIVERGED_FIRST": DIVERGED_FIRST,
                  "DIVERGED_REST": DIVERGED_REST}
     scope = {"numba": numba, "np": np, "as_f64": layout.pointer_of(types.float64),
-             "call": shaped_diagnostics.model_data_call(), "diagnose": diagnose,
+             "call": c_calls.model_data_call(), "diagnose": diagnose,
              "closed": numba.njit(work.closed), **constants}
     fake = _types.SimpleNamespace(name="sample_loop", fingerprint="")
     fn, from_file = cache.function(SOURCE, scope, "blocks", cache_key=cache.key(
@@ -144,7 +144,7 @@ def prepare(model: mujoco.MjModel, data: mujoco.MjData, rec: dict[str, np.ndarra
     except (RuntimeError, ImportError, CallbackError):  # the layout, or numba: the Python loop
         return None
     if not _STEPS:  # the library's addresses, looked up once a process
-        _STEPS.append(np.array(shaped_diagnostics.addresses("mj_forward", "mj_step"), dtype=np.uint64))
+        _STEPS.append(np.array(c_calls.addresses("mj_forward", "mj_step"), dtype=np.uint64))
     steps = _STEPS[0]
     m, d = np.uint64(model._address), np.uint64(data._address)
     rk4 = model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4

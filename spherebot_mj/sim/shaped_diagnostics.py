@@ -34,7 +34,7 @@ import mujoco
 import numpy as np
 
 from ..control import cache, layout
-from . import ground_step
+from . import c_calls, ground_step
 
 NOUT = 6  # as diagnostics.DIAGNOSTICS: normal force (N), |tangential force| (N), friction utilization,
 # slip speed (m/s), deepest penetration (m), contact count
@@ -44,38 +44,6 @@ _D_POINTERS = ("qpos", "qvel", "xpos", "xmat", "contact")
 _M_FIELDS = ("nq", "nv", "ngeom", "geom_bodyid", "geom_friction", "nnumeric", "numeric_adr",
              "numeric_size", "numeric_data")
 _C_FIELDS = ("dist", "pos", "frame", "friction", "geom1", "geom2")
-
-
-def addresses(*names: str) -> tuple[int, ...]:
-    """The addresses of MuJoCo's C functions ``names`` (e.g. ``mj_forward``) in the library loaded."""
-    where = os.path.dirname(mujoco.__file__)
-    name = next(f for f in sorted(os.listdir(where)) if f.startswith("libmujoco.so"))
-    lib = ctypes.CDLL(os.path.join(where, name))
-    return tuple(int(ctypes.cast(getattr(lib, f), ctypes.c_void_p).value or 0) for f in names)
-
-
-def model_data_call() -> Any:
-    """A numba intrinsic ``call(fn, m, d)``: the C function at address ``fn`` of MuJoCo's
-    ``void f(const mjModel*, mjData*)`` kind (``mj_forward``, ``mj_step``) on the model and
-    data at addresses ``m`` and ``d`` (numba imported here, on first use)."""
-    from llvmlite import ir
-    from numba import types
-    from numba.extending import intrinsic
-
-    @intrinsic
-    def call(typingctx, fn, m, d):  # type: ignore[no-untyped-def]
-        sig = types.void(types.uint64, types.uint64, types.uint64)
-
-        def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
-            ptr = ir.IntType(8).as_pointer()
-            fnty = ir.FunctionType(ir.VoidType(), [ptr, ptr])
-            f = builder.inttoptr(args[0], fnty.as_pointer())
-            builder.call(f, [builder.inttoptr(args[1], ptr), builder.inttoptr(args[2], ptr)])
-            return context.get_dummy_value()
-
-        return sig, codegen
-
-    return call
 
 
 def check(model: mujoco.MjModel, data: mujoco.MjData) -> None:
@@ -159,8 +127,8 @@ def source() -> tuple[str, dict[str, Any], dict[str, Any]]:
                  **{"M_" + f.upper(): w for f, w in mw.items()}}
     source = ground_step.with_under(SOURCE)
     scope = {"numba": numba, "np": np, "as_f64": pointer_of(types.float64), "as_i32": pointer_of(types.int32),
-             "as_u64": pointer_of(types.uint64), "forward": model_data_call(), "contact_force": contact_force,
-             "power": power, "NAN": float("nan"), **constants}
+             "as_u64": pointer_of(types.uint64), "forward": c_calls.model_data_call(),
+             "contact_force": contact_force, "power": power, "NAN": float("nan"), **constants}
     return source, scope, constants
 
 
@@ -317,7 +285,8 @@ def functions() -> np.ndarray:
     """(3,) uint64: the addresses of ``mj_forward``, ``mj_contactForce`` and libm's ``pow`` in
     this process, as the compiled diagnostics take them (looked up once a process)."""
     if not _FNS:
-        _FNS.append(np.array([*addresses("mj_forward", "mj_contactForce"), _pow_address()], dtype=np.uint64))
+        found = (*c_calls.addresses("mj_forward", "mj_contactForce"), c_calls.pow_address())
+        _FNS.append(np.array(found, dtype=np.uint64))
     return _FNS[0]
 
 
@@ -368,8 +337,3 @@ def block(model: mujoco.MjModel, data: mujoco.MjData, friction: Any, qpos: np.nd
         mujoco.mj_forward(model, data)
         out[b] = probe(data.qvel)
     return out
-
-
-def _pow_address() -> int:
-    """libm's ``pow``, as Python's float power calls it."""
-    return int(ctypes.cast(ctypes.CDLL(None).pow, ctypes.c_void_p).value or 0)

@@ -164,12 +164,13 @@ def cmd_laws(args: argparse.Namespace) -> int:
         if law.stateful:  # a law with state (control/state.py)
             start = ", ".join(f"{n} = {v:g}" for n, v in zip(law.state_names, law.state0))
             print(f"  state: {start} at the start (held in MuJoCo, integrated with the idealized models)")
+        width = max([10, *(len(p.name) for p in law.params)])  # the names in one column
         for p in law.params:
             if p.name in law_mod.BELIEFS and p.default is None:
-                print(f"  {p.name:10s} believed ({BELIEVED_FROM.get(p.name, 'controller.' + p.name)})")
+                print(f"  {p.name:{width}s} believed ({BELIEVED_FROM.get(p.name, 'controller.' + p.name)})")
             else:
                 d = "no default: required" if p.default is None else f"default {p.default:g}"
-                print(f"  {p.name:10s} {d:22s} {p.help}")
+                print(f"  {p.name:{width}s} {d:22s} {p.help}")
     if not args.law:
         print("your own: law = \"path/to/file.py:function\" or \"package.module:function\", "
               "def f(x, y, R, w, p1, ...) -> (t1, t2, t3); see the README")

@@ -36,10 +36,7 @@ from spherebot_mj import scenario  # noqa: E402
 from spherebot_mj.sim import closed_loop, ideal  # noqa: E402
 from spherebot_mj.sim.model import compile_model  # noqa: E402
 from spherebot_mj.video import encode as video  # noqa: E402
-from spherebot_mj.video import (
-    poses,  # noqa: E402
-    render,  # noqa: E402
-)
+from spherebot_mj.video import poses, render  # noqa: E402
 
 
 def bare(tr, opts, n):  # type: ignore[no-untyped-def]

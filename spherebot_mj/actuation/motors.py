@@ -17,7 +17,10 @@ NEAR_NO_LOAD = 0.95  # a wheel "saturates" at this fraction of its no-load speed
 
 
 def limits(scenarios: Any) -> tuple[np.ndarray, np.ndarray]:
-    """(stall torque (N,), no-load speed (N,)) of each scenario's motors (inf: unlimited)."""
+    """(stall torque (N,), no-load speed (N,)) of each scenario's motors (inf: unlimited); every
+    scenario a wheeled one."""
+    if any(s.wheels is None for s in scenarios):
+        raise ValueError("motors.limits: a scenario without wheels has no motors")
     return (np.array([s.wheels.max_torque for s in scenarios], dtype=float),
             np.array([s.wheels.max_speed for s in scenarios], dtype=float))
 

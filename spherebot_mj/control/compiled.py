@@ -39,7 +39,7 @@ not a spherebot's (``nu``, the numeric field and ``nuserdata`` are checked at ev
 ``mjcb_control`` is process-global). The arithmetic is IEEE
 (``error_model="numpy"``: x / 0 is inf, no exception), with no fused multiply-add,
 so the compiled and Python callbacks give bit-identical trajectories
-(tests/test_compiled.py).
+(tests/control/test_compiled.py).
 
 Controllers that hold their output (a rate or noise, :mod:`spherebot_mj.control.sensing`)
 stay on the Python paths. A law on the estimate (``[sensing] state = "estimated"``) has a

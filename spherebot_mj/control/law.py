@@ -111,8 +111,9 @@ class Law:
         ``wheel_momentum``) and returns the three torques, then d(state)/dt, one a component.
       state0: the state's initial values, one per name.
 
-    Pickled by name and code (``registry`` registers how): a worker process rebuilds the very
-    law that ran here, not whatever its file holds there.
+    Pickled by name and code (:mod:`.registry` registers how, imported with the package
+    whichever of its modules comes first): a worker process rebuilds the very law that ran
+    here, not whatever its file holds there.
     """
 
     name: str

@@ -161,12 +161,13 @@ def sources_of(laws: Any) -> dict[str, str]:
     return {law.name: law.source for law in laws if law.source is not None}
 
 
-def _rebuild(name: str, source: str | None) -> Law:
+def rebuild(name: str, source: str | None) -> Law:
+    """The law a pickled Law names: the built-in one, or a user's from its stored source."""
     return BUILTIN[name] if source is None else from_source(name, source)
 
 
 def _reduce(law: Law) -> tuple[Any, tuple[str, str | None]]:
-    return _rebuild, (law.name, None if law.builtin else law.source)
+    return rebuild, (law.name, None if law.builtin else law.source)
 
 
 copyreg.pickle(Law, _reduce)  # a Law pickles as its name and code (see Law)

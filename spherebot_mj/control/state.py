@@ -33,7 +33,7 @@ import numpy as np
 
 from ..errors import ScenarioError
 
-if TYPE_CHECKING:  # law imports this module (its start's probe): no import back at run time
+if TYPE_CHECKING:  # law and answer import this module: no import back at run time
     from .law import Law
 
 DECLARED = "__spherebot_law_state__"  # (names, initial) on a declared function (law.from_function)

@@ -72,8 +72,7 @@ def _mismatch(cols: dict[str, np.ndarray], spec: dict[str, Any]) -> np.ndarray |
     return np.max(parts, axis=0) if parts else None
 
 
-def section(cols: dict[str, np.ndarray], spec: dict[str, Any],
-                   guarantees: tuple[str, ...]) -> list[str]:
+def section(cols: dict[str, np.ndarray], spec: dict[str, Any], guarantees: tuple[str, ...]) -> list[str]:
     """Which claims the failed runs miss, and the convergence rate along each parameter."""
     failed = ~cols["converged"].astype(bool)
     n_failed = int(failed.sum())

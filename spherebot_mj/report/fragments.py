@@ -17,11 +17,12 @@ def robustness(out: Path) -> str:
     if not (folder / "results.csv").exists():
         return ""
     from . import sweep as sweep_report
+    from .table import load_table, wilson
 
     page = sweep_report.build(folder)
-    cols = sweep_report.load_table(folder / "results.csv")
+    cols = load_table(folder / "results.csv")
     n, k = len(cols["run"]), int(cols["converged"].sum())
-    lo, hi = sweep_report.wilson(k, n)
+    lo, hi = wilson(k, n)
     text = (f"<h3>Robustness sweep</h3><p>{n} MuJoCo runs of the built-in <code>robustness</code> "
             f"sweep (friction, mass, random attitude and start; see "
             f"<a href='{page.relative_to(out)}'>its report</a>): {k} converged ({k / n:.0%}, "

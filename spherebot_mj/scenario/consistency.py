@@ -46,11 +46,20 @@ def check_law_budget(scenario: Scenario) -> None:
     if not (law.builtin and law.name == "los-momentum"):
         return
     names = [p.name for p in law.params]
-    if not math.isfinite(scenario.law_values[names.index("torque_budget")]):
-        raise ScenarioError(
-            "controller.law = 'los-momentum' budgets the torque its actuators give, and this robot's "
-            "is unbounded (body torques without actuators.torque_limit): give it [wheels], "
-            "actuators.torque_limit or controller.torque_budget, or use the law 'los'")
+    if math.isfinite(scenario.law_values[names.index("torque_budget")]):
+        return
+    if scenario.controller.torque_budget is not None:
+        why, fix = f"controller.torque_budget = {scenario.controller.torque_budget:g}", (
+            "give it a finite value")
+    elif scenario.wheels is not None:
+        why, fix = "wheels.max_torque = inf (motors without a stall torque)", (
+            "give wheels.max_torque or controller.torque_budget")
+    else:
+        why, fix = "body torques without actuators.torque_limit", (
+            "set actuators.torque_limit or controller.torque_budget, give it reaction wheels "
+            "(actuators.kind = \"wheels\")")
+    raise ScenarioError(f"controller.law = 'los-momentum' budgets the torque its actuators give, and with "
+                        f"{why} it is unbounded: {fix}, or use the law 'los'")
 
 
 def _memory_bytes() -> float:

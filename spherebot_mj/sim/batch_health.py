@@ -22,24 +22,24 @@ from . import divergence
 
 @dataclass(frozen=True)
 class CompiledStatus:
-    """The compiled law's status, per robot: ``words`` (N, nuserdata) the robots' userdata,
+    """The compiled law's status, per robot: ``userdata`` (N, nuserdata) the robots' userdata,
     ``values`` the law's values (each a float or an (N,) array), ``estimator`` the estimator of
     a law on the estimate (:mod:`spherebot_mj.sensing.plugin`), None for a law on the truth."""
 
-    words: np.ndarray
+    userdata: np.ndarray
     law: Law
     values: tuple[Any, ...]
     estimator: Any = None
 
     def failed(self, active: np.ndarray) -> np.ndarray:
         """The running robots whose law failed inside the last call."""
-        return np.flatnonzero(active & (self.words[:, words.STATUS] != 0))
+        return np.flatnonzero(active & (self.userdata[:, words.STATUS] != 0))
 
     def why(self, j: int) -> str:
         values = tuple(float(np.atleast_1d(v)[j]) for v in self.values)
         if self.estimator is not None:
-            return compiled_sensed.failure(self.law, values, self.words[j], self.estimator)
-        return words.failure(self.law, values, self.words[j])
+            return compiled_sensed.failure(self.law, values, self.userdata[j], self.estimator)
+        return words.failure(self.law, values, self.userdata[j])
 
 
 class BatchHealth:

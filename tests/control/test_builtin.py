@@ -45,3 +45,16 @@ def test_the_line_of_sight_laws_claim_it_and_the_papers_does_not():
     assert "line_of_sight" not in builtin.BUILTIN["paper"].guarantees
     assert all("line_of_sight" in builtin.BUILTIN[n].guarantees for n in LAWS if n != "paper")
     assert set(CLAIMS) >= {c for n in LAWS for c in builtin.BUILTIN[n].guarantees}
+
+
+def test_a_builtin_law_pickles_by_name_whatever_was_imported_first():
+    """A process that imports only the table pickles a built-in law by its name, and unpickles
+    the very object: the compiled callback's cache, keyed by the Law, hits."""
+    import subprocess
+    import sys
+
+    code = ("import pickle\nfrom spherebot_mj.control import builtin\n"
+            "law = builtin.BUILTIN['los']\nblob = pickle.dumps(law)\n"
+            "assert pickle.loads(blob) is law and b'rebuild' in blob and len(blob) < 100\n")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr

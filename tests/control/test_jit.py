@@ -12,22 +12,23 @@ from spherebot_mj.control import jit
 pytest.importorskip("numba")
 
 
-def _module(tmp_path, source: str):
+def _module(tmp_path, monkeypatch, source: str):
     path = tmp_path / "jit_helpers_law.py"
     path.write_text(source)
     spec = importlib.util.spec_from_file_location("jit_helpers_law", path)
     mod = importlib.util.module_from_spec(spec)
-    sys.modules["jit_helpers_law"] = mod
+    monkeypatch.setitem(sys.modules, "jit_helpers_law", mod)  # gone after the test
     spec.loader.exec_module(mod)
     return mod
 
 
-def test_the_helpers_of_the_laws_module_are_compiled_with_it(tmp_path):
+def test_the_helpers_of_the_laws_module_are_compiled_with_it(tmp_path, monkeypatch):
     """``f`` calls ``g``, which calls ``h``, none decorated: f compiles in nopython mode and gives
-    what Python gives; a function of another module it names is left as it is."""
+    what Python gives, each compiled once; the module's own functions are left as they were
+    (the compiled copies call one another)."""
     import numba
 
-    mod = _module(tmp_path, "import math\n\ndef h(a):\n    return a * a\n\n"
+    mod = _module(tmp_path, monkeypatch, "import math\n\ndef h(a):\n    return a * a\n\n"
                             "def g(a):\n    return h(a) + math.sqrt(a)\n\n"
                             "def f(x, y):\n    return g(x) - y\n")
     seen: dict = {}

@@ -1,5 +1,6 @@
 """Laws by name: built-ins, a user's law from a file or module, and every way to get one wrong."""
 
+import math
 import subprocess
 import sys
 
@@ -84,15 +85,25 @@ def test_parameters_are_validated_for_their_law():
         scenario.from_dict({"controller": {"law": "los-momentum", "spin_share": 0}})
     for steer in (0.0, 1.0):  # both ends are the law's: no steering, all of the offset
         scenario.from_dict({"controller": {"law": "los-momentum", "steer": steer, "torque_budget": 2.0}})
-    unbounded = r"'los-momentum' budgets the torque .* unbounded .* give it \[wheels\]"
+    unbounded = r"'los-momentum' budgets .*, and with body torques without actuators\.torque_limit it is"
     with pytest.raises(ScenarioError, match=unbounded):
         scenario.from_dict({"controller": {"law": "los-momentum"}})  # body torques without a limit: NaN
+    for fix in ({"actuators.torque_limit": [2.0] * 3}, {"controller.torque_budget": 2.0},
+                {"actuators.kind": "wheels"}):  # each fix the message names is accepted
+        scenario.load("paper-a").replace(**{"controller.law": "los-momentum", **fix})
+    wheeled = scenario.load("wheels-los-a")
+    ideal_motors = {"controller.law": "los-momentum", "wheels.max_torque": math.inf,
+                    "wheels.max_speed": math.inf}
+    with pytest.raises(ScenarioError, match=r"with wheels.max_torque = inf \(motors without a stall"):
+        wheeled.replace(**ideal_motors)
+    with pytest.raises(ScenarioError, match=r"with controller.torque_budget = inf it is unbounded: give"):
+        wheeled.replace(**{"controller.law": "los-momentum", "controller.torque_budget": math.inf})
 
 
-def test_los_momentum_runs_within_a_body_torque_limit():
+def test_los_momentum_answers_finite_torques_given_a_body_torque_limit():
     """With a limit on the body torques (and no wheels: an unbounded momentum budget) the law
-    answers three finite torques; without one the scenario is refused (above), where its first
-    call answered NaN (inf - inf in its spin cut)."""
+    answers three finite torques (the actuators clip them to the limit); without one the scenario
+    is refused (above), where its first call answered NaN (inf - inf in its spin cut)."""
     s = scenario.load("paper-a").replace(**{"controller.law": "los-momentum",
                                             "actuators.torque_limit": [2.0] * 3})
     i = s.initial

@@ -9,11 +9,14 @@ import numpy as np
 from spherebot_mj.actuation.kind import BODY, Plan
 from spherebot_mj.control import words
 from spherebot_mj.control.builtin import BUILTIN
+from spherebot_mj.sim.model import compile_model
+
+from ..conftest import quiet
 
 
 def test_the_words_do_not_overlap_and_fill_the_model_s_userdata():
-    """Each field's words, in order, end to end from 0 to NUSERDATA; a wheeled model adds one
-    command a motor, two tally words a motor and NTALLY more."""
+    """Each field's words, in order, end to end from 0 to NUSERDATA; the sizes a plan says are
+    those of the model built for it, four wheels on a pyramid too."""
     fields = [(words.CAPTURE, 1), (words.ACC, 3), (words.STATUS, 1), (words.FAIL_TIME, 1),
               (words.FAIL_OUT, 3), (words.FAIL_STATE, 12)]
     at = 0
@@ -21,9 +24,12 @@ def test_the_words_do_not_overlap_and_fill_the_model_s_userdata():
         assert start == at
         at += n
     assert at == words.CTRL_AT == words.NUSERDATA == words.nuserdata(BODY)
-    assert words.nuserdata(Plan("wheels", 4)) == words.NUSERDATA + 3 * 4 + words.NTALLY
-    assert words.sizes(Plan("wheels", 4)) == (11, 10, 4) and words.sizes(BODY) == (7, 6, 3)
-    assert len({words.RAISED, words.NOT_FINITE, 0.0}) == 3
+    c, t = math.cos(math.radians(54.7356)), math.sin(math.radians(54.7356))
+    four = {"actuators.kind": "wheels", "wheels.axes": [[t, 0, c], [0, t, c], [-t, 0, c], [0, -t, c]]}
+    for s, plan in ((quiet("paper-a"), BODY), (quiet("paper-a", **four), Plan("wheels", 4))):
+        model = compile_model(s)
+        assert (model.nq, model.nv, model.nu) == words.sizes(plan)
+        assert model.nuserdata == words.nuserdata(plan)
 
 
 def _recorded(status: float, out=(0.0, 0.0, 0.0), x=4.0, y=3.0) -> np.ndarray:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import re
 
 import numpy as np
@@ -11,12 +10,12 @@ from spherebot_mj.report import failures
 from spherebot_mj.report.table import wilson
 
 SPEC = {"base": {"name": "paper-a", "robot": {"mass": 2.0}, "ground": {"slope_deg": 0.0}},
-        "set": {}, "grid": {"contact.friction": [0.2, 1.0]}, "random": {}, "n_random": 3}
+        "set": {}, "grid": {"contact.friction": [0.35, 1.0]}, "random": {}, "n_random": 3}
 
 
 def _cols(**extra):
     """Six runs, three at each friction; runs 1 and 4 miss the spin claim, run 5 diverged."""
-    cols = {"run": np.arange(6.0), "contact.friction": np.array([0.2] * 3 + [1.0] * 3),
+    cols = {"run": np.arange(6.0), "contact.friction": np.array([0.35] * 3 + [1.0] * 3),
             "converged": np.array([1, 0, 1, 1, 0, 0], bool),
             "diverged": np.array([0, 0, 0, 0, 0, 1], bool),
             "position_holds": np.array([1, 1, 1, 1, 1, 0], bool),
@@ -47,16 +46,15 @@ def test_the_rate_along_a_swept_parameter_has_its_wilson_interval():
     html = "".join(failures.section(_cols(), SPEC, ("position", "spin")))
     cells = _row(html, "contact.friction")
     lo, hi = wilson(2, 3)
-    assert cells == ["0.2", "2/3", f"{lo:.0%} – {hi:.0%}", "1"]
+    assert cells == ["0.35", "2/3", f"{lo:.0%} – {hi:.0%}", "1"]
 
 
 def test_a_slope_steeper_than_the_friction_allows_is_named_from_the_closed_form():
-    """Below mu = tan(alpha) the ball cannot hold still: on a 20 degree slope (tan 0.364) the
-    runs at friction 0.2 are named, those at 1.0 are not; the spin claim at rest needs
-    |s| sin(alpha) within its tolerance, which no run on that slope meets."""
+    """Below mu = tan(alpha) the ball cannot hold still: on a 20 degree slope (tan 0.364, sin
+    0.342) the runs at friction 0.35 are named, those at 1.0 are not; the spin claim at rest
+    needs |s| sin(alpha) within its tolerance, which no run on that slope meets."""
     spec = {**SPEC, "set": {"ground.slope_deg": 20.0}}
     reasons = failures._ground_reasons(_cols(), spec)
-    assert math.tan(math.radians(20)) > 0.2
     assert reasons["friction below tan α (it cannot hold still on the slope)"].tolist() == [1, 1, 1, 0, 0, 0]
     assert reasons["a slope where the spin claim cannot be met at rest (|s| sin α > its tolerance)"].all()
     assert failures._ground_reasons(_cols(), SPEC) == {}  # a plane, no airborne column: nothing

@@ -13,17 +13,23 @@ NONE = {"mujoco": None, "rolling": None, "paper": None}
 
 
 def test_the_slopes_closed_forms():
-    """On slope-paper-a (5 degrees, the paper's law, kp 5, 4 kg): holding still takes friction
-    tan(alpha), a spin about the vertical misses by at least |s| sin(alpha) at rest, the
-    linearised offset is m g sin(alpha) / kp downhill, and the exact rest point lies within 2 %
-    of it; the downhill direction lies in the plane and points down."""
+    """On slope-paper-a (5 degrees, the paper's law, kp 5, 4 kg), each from the plane's normal
+    by another road: holding still takes the friction that balances gravity's pull along the
+    plane against its push into it; at rest no-slip leaves only a spin c n about the normal,
+    and the nearest to the claimed s e3 misses it by the least spin error (a 1-D minimisation);
+    the linearised offset is m g sin(alpha) / kp downhill, and the exact rest point lies within
+    2 % of it (measured 1.7 %); the downhill direction lies in the plane and points down."""
+    from scipy.optimize import minimize_scalar
+
     s = scenario.load("slope-paper-a")
-    alpha = np.radians(5.0)
     out = ends.slope(s, NONE)
-    assert out["friction_to_hold"] == pytest.approx(np.tan(alpha))
-    assert out["least_spin_error_at_rest"] == pytest.approx(abs(s.spin_rate) * np.sin(alpha))
-    assert out["paper_offset_predicted"] == pytest.approx(4.0 * 9.81 * np.sin(alpha) / 5.0)
     d, n = np.array(out["downhill"]), np.array(out["normal"])
+    g = np.array([0.0, 0.0, -1.0])
+    along, into = g - (g @ n) * n, -(g @ n)
+    assert out["friction_to_hold"] == pytest.approx(np.linalg.norm(along) / into, rel=1e-12)
+    best = minimize_scalar(lambda c: np.linalg.norm(c * n - s.spin_rate * np.array([0.0, 0.0, 1.0])))
+    assert out["least_spin_error_at_rest"] == pytest.approx(best.fun, rel=1e-6)
+    assert out["paper_offset_predicted"] == pytest.approx(4.0 * 9.81 * np.sin(np.radians(5.0)) / 5.0)
     assert abs(d @ n) < 1e-12 and d[2] < 0 and np.linalg.norm(d) == pytest.approx(1.0)
     assert out["paper_rest"]["downhill"] == pytest.approx(out["paper_offset_predicted"], rel=0.02)
     assert out["models"] == {}  # no run: the closed forms only

@@ -36,29 +36,25 @@ import contextlib
 import math
 import time
 from collections.abc import Callable
-from typing import Any
 
 import mujoco
 import numpy as np
 
-from .. import actuation, so3
+from .. import so3
 from ..actuation import wheels
-from ..control import compiled, compiled_sensed, sensing, words
+from ..control import compiled_sensed, sensing, words
 from ..control.answer import check_start
-from ..control.gains import Gains
-from ..control.state import Memory
-from ..errors import CallbackError, DivergenceError, LawError
+from ..errors import DivergenceError, LawError
 from ..scenario import Scenario
 from . import divergence, sample_loop, sensed, shaped_diagnostics
-from .callback import Clock, checked, make_callback
 from .diagnostics import DIAGNOSTICS as _DIAGNOSTICS
 from .diagnostics import ContactProbe
+from .drive import controller
 from .hook import control_hook
 from .model import BODY, compile_model, initial_state
 from .patches import FloorFriction
 from .trajectory import Trajectory
 from .work import Paused, arm, work
-from .work import tally as work_tally
 
 
 def simulate(
@@ -103,51 +99,14 @@ def simulate(
     }
     rec_diag = np.empty((n, len(_DIAGNOSTICS)))  # a row a sample; rec holds its columns by name
     rec.update({name: rec_diag[:, j] for j, name in enumerate(_DIAGNOSTICS)})
-    clock = Clock()
     law = scenario.law
-    act = actuation.of(scenario)
-    plan = act.plan(scenario)
-    on_estimate = sensing.estimated(scenario)
-    if use_compiled is None:  # checks model and data
-        use_compiled = (compiled_sensed.usable if on_estimate else compiled.usable)(scenario, model, data)
-    elif use_compiled and on_estimate:
-        if not compiled_sensed.eligible(scenario):
-            raise CallbackError("use_compiled=True: the compiled callback on the estimate drives body "
-                                "torques only; pass use_compiled=None or False")
-        compiled_sensed.check(model, data, nvalues=len(law.params))
-    elif use_compiled:
-        if sensing.held(scenario):
-            raise CallbackError("use_compiled=True: the compiled callback runs no controller rate or "
-                                "noise (nor a law with state); pass use_compiled=None or False")
-        words.check(model, data, nvalues=len(law.params), plan=plan, ndata=len(act.data(scenario)))
-    estimator = None
-    # a law with state: its state, one forward-Euler update per controller update (control/state.py)
-    memory = Memory(law, dt=sensing.hold_steps(scenario) * dt) if law.stateful else None
+    drive = controller(scenario, model, data, qpos0, use_compiled)
+    callback, use_compiled, estimator, memory, clock = (drive.callback, drive.compiled, drive.estimator,
+                                                        drive.memory, drive.clock)
     if memory is not None:
         rec["law_state"] = np.empty((n, len(law.state_names)))
-    if use_compiled and on_estimate:  # the law on the belief, compiled: the run's sensing in userdata
-        estimator = sensed.estimator_of(scenario, qpos0)
-        callback: Any = compiled_sensed.callback(law, estimator.code)
-        sensed.attach(estimator, model, data.userdata)
+    if drive.on_estimate:
         rec["belief"] = np.empty((n, sensed.BELIEF))
-        mujoco.mj_forward(model, data)  # the IMU's first reading: the sensors at the start
-    elif use_compiled:
-        callback = compiled.callback(law, plan)
-    elif on_estimate:  # the law reads the estimator's belief
-        callback = sensed.make_callback(scenario, checked(memory or law, law.name), scenario.law_values,
-                                        clock, model, qpos0)
-        estimator = callback.estimator
-        if scenario.wheels is not None:  # the motors' work, stage by stage, as make_callback's
-            on_estimate, add = callback, work_tally(scenario)
-
-            def callback(m: mujoco.MjModel, d: mujoco.MjData) -> None:
-                on_estimate(m, d)
-                add(d)
-
-        rec["belief"] = np.empty((n, sensed.BELIEF))
-        mujoco.mj_forward(model, data)  # the IMU's first reading: the sensors at the start
-    else:
-        callback = make_callback(Gains.from_scenario(scenario), scenario=scenario, clock=clock, memory=memory)
     per_step = sensing.held(scenario) and not use_compiled  # the held callback reads the clock
     body = model.body(BODY).id
     rk4 = model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4  # its stages overwrite derived fields

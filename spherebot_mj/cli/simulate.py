@@ -102,27 +102,25 @@ def _run_into(out: Path, scenario: Any, model: str) -> tuple[dict[str, Any], Any
 
     if (f := feasibility.assess(scenario, model)) is not None and not f.feasible:
         print(f"{scenario.name}: {f.sentence()}", flush=True)  # a finding: the run goes on
+    def begin() -> None:  # the earlier run's files gone, this one's scenario in their place
+        for name in RESULTS + PARTIAL:
+            (out / name).unlink(missing_ok=True)
+        (out / "scenario.toml").write_text(sc.to_toml(scenario))
+
     try:
         tr = run_model(scenario, model)
     except SimulationError as exc:
-        _remove(out, RESULTS + PARTIAL)
-        (out / "scenario.toml").write_text(sc.to_toml(scenario))
+        begin()
         if exc.partial is not None and len(exc.partial):
             path = exc.partial.save(out / "trajectory.partial.npz")
             n = len(exc.partial)
             exc.args = (f"{exc.args[0]} (the {n} sample{'' if n == 1 else 's'} before it: {path})",)
         raise
     summary = metrics(tr).to_dict()
-    _remove(out, RESULTS + PARTIAL)
-    (out / "scenario.toml").write_text(sc.to_toml(scenario))
+    begin()
     tr.save(out / "trajectory.npz")
     write_json(out / "metrics.json", summary)
     return summary, tr
-
-
-def _remove(out: Path, names: tuple[str, ...]) -> None:
-    for name in names:
-        (out / name).unlink(missing_ok=True)
 
 
 def cmd_model(args: argparse.Namespace) -> int:

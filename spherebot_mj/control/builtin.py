@@ -4,6 +4,8 @@ these, or loads a user's law from a file or module."""
 
 from __future__ import annotations
 
+from typing import Any
+
 from .law import Law, Param
 from .los import los_law
 from .los_budget import los_budget
@@ -15,16 +17,19 @@ from .state import DECLARED
 
 # what the line-of-sight laws believe of the robot, and their loops' gains
 _ROBOT = (Param("radius"), Param("mass"), Param("J1"), Param("J2"), Param("J3"))
+_SPIN = Param("s", 1.0, "rad/s, spin about the vertical at rest (sign: sense)", nonzero=True)
+_DIRECTION = Param("direction", 1.0, "+1: Z_b onto +Z_i; -1: onto -Z_i", choices=(1.0, -1.0))
+# what every line-of-sight law claims, and which of its parameters set the spin and Z_b's end
+_LOS: dict[str, Any] = {"builtin": True, "spin": "s", "direction": "direction",
+        "guarantees": ("position", "spin", "line_of_sight")}
 _LOS_LOOP = (Param("sigma", 0.5, "1/s, double pole of the outer loop", positive=True),
              Param("kw", 8.0, "1/s, inner-loop gain on w - w_d", positive=True),
              Param("u_max", 2.0, "rad/s, bound on the commanded rolling rate", positive=True))
 # the line-of-sight law within the actuators' budget: what los-budget and los-momentum share
 _BUDGETED = (
-    Param("torque_budget"), Param("momentum_budget"),
-    Param("s", 1.0, "rad/s, spin about the vertical at rest (sign: sense)", nonzero=True),
+    Param("torque_budget"), Param("momentum_budget"), _SPIN,
     Param("sigma_max", 1.0, "1/s, the outer loop's fastest double pole", positive=True),
-    Param("kw", 8.0, "1/s, inner-loop gain on w - w_d", positive=True),
-    Param("direction", 1.0, "+1: Z_b onto +Z_i; -1: onto -Z_i", choices=(1.0, -1.0)),
+    Param("kw", 8.0, "1/s, inner-loop gain on w - w_d", positive=True), _DIRECTION,
 )
 
 # los-integral's state, its names and start, as its @law_state declares them
@@ -40,25 +45,22 @@ BUILTIN: dict[str, Law] = {
                 Param("radius"), Param("J1"), Param("J2"), Param("J3")),
     ),
     "los": Law(
-        name="los", function=los_law, builtin=True, spin="s", direction="direction",
-        guarantees=("position", "spin", "line_of_sight"),
+        name="los", function=los_law, **_LOS,
         summary="position, line of sight and spin together: spin s about Z_b, outer loop "
                 "with a double pole at -sigma, computed torque on the rolling inertia",
         params=(*_ROBOT,
-                Param("s", 1.0, "rad/s, spin about the vertical at rest (sign: sense)", nonzero=True),
+                _SPIN,
                 *_LOS_LOOP,
-                Param("direction", 1.0, "+1: Z_b onto +Z_i; -1: onto -Z_i", choices=(1.0, -1.0))),
+                _DIRECTION),
     ),
     "los-budget": Law(
-        name="los-budget", function=los_budget, builtin=True, spin="s", direction="direction",
-        guarantees=("position", "spin", "line_of_sight"),
+        name="los-budget", function=los_budget, **_LOS,
         summary="the line-of-sight law within the actuators' budget: its rolling rate, outer pole "
                 "and position bound chosen from their torque and momentum (reaction wheels)",
         params=(*_ROBOT, *_BUDGETED),
     ),
     "los-momentum": Law(
-        name="los-momentum", function=los_momentum, builtin=True, spin="s", direction="direction",
-        guarantees=("position", "spin", "line_of_sight"), uses_momentum=True,
+        name="los-momentum", function=los_momentum, **_LOS, uses_momentum=True, bounded_torque=True,
         summary="the line-of-sight law within the wheels' budget from any start: its rolling rate "
                 "bounded by what holding the momentum about the contact point costs while spinning",
         params=(*_ROBOT,
@@ -75,8 +77,7 @@ BUILTIN: dict[str, Law] = {
                       "it corrects", within=(0.0, 1.0))),
     ),
     "los-slope": Law(
-        name="los-slope", function=los_slope, builtin=True, spin="s", direction="direction",
-        guarantees=("position", "spin", "line_of_sight"),
+        name="los-slope", function=los_slope, **_LOS,
         summary="the line-of-sight law in the frame of the slope it believes (Z_b and the spin along "
                 "its normal) with gravity's moment fed forward: it holds the target on a slope",
         params=(*_ROBOT,
@@ -86,17 +87,16 @@ BUILTIN: dict[str, Law] = {
                 Param("direction", 1.0, "+1: Z_b onto +n; -1: onto -n", choices=(1.0, -1.0))),
     ),
     "los-integral": Law(
-        name="los-integral", function=los_integral, builtin=True, spin="s", direction="direction",
-        guarantees=("position", "spin", "line_of_sight"), state_names=_INTEGRAL_STATE[0],
+        name="los-integral", function=los_integral, **_LOS, state_names=_INTEGRAL_STATE[0],
         state0=_INTEGRAL_STATE[1],
         summary="the line-of-sight law with integral action on the position error (a law with state): "
                 "a triple pole at -sigma; it holds the target on a slope it does not know",
         params=(*_ROBOT,
-                Param("s", 1.0, "rad/s, spin about the vertical at rest (sign: sense)", nonzero=True),
+                _SPIN,
                 Param("sigma", 0.5, "1/s, triple pole of the outer loop", positive=True),
                 *_LOS_LOOP[1:],
                 Param("e_max", 0.5, "m, bound on the position error the integral takes", positive=True),
-                Param("direction", 1.0, "+1: Z_b onto +Z_i; -1: onto -Z_i", choices=(1.0, -1.0))),
+                _DIRECTION),
     ),
 }
 

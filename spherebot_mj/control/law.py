@@ -110,6 +110,8 @@ class Law:
         order; ``()`` for a pure law. Such a law takes ``state`` right after ``w`` (after
         ``wheel_momentum``) and returns the three torques, then d(state)/dt, one a component.
       state0: the state's initial values, one per name.
+      bounded_torque: the law shares out its actuators' torque (``torque_budget``), which must
+        then be finite (a scenario without a bound is refused: inf - inf would be NaN).
 
     Pickled by name and code (:mod:`.registry` registers how, imported with the package
     whichever of its modules comes first): a worker process rebuilds the very law that ran
@@ -131,6 +133,7 @@ class Law:
     uses_momentum: bool = False  # its signature asks for wheel_momentum right after w
     state_names: tuple[str, ...] = ()  # a law with state: its components (see control/state.py)
     state0: tuple[float, ...] = ()
+    bounded_torque: bool = False  # its torque_budget must be finite (scenario/consistency.py)
 
     @property
     def stateful(self) -> bool:

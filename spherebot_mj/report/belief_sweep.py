@@ -22,7 +22,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .page import esc, img, table  # noqa: E402
-from .table import grid_index, wilson  # noqa: E402
+from .table import grid_index, grid_points, wilson  # noqa: E402
 
 
 def _flag(cols: dict[str, np.ndarray], key: str) -> np.ndarray:
@@ -61,14 +61,8 @@ def _cells(cols: dict[str, np.ndarray], spec: dict[str, Any]) -> list[tuple[str,
     grid = list(spec["grid"])
     if not grid:
         return [("all runs", np.ones(len(cols["run"]), bool))]
-    point = cols["run"].astype(int) // int(spec["n_random"])
-    index = {g: grid_index(cols, spec, g) for g in grid}
-    out = []
-    for p in sorted(set(point.tolist())):
-        m = point == p
-        first = int(np.flatnonzero(m)[0])
-        out.append((", ".join(_label(g, spec["grid"][g][int(index[g][first])]) for g in grid), m))
-    return out
+    return [(", ".join(_label(g, v) for g, v in zip(grid, values)), m)
+            for values, m in grid_points(cols, spec)]
 
 
 def _pct(k: int, n: int) -> str:

@@ -24,7 +24,7 @@ from ..sweeps.runner import C_ENGINE  # noqa: E402
 from ..sweeps.spec import spec_toml  # noqa: E402
 from . import belief_sweep, failures, sizing, slope_belief  # noqa: E402
 from .page import CSS, esc, img, num, table  # noqa: E402
-from .table import fmt, grid_index, law_failed, load_table, wilson  # noqa: E402
+from .table import fmt, grid_index, grid_points, law_failed, load_table, wilson  # noqa: E402
 
 
 def _heatmaps(cols, spec: dict[str, Any], kx: str, ky: str, figdir: Path) -> Path:
@@ -162,12 +162,7 @@ def build(out: Path) -> Path:
                  img(str(_heatmaps(cols, spec, grid[0], grid[1], figdir).relative_to(out)), "heatmaps")]
     if grid:
         rows = []
-        point = cols["run"].astype(int) // int(spec["n_random"])
-        index = {g: grid_index(cols, spec, g) for g in grid}
-        for p in sorted(set(point.tolist())):
-            m = point == p
-            first = int(np.flatnonzero(m)[0])
-            values = [spec["grid"][g][int(index[g][first])] for g in grid]
+        for values, m in grid_points(cols, spec):
             kk, nn = int(cols["converged"][m].sum()), int(m.sum())
             a, b = wilson(kk, nn)
             fe = cols["final_position_error"][m]

@@ -66,4 +66,18 @@ def grid_index(cols: dict[str, np.ndarray], spec: dict[str, Any], key: str) -> n
     return (point // int(np.prod(sizes[k + 1:], dtype=int))) % sizes[k]
 
 
-__all__ = ["fmt", "grid_index", "law_failed", "load_table", "wilson"]
+def grid_points(cols: dict[str, np.ndarray], spec: dict[str, Any]) -> list[tuple[list[Any], np.ndarray]]:
+    """Each grid point the table holds, in the grid's order: its values (one a grid key, in the
+    spec's order) and the mask (N,) of its runs."""
+    grid = list(spec["grid"])
+    point = cols["run"].astype(int) // int(spec["n_random"])
+    index = {g: grid_index(cols, spec, g) for g in grid}
+    out = []
+    for p in sorted(set(point.tolist())):
+        m = point == p
+        first = int(np.flatnonzero(m)[0])
+        out.append(([spec["grid"][g][int(index[g][first])] for g in grid], m))
+    return out
+
+
+__all__ = ["fmt", "grid_index", "grid_points", "law_failed", "load_table", "wilson"]

@@ -39,11 +39,12 @@ def check(scenario: Scenario) -> None:
 
 
 def check_law_budget(scenario: Scenario) -> None:
-    """``los-momentum`` spends a share of the torque its actuators give (its travel spin and
-    rolling rate are cut by how much of it holding the momentum takes): an unbounded budget
-    leaves nothing to share (inf - inf), and the law would answer NaN at its first call."""
+    """A law that shares out the torque its actuators give (``Law.bounded_torque``: ``los-momentum``
+    cuts its travel spin and rolling rate by how much of it holding the momentum takes) needs a
+    finite budget: an unbounded one leaves nothing to share (inf - inf), and the law would answer
+    NaN at its first call."""
     law = scenario.law
-    if not (law.builtin and law.name == "los-momentum"):
+    if not law.bounded_torque:
         return
     names = [p.name for p in law.params]
     if math.isfinite(scenario.law_values[names.index("torque_budget")]):
@@ -58,7 +59,7 @@ def check_law_budget(scenario: Scenario) -> None:
         why, fix = "body torques without actuators.torque_limit", (
             "set actuators.torque_limit or controller.torque_budget, give it reaction wheels "
             "(actuators.kind = \"wheels\")")
-    raise ScenarioError(f"controller.law = 'los-momentum' budgets the torque its actuators give, and with "
+    raise ScenarioError(f"controller.law = '{law.name}' budgets the torque its actuators give, and with "
                         f"{why} it is unbounded: {fix}, or use the law 'los'")
 
 

@@ -6,7 +6,7 @@ import itertools
 
 import numpy as np
 
-from spherebot_mj.report.table import fmt, grid_index, law_failed, load_table, wilson
+from spherebot_mj.report.table import fmt, grid_index, grid_points, law_failed, load_table, wilson
 
 
 def test_a_true_false_column_with_blanks_reads_as_booleans(tmp_path):
@@ -43,6 +43,18 @@ def test_grid_index_is_the_runs_place_in_the_product_of_the_grid():
     for key, k in zip(grid, range(3)):
         ix = grid_index(cols, spec, key)
         assert [grid[key][i] for i in ix] == [points[r // 3][k] for r in runs]
+
+
+def test_grid_points_are_the_products_points_with_their_runs():
+    """Only the points the table holds (a resumed sweep may lack some), in the grid's order, each
+    with its values and exactly its runs."""
+    grid = {"a": [1.0, 2.0], "b": ["paper", "los", "x"]}
+    spec = {"grid": grid, "n_random": 2}
+    points = list(itertools.product(*grid.values()))
+    runs = np.array([0, 1, 4, 5, 6, 11])  # points 0, 2, 3 and 5
+    got = grid_points({"run": runs.astype(float)}, spec)
+    assert [values for values, _ in got] == [list(points[p]) for p in (0, 2, 3, 5)]
+    assert [runs[m].tolist() for _, m in got] == [[0, 1], [4, 5], [6], [11]]
 
 
 def test_fmt_shows_values_as_the_page_does():
